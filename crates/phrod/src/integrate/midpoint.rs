@@ -1,0 +1,281 @@
+//! Implicit midpoint: $x^+ = x + \Delta t\, f(x_m, u_m)$, $x_m = (x + x^+)/2$.
+//!
+//! Newton solves for $x_m$: $F(x_m) = x_m - x - \tfrac{\Delta t}{2} f(x_m, u_m) = 0$ with the
+//! Jacobian $I - \tfrac{\Delta t}{2}\,\partial f/\partial x$, computed exactly by coloured
+//! dual-number evaluation and factored by a banded LU. The factorization is kept across
+//! iterations and steps while the iteration contracts fast (a chord method), and refreshed
+//! when it does not. Convergence is measured in the energy norm $\|r\|_E^2 = \sum_i Q_i r_i^2$,
+//! which bounds the energy-balance error of the step: $H^+ - H - \Delta t(-D + y^T u) =
+//! 2\,\nabla H(x_m)^T r$. For a quadratic $H$ the midpoint gradient is a discrete gradient, so
+//! this balance is exact up to the Newton residual.
+
+use crate::math::banded::banded_jacobian;
+use crate::math::{BandedLu, Dual};
+use crate::ph::{PortHamiltonian, StepEnergy};
+
+/// Settings of the Newton solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MidpointSettings {
+    /// Relative tolerance on the energy norm of the residual, relative to the state's, 1.
+    pub rtol: f64,
+    /// Absolute tolerance on the energy norm of the residual, sqrt(J).
+    pub atol: f64,
+    /// Newton iterations allowed per step before the step fails.
+    pub max_iterations: usize,
+    /// Contraction factor above which a stale Jacobian is refreshed.
+    pub refresh_contraction: f64,
+}
+
+impl Default for MidpointSettings {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-12,
+            atol: 1e-30,
+            max_iterations: 25,
+            refresh_contraction: 0.2,
+        }
+    }
+}
+
+/// A step that could not be solved.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    /// Newton did not converge.
+    #[error("implicit midpoint step at t = {time} s did not converge: {iterations} Newton iterations, residual {residual:.3e} (tolerance {tolerance:.3e}); try a smaller time step")]
+    NoConvergence {
+        /// Time at the start of the step, s.
+        time: f64,
+        /// Iterations done.
+        iterations: usize,
+        /// Energy norm of the last residual, sqrt(J).
+        residual: f64,
+        /// The tolerance, sqrt(J).
+        tolerance: f64,
+    },
+    /// The Newton matrix is singular.
+    #[error("implicit midpoint step at t = {time} s: singular Newton matrix (zero pivot at row {pivot})")]
+    Singular {
+        /// Time at the start of the step, s.
+        time: f64,
+        /// Row of the zero pivot.
+        pivot: usize,
+    },
+    /// A time step that is not a finite positive number.
+    #[error("time step must be a finite number > 0, got {dt}")]
+    BadTimeStep {
+        /// The value given.
+        dt: f64,
+    },
+    /// The state or the inputs are not finite.
+    #[error("non-finite state or input at t = {time} s")]
+    NotFinite {
+        /// Time, s.
+        time: f64,
+    },
+}
+
+/// What one step did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepReport {
+    /// Newton iterations (linear solves).
+    pub iterations: usize,
+    /// Whether the Jacobian was recomputed during the step.
+    pub refreshed_jacobian: bool,
+    /// Final residual, energy norm, sqrt(J).
+    pub residual: f64,
+    /// The energy flows of the step.
+    pub energy: StepEnergy,
+    /// Outputs at the midpoint (power conjugate to the inputs).
+    pub outputs_mid: Vec<f64>,
+}
+
+/// Cost counters of a solver.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct SolverStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Newton iterations (linear solves).
+    pub newton_iterations: u64,
+    /// Residual evaluations.
+    pub residual_evaluations: u64,
+    /// Jacobian evaluations and LU factorizations.
+    pub factorizations: u64,
+}
+
+/// The implicit-midpoint integrator. It does not own the state.
+///
+/// ```
+/// use phrod::integrate::ImplicitMidpoint;
+/// use phrod::ph::PortHamiltonian;
+/// use phrod::rod::{RodBuilder, RodGrid};
+/// let rod = RodBuilder::new().length(0.03).radius(126e-6).youngs_modulus(9e9).density(1930.0)
+///     .build().unwrap();
+/// let grid = RodGrid::new(rod, 10).unwrap();
+/// let mut x = grid.rest_state();
+/// x[grid.index(3, phrod::rod::grid::X2)] = 1e-6; // a small momentum kick
+/// let u = grid.zero_input();
+/// let mut solver = ImplicitMidpoint::default();
+/// let h0 = grid.energy(&x);
+/// for i in 0..100 {
+///     solver.step(&grid, i as f64 * 1e-4, &mut x, &u, 1e-4).unwrap();
+/// }
+/// assert!((grid.energy(&x) - h0).abs() < 1e-10 * h0); // undamped: energy conserved
+/// ```
+#[derive(Debug, Default)]
+pub struct ImplicitMidpoint {
+    settings: MidpointSettings,
+    lu: Option<(BandedLu, f64)>,
+    stats: SolverStats,
+}
+
+impl ImplicitMidpoint {
+    /// A solver with the given settings.
+    pub fn new(settings: MidpointSettings) -> Self {
+        Self {
+            settings,
+            lu: None,
+            stats: SolverStats::default(),
+        }
+    }
+    /// The cost counters so far.
+    pub fn stats(&self) -> SolverStats {
+        self.stats
+    }
+    /// The settings.
+    pub fn settings(&self) -> MidpointSettings {
+        self.settings
+    }
+    /// Forget the stored factorization (after a change of the system's parameters).
+    pub fn invalidate(&mut self) {
+        self.lu = None;
+    }
+
+    fn residual<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        x0: &[f64],
+        xm: &[f64],
+        u: &[f64],
+        dt: f64,
+        r: &mut [f64],
+        y: &mut [f64],
+    ) -> f64 {
+        self.stats.residual_evaluations += 1;
+        let d = sys.flow(xm, u, r, y);
+        for i in 0..r.len() {
+            r[i] = xm[i] - x0[i] - 0.5 * dt * r[i];
+        }
+        d
+    }
+
+    fn refactor<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        xm: &[f64],
+        u: &[f64],
+        dt: f64,
+        time: f64,
+    ) -> Result<(), StepError> {
+        self.stats.factorizations += 1;
+        let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
+        let mut yd = vec![Dual::default(); u.len()];
+        let mut jac = banded_jacobian(xm, sys.half_bandwidth(), |x, out| {
+            sys.flow(x, &ud, out, &mut yd);
+        });
+        jac.scale_add_identity(1.0, -0.5 * dt);
+        let lu = jac
+            .factor()
+            .map_err(|e| StepError::Singular { time, pivot: e.index })?;
+        self.lu = Some((lu, dt));
+        Ok(())
+    }
+
+    /// Advance `x` by one step of length `dt` from time `time` with the inputs `u` held over
+    /// the step (their midpoint value). On error `x` is left unchanged.
+    pub fn step<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        time: f64,
+        x: &mut [f64],
+        u: &[f64],
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(StepError::BadTimeStep { dt });
+        }
+        if x.iter().chain(u).any(|v| !v.is_finite()) {
+            return Err(StepError::NotFinite { time });
+        }
+        let n = x.len();
+        let x0 = x.to_vec();
+        let mut xm = x0.clone();
+        let mut r = vec![0.0; n];
+        let mut y = vec![0.0; u.len()];
+        let scale0 = sys.energy_norm_sq(&x0).sqrt();
+        let settings = self.settings;
+        let tol_of = |xm: &[f64]| -> f64 {
+            let s = scale0.max(sys.energy_norm_sq(xm).sqrt());
+            settings.rtol * s + settings.atol
+        };
+        let mut dissipation = self.residual(sys, &x0, &xm, u, dt, &mut r, &mut y);
+        let mut res = sys.energy_norm_sq(&r).sqrt();
+        let mut tol = tol_of(&xm);
+        let mut iterations = 0;
+        let mut refreshed = false;
+        if self.lu.as_ref().is_none_or(|(_, h)| *h != dt) {
+            self.refactor(sys, &xm, u, dt, time)?;
+            refreshed = true;
+        }
+        while !(res <= tol) {
+            if iterations >= self.settings.max_iterations || !res.is_finite() {
+                return Err(StepError::NoConvergence {
+                    time,
+                    iterations,
+                    residual: res,
+                    tolerance: tol,
+                });
+            }
+            let (lu, _) = self.lu.as_ref().expect("factorization present");
+            let mut delta: Vec<f64> = r.iter().map(|v| -v).collect();
+            lu.solve_in_place(&mut delta);
+            for (a, d) in xm.iter_mut().zip(&delta) {
+                *a += d;
+            }
+            iterations += 1;
+            self.stats.newton_iterations += 1;
+            let previous = res;
+            dissipation = self.residual(sys, &x0, &xm, u, dt, &mut r, &mut y);
+            res = sys.energy_norm_sq(&r).sqrt();
+            tol = tol_of(&xm);
+            let slow = !(res <= self.settings.refresh_contraction * previous);
+            if res > tol && slow && !refreshed {
+                self.refactor(sys, &xm, u, dt, time)?;
+                refreshed = true;
+            }
+        }
+        self.stats.steps += 1;
+        let before = sys.energy(&x0);
+        for i in 0..n {
+            x[i] = 2.0 * xm[i] - x0[i];
+        }
+        let after = sys.energy(x);
+        let supplied = sys
+            .ports()
+            .iter()
+            .map(|p| dt * p.range.clone().map(|i| y[i] * u[i]).sum::<f64>())
+            .collect();
+        Ok(StepReport {
+            iterations,
+            refreshed_jacobian: refreshed,
+            residual: res,
+            energy: StepEnergy {
+                before,
+                after,
+                dissipated: dt * dissipation,
+                supplied,
+            },
+            outputs_mid: y,
+        })
+    }
+}

@@ -1,0 +1,11 @@
+//! # phrod
+//!
+//! Energy-based (port-Hamiltonian) modeling, simulation, identification and control of slender
+//! elastic rods, built first for the piezo-tube-actuated optical fiber of scanning fiber
+//! endoscopes. See `docs/model.md` for the equations as implemented.
+#![warn(missing_docs)]
+
+pub mod integrate;
+pub mod math;
+pub mod ph;
+pub mod rod;

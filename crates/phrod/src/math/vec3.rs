@@ -1,0 +1,169 @@
+//! A small 3-vector generic over [`Real`], used inside the discretization kernels so that the
+//! same code runs on `f64` and on dual numbers. (nalgebra is used everywhere else.)
+
+use super::real::Real;
+
+/// A 3-vector of `T`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct V3<T>(pub [T; 3]);
+
+impl<T: Real> V3<T> {
+    /// The zero vector.
+    #[inline]
+    pub fn zero() -> Self {
+        V3([T::cst(0.0); 3])
+    }
+    /// Lift a plain vector.
+    #[inline]
+    pub fn cst(a: [f64; 3]) -> Self {
+        V3([T::cst(a[0]), T::cst(a[1]), T::cst(a[2])])
+    }
+    /// Read three consecutive entries of a slice.
+    #[inline]
+    pub fn load(s: &[T], at: usize) -> Self {
+        V3([s[at], s[at + 1], s[at + 2]])
+    }
+    /// Add into three consecutive entries of a slice.
+    #[inline]
+    pub fn add_to(self, s: &mut [T], at: usize) {
+        s[at] += self.0[0];
+        s[at + 1] += self.0[1];
+        s[at + 2] += self.0[2];
+    }
+    /// The cross product $a \times b = \hat a\, b$.
+    #[inline]
+    pub fn cross(self, b: Self) -> Self {
+        let a = self.0;
+        let b = b.0;
+        V3([
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ])
+    }
+    /// The dot product.
+    #[inline]
+    pub fn dot(self, b: Self) -> T {
+        self.0[0] * b.0[0] + self.0[1] * b.0[1] + self.0[2] * b.0[2]
+    }
+    /// Multiply by a plain number.
+    #[inline]
+    pub fn scale(self, s: f64) -> Self {
+        V3([self.0[0].scale(s), self.0[1].scale(s), self.0[2].scale(s)])
+    }
+    /// Component-wise product with a plain diagonal.
+    #[inline]
+    pub fn diag(self, d: [f64; 3]) -> Self {
+        V3([
+            self.0[0].scale(d[0]),
+            self.0[1].scale(d[1]),
+            self.0[2].scale(d[2]),
+        ])
+    }
+    /// Values as plain numbers.
+    #[inline]
+    pub fn re(self) -> [f64; 3] {
+        [self.0[0].re(), self.0[1].re(), self.0[2].re()]
+    }
+}
+
+impl<T: Real> std::ops::Add for V3<T> {
+    type Output = Self;
+    #[inline]
+    fn add(self, b: Self) -> Self {
+        V3([self.0[0] + b.0[0], self.0[1] + b.0[1], self.0[2] + b.0[2]])
+    }
+}
+impl<T: Real> std::ops::Sub for V3<T> {
+    type Output = Self;
+    #[inline]
+    fn sub(self, b: Self) -> Self {
+        V3([self.0[0] - b.0[0], self.0[1] - b.0[1], self.0[2] - b.0[2]])
+    }
+}
+impl<T: Real> std::ops::Neg for V3<T> {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        V3([-self.0[0], -self.0[1], -self.0[2]])
+    }
+}
+
+/// A 3x3 matrix of `T`, row-major, for the rotations of the reconstruction under dual numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct M3<T>(pub [[T; 3]; 3]);
+
+impl<T: Real> M3<T> {
+    /// The identity.
+    pub fn identity() -> Self {
+        let o = T::cst(0.0);
+        let l = T::cst(1.0);
+        M3([[l, o, o], [o, l, o], [o, o, l]])
+    }
+    /// Lift a plain matrix.
+    pub fn cst(m: [[f64; 3]; 3]) -> Self {
+        M3(m.map(|r| r.map(T::cst)))
+    }
+    /// Matrix product.
+    pub fn mul(&self, b: &Self) -> Self {
+        let mut c = [[T::cst(0.0); 3]; 3];
+        for (i, ci) in c.iter_mut().enumerate() {
+            for (j, cij) in ci.iter_mut().enumerate() {
+                *cij = self.0[i][0] * b.0[0][j] + self.0[i][1] * b.0[1][j] + self.0[i][2] * b.0[2][j];
+            }
+        }
+        M3(c)
+    }
+    /// Matrix-vector product.
+    pub fn apply(&self, v: V3<T>) -> V3<T> {
+        let m = &self.0;
+        let v = v.0;
+        V3([
+            m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+            m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+            m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+        ])
+    }
+    /// Transposed matrix-vector product.
+    pub fn apply_transpose(&self, v: V3<T>) -> V3<T> {
+        let m = &self.0;
+        let v = v.0;
+        V3([
+            m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
+            m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
+            m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
+        ])
+    }
+    /// Values as plain numbers.
+    pub fn re(&self) -> [[f64; 3]; 3] {
+        self.0.map(|r| r.map(|x| x.re()))
+    }
+
+    /// The exponential map of $\mathfrak{so}(3)$, $\exp(\hat\theta)$ (Rodrigues' formula), with a
+    /// Taylor expansion near zero so that dual derivatives stay exact at $\theta = 0$.
+    pub fn exp_so3(theta: V3<T>) -> Self {
+        let t2 = theta.dot(theta);
+        let t2r = t2.re();
+        // a = sin t / t, b = (1 - cos t) / t^2
+        let (a, b) = if t2r < 1e-8 {
+            (
+                T::cst(1.0) - t2.scale(1.0 / 6.0) + t2 * t2.scale(1.0 / 120.0),
+                T::cst(0.5) - t2.scale(1.0 / 24.0) + t2 * t2.scale(1.0 / 720.0),
+            )
+        } else {
+            let t = t2.sqrt();
+            (t.sin() / t, (T::cst(1.0) - t.cos()) / t2)
+        };
+        let [x, y, z] = theta.0;
+        let o = T::cst(0.0);
+        let k = [[o, -z, y], [z, o, -x], [-y, x, o]];
+        let mut r = Self::identity().0;
+        for i in 0..3 {
+            for j in 0..3 {
+                let k2 = k[i][0] * k[0][j] + k[i][1] * k[1][j] + k[i][2] * k[2][j];
+                r[i][j] += a * k[i][j] + b * k2;
+            }
+        }
+        M3(r)
+    }
+}

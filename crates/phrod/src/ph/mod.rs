@@ -1,0 +1,57 @@
+//! Port-Hamiltonian systems with a quadratic Hamiltonian, and the energy ledger of a run.
+//!
+//! A system here is $\dot x = (J(x) - R(x))\,\nabla H(x) + g(x)\,u$, $y = g(x)^T \nabla H(x)$
+//! (plus the dissipative part of the output where damping acts on a port), with
+//! $H(x) = \tfrac12 \sum_i Q_i x_i^2$. For such an $H$ the implicit-midpoint gradient is a
+//! discrete gradient, so the energy balance of [`crate::integrate`] is exact.
+
+mod ledger;
+
+pub use ledger::{EnergyLedger, StepEnergy};
+
+use crate::math::Real;
+use std::ops::Range;
+
+/// A named group of input entries (a port), for the energy ledger.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Port {
+    /// Name, e.g. "clamp".
+    pub name: String,
+    /// The input entries of this port.
+    pub range: Range<usize>,
+}
+
+/// A finite-dimensional port-Hamiltonian system with $H = \frac12 \sum_i Q_i x_i^2$.
+pub trait PortHamiltonian {
+    /// Number of states.
+    fn state_dim(&self) -> usize;
+    /// Number of inputs (and outputs).
+    fn input_dim(&self) -> usize;
+    /// Half bandwidth of $\partial \dot x / \partial x$ in this state ordering.
+    fn half_bandwidth(&self) -> usize;
+    /// The diagonal Hessian $Q$ of the Hamiltonian.
+    fn hessian_diagonal(&self) -> &[f64];
+    /// The ports, as groups of input entries.
+    fn ports(&self) -> Vec<Port>;
+    /// Evaluate the dynamics: fill `xdot` and the conjugate outputs `y` (power in = y . u),
+    /// and return the dissipated power $\nabla H^T R \nabla H \ge 0$.
+    fn flow<T: Real>(&self, x: &[T], u: &[T], xdot: &mut [T], y: &mut [T]) -> T;
+
+    /// The stored energy $H(x)$.
+    fn energy(&self, x: &[f64]) -> f64 {
+        0.5 * self
+            .hessian_diagonal()
+            .iter()
+            .zip(x)
+            .map(|(q, v)| q * v * v)
+            .sum::<f64>()
+    }
+    /// The squared energy norm $\sum_i Q_i r_i^2$ (twice the energy of `r`).
+    fn energy_norm_sq(&self, r: &[f64]) -> f64 {
+        self.hessian_diagonal()
+            .iter()
+            .zip(r)
+            .map(|(q, v)| q * v * v)
+            .sum()
+    }
+}
