@@ -150,7 +150,6 @@ proptest! {
     }
 }
 
-
 /// A rigid translation of the clamp together with the whole rod strains nothing: no
 /// dissipation, and the clamp feels no viscous force (DESIGN.md section 3, "damping at a moving
 /// clamp").
@@ -185,6 +184,13 @@ fn rigid_translation_is_not_damped() {
     let d = grid.flow(&x, &u, &mut xdot, &mut y);
     // only the air drag acts: h * sum c |q|^2
     let drag = grid.spacing() * 8.0 * 1e-3 * (vel[0].powi(2) + vel[1].powi(2) + vel[2].powi(2));
-    assert!((d - drag).abs() < 1e-12 * drag, "dissipation {d:e} vs drag {drag:e}");
-    assert!(y[..3].iter().all(|v| v.abs() < 1e-15), "clamp force {:?}", &y[..3]);
+    assert!(
+        (d - drag).abs() < 1e-12 * drag,
+        "dissipation {d:e} vs drag {drag:e}"
+    );
+    assert!(
+        y[..3].iter().all(|v| v.abs() < 1e-15),
+        "clamp force {:?}",
+        &y[..3]
+    );
 }

@@ -32,7 +32,7 @@ impl Default for MidpointSettings {
             rtol: 1e-12,
             atol: 1e-30,
             max_iterations: 25,
-            refresh_contraction: 0.2,
+            refresh_contraction: 0.05,
         }
     }
 }
@@ -127,6 +127,8 @@ pub struct ImplicitMidpoint {
     settings: MidpointSettings,
     lu: Option<(BandedLu, f64)>,
     stats: SolverStats,
+    /// The increment x+ - x of the last step and its dt, for the predictor.
+    last_increment: Option<(Vec<f64>, f64)>,
 }
 
 impl ImplicitMidpoint {
@@ -136,6 +138,7 @@ impl ImplicitMidpoint {
             settings,
             lu: None,
             stats: SolverStats::default(),
+            last_increment: None,
         }
     }
     /// The cost counters so far.
@@ -149,6 +152,7 @@ impl ImplicitMidpoint {
     /// Forget the stored factorization (after a change of the system's parameters).
     pub fn invalidate(&mut self) {
         self.lu = None;
+        self.last_increment = None;
     }
 
     fn residual<S: PortHamiltonian>(
@@ -184,9 +188,10 @@ impl ImplicitMidpoint {
             sys.flow(x, &ud, out, &mut yd);
         });
         jac.scale_add_identity(1.0, -0.5 * dt);
-        let lu = jac
-            .factor()
-            .map_err(|e| StepError::Singular { time, pivot: e.index })?;
+        let lu = jac.factor().map_err(|e| StepError::Singular {
+            time,
+            pivot: e.index,
+        })?;
         self.lu = Some((lu, dt));
         Ok(())
     }
@@ -209,7 +214,14 @@ impl ImplicitMidpoint {
         }
         let n = x.len();
         let x0 = x.to_vec();
+        // predictor: half the last increment, scaled to this dt (first order in dt)
         let mut xm = x0.clone();
+        if let Some((inc, h)) = &self.last_increment {
+            if inc.len() == n {
+                let c = 0.5 * dt / h;
+                xm.iter_mut().zip(inc).for_each(|(a, d)| *a += c * d);
+            }
+        }
         let mut r = vec![0.0; n];
         let mut y = vec![0.0; u.len()];
         let scale0 = sys.energy_norm_sq(&x0).sqrt();
@@ -249,16 +261,20 @@ impl ImplicitMidpoint {
             res = sys.energy_norm_sq(&r).sqrt();
             tol = tol_of(&xm);
             let slow = !(res <= self.settings.refresh_contraction * previous);
-            if res > tol && slow && !refreshed {
+            if res > tol && slow {
+                // a Jacobian refreshed at every slow iteration is Newton's method proper
                 self.refactor(sys, &xm, u, dt, time)?;
                 refreshed = true;
             }
         }
         self.stats.steps += 1;
         let before = sys.energy(&x0);
+        let mut increment = vec![0.0; n];
         for i in 0..n {
             x[i] = 2.0 * xm[i] - x0[i];
+            increment[i] = x[i] - x0[i];
         }
+        self.last_increment = Some((increment, dt));
         let after = sys.energy(x);
         let supplied = sys
             .ports()

@@ -145,10 +145,7 @@ impl BandedMatrix {
                 }
             }
         }
-        Ok(BandedLu {
-            lu: self,
-            pivots,
-        })
+        Ok(BandedLu { lu: self, pivots })
     }
 }
 

@@ -109,7 +109,8 @@ impl<T: Real> M3<T> {
         let mut c = [[T::cst(0.0); 3]; 3];
         for (i, ci) in c.iter_mut().enumerate() {
             for (j, cij) in ci.iter_mut().enumerate() {
-                *cij = self.0[i][0] * b.0[0][j] + self.0[i][1] * b.0[1][j] + self.0[i][2] * b.0[2][j];
+                *cij =
+                    self.0[i][0] * b.0[0][j] + self.0[i][1] * b.0[1][j] + self.0[i][2] * b.0[2][j];
             }
         }
         M3(c)

@@ -6,8 +6,10 @@
 //! discrete gradient, so the energy balance of [`crate::integrate`] is exact.
 
 mod ledger;
+pub mod modal;
 
 pub use ledger::{EnergyLedger, StepEnergy};
+pub use modal::{modal_analysis, ModalError, Mode};
 
 use crate::math::Real;
 use std::ops::Range;

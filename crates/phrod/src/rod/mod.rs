@@ -3,6 +3,12 @@
 
 pub mod grid;
 mod model;
+pub mod modes;
+pub mod reconstruct;
+pub mod statics;
 
 pub use grid::{GridError, Part, RodGrid};
 pub use model::{Damping, Rod, RodBuilder, RodError, BETA1_L};
+pub use modes::{rod_modes, ModeKind, RodMode};
+pub use reconstruct::{reconstruct, BasePose, Shape};
+pub use statics::{solve_statics, Equilibrium, StaticError, StaticLoads, StaticSettings};

@@ -255,7 +255,10 @@ impl RodBuilder {
 
     /// Validate and build.
     pub fn build(self) -> Result<Rod, RodError> {
-        let length = positive("length_m", self.length.ok_or(RodError::Missing { field: "length_m" })?)?;
+        let length = positive(
+            "length_m",
+            self.length.ok_or(RodError::Missing { field: "length_m" })?,
+        )?;
         let (area, second_moments, torsion_constant) = match (self.radius, self.section) {
             (Some(r), None) => {
                 let r = positive("radius_m", r)?;
@@ -264,7 +267,10 @@ impl RodBuilder {
             }
             (None, Some((a, [i1, i2], j))) => (
                 positive("area_m2", a)?,
-                [positive("second_moment_1_m4", i1)?, positive("second_moment_2_m4", i2)?],
+                [
+                    positive("second_moment_1_m4", i1)?,
+                    positive("second_moment_2_m4", i2)?,
+                ],
                 positive("torsion_constant_m4", j)?,
             ),
             (Some(_), Some(_)) => {
@@ -277,7 +283,9 @@ impl RodBuilder {
         };
         let youngs_modulus = positive(
             "youngs_modulus_pa",
-            self.youngs_modulus.ok_or(RodError::Missing { field: "youngs_modulus_pa" })?,
+            self.youngs_modulus.ok_or(RodError::Missing {
+                field: "youngs_modulus_pa",
+            })?,
         )?;
         let shear_modulus = match self.shear_modulus {
             Some(g) => positive("shear_modulus_pa", g)?,
@@ -291,9 +299,12 @@ impl RodBuilder {
         };
         let density = positive(
             "density_kg_m3",
-            self.density.ok_or(RodError::Missing { field: "density_kg_m3" })?,
+            self.density.ok_or(RodError::Missing {
+                field: "density_kg_m3",
+            })?,
         )?;
-        let shear_coefficient = positive("shear_coefficient", self.shear_coefficient.unwrap_or(1.0))?;
+        let shear_coefficient =
+            positive("shear_coefficient", self.shear_coefficient.unwrap_or(1.0))?;
         let mut damping = self.damping.unwrap_or(Damping::NONE);
         for v in damping.shear_extension {
             non_negative("kelvin_voigt_shear_extension_n_s", v)?;
@@ -375,7 +386,13 @@ mod tests {
     #[test]
     fn bad_values_name_the_field() {
         let e = steel().length(-1.0).build().unwrap_err();
-        assert_eq!(e, RodError::NotPositive { field: "length_m", value: -1.0 });
+        assert_eq!(
+            e,
+            RodError::NotPositive {
+                field: "length_m",
+                value: -1.0
+            }
+        );
         assert!(e.to_string().contains("length_m"));
         let e = steel().density(f64::NAN).build().unwrap_err();
         assert!(e.to_string().contains("density_kg_m3"), "{e}");

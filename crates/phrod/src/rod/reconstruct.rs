@@ -1,0 +1,134 @@
+//! Centerline and frames from the strains (DESIGN.md section 3): positions and rotations are
+//! not states; they are marched from the clamp with the exponential map,
+//! $\Phi_k = \Phi_{k-1}\exp(h\hat u_k)$, $p_k = p_{k-1} + h\,\Phi_{k-1}\exp(\tfrac h2\hat u_k)\,v_k$,
+//! and the last half cell to the tip with the tip strains $u_{n+1}, v_{n+1}$:
+//! $\Phi_{tip} = \Phi_n \exp(\tfrac h2 \hat u_{n+1})$,
+//! $p_{tip} = p_n + \tfrac h2\,\Phi_n \exp(\tfrac h4\hat u_{n+1})\,v_{n+1}$ (the midpoint rule of the
+//! interior cells applied to the half cell).
+
+use super::grid::{RodGrid, STATES_PER_NODE, X1, X3};
+use crate::math::{Real, M3, V3};
+use nalgebra::{Matrix3, Vector3};
+
+/// The pose of the clamp: position (m) and rotation (local to global).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BasePose {
+    /// Position of the clamp, m.
+    pub position: [f64; 3],
+    /// Rotation matrix of the clamp frame (columns: local axes in the global frame).
+    pub rotation: [[f64; 3]; 3],
+}
+
+impl Default for BasePose {
+    fn default() -> Self {
+        Self {
+            position: [0.0; 3],
+            rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        }
+    }
+}
+
+/// The centerline and frames of a rod configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shape {
+    /// Arc length of each point (clamp, velocity nodes 1..n, tip), m.
+    pub s: Vec<f64>,
+    /// Positions of the clamp, the velocity nodes and the tip, m.
+    pub positions: Vec<Vector3<f64>>,
+    /// Frames at the same points.
+    pub frames: Vec<Matrix3<f64>>,
+}
+
+impl Shape {
+    /// The tip position, m.
+    pub fn tip_position(&self) -> Vector3<f64> {
+        *self.positions.last().expect("a shape has points")
+    }
+    /// The tip frame.
+    pub fn tip_frame(&self) -> Matrix3<f64> {
+        *self.frames.last().expect("a shape has points")
+    }
+}
+
+/// Strains at the tip from the tip loads in the local frame:
+/// $v_{n+1} = v^* + K_{se}^{-1} N_{tip}$, $u_{n+1} = u^* + K_{bt}^{-1} M_{tip}$.
+pub fn tip_strains<T: Real>(grid: &RodGrid, tip_force: V3<T>, tip_moment: V3<T>) -> (V3<T>, V3<T>) {
+    let (kse, kbt) = grid.stiffness();
+    let rod = grid.rod();
+    (
+        V3::cst(rod.rest_shear) + tip_force.diag(kse.map(|k| 1.0 / k)),
+        V3::cst(rod.rest_curvature) + tip_moment.diag(kbt.map(|k| 1.0 / k)),
+    )
+}
+
+/// March the centerline: calls `visit(point index, position, frame)` for the clamp (0), the
+/// velocity nodes (1..=n) and the tip (n+1). Generic so that statics can differentiate it.
+pub fn march<T: Real>(
+    grid: &RodGrid,
+    x: &[T],
+    tip: (V3<T>, V3<T>),
+    base: &BasePose,
+    mut visit: impl FnMut(usize, V3<T>, &M3<T>),
+) {
+    let h = grid.spacing();
+    let rod = grid.rod();
+    let v_star = V3::<T>::cst(rod.rest_shear);
+    let u_star = V3::<T>::cst(rod.rest_curvature);
+    let mut phi = M3::<T>::cst(base.rotation);
+    let mut p = V3::<T>::cst(base.position);
+    visit(0, p, &phi);
+    for k in 1..=grid.cells() {
+        let b = STATES_PER_NODE * (k - 1);
+        let v = v_star + V3::load(x, b + X1);
+        let u = u_star + V3::load(x, b + X3);
+        let half = phi.mul(&M3::exp_so3(u.scale(0.5 * h)));
+        p = p + half.apply(v).scale(h);
+        phi = phi.mul(&M3::exp_so3(u.scale(h)));
+        visit(k, p, &phi);
+    }
+    let (v_tip, u_tip) = tip;
+    let quarter = phi.mul(&M3::exp_so3(u_tip.scale(0.25 * h)));
+    p = p + quarter.apply(v_tip).scale(0.5 * h);
+    phi = phi.mul(&M3::exp_so3(u_tip.scale(0.5 * h)));
+    visit(grid.cells() + 1, p, &phi);
+}
+
+/// The shape of state `x` with the tip loads `tip_force`, `tip_moment` (local frame) acting.
+pub fn reconstruct(
+    grid: &RodGrid,
+    x: &[f64],
+    tip_force: [f64; 3],
+    tip_moment: [f64; 3],
+    base: &BasePose,
+) -> Shape {
+    let n = grid.cells();
+    let mut shape = Shape {
+        s: Vec::with_capacity(n + 2),
+        positions: Vec::with_capacity(n + 2),
+        frames: Vec::with_capacity(n + 2),
+    };
+    let tip = tip_strains(grid, V3::<f64>(tip_force), V3(tip_moment));
+    march(grid, x, tip, base, |i, p, phi| {
+        shape.s.push(if i <= n {
+            grid.velocity_node_s(i)
+        } else {
+            grid.rod().length
+        });
+        shape.positions.push(Vector3::from(p.0));
+        let m = phi.re();
+        shape.frames.push(Matrix3::from_fn(|r, c| m[r][c]));
+    });
+    shape
+}
+
+/// The tip position alone (m), for a free tip.
+pub fn tip_position(grid: &RodGrid, x: &[f64], base: &BasePose) -> Vector3<f64> {
+    let mut tip = Vector3::zeros();
+    let rest = tip_strains(grid, V3::<f64>::zero(), V3::zero());
+    march(grid, x, rest, base, |i, p, _| {
+        if i == grid.cells() + 1 {
+            tip = Vector3::from(p.0);
+        }
+    });
+    tip
+}

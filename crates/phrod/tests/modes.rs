@@ -1,0 +1,127 @@
+//! Natural frequencies of the clamped-free rod against closed forms: Euler-Bernoulli bending
+//! ($\beta_n L$ = 1.8751041, 4.6940911, 7.8547574), the axial bar and the torsional shaft,
+//! $f_m = (2m-1)/(4L)\,c$ with $c = \sqrt{E/\rho}$ and $\sqrt{G/\rho}$. The staggered grid is
+//! second order, so the first-mode error must fall with an observed order near 2.
+
+use phrod::rod::{rod_modes, ModeKind, RodBuilder, RodGrid};
+use std::f64::consts::PI;
+
+const BETA_L: [f64; 3] = [1.875_104_1, 4.694_091_1, 7.854_757_4];
+
+/// Steel, L/r = 2000: the Timoshenko corrections (shear, rotary inertia, of order (r/L)^2 =
+/// 2.5e-7) are far below the discretization errors measured here.
+fn slender() -> phrod::rod::Rod {
+    RodBuilder::new()
+        .length(0.4)
+        .radius(0.2e-3)
+        .youngs_modulus(207e9)
+        .density(8000.0)
+        .build()
+        .unwrap()
+}
+
+fn bending_hz(rod: &phrod::rod::Rod, m: usize) -> f64 {
+    let ei = rod.youngs_modulus * rod.second_moments[0];
+    BETA_L[m] * BETA_L[m] / (2.0 * PI * rod.length * rod.length)
+        * (ei / rod.mass_per_length()).sqrt()
+}
+
+fn modes_of(cells: usize) -> Vec<phrod::rod::RodMode> {
+    let grid = RodGrid::new(slender(), cells).unwrap();
+    rod_modes(&grid, &grid.rest_state(), &grid.zero_input()).unwrap()
+}
+
+#[test]
+fn first_bending_mode_converges_at_second_order() {
+    let rod = slender();
+    let exact = bending_hz(&rod, 0);
+    let errors: Vec<f64> = [10, 20, 40, 80]
+        .iter()
+        .map(|&n| {
+            let modes = modes_of(n);
+            let f = modes
+                .iter()
+                .find(|m| m.kind == ModeKind::Bending)
+                .unwrap()
+                .frequency_hz;
+            let e = (f - exact).abs() / exact;
+            println!("n = {n:3}: f1 = {f:.6} Hz, exact {exact:.6} Hz, relative error {e:.3e}");
+            e
+        })
+        .collect();
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        println!("observed order {order:.3}");
+        assert!((1.8..=2.2).contains(&order), "observed order {order}");
+    }
+    assert!(errors[2] < 1e-3, "n = 40 error {}", errors[2]);
+}
+
+#[test]
+fn higher_bending_axial_and_torsional_modes_match_closed_forms() {
+    let rod = slender();
+    let modes = modes_of(80);
+    let bending: Vec<f64> = modes
+        .iter()
+        .filter(|m| m.kind == ModeKind::Bending)
+        .map(|m| m.frequency_hz)
+        .collect();
+    // bending modes come in degenerate pairs (two planes)
+    for m in 0..3 {
+        let exact = bending_hz(&rod, m);
+        for f in &bending[2 * m..2 * m + 2] {
+            let e = (f - exact).abs() / exact;
+            println!(
+                "bending mode {}: {f:.4} Hz vs {exact:.4} Hz ({e:.2e})",
+                m + 1
+            );
+            // second-order error grows like (beta_m h)^2
+            assert!(
+                e < 2e-3 * (BETA_L[m] / BETA_L[0]).powi(2),
+                "bending {m}: {e}"
+            );
+        }
+    }
+    let bar = (rod.youngs_modulus / rod.density).sqrt() / (4.0 * rod.length);
+    let shaft = (rod.shear_modulus / rod.density).sqrt() / (4.0 * rod.length);
+    for (kind, c) in [(ModeKind::Axial, bar), (ModeKind::Torsion, shaft)] {
+        let fs: Vec<f64> = modes
+            .iter()
+            .filter(|m| m.kind == kind)
+            .map(|m| m.frequency_hz)
+            .collect();
+        for m in 0..3 {
+            let exact = (2 * m + 1) as f64 * c;
+            let e = (fs[m] - exact).abs() / exact;
+            println!(
+                "{kind:?} mode {}: {:.3} Hz vs {exact:.3} Hz ({e:.2e})",
+                m + 1,
+                fs[m]
+            );
+            assert!(e < 1e-3, "{kind:?} mode {m}: {e}");
+        }
+    }
+}
+
+#[test]
+fn damping_preset_gives_the_requested_first_mode_ratio() {
+    let rod = RodBuilder::new()
+        .length(0.030)
+        .radius(126e-6)
+        .youngs_modulus(9e9)
+        .density(1930.0)
+        .first_mode_damping_ratio(0.005)
+        .build()
+        .unwrap();
+    let grid = RodGrid::new(rod, 20).unwrap();
+    let modes = rod_modes(&grid, &grid.rest_state(), &grid.zero_input()).unwrap();
+    let first = &modes[0];
+    println!(
+        "fiber f1 = {:.3} Hz, zeta1 = {:.5}",
+        first.frequency_hz, first.damping_ratio
+    );
+    // stiffness-proportional damping: zeta = beta omega / 2 with omega the discrete
+    // frequency, which differs from the Euler-Bernoulli one by the discretization error (<0.2 %)
+    assert!((first.damping_ratio - 0.005).abs() < 0.005 * 2e-3);
+    assert_eq!(first.kind, ModeKind::Bending);
+}
