@@ -1,1 +1,107 @@
-fn main() {}
+//! `phrod`: the command-line front end. TOML scenarios in; CSV, JSON and plots out.
+
+mod commands;
+mod output;
+mod plot;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Port-Hamiltonian simulation of elastic rods and piezo-actuated optical fibers.
+#[derive(Parser)]
+#[command(
+    name = "phrod",
+    version,
+    about,
+    after_help = "Examples:\n  phrod run examples/fiber_release.toml --out out/fiber\n  phrod modes examples/paper/fig03_steel_release.toml --json\n  phrod statics examples/paper/fig03_steel_release.toml --json\n  phrod bench"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a scenario: trajectory.csv, shapes.csv, summary.json and plots in --out.
+    #[command(
+        after_help = "Example:\n  phrod run examples/paper/fig03_steel_release.toml --out out/fig03"
+    )]
+    Run {
+        /// The scenario file (TOML; see docs/scenarios.md).
+        scenario: PathBuf,
+        /// Output folder (created if missing).
+        #[arg(long, default_value = "out/run")]
+        out: PathBuf,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Natural frequencies, damping ratios and mode shapes of the linearized rod.
+    #[command(after_help = "Example:\n  phrod modes examples/fiber_release.toml --json --count 6")]
+    Modes {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Print JSON: {"frequencies_hz": [...], "damping_ratios": [...], "kinds": [...]}.
+        #[arg(long)]
+        json: bool,
+        /// Number of modes to report.
+        #[arg(long, default_value_t = 10)]
+        count: usize,
+        /// Linearize about the preloaded static state of [initial] instead of the rest state.
+        #[arg(long)]
+        preloaded: bool,
+        /// Also write the mode shapes as CSV to this file.
+        #[arg(long)]
+        shapes: Option<PathBuf>,
+    },
+    /// Static equilibrium under the [initial] loads (large deflection).
+    #[command(
+        after_help = "Example:\n  phrod statics examples/paper/fig03_steel_release.toml --json"
+    )]
+    Statics {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Measure microseconds per step, Newton iterations per step and real-time factors.
+    #[command(after_help = "Example:\n  phrod bench --json")]
+    Bench {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Fewer steps (a quick look, noisier).
+        #[arg(long)]
+        quick: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            no_plots,
+        } => commands::run::run(&scenario, &out, !no_plots),
+        Command::Modes {
+            scenario,
+            json,
+            count,
+            preloaded,
+            shapes,
+        } => commands::modes::run(&scenario, json, count, preloaded, shapes.as_deref()),
+        Command::Statics { scenario, json } => commands::statics::run(&scenario, json),
+        Command::Bench { json, quick } => commands::bench::run(json, quick),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            eprintln!("error: {}", chain.join(": "));
+            ExitCode::FAILURE
+        }
+    }
+}

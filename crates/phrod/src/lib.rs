@@ -9,3 +9,4 @@ pub mod integrate;
 pub mod math;
 pub mod ph;
 pub mod rod;
+pub mod scenario;

@@ -18,6 +18,9 @@ use crate::ph::{PortHamiltonian, StepEnergy};
 pub struct MidpointSettings {
     /// Relative tolerance on the energy norm of the residual, relative to the state's, 1.
     pub rtol: f64,
+    /// Relative tolerance on the step's energy-balance error $2\nabla H(x_m)^T r$, relative to
+    /// the stored energy, 1. The step converges when both tolerances are met.
+    pub energy_rtol: f64,
     /// Absolute tolerance on the energy norm of the residual, sqrt(J).
     pub atol: f64,
     /// Newton iterations allowed per step before the step fails.
@@ -29,7 +32,8 @@ pub struct MidpointSettings {
 impl Default for MidpointSettings {
     fn default() -> Self {
         Self {
-            rtol: 1e-12,
+            rtol: 1e-10,
+            energy_rtol: 1e-14,
             atol: 1e-30,
             max_iterations: 25,
             refresh_contraction: 0.05,
@@ -101,7 +105,13 @@ pub struct SolverStats {
     pub residual_evaluations: u64,
     /// Jacobian evaluations and LU factorizations.
     pub factorizations: u64,
+    /// Steps accepted at the round-off floor of the residual (within `ROUND_OFF_MARGIN` of
+    /// the tolerance, no progress with a fresh Jacobian).
+    pub round_off_accepts: u64,
 }
+
+/// How far above the tolerance a stagnating residual may be accepted as round-off.
+pub const ROUND_OFF_MARGIN: f64 = 100.0;
 
 /// The implicit-midpoint integrator. It does not own the state.
 ///
@@ -129,6 +139,8 @@ pub struct ImplicitMidpoint {
     stats: SolverStats,
     /// The increment x+ - x of the last step and its dt, for the predictor.
     last_increment: Option<(Vec<f64>, f64)>,
+    /// Relative residual level at which Newton stagnated (round-off floor), 0 until seen.
+    floor_ratio: f64,
 }
 
 impl ImplicitMidpoint {
@@ -139,6 +151,7 @@ impl ImplicitMidpoint {
             lu: None,
             stats: SolverStats::default(),
             last_increment: None,
+            floor_ratio: 0.0,
         }
     }
     /// The cost counters so far.
@@ -153,24 +166,7 @@ impl ImplicitMidpoint {
     pub fn invalidate(&mut self) {
         self.lu = None;
         self.last_increment = None;
-    }
-
-    fn residual<S: PortHamiltonian>(
-        &mut self,
-        sys: &S,
-        x0: &[f64],
-        xm: &[f64],
-        u: &[f64],
-        dt: f64,
-        r: &mut [f64],
-        y: &mut [f64],
-    ) -> f64 {
-        self.stats.residual_evaluations += 1;
-        let d = sys.flow(xm, u, r, y);
-        for i in 0..r.len() {
-            r[i] = xm[i] - x0[i] - 0.5 * dt * r[i];
-        }
-        d
+        self.floor_ratio = 0.0;
     }
 
     fn refactor<S: PortHamiltonian>(
@@ -226,20 +222,37 @@ impl ImplicitMidpoint {
         let mut y = vec![0.0; u.len()];
         let scale0 = sys.energy_norm_sq(&x0).sqrt();
         let settings = self.settings;
-        let tol_of = |xm: &[f64]| -> f64 {
-            let s = scale0.max(sys.energy_norm_sq(xm).sqrt());
-            settings.rtol * s + settings.atol
+        let q = sys.hessian_diagonal();
+        if self.lu.as_ref().is_some_and(|(_, h)| *h != dt) {
+            self.floor_ratio = 0.0;
+        }
+        let floor_ratio = self.floor_ratio;
+        // (residual energy norm, its tolerance, whether both criteria hold)
+        let check = |xm: &[f64], r: &[f64]| -> (f64, f64, bool) {
+            let xm_norm = sys.energy_norm_sq(xm).sqrt();
+            let s = scale0.max(xm_norm);
+            let res = sys.energy_norm_sq(r).sqrt();
+            let tol = settings.rtol.max(floor_ratio) * s + settings.atol;
+            // the step's energy error is exactly 2 grad H(x_m) . r
+            let energy_error: f64 = 2.0 * (0..r.len()).map(|i| q[i] * xm[i] * r[i]).sum::<f64>();
+            let energy_tol =
+                (0.5 * settings.energy_rtol).max(2.0 * floor_ratio) * s * s + settings.atol * s;
+            (res, tol, res <= tol && energy_error.abs() <= energy_tol)
         };
-        let mut dissipation = self.residual(sys, &x0, &xm, u, dt, &mut r, &mut y);
-        let mut res = sys.energy_norm_sq(&r).sqrt();
-        let mut tol = tol_of(&xm);
+        let mut dissipation = {
+            self.stats.residual_evaluations += 1;
+            midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
+        };
+        let (mut res, mut tol, mut converged) = check(&xm, &r);
         let mut iterations = 0;
         let mut refreshed = false;
+        let mut fresh_jacobian = false;
         if self.lu.as_ref().is_none_or(|(_, h)| *h != dt) {
             self.refactor(sys, &xm, u, dt, time)?;
             refreshed = true;
+            fresh_jacobian = true;
         }
-        while !(res <= tol) {
+        while !converged {
             if iterations >= self.settings.max_iterations || !res.is_finite() {
                 return Err(StepError::NoConvergence {
                     time,
@@ -257,14 +270,29 @@ impl ImplicitMidpoint {
             iterations += 1;
             self.stats.newton_iterations += 1;
             let previous = res;
-            dissipation = self.residual(sys, &x0, &xm, u, dt, &mut r, &mut y);
-            res = sys.energy_norm_sq(&r).sqrt();
-            tol = tol_of(&xm);
-            let slow = !(res <= self.settings.refresh_contraction * previous);
-            if res > tol && slow {
+            dissipation = {
+                self.stats.residual_evaluations += 1;
+                midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
+            };
+            (res, tol, converged) = check(&xm, &r);
+            let slow = res.is_nan() || res > self.settings.refresh_contraction * previous;
+            if !converged && slow {
+                if fresh_jacobian && res > 0.5 * previous && res <= ROUND_OFF_MARGIN * tol {
+                    // Newton with a fresh Jacobian no longer makes progress, within a small
+                    // factor of the tolerance: the residual is at its round-off floor (stiff
+                    // systems at large dt/h amplify the rounding of f)
+                    self.stats.round_off_accepts += 1;
+                    // remember the floor so that later steps stop there without a refresh
+                    let scale = scale0.max(sys.energy_norm_sq(&xm).sqrt());
+                    self.floor_ratio = self.floor_ratio.max(2.0 * res / scale);
+                    break;
+                }
                 // a Jacobian refreshed at every slow iteration is Newton's method proper
                 self.refactor(sys, &xm, u, dt, time)?;
                 refreshed = true;
+                fresh_jacobian = true;
+            } else {
+                fresh_jacobian = false;
             }
         }
         self.stats.steps += 1;
@@ -294,4 +322,22 @@ impl ImplicitMidpoint {
             outputs_mid: y,
         })
     }
+}
+
+/// $r = x_m - x_0 - \tfrac{\Delta t}{2} f(x_m, u)$ into `r`, the outputs into `y`; returns the
+/// dissipated power at $x_m$.
+fn midpoint_residual<S: PortHamiltonian>(
+    sys: &S,
+    x0: &[f64],
+    xm: &[f64],
+    u: &[f64],
+    dt: f64,
+    r: &mut [f64],
+    y: &mut [f64],
+) -> f64 {
+    let d = sys.flow(xm, u, r, y);
+    for ((ri, a), b) in r.iter_mut().zip(xm).zip(x0) {
+        *ri = a - b - 0.5 * dt * *ri;
+    }
+    d
 }

@@ -99,7 +99,7 @@ impl BandedMatrix {
     pub fn factor(mut self) -> Result<BandedLu, SingularPivot> {
         let n = self.n;
         let (kl, ku) = (self.kl, self.ku);
-        let mut pivots = vec![0usize; n];
+        let mut pivots = Vec::with_capacity(n);
         for k in 0..n {
             let last_row = (k + kl).min(n - 1);
             let mut p = k;
@@ -114,7 +114,7 @@ impl BandedMatrix {
             if best == 0.0 || !best.is_finite() {
                 return Err(SingularPivot { index: k });
             }
-            pivots[k] = p;
+            pivots.push(p);
             let last_col = (k + kl + ku).min(n - 1);
             if p != k {
                 for j in k..=last_col {
@@ -145,7 +145,7 @@ impl BandedMatrix {
                 }
             }
         }
-        Ok(BandedLu { lu: self, pivots })
+        Ok(BandedLu::pack(&self, pivots))
     }
 }
 
@@ -157,44 +157,97 @@ pub struct SingularPivot {
     pub index: usize,
 }
 
-/// The factors of [`BandedMatrix::factor`].
+/// The factors of [`BandedMatrix::factor`], repacked for fast solves: the multipliers of
+/// each elimination step and the rows of U stored contiguously, the reciprocal pivots apart.
 #[derive(Clone, Debug)]
 pub struct BandedLu {
-    lu: BandedMatrix,
+    n: usize,
+    kl: usize,
+    /// Width of the U rows beyond the diagonal (kl + ku).
+    ku2: usize,
+    /// `lower[k * kl + i]`: multiplier of row k + 1 + i at step k.
+    lower: Vec<f64>,
+    /// `upper[k * ku2 + j]`: U(k, k + 1 + j).
+    upper: Vec<f64>,
+    /// 1 / U(k, k).
+    inv_diag: Vec<f64>,
+    /// Entries of U row k beyond the diagonal up to its last nonzero (fill-in from row
+    /// interchanges is often far below the worst case kl + ku).
+    upper_len: Vec<usize>,
     pivots: Vec<usize>,
 }
 
 impl BandedLu {
+    fn pack(a: &BandedMatrix, pivots: Vec<usize>) -> Self {
+        let (n, kl, ku) = (a.n, a.kl, a.ku);
+        let ku2 = kl + ku;
+        let mut lower = vec![0.0; n * kl];
+        let mut upper = vec![0.0; n * ku2];
+        let mut inv_diag = vec![0.0; n];
+        let mut upper_len = vec![0usize; n];
+        for k in 0..n {
+            for i in 0..kl.min(n - 1 - k) {
+                lower[k * kl + i] = a.data[a.index(k + 1 + i, k)];
+            }
+            inv_diag[k] = 1.0 / a.data[a.index(k, k)];
+            for j in 0..ku2.min(n - 1 - k) {
+                let v = a.data[a.index(k, k + 1 + j)];
+                upper[k * ku2 + j] = v;
+                if v != 0.0 {
+                    upper_len[k] = j + 1;
+                }
+            }
+        }
+        Self {
+            n,
+            kl,
+            ku2,
+            lower,
+            upper,
+            inv_diag,
+            upper_len,
+            pivots,
+        }
+    }
+
     /// Size.
     pub fn n(&self) -> usize {
-        self.lu.n
+        self.n
     }
+
     /// Solve `A x = b` in place.
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        let a = &self.lu;
-        let n = a.n;
-        let (kl, ku) = (a.kl, a.ku);
-        let w = a.width();
-        for k in 0..n {
-            let p = self.pivots[k];
+        let (n, kl) = (self.n, self.kl);
+        let ku2 = self.ku2;
+        assert_eq!(b.len(), n, "right-hand side of the wrong size");
+        for (k, &p) in self.pivots.iter().enumerate() {
             if p != k {
                 b.swap(k, p);
             }
             let bk = b[k];
-            if bk != 0.0 {
-                for r in k + 1..=(k + kl).min(n - 1) {
-                    b[r] -= a.data[r * w + k + kl - r] * bk;
-                }
+            let m = kl.min(n - 1 - k);
+            let l = &self.lower[k * kl..k * kl + m];
+            for (bi, li) in b[k + 1..k + 1 + m].iter_mut().zip(l) {
+                *bi -= li * bk;
             }
         }
         for k in (0..n).rev() {
-            let row = &a.data[k * w..(k + 1) * w];
-            let last = (k + kl + ku).min(n - 1);
-            let mut s = b[k];
-            for j in k + 1..=last {
-                s -= row[j + kl - k] * b[j];
+            let m = self.upper_len[k];
+            let row = &self.upper[k * ku2..k * ku2 + m];
+            let tail = &b[k + 1..k + 1 + m];
+            let mut acc = [0.0f64; 4];
+            let mut rc = row.chunks_exact(4);
+            let mut tc = tail.chunks_exact(4);
+            for (r4, t4) in (&mut rc).zip(&mut tc) {
+                for i in 0..4 {
+                    acc[i] += r4[i] * t4[i];
+                }
             }
-            b[k] = s / row[kl];
+            let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            for (r, t) in rc.remainder().iter().zip(tc.remainder()) {
+                s += r * t;
+            }
+            b[k] = (b[k] - s) * self.inv_diag[k];
         }
     }
 }

@@ -12,7 +12,7 @@
 //! in increments (continuation) for robustness at large deflection.
 
 use super::grid::{input, Part, RodGrid, STATES_PER_NODE, X1, X2, X3, X4};
-use super::reconstruct::{march, tip_strains, BasePose};
+use super::reconstruct::{march, reconstruct, tip_strains, BasePose};
 use crate::math::{Dual, Real, V3};
 use crate::ph::PortHamiltonian;
 use faer::prelude::*;
@@ -130,8 +130,8 @@ fn residual<T: Real>(
     let rho_a = grid.rod().mass_per_length();
     if loads.gravity != [0.0; 3] {
         let g = V3::<T>::cst(loads.gravity.map(|v| v * rho_a * fraction));
-        for j in 1..=n {
-            frames[j]
+        for (j, frame) in frames.iter().enumerate().take(n + 1).skip(1) {
+            frame
                 .apply_transpose(g)
                 .add_to(&mut zb, input::DISTRIBUTED + 6 * (j - 1));
         }
@@ -259,6 +259,23 @@ pub(crate) fn dense_jacobian(
         }
     }
     jac
+}
+
+/// The inputs that realize the global dead loads `loads` on state `x`: tip loads rotated into
+/// the tip frame and gravity into each node's frame (held over the step).
+pub fn dead_load_input(grid: &RodGrid, x: &[f64], loads: &StaticLoads, u: &mut [f64]) {
+    let shape = reconstruct(grid, x, [0.0; 3], [0.0; 3], &BasePose::default());
+    let tip = shape.tip_frame().transpose();
+    let f = tip * nalgebra::Vector3::from(loads.tip_force);
+    let m = tip * nalgebra::Vector3::from(loads.tip_moment);
+    u[input::TIP_FORCE..input::TIP_FORCE + 3].copy_from_slice(f.as_slice());
+    u[input::TIP_MOMENT..input::TIP_MOMENT + 3].copy_from_slice(m.as_slice());
+    let g = nalgebra::Vector3::from(loads.gravity) * grid.rod().mass_per_length();
+    for j in 1..=grid.cells() {
+        let local = shape.frames[j].transpose() * g;
+        let at = input::DISTRIBUTED + 6 * (j - 1);
+        u[at..at + 3].copy_from_slice(local.as_slice());
+    }
 }
 
 #[cfg(test)]

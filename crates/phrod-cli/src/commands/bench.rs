@@ -1,0 +1,166 @@
+//! `phrod bench`: the cost of a time step on the reference cases, measured on full runs.
+
+use anyhow::Result;
+use phrod::integrate::ImplicitMidpoint;
+use phrod::rod::grid::{X1, X3};
+use phrod::rod::Shape;
+use phrod::scenario::{run_scenario, Observer, Sample, Scenario};
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+struct Discard;
+impl Observer for Discard {
+    fn on_sample(&mut self, _: &Sample) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+    fn on_shape(&mut self, _: f64, _: &Shape) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+const FIBER: &str = r#"
+[rod]
+length_m = 0.030
+radius_m = 126e-6
+youngs_modulus_pa = 9e9
+density_kg_m3 = 1930
+poisson_ratio = 0.17
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[initial]
+tip_displacement_m = [10e-6, 0.0, 0.0]
+[output]
+record_every = 1000000000
+shape_snapshots = 0
+"#;
+
+const STEEL: &str = r#"
+[rod]
+length_m = 0.4
+radius_m = 1.2e-3
+youngs_modulus_pa = 207e9
+density_kg_m3 = 8000
+[initial]
+tip_force_n = [0.5, 0.0, 0.0]
+[output]
+record_every = 1000000000
+shape_snapshots = 0
+"#;
+
+#[derive(serde::Serialize)]
+struct Case {
+    case: String,
+    cells: usize,
+    dt_s: f64,
+    steps: u64,
+    microseconds_per_step: f64,
+    newton_iterations_per_step: f64,
+    factorizations: u64,
+    real_time_factor: f64,
+}
+
+fn scenario(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<Scenario> {
+    let text = format!(
+        "{base}\n[discretization]\ncells = {cells}\n[time]\ndt_s = {dt}\nduration_s = {duration}\n"
+    );
+    Ok(Scenario::from_toml(&text, name)?)
+}
+
+/// A full scenario run (preload by statics, then the time loop).
+fn case(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<Case> {
+    let scenario = scenario(name, base, cells, dt, duration)?;
+    let summary = run_scenario(&scenario, &mut Discard);
+    if let phrod::scenario::RunStatus::Failed(e) = &summary.status {
+        anyhow::bail!("bench case {name} failed: {e}");
+    }
+    Ok(Case {
+        case: name.into(),
+        cells,
+        dt_s: dt,
+        steps: summary.steps,
+        microseconds_per_step: summary.microseconds_per_step,
+        newton_iterations_per_step: summary.newton_iterations as f64 / summary.steps.max(1) as f64,
+        factorizations: summary.factorizations,
+        real_time_factor: summary.real_time_factor,
+    })
+}
+
+/// The time loop alone from the linear cantilever state under a tip force P along x
+/// (curvature P (L - s) / EI, shear P / GA): the dense statics solve would dominate at large n.
+fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
+    let s = scenario("fiber scaling", FIBER, cells, dt, dt * steps as f64)?;
+    let grid = s.grid();
+    let (kse, kbt) = grid.stiffness();
+    let p = 3.0 * kbt[1] * 10e-6 / s.rod.length.powi(3);
+    let mut x = grid.rest_state();
+    for k in 1..=cells {
+        x[grid.index(k, X1)] = p / kse[0];
+        x[grid.index(k, X3) + 1] = p * (s.rod.length - grid.strain_node_s(k)) / kbt[1];
+    }
+    let u = grid.zero_input();
+    let mut solver = ImplicitMidpoint::new(s.solver);
+    let start = Instant::now();
+    for i in 0..steps {
+        solver.step(&grid, i as f64 * dt, &mut x, &u, dt)?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let stats = solver.stats();
+    Ok(Case {
+        case: "fiber scaling, dt 1e-4".into(),
+        cells,
+        dt_s: dt,
+        steps: stats.steps,
+        microseconds_per_step: 1e6 * wall / steps as f64,
+        newton_iterations_per_step: stats.newton_iterations as f64 / steps as f64,
+        factorizations: stats.factorizations,
+        real_time_factor: dt * steps as f64 / wall,
+    })
+}
+
+/// Run the benchmark cases and print the table (or JSON).
+pub fn run(json: bool, quick: bool) -> Result<()> {
+    let k = if quick { 0.2 } else { 1.0 };
+    let mut cases = vec![
+        case("fiber release, dt 1e-5", FIBER, 20, 1e-5, 0.1 * k)?,
+        case("fiber release, dt 1e-4", FIBER, 20, 1e-4, 1.0 * k)?,
+        case("Fig. 3 steel release, dt 1e-4", STEEL, 40, 1e-4, 1.0 * k)?,
+    ];
+    for n in [10, 20, 40, 80, 160, 320, 640] {
+        let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max(100);
+        cases.push(scaling_case(n, 1e-4, steps)?);
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&cases)?);
+    } else {
+        println!(
+            "{:<32} {:>6} {:>8} {:>8} {:>12} {:>10} {:>8} {:>12}",
+            "case", "cells", "dt_s", "steps", "us/step", "iter/step", "factor.", "real-time x"
+        );
+        for c in &cases {
+            println!(
+                "{:<32} {:>6} {:>8.0e} {:>8} {:>12.2} {:>10.2} {:>8} {:>12.1}",
+                c.case,
+                c.cells,
+                c.dt_s,
+                c.steps,
+                c.microseconds_per_step,
+                c.newton_iterations_per_step,
+                c.factorizations,
+                c.real_time_factor
+            );
+        }
+        let scaling: Vec<&Case> = cases
+            .iter()
+            .filter(|c| c.case.starts_with("fiber scaling"))
+            .collect();
+        if let (Some(a), Some(b)) = (scaling.first(), scaling.last()) {
+            let slope = (b.microseconds_per_step / a.microseconds_per_step).ln()
+                / ((b.cells as f64) / (a.cells as f64)).ln();
+            println!(
+                "cost growth exponent in n over {}..{} cells: {slope:.2} (1 = linear)",
+                a.cells, b.cells
+            );
+        }
+    }
+    Ok(())
+}

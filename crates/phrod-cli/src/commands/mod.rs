@@ -1,0 +1,6 @@
+//! One module per subcommand.
+
+pub mod bench;
+pub mod modes;
+pub mod run;
+pub mod statics;

@@ -1,0 +1,80 @@
+//! `phrod modes`: natural frequencies, damping ratios and mode shapes.
+
+use anyhow::{Context, Result};
+use phrod::rod::rod_modes;
+use phrod::rod::statics::dead_load_input;
+use phrod::scenario::{preload_state, Scenario};
+use std::io::Write;
+use std::path::Path;
+
+/// Print the modes of the scenario's rod.
+pub fn run(
+    path: &Path,
+    json: bool,
+    count: usize,
+    preloaded: bool,
+    shapes: Option<&Path>,
+) -> Result<()> {
+    let scenario = Scenario::load(path)?;
+    let grid = scenario.grid();
+    let (x, u) = if preloaded {
+        let (x, loads) = preload_state(&scenario, &grid)?;
+        let mut u = grid.zero_input();
+        dead_load_input(&grid, &x, &loads, &mut u);
+        (x, u)
+    } else {
+        (grid.rest_state(), grid.zero_input())
+    };
+    let modes = rod_modes(&grid, &x, &u)?;
+    let modes: Vec<_> = modes.into_iter().take(count).collect();
+    if json {
+        let v = serde_json::json!({
+            "frequencies_hz": modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
+            "damping_ratios": modes.iter().map(|m| m.damping_ratio).collect::<Vec<_>>(),
+            "kinds": modes.iter().map(|m| m.kind).collect::<Vec<_>>(),
+            "euler_bernoulli_first_hz": scenario.rod.first_bending_frequency_hz(),
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "{}: {} cells, linearized about the {} state",
+            scenario.name,
+            scenario.cells,
+            if preloaded { "preloaded" } else { "rest" }
+        );
+        println!(
+            "{:>4} {:>14} {:>12}  kind",
+            "mode", "frequency_hz", "damping"
+        );
+        for (i, m) in modes.iter().enumerate() {
+            println!(
+                "{:>4} {:>14.6} {:>12.3e}  {:?}",
+                i + 1,
+                m.frequency_hz,
+                m.damping_ratio,
+                m.kind
+            );
+        }
+    }
+    if let Some(p) = shapes {
+        let mut f =
+            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
+        writeln!(f, "mode,frequency_hz,point,s_m,dx,dy,dz")?;
+        for (i, m) in modes.iter().enumerate() {
+            for (j, (s, d)) in m.s.iter().zip(&m.displacement).enumerate() {
+                writeln!(
+                    f,
+                    "{},{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e}",
+                    i + 1,
+                    m.frequency_hz,
+                    j,
+                    s,
+                    d[0],
+                    d[1],
+                    d[2]
+                )?;
+            }
+        }
+    }
+    Ok(())
+}

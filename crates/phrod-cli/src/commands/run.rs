@@ -1,0 +1,148 @@
+//! `phrod run`: simulate a scenario and write its outputs.
+
+use crate::output::{write_json, CsvObserver};
+use crate::plot::{self, length_unit, Plot, Series};
+use anyhow::{bail, Context, Result};
+use phrod::scenario::{run_scenario, RunStatus, RunSummary, Scenario};
+use std::path::Path;
+
+/// Run `scenario_path`, writing into `out`.
+pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
+    let scenario = Scenario::load(scenario_path)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let summary = simulate(&scenario, out, plots)?;
+    println!(
+        "{}: {} steps, {:.3} s simulated in {:.3} s ({:.1} us/step, {:.2} Newton iterations/step), energy balance error {:.2e} (relative {:.2e}); outputs in {}",
+        summary.name,
+        summary.steps,
+        summary.simulated_seconds,
+        summary.wall_seconds,
+        summary.microseconds_per_step,
+        summary.newton_iterations as f64 / summary.steps.max(1) as f64,
+        summary.energy.balance_max_abs_error,
+        summary.energy.balance_max_rel_error,
+        out.display()
+    );
+    if let RunStatus::Failed(msg) = &summary.status {
+        bail!("{msg} (results up to the failure are in {})", out.display());
+    }
+    Ok(())
+}
+
+/// Simulate and write trajectory.csv, shapes.csv, summary.json and the plots.
+pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunSummary> {
+    let grid = scenario.grid();
+    let rest =
+        phrod::rod::reconstruct::tip_position(&grid, &grid.rest_state(), &Default::default());
+    let mut obs = CsvObserver::create(out, [rest.x, rest.y, rest.z], scenario.steps())?;
+    let summary = run_scenario(scenario, &mut obs);
+    obs.finish()?;
+    write_json(&out.join("summary.json"), &summary)?;
+    if let Some(e) = obs.error.take() {
+        return Err(e.context("writing the trajectory"));
+    }
+    if plots && !obs.samples.is_empty() {
+        write_plots(scenario, &obs, out)?;
+    }
+    Ok(summary)
+}
+
+fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()> {
+    let s = &obs.samples;
+    let grid = scenario.grid();
+    let rest =
+        phrod::rod::reconstruct::tip_position(&grid, &grid.rest_state(), &Default::default());
+    let rest = [rest.x, rest.y, rest.z];
+    let max = s
+        .iter()
+        .flat_map(|p| (0..3).map(move |c| (p.tip[c] - rest[c]).abs()))
+        .fold(0.0, f64::max);
+    let (k, unit) = length_unit(max);
+    let comp = |c: usize| -> Vec<(f64, f64)> {
+        s.iter()
+            .map(|p| (p.time, k * (p.tip[c] - rest[c])))
+            .collect()
+    };
+    let mut series = vec![
+        Series::line("tip x", comp(0)),
+        Series::line("tip y", comp(1)),
+    ];
+    if max > 0.0 && s.iter().any(|p| (p.tip[2] - rest[2]).abs() > 1e-3 * max) {
+        series.push(Series::line("tip z", comp(2)));
+    }
+    plot::write(
+        &Plot {
+            title: format!("{}: tip displacement", scenario.name),
+            x_label: "time (s)".into(),
+            y_label: format!("tip displacement ({unit})"),
+            series,
+            equal_axes: false,
+        },
+        &out.join("tip_displacement"),
+    )?;
+    let e = |f: &dyn Fn(&phrod::scenario::Sample) -> f64| -> Vec<(f64, f64)> {
+        s.iter().map(|p| (p.time, f(p))).collect()
+    };
+    plot::write(
+        &Plot {
+            title: format!("{}: energy ledger", scenario.name),
+            x_label: "time (s)".into(),
+            y_label: "energy (J)".into(),
+            series: vec![
+                Series::line("stored H", e(&|p| p.stored)),
+                Series::line("dissipated", e(&|p| p.dissipated)),
+                Series::line("supplied", e(&|p| p.supplied)),
+                Series::line(
+                    "H(0) + supplied - dissipated",
+                    e(&|p| s[0].stored + p.supplied - p.dissipated),
+                ),
+            ],
+            equal_axes: false,
+        },
+        &out.join("energy"),
+    )?;
+    plot::write(
+        &Plot {
+            title: format!("{}: energy balance error", scenario.name),
+            x_label: "time (s)".into(),
+            y_label: "H(t) - H(0) + D(t) - S(t) (J)".into(),
+            series: vec![Series::line("balance error", e(&|p| p.balance_error))],
+            equal_axes: false,
+        },
+        &out.join("energy_balance_error"),
+    )?;
+    if !obs.snapshots.is_empty() {
+        let maxd = obs
+            .snapshots
+            .iter()
+            .flat_map(|(_, pts)| pts.iter().map(|p| p[0].abs().max(p[1].abs())))
+            .fold(0.0, f64::max);
+        let (kd, ud) = length_unit(maxd);
+        let (kz, uz) = length_unit(scenario.rod.length);
+        let series = obs
+            .snapshots
+            .iter()
+            .map(|(t, pts)| {
+                // plane of largest motion: x unless y dominates
+                Series::line(
+                    format!("t = {t:.4} s"),
+                    pts.iter()
+                        .map(|p| (kz * p[2], kd * (p[0] + p[1])))
+                        .collect(),
+                )
+            })
+            .take(6)
+            .collect();
+        plot::write(
+            &Plot {
+                title: format!("{}: centerline snapshots", scenario.name),
+                x_label: format!("axial position z ({uz})"),
+                y_label: format!("lateral displacement x + y ({ud})"),
+                series,
+                equal_axes: false,
+            },
+            &out.join("shapes"),
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,383 @@
+//! Scenarios: the TOML files that describe a run, validated into domain values, and the runner
+//! that simulates them.
+
+mod run;
+pub mod schema;
+
+pub use run::{
+    preload_state, run_scenario, EnergySummary, Observer, RunStatus, RunSummary, Sample, TipSummary,
+};
+
+use crate::integrate::MidpointSettings;
+use crate::rod::{
+    Damping, GridError, Rod, RodBuilder, RodError, RodGrid, StaticLoads, StaticSettings,
+};
+use schema::RawScenario;
+use std::path::Path;
+
+/// A scenario that cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario file {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed or has an unknown key.
+    #[error("invalid scenario: {0}")]
+    Parse(String),
+    /// A field has a value that cannot be used.
+    #[error("scenario field `{field}` {reason}, got {value}")]
+    Field {
+        /// Dotted path of the field.
+        field: String,
+        /// The value given.
+        value: String,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The rod is invalid.
+    #[error("scenario [rod]: {0}")]
+    Rod(#[from] RodError),
+    /// The discretization is invalid.
+    #[error("scenario [discretization]: {0}")]
+    Grid(#[from] GridError),
+}
+
+/// How the run starts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Preload {
+    /// At rest, undeformed.
+    Rest,
+    /// In static equilibrium under these loads, released at t = 0.
+    Loads(StaticLoads),
+    /// In static equilibrium under the perpendicular tip force that displaces the tip by this
+    /// vector (m, global x and y), released at t = 0.
+    TipDisplacement([f64; 3]),
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name of the run.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// The rod.
+    pub rod: Rod,
+    /// Number of cells.
+    pub cells: usize,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Initial state.
+    pub initial: Preload,
+    /// Loads during the run (global frame, dead loads evaluated at the start of each step).
+    pub loads: StaticLoads,
+    /// Newton settings of the time stepper.
+    pub solver: MidpointSettings,
+    /// Settings of the static solver.
+    pub statics: StaticSettings,
+    /// Steps between two trajectory samples.
+    pub record_every: usize,
+    /// Number of centerline snapshots over the run.
+    pub shape_snapshots: usize,
+}
+
+fn field_err(field: &str, value: impl std::fmt::Display, reason: &'static str) -> ScenarioError {
+    ScenarioError::Field {
+        field: field.to_string(),
+        value: value.to_string(),
+        reason,
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(field_err(field, v, "must be a finite number > 0"))
+    }
+}
+
+fn finite3(field: &str, v: [f64; 3]) -> Result<[f64; 3], ScenarioError> {
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(v)
+    } else {
+        Err(field_err(field, format!("{v:?}"), "must be finite"))
+    }
+}
+
+fn count(field: &str, v: Option<i64>, default: usize, min: i64) -> Result<usize, ScenarioError> {
+    match v {
+        None => Ok(default),
+        Some(c) if c >= min => Ok(c as usize),
+        Some(c) => Err(field_err(
+            field,
+            c,
+            if min == 0 {
+                "must be >= 0"
+            } else {
+                "must be >= 1"
+            },
+        )),
+    }
+}
+
+impl Scenario {
+    /// Read and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into());
+        Self::from_toml(&text, &stem)
+    }
+
+    /// Parse and validate scenario text; `default_name` names the run if the file does not.
+    pub fn from_toml(text: &str, default_name: &str) -> Result<Self, ScenarioError> {
+        let raw: RawScenario =
+            toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        Self::from_raw(raw, default_name)
+    }
+
+    /// Validate a parsed scenario.
+    pub fn from_raw(raw: RawScenario, default_name: &str) -> Result<Self, ScenarioError> {
+        let r = &raw.rod;
+        let mut b = RodBuilder::new();
+        if let Some(v) = r.length_m {
+            b = b.length(v);
+        }
+        match (
+            r.radius_m,
+            r.area_m2,
+            r.second_moments_m4,
+            r.torsion_constant_m4,
+        ) {
+            (Some(rad), None, None, None) => b = b.radius(rad),
+            (None, Some(a), Some(i), Some(j)) => b = b.section(a, i, j),
+            (None, None, None, None) => return Err(RodError::Missing { field: "radius_m" }.into()),
+            _ => return Err(field_err(
+                "rod.radius_m",
+                "a mix",
+                "or all of area_m2, second_moments_m4, torsion_constant_m4 must be given, not both",
+            )),
+        }
+        if let Some(v) = r.youngs_modulus_pa {
+            b = b.youngs_modulus(v);
+        }
+        if let Some(v) = r.shear_modulus_pa {
+            b = b.shear_modulus(v);
+        }
+        if let Some(v) = r.poisson_ratio {
+            b = b.poisson_ratio(v);
+        }
+        if let Some(v) = r.density_kg_m3 {
+            b = b.density(v);
+        }
+        if let Some(v) = r.shear_coefficient {
+            b = b.shear_coefficient(v);
+        }
+        if let Some(v) = r.rest_shear {
+            b = b.rest_shear(v);
+        }
+        if let Some(v) = r.rest_curvature_per_m {
+            b = b.rest_curvature(v);
+        }
+        let d = &r.damping;
+        let mut damping = match d.preset.as_deref() {
+            None | Some("none") => Damping::NONE,
+            Some("paper_literal") => Damping::PAPER_LITERAL,
+            Some(other) => {
+                return Err(field_err(
+                    "rod.damping.preset",
+                    format!("\"{other}\""),
+                    "must be \"none\" or \"paper_literal\"",
+                ))
+            }
+        };
+        if let Some(v) = d.kelvin_voigt_shear_extension_n_s {
+            damping.shear_extension = v;
+        }
+        if let Some(v) = d.kelvin_voigt_bending_torsion_n_m2_s {
+            damping.bending_torsion = v;
+        }
+        if let Some(v) = d.air_drag_n_s_per_m2 {
+            damping.air_drag = v;
+        }
+        b = b.damping(damping);
+        if let Some(z) = d.first_mode_damping_ratio {
+            b = b.first_mode_damping_ratio(z);
+        }
+        let rod = b.build()?;
+
+        let cells = count("discretization.cells", raw.discretization.cells, 20, 1)?;
+        RodGrid::new(rod.clone(), cells)?;
+        let duration = positive("time.duration_s", raw.time.duration_s.unwrap_or(0.1))?;
+        let dt = positive("time.dt_s", raw.time.dt_s.unwrap_or(1e-4))?;
+        if dt > duration {
+            return Err(field_err(
+                "time.dt_s",
+                dt,
+                "must not exceed time.duration_s",
+            ));
+        }
+        let loads_of = |prefix: &str, l: &schema::RawLoads| -> Result<StaticLoads, ScenarioError> {
+            Ok(StaticLoads {
+                tip_force: finite3(
+                    &format!("{prefix}.tip_force_n"),
+                    l.tip_force_n.unwrap_or([0.0; 3]),
+                )?,
+                tip_moment: finite3(
+                    &format!("{prefix}.tip_moment_nm"),
+                    l.tip_moment_nm.unwrap_or([0.0; 3]),
+                )?,
+                gravity: finite3(
+                    &format!("{prefix}.gravity_m_s2"),
+                    l.gravity_m_s2.unwrap_or([0.0; 3]),
+                )?,
+            })
+        };
+        let initial_loads = loads_of("initial", &raw.initial)?;
+        let initial = match raw.initial.tip_displacement_m {
+            Some(d) => {
+                let d = finite3("initial.tip_displacement_m", d)?;
+                if raw.initial.tip_force_n.is_some() || raw.initial.tip_moment_nm.is_some() {
+                    return Err(field_err(
+                        "initial.tip_displacement_m",
+                        format!("{d:?}"),
+                        "cannot be combined with initial.tip_force_n or initial.tip_moment_nm",
+                    ));
+                }
+                if d[2] != 0.0 {
+                    return Err(field_err(
+                        "initial.tip_displacement_m",
+                        format!("{d:?}"),
+                        "must be lateral (z component 0)",
+                    ));
+                }
+                Preload::TipDisplacement(d)
+            }
+            None if initial_loads == StaticLoads::default() => Preload::Rest,
+            None => Preload::Loads(initial_loads),
+        };
+        if raw.loads.tip_displacement_m.is_some() {
+            return Err(field_err(
+                "loads.tip_displacement_m",
+                "a value",
+                "is only allowed in [initial]",
+            ));
+        }
+        let loads = loads_of("loads", &raw.loads)?;
+        let mut solver = MidpointSettings::default();
+        if let Some(v) = raw.solver.rtol {
+            solver.rtol = positive("solver.rtol", v)?;
+        }
+        solver.max_iterations = count(
+            "solver.max_iterations",
+            raw.solver.max_iterations,
+            solver.max_iterations,
+            1,
+        )?;
+        let mut statics = StaticSettings::default();
+        statics.increments = count(
+            "solver.static_increments",
+            raw.solver.static_increments,
+            statics.increments,
+            1,
+        )?;
+        Ok(Scenario {
+            name: raw.name.unwrap_or_else(|| default_name.to_string()),
+            description: raw.description.unwrap_or_default(),
+            rod,
+            cells,
+            duration,
+            dt,
+            initial,
+            loads,
+            solver,
+            statics,
+            record_every: count("output.record_every", raw.output.record_every, 1, 1)?,
+            shape_snapshots: count("output.shape_snapshots", raw.output.shape_snapshots, 11, 0)?,
+        })
+    }
+
+    /// The discretized rod of this scenario.
+    pub fn grid(&self) -> RodGrid {
+        RodGrid::new(self.rod.clone(), self.cells).expect("validated on construction")
+    }
+
+    /// Number of time steps.
+    pub fn steps(&self) -> usize {
+        (self.duration / self.dt).round().max(1.0) as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MIN: &str = r#"
+        [rod]
+        length_m = 0.03
+        radius_m = 126e-6
+        youngs_modulus_pa = 9e9
+        density_kg_m3 = 1930
+    "#;
+
+    #[test]
+    fn minimal_scenario_takes_the_documented_defaults() {
+        let s = Scenario::from_toml(MIN, "x").unwrap();
+        assert_eq!(s.cells, 20);
+        assert_eq!(s.dt, 1e-4);
+        assert_eq!(s.duration, 0.1);
+        assert_eq!(s.initial, Preload::Rest);
+    }
+
+    #[test]
+    fn errors_name_the_field_and_value() {
+        let cases = [
+            ("length_m = 0.03", "length_m = -0.03", "length_m"),
+            ("length_m = 0.03", "length_m = nan", "length_m"),
+            (
+                "density_kg_m3 = 1930",
+                "density_kg_m3 = 1930\ncolour = 3",
+                "colour",
+            ),
+        ];
+        for (from, to, needle) in cases {
+            let text = MIN.replace(from, to);
+            let e = Scenario::from_toml(&text, "x").unwrap_err().to_string();
+            assert!(e.contains(needle), "{e}");
+        }
+        let e = Scenario::from_toml(&format!("{MIN}\n[discretization]\ncells = 0"), "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cells") && e.contains('0'), "{e}");
+        let e = Scenario::from_toml(&format!("{MIN}\n[time]\ndt_s = -1e-4"), "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("time.dt_s") && e.contains("-0.0001"), "{e}");
+        let e = Scenario::from_toml(&format!("{MIN}\n[time]\ndt_s = 0.0"), "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("time.dt_s"), "{e}");
+        let e = Scenario::from_toml(&format!("{MIN}\n[rod.damping]\npreset = \"soft\""), "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("preset") && e.contains("soft"), "{e}");
+        let e = Scenario::from_toml("[rod\nlength_m = 1", "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("invalid scenario"), "{e}");
+    }
+}

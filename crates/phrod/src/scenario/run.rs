@@ -1,0 +1,307 @@
+//! Running a scenario: the preload, the time loop with its energy ledger, and the samples
+//! handed to an [`Observer`] (which writes them out as they come, so a failed step loses
+//! nothing already computed).
+
+use super::{Preload, Scenario};
+use crate::integrate::ImplicitMidpoint;
+use crate::ph::{EnergyLedger, PortHamiltonian};
+use crate::rod::reconstruct::tip_position;
+use crate::rod::statics::dead_load_input;
+use crate::rod::{reconstruct, solve_statics, BasePose, RodGrid, Shape, StaticError, StaticLoads};
+use serde::Serialize;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+/// One trajectory sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub time: f64,
+    /// Tip position, m.
+    pub tip: [f64; 3],
+    /// Stored energy H, J.
+    pub stored: f64,
+    /// Dissipated energy so far, J.
+    pub dissipated: f64,
+    /// Energy supplied so far (all ports), J.
+    pub supplied: f64,
+    /// H(t) - H(0) + D(t) - S(t), J.
+    pub balance_error: f64,
+    /// Newton iterations of the last step.
+    pub newton_iterations: usize,
+}
+
+/// Receives the results of a run as they are computed.
+pub trait Observer {
+    /// A trajectory sample. Return `Break` to stop the run.
+    fn on_sample(&mut self, sample: &Sample) -> ControlFlow<()>;
+    /// A centerline snapshot.
+    fn on_shape(&mut self, time: f64, shape: &Shape) -> ControlFlow<()>;
+    /// Progress: steps done of total.
+    fn on_progress(&mut self, _done: usize, _total: usize) {}
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    /// All steps done.
+    Completed,
+    /// The observer stopped the run.
+    Stopped,
+    /// A step or the preload failed; the message says where and why.
+    Failed(String),
+}
+
+/// Energy totals of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EnergySummary {
+    /// H(0), J.
+    pub initial: f64,
+    /// H at the end, J.
+    pub r#final: f64,
+    /// Total dissipated, J.
+    pub dissipated: f64,
+    /// Total supplied through all ports, J.
+    pub supplied: f64,
+    /// Supplied per port, J.
+    pub supplied_by_port: Vec<(String, f64)>,
+    /// Largest |H(t) - H(0) + D(t) - S(t)|, J.
+    pub balance_max_abs_error: f64,
+    /// The same relative to the largest energy of the run.
+    pub balance_max_rel_error: f64,
+    /// Largest |step balance residual|, J.
+    pub step_residual_max_abs: f64,
+}
+
+/// Tip results of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TipSummary {
+    /// Tip position at the start, m.
+    pub initial_position_m: [f64; 3],
+    /// Tip position at the end, m.
+    pub final_position_m: [f64; 3],
+    /// Largest distance of the tip from its undeformed position over the samples, m.
+    pub max_displacement_m: f64,
+}
+
+/// The machine-readable summary of a run (`summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub name: String,
+    /// How the run ended.
+    pub status: RunStatus,
+    /// Cells.
+    pub cells: usize,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub simulated_seconds: f64,
+    /// Wall-clock time of the time loop, s.
+    pub wall_seconds: f64,
+    /// Wall-clock time of the preload (statics), s.
+    pub preload_wall_seconds: f64,
+    /// Total Newton iterations.
+    pub newton_iterations: u64,
+    /// Jacobian evaluations and factorizations.
+    pub factorizations: u64,
+    /// Microseconds of wall time per step.
+    pub microseconds_per_step: f64,
+    /// Simulated seconds per wall second.
+    pub real_time_factor: f64,
+    /// Tip force of the preload, global frame, N.
+    pub preload_tip_force_n: [f64; 3],
+    /// Energy ledger.
+    pub energy: EnergySummary,
+    /// Tip.
+    pub tip: TipSummary,
+    /// Tip position of the undeformed rod, m.
+    pub rest_tip_position_m: [f64; 3],
+}
+
+/// The initial state of a scenario and the global tip force that holds it.
+pub fn preload_state(
+    scenario: &Scenario,
+    grid: &RodGrid,
+) -> Result<(Vec<f64>, StaticLoads), StaticError> {
+    let base = BasePose::default();
+    match &scenario.initial {
+        Preload::Rest => Ok((grid.rest_state(), StaticLoads::default())),
+        Preload::Loads(loads) => Ok((
+            solve_statics(grid, loads, &base, &scenario.statics)?.state,
+            *loads,
+        )),
+        Preload::TipDisplacement(target) => {
+            // fixed point on the linear cantilever stiffness 3 EI / L^3 per axis
+            let rod = &scenario.rod;
+            let l3 = rod.length.powi(3);
+            let k = [
+                3.0 * rod.youngs_modulus * rod.second_moments[1] / l3,
+                3.0 * rod.youngs_modulus * rod.second_moments[0] / l3,
+            ];
+            let rest = tip_position(grid, &grid.rest_state(), &base);
+            let mut loads = StaticLoads {
+                tip_force: [k[0] * target[0], k[1] * target[1], 0.0],
+                ..Default::default()
+            };
+            let scale = (target[0].powi(2) + target[1].powi(2)).sqrt();
+            let mut last = 0.0;
+            for _ in 0..30 {
+                let eq = solve_statics(grid, &loads, &base, &scenario.statics)?;
+                let tip = tip_position(grid, &eq.state, &base);
+                let err = [target[0] - (tip.x - rest.x), target[1] - (tip.y - rest.y)];
+                last = (err[0].powi(2) + err[1].powi(2)).sqrt();
+                if last <= 1e-10 * scale || scale == 0.0 {
+                    return Ok((eq.state, loads));
+                }
+                loads.tip_force[0] += k[0] * err[0];
+                loads.tip_force[1] += k[1] * err[1];
+            }
+            Err(StaticError::NoConvergence {
+                fraction: 1.0,
+                iterations: 30,
+                residual: last / scale,
+            })
+        }
+    }
+}
+
+/// Simulate `scenario`, handing samples and snapshots to `observer`. Always returns a summary;
+/// its `status` says whether the run completed.
+pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSummary {
+    let grid = scenario.grid();
+    let base = BasePose::default();
+    let rest_tip = tip_position(&grid, &grid.rest_state(), &base);
+    let start = Instant::now();
+    let preload = preload_state(scenario, &grid);
+    let preload_wall = start.elapsed().as_secs_f64();
+    let mut status = RunStatus::Completed;
+    let (mut x, preload_loads) = match preload {
+        Ok(v) => v,
+        Err(e) => {
+            status = RunStatus::Failed(format!("preload failed: {e}"));
+            (grid.rest_state(), StaticLoads::default())
+        }
+    };
+    let ports: Vec<String> = grid.ports().into_iter().map(|p| p.name).collect();
+    let mut ledger = EnergyLedger::new(ports, grid.energy(&x));
+    let mut solver = ImplicitMidpoint::new(scenario.solver);
+    let mut u = grid.zero_input();
+    let dead = scenario.loads != StaticLoads::default();
+    let steps = scenario.steps();
+    let dt = scenario.dt;
+    let snapshots = scenario.shape_snapshots;
+    let snapshot_step = |i: usize| -> bool {
+        match snapshots {
+            0 => false,
+            1 => i == 0,
+            s => (0..s).any(|k| (k * steps + (s - 1) / 2) / (s - 1) == i),
+        }
+    };
+    let tip0 = tip_position(&grid, &x, &base);
+    let mut tip_last = tip0;
+    let mut max_disp = (tip0 - rest_tip).norm();
+    let mut sample = |t: f64,
+                      x: &[f64],
+                      ledger: &EnergyLedger,
+                      iterations: usize,
+                      observer: &mut dyn Observer| {
+        let tip = tip_position(&grid, x, &base);
+        tip_last = tip;
+        max_disp = max_disp.max((tip - rest_tip).norm());
+        observer.on_sample(&Sample {
+            time: t,
+            tip: [tip.x, tip.y, tip.z],
+            stored: ledger.stored,
+            dissipated: ledger.dissipated,
+            supplied: ledger.total_supplied(),
+            balance_error: ledger.balance_error(),
+            newton_iterations: iterations,
+        })
+    };
+    let loop_start = Instant::now();
+    let mut done = 0usize;
+    if status == RunStatus::Completed {
+        let mut flow = sample(0.0, &x, &ledger, 0, observer);
+        if flow.is_continue() && snapshot_step(0) {
+            flow = observer.on_shape(0.0, &reconstruct(&grid, &x, [0.0; 3], [0.0; 3], &base));
+        }
+        if flow.is_break() {
+            status = RunStatus::Stopped;
+        }
+        while status == RunStatus::Completed && done < steps {
+            let t = done as f64 * dt;
+            if dead {
+                dead_load_input(&grid, &x, &scenario.loads, &mut u);
+            }
+            match solver.step(&grid, t, &mut x, &u, dt) {
+                Ok(report) => {
+                    ledger.record(&report.energy);
+                    done += 1;
+                    let t1 = done as f64 * dt;
+                    let mut flow = ControlFlow::Continue(());
+                    if done.is_multiple_of(scenario.record_every) || done == steps {
+                        flow = sample(t1, &x, &ledger, report.iterations, observer);
+                    }
+                    if flow.is_continue() && snapshot_step(done) {
+                        flow = observer
+                            .on_shape(t1, &reconstruct(&grid, &x, [0.0; 3], [0.0; 3], &base));
+                    }
+                    if done.is_multiple_of(256) || done == steps {
+                        observer.on_progress(done, steps);
+                    }
+                    if flow.is_break() {
+                        status = RunStatus::Stopped;
+                    }
+                }
+                Err(e) => status = RunStatus::Failed(e.to_string()),
+            }
+        }
+    }
+    let wall = loop_start.elapsed().as_secs_f64();
+    let stats = solver.stats();
+    let simulated = done as f64 * dt;
+    RunSummary {
+        name: scenario.name.clone(),
+        status,
+        cells: scenario.cells,
+        dt_s: dt,
+        steps: stats.steps,
+        simulated_seconds: simulated,
+        wall_seconds: wall,
+        preload_wall_seconds: preload_wall,
+        newton_iterations: stats.newton_iterations,
+        factorizations: stats.factorizations,
+        microseconds_per_step: if done > 0 {
+            1e6 * wall / done as f64
+        } else {
+            0.0
+        },
+        real_time_factor: if wall > 0.0 { simulated / wall } else { 0.0 },
+        preload_tip_force_n: preload_loads.tip_force,
+        energy: EnergySummary {
+            initial: ledger.initial,
+            r#final: ledger.stored,
+            dissipated: ledger.dissipated,
+            supplied: ledger.total_supplied(),
+            supplied_by_port: ledger
+                .ports
+                .iter()
+                .cloned()
+                .zip(ledger.supplied.iter().copied())
+                .collect(),
+            balance_max_abs_error: ledger.max_balance_error,
+            balance_max_rel_error: ledger.max_relative_balance_error(),
+            step_residual_max_abs: ledger.max_step_residual,
+        },
+        tip: TipSummary {
+            initial_position_m: [tip0.x, tip0.y, tip0.z],
+            final_position_m: [tip_last.x, tip_last.y, tip_last.z],
+            max_displacement_m: max_disp,
+        },
+        rest_tip_position_m: [rest_tip.x, rest_tip.y, rest_tip.z],
+    }
+}

@@ -1,0 +1,117 @@
+//! The raw TOML schema of a scenario file. Every key is documented in `docs/scenarios.md`;
+//! unknown keys are rejected by name (`deny_unknown_fields`). Validation into domain types
+//! happens in [`super::Scenario::from_raw`].
+
+use serde::Deserialize;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    /// Name of the run (default: the file stem).
+    pub name: Option<String>,
+    /// Free text.
+    pub description: Option<String>,
+    /// The rod.
+    pub rod: RawRod,
+    /// Spatial discretization.
+    #[serde(default)]
+    pub discretization: RawDiscretization,
+    /// Time span and step.
+    #[serde(default)]
+    pub time: RawTime,
+    /// Initial state: a static preload released at t = 0.
+    #[serde(default)]
+    pub initial: RawLoads,
+    /// Loads acting during the run (global frame).
+    #[serde(default)]
+    pub loads: RawLoads,
+    /// Newton solver settings.
+    #[serde(default)]
+    pub solver: RawSolver,
+    /// What to record.
+    #[serde(default)]
+    pub output: RawOutput,
+}
+
+/// `[rod]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawRod {
+    pub length_m: Option<f64>,
+    pub radius_m: Option<f64>,
+    pub area_m2: Option<f64>,
+    pub second_moments_m4: Option<[f64; 2]>,
+    pub torsion_constant_m4: Option<f64>,
+    pub youngs_modulus_pa: Option<f64>,
+    pub shear_modulus_pa: Option<f64>,
+    pub poisson_ratio: Option<f64>,
+    pub density_kg_m3: Option<f64>,
+    pub shear_coefficient: Option<f64>,
+    pub rest_shear: Option<[f64; 3]>,
+    pub rest_curvature_per_m: Option<[f64; 3]>,
+    #[serde(default)]
+    pub damping: RawDamping,
+}
+
+/// `[rod.damping]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawDamping {
+    /// "none" (default) or "paper_literal".
+    pub preset: Option<String>,
+    pub first_mode_damping_ratio: Option<f64>,
+    pub kelvin_voigt_shear_extension_n_s: Option<[f64; 3]>,
+    pub kelvin_voigt_bending_torsion_n_m2_s: Option<[f64; 3]>,
+    pub air_drag_n_s_per_m2: Option<f64>,
+}
+
+/// `[discretization]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawDiscretization {
+    pub cells: Option<i64>,
+}
+
+/// `[time]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawTime {
+    pub duration_s: Option<f64>,
+    pub dt_s: Option<f64>,
+}
+
+/// `[initial]` and `[loads]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawLoads {
+    pub tip_force_n: Option<[f64; 3]>,
+    pub tip_moment_nm: Option<[f64; 3]>,
+    pub gravity_m_s2: Option<[f64; 3]>,
+    /// Only in `[initial]`: find the perpendicular tip force that gives this tip displacement.
+    pub tip_displacement_m: Option<[f64; 3]>,
+}
+
+/// `[solver]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawSolver {
+    pub rtol: Option<f64>,
+    pub max_iterations: Option<i64>,
+    pub static_increments: Option<i64>,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawOutput {
+    pub record_every: Option<i64>,
+    pub shape_snapshots: Option<i64>,
+}
