@@ -14,7 +14,7 @@ use std::process::ExitCode;
     name = "phrod",
     version,
     about,
-    after_help = "Examples:\n  phrod run examples/fiber_release.toml --out out/fiber\n  phrod modes examples/paper/fig03_steel_release.toml --json\n  phrod statics examples/paper/fig03_steel_release.toml --json\n  phrod bench"
+    after_help = "Examples:\n  phrod reproduce --out out\n  phrod run examples/fiber_release.toml --out out/fiber\n  phrod modes examples/paper/fig03_steel_release.toml --json\n  phrod statics examples/paper/fig03_steel_release.toml --json\n  phrod bench"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -66,6 +66,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run every paper scenario and write one folder per figure plus report.html (the main job).
+    #[command(after_help = "Example:\n  phrod reproduce --out out")]
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
     /// Measure microseconds per step, Newton iterations per step and real-time factors.
     #[command(after_help = "Example:\n  phrod bench --json")]
     Bench {
@@ -94,6 +101,7 @@ fn main() -> ExitCode {
             shapes,
         } => commands::modes::run(&scenario, json, count, preloaded, shapes.as_deref()),
         Command::Statics { scenario, json } => commands::statics::run(&scenario, json),
+        Command::Reproduce { out } => commands::reproduce::run(&out),
         Command::Bench { json, quick } => commands::bench::run(json, quick),
     };
     match result {

@@ -111,7 +111,7 @@ fn midpoint_is_second_order_in_time() {
         let mut base = BasePose::default();
         let mut u = grid.zero_input();
         let mut solver = ImplicitMidpoint::default();
-        let steps = (t_end / dt as f64).round() as usize;
+        let steps = (t_end / dt).round() as usize;
         for i in 0..steps {
             let t = i as f64 * dt;
             u[0] = drive(t + 0.5 * dt);

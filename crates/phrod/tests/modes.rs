@@ -90,13 +90,13 @@ fn higher_bending_axial_and_torsional_modes_match_closed_forms() {
             .filter(|m| m.kind == kind)
             .map(|m| m.frequency_hz)
             .collect();
-        for m in 0..3 {
+        assert!(fs.len() >= 3, "{kind:?}: only {} modes", fs.len());
+        for (m, f) in fs.iter().take(3).enumerate() {
             let exact = (2 * m + 1) as f64 * c;
-            let e = (fs[m] - exact).abs() / exact;
+            let e = (f - exact).abs() / exact;
             println!(
-                "{kind:?} mode {}: {:.3} Hz vs {exact:.3} Hz ({e:.2e})",
-                m + 1,
-                fs[m]
+                "{kind:?} mode {}: {f:.3} Hz vs {exact:.3} Hz ({e:.2e})",
+                m + 1
             );
             assert!(e < 1e-3, "{kind:?} mode {m}: {e}");
         }

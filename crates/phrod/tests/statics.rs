@@ -3,6 +3,7 @@
 //!   axial position L sin(phi)/phi, lateral L (1 - cos(phi))/phi.
 //! - A perpendicular dead tip force with P L^2 / EI = 1 follows the inextensible elastica
 //!   (Bisshopp and Drucker 1945): tip deflection 0.30172 L, shortening 0.05643 L.
+//!
 //! Both within 0.5 % at n = 40 for a slender rod (L/r = 400: shear and extension compliance
 //! change these by O((r/L)^2) ~ 1e-5).
 

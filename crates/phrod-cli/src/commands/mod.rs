@@ -2,5 +2,6 @@
 
 pub mod bench;
 pub mod modes;
+pub mod reproduce;
 pub mod run;
 pub mod statics;

@@ -10,7 +10,7 @@ use std::path::Path;
 pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
     let scenario = Scenario::load(scenario_path)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let summary = simulate(&scenario, out, plots)?;
+    let summary = simulate(&scenario, out, plots)?.summary;
     println!(
         "{}: {} steps, {:.3} s simulated in {:.3} s ({:.1} us/step, {:.2} Newton iterations/step), energy balance error {:.2e} (relative {:.2e}); outputs in {}",
         summary.name,
@@ -29,8 +29,16 @@ pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
     Ok(())
 }
 
+/// What a simulation returns besides its files.
+pub struct RunOutput {
+    /// The summary (also in summary.json).
+    pub summary: RunSummary,
+    /// The trajectory samples (also in trajectory.csv).
+    pub samples: Vec<phrod::scenario::Sample>,
+}
+
 /// Simulate and write trajectory.csv, shapes.csv, summary.json and the plots.
-pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunSummary> {
+pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutput> {
     let grid = scenario.grid();
     let rest =
         phrod::rod::reconstruct::tip_position(&grid, &grid.rest_state(), &Default::default());
@@ -44,7 +52,10 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunSumma
     if plots && !obs.samples.is_empty() {
         write_plots(scenario, &obs, out)?;
     }
-    Ok(summary)
+    Ok(RunOutput {
+        summary,
+        samples: std::mem::take(&mut obs.samples),
+    })
 }
 
 fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()> {

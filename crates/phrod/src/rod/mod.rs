@@ -5,6 +5,7 @@ pub mod grid;
 mod model;
 pub mod modes;
 pub mod reconstruct;
+pub mod reference;
 pub mod statics;
 
 pub use grid::{GridError, Part, RodGrid};
