@@ -16,7 +16,9 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn example(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(rel)
 }
 
 const SMALL: &str = r#"
@@ -42,42 +44,92 @@ fn run_writes_csv_json_and_plots() {
     let scenario = dir.join("small.toml");
     std::fs::write(&scenario, SMALL).unwrap();
     let out = dir.join("out");
-    let o = phrod().arg("run").arg(&scenario).arg("--out").arg(&out).output().unwrap();
+    let o = phrod()
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["trajectory.csv", "shapes.csv", "summary.json", "tip_displacement.png", "tip_displacement.svg", "energy.png", "energy.svg"] {
+    for f in [
+        "trajectory.csv",
+        "shapes.csv",
+        "summary.json",
+        "tip_displacement.png",
+        "tip_displacement.svg",
+        "energy.png",
+        "energy.svg",
+    ] {
         assert!(out.join(f).exists(), "missing {f}");
     }
     let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let header = traj.lines().next().unwrap();
-    assert!(header.starts_with("time_s,tip_x_m,tip_y_m,tip_z_m"), "{header}");
-    assert!(header.contains("energy_stored_j") && header.contains("energy_dissipated_j") && header.contains("energy_supplied_j"));
-    assert_eq!(traj.lines().count(), 1 + 101, "header plus t = 0 and 100 steps");
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        header.starts_with("time_s,tip_x_m,tip_y_m,tip_z_m"),
+        "{header}"
+    );
+    assert!(
+        header.contains("energy_stored_j")
+            && header.contains("energy_dissipated_j")
+            && header.contains("energy_supplied_j")
+    );
+    assert_eq!(
+        traj.lines().count(),
+        1 + 101,
+        "header plus t = 0 and 100 steps"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["steps"], 100);
     assert_eq!(summary["status"], "completed");
     for key in ["simulated_seconds", "wall_seconds", "newton_iterations"] {
         assert!(summary[key].is_number(), "{key}");
     }
-    for key in ["initial", "final", "dissipated", "supplied", "balance_max_abs_error", "balance_max_rel_error"] {
+    for key in [
+        "initial",
+        "final",
+        "dissipated",
+        "supplied",
+        "balance_max_abs_error",
+        "balance_max_rel_error",
+    ] {
         assert!(summary["energy"][key].is_number(), "energy.{key}");
     }
     assert!(summary["energy"]["balance_max_rel_error"].as_f64().unwrap() < 1e-10);
     let d = summary["tip"]["max_displacement_m"].as_f64().unwrap();
     assert!((d - 10e-6).abs() < 1e-8, "max displacement {d}");
-    assert_eq!(summary["tip"]["final_position_m"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        summary["tip"]["final_position_m"].as_array().unwrap().len(),
+        3
+    );
 }
 
 #[test]
 fn modes_and_statics_print_json() {
-    let o = phrod().args(["modes", "--json"]).arg(example("paper/fig03_steel_release.toml")).output().unwrap();
+    let o = phrod()
+        .args(["modes", "--json"])
+        .arg(example("paper/fig03_steel_release.toml"))
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let f1 = v["frequencies_hz"][0].as_f64().unwrap();
     let eb = v["euler_bernoulli_first_hz"].as_f64().unwrap();
-    assert!((f1 - eb).abs() < 1e-3 * eb, "f1 {f1} vs Euler-Bernoulli {eb}");
-    assert_eq!(v["damping_ratios"].as_array().unwrap().len(), v["frequencies_hz"].as_array().unwrap().len());
+    assert!(
+        (f1 - eb).abs() < 1e-3 * eb,
+        "f1 {f1} vs Euler-Bernoulli {eb}"
+    );
+    assert_eq!(
+        v["damping_ratios"].as_array().unwrap().len(),
+        v["frequencies_hz"].as_array().unwrap().len()
+    );
 
-    let o = phrod().args(["statics", "--json"]).arg(example("paper/fig03_steel_release.toml")).output().unwrap();
+    let o = phrod()
+        .args(["statics", "--json"])
+        .arg(example("paper/fig03_steel_release.toml"))
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let x = v["tip_position_m"][0].as_f64().unwrap();
@@ -106,15 +158,47 @@ fn expect_one_line_error(args: &[&str], scenario_text: Option<&str>, needle: &st
 #[test]
 fn bad_input_is_one_readable_line() {
     let run = ["run"];
-    expect_one_line_error(&run, Some(&SMALL.replace("length_m = 0.030", "length_m = -0.03")), "length_m");
-    expect_one_line_error(&run, Some(&SMALL.replace("length_m = 0.030", "length_m = 0.0")), "length_m");
-    expect_one_line_error(&run, Some(&SMALL.replace("density_kg_m3 = 1930", "density_kg_m3 = nan")), "density_kg_m3");
-    expect_one_line_error(&run, Some(&SMALL.replace("cells = 8", "cells = 0")), "cells");
-    expect_one_line_error(&run, Some(&SMALL.replace("dt_s = 1e-4", "dt_s = -1e-4")), "time.dt_s");
-    expect_one_line_error(&run, Some(&SMALL.replace("dt_s = 1e-4", "dt_s = 0")), "time.dt_s");
-    expect_one_line_error(&run, Some(&SMALL.replace("[time]", "[time]\nstep_s = 1")), "step_s");
+    expect_one_line_error(
+        &run,
+        Some(&SMALL.replace("length_m = 0.030", "length_m = -0.03")),
+        "length_m",
+    );
+    expect_one_line_error(
+        &run,
+        Some(&SMALL.replace("length_m = 0.030", "length_m = 0.0")),
+        "length_m",
+    );
+    expect_one_line_error(
+        &run,
+        Some(&SMALL.replace("density_kg_m3 = 1930", "density_kg_m3 = nan")),
+        "density_kg_m3",
+    );
+    expect_one_line_error(
+        &run,
+        Some(&SMALL.replace("cells = 8", "cells = 0")),
+        "cells",
+    );
+    expect_one_line_error(
+        &run,
+        Some(&SMALL.replace("dt_s = 1e-4", "dt_s = -1e-4")),
+        "time.dt_s",
+    );
+    expect_one_line_error(
+        &run,
+        Some(&SMALL.replace("dt_s = 1e-4", "dt_s = 0")),
+        "time.dt_s",
+    );
+    expect_one_line_error(
+        &run,
+        Some(&SMALL.replace("[time]", "[time]\nstep_s = 1")),
+        "step_s",
+    );
     expect_one_line_error(&run, Some("[rod\nlength_m = 1"), "invalid scenario");
-    expect_one_line_error(&["run", "/nonexistent/scenario.toml"], None, "cannot read scenario file");
+    expect_one_line_error(
+        &["run", "/nonexistent/scenario.toml"],
+        None,
+        "cannot read scenario file",
+    );
 }
 
 /// A step that cannot be solved (Newton capped at one iteration on a large deflection with a
@@ -123,16 +207,29 @@ fn bad_input_is_one_readable_line() {
 fn unsolvable_step_keeps_earlier_results() {
     let dir = tmp("unsolvable");
     let text = SMALL
-        .replace("tip_displacement_m = [10e-6, 0.0, 0.0]", "tip_displacement_m = [5e-3, 0.0, 0.0]")
+        .replace(
+            "tip_displacement_m = [10e-6, 0.0, 0.0]",
+            "tip_displacement_m = [5e-3, 0.0, 0.0]",
+        )
         .replace("[time]", "[solver]\nmax_iterations = 1\n[time]");
     let p = dir.join("bad.toml");
     std::fs::write(&p, text).unwrap();
     let out = dir.join("out");
-    let o = phrod().arg("run").arg(&p).arg("--out").arg(&out).output().unwrap();
+    let o = phrod()
+        .arg("run")
+        .arg(&p)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("did not converge") && err.contains("t = "), "{err}");
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        err.contains("did not converge") && err.contains("t = "),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(summary["status"]["failed"].is_string(), "{summary}");
     let rows = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     assert!(rows.lines().count() >= 2, "the t = 0 sample is kept");

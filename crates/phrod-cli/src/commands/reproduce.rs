@@ -38,7 +38,12 @@ fn say(msg: &str) {
     eprintln!("[reproduce] {msg}");
 }
 
-fn run_named(text: &str, name: &str, dir: &Path, edit: impl FnOnce(&mut Scenario)) -> Result<RunOutput> {
+fn run_named(
+    text: &str,
+    name: &str,
+    dir: &Path,
+    edit: impl FnOnce(&mut Scenario),
+) -> Result<RunOutput> {
     let mut scenario = Scenario::from_toml(text, name)?;
     edit(&mut scenario);
     std::fs::create_dir_all(dir)?;
@@ -47,7 +52,11 @@ fn run_named(text: &str, name: &str, dir: &Path, edit: impl FnOnce(&mut Scenario
     if let RunStatus::Failed(e) = &out.summary.status {
         anyhow::bail!("{name} failed: {e}");
     }
-    say(&format!("{name}: {} steps in {:.1} s", out.summary.steps, t.elapsed().as_secs_f64()));
+    say(&format!(
+        "{name}: {} steps in {:.1} s",
+        out.summary.steps,
+        t.elapsed().as_secs_f64()
+    ));
     Ok(out)
 }
 
@@ -59,26 +68,49 @@ fn fig03(root: &Path) -> Result<Figure> {
     let dir = root.join("fig03");
     let main = run_named(FIG03, "fig03_steel_release", &dir.join("ph_model"), |_| {})?;
     // independent reference 1: the same model converged, 4x the cells and a quarter of the step
-    let reference = run_named(FIG03, "fig03_reference_4x_cells", &dir.join("reference"), |s| {
-        s.cells *= 4;
-        s.dt /= 4.0;
-        s.record_every *= 4;
-        s.shape_snapshots = 0;
-    })?;
+    let reference = run_named(
+        FIG03,
+        "fig03_reference_4x_cells",
+        &dir.join("reference"),
+        |s| {
+            s.cells *= 4;
+            s.dt /= 4.0;
+            s.record_every *= 4;
+            s.shape_snapshots = 0;
+        },
+    )?;
     let ours = tip_x(&main);
     let conv = tip_x(&reference);
     let times: Vec<f64> = ours.iter().map(|p| p.0).collect();
     let scenario = Scenario::from_toml(FIG03, "fig03")?;
     // independent reference 2: linear Euler-Bernoulli modal superposition (8 modes)
-    let eb = cantilever_release_tip(&scenario.rod, main.summary.preload_tip_force_n[0], 8, &times);
+    let eb = cantilever_release_tip(
+        &scenario.rod,
+        main.summary.preload_tip_force_n[0],
+        8,
+        &times,
+    );
     let y: Vec<f64> = ours.iter().map(|p| p.1).collect();
     let yc: Vec<f64> = conv.iter().map(|p| p.1).collect();
     let fit_conv = fit_percent(&y, &yc);
     let fit_eb = fit_percent(&y, &eb);
     let series = vec![
-        Series::line(format!("pH model, {} cells, dt = {} s", scenario.cells, scenario.dt), ours.iter().map(|p| (p.0, 1e3 * p.1)).collect()),
-        Series::line(format!("converged: {} cells, dt = {} s", 4 * scenario.cells, scenario.dt / 4.0), conv.iter().map(|p| (p.0, 1e3 * p.1)).collect()),
-        Series::line("Euler-Bernoulli modal solution (linear)", times.iter().zip(&eb).map(|(t, w)| (*t, 1e3 * w)).collect()),
+        Series::line(
+            format!("pH model, {} cells, dt = {} s", scenario.cells, scenario.dt),
+            ours.iter().map(|p| (p.0, 1e3 * p.1)).collect(),
+        ),
+        Series::line(
+            format!(
+                "converged: {} cells, dt = {} s",
+                4 * scenario.cells,
+                scenario.dt / 4.0
+            ),
+            conv.iter().map(|p| (p.0, 1e3 * p.1)).collect(),
+        ),
+        Series::line(
+            "Euler-Bernoulli modal solution (linear)",
+            times.iter().zip(&eb).map(|(t, w)| (*t, 1e3 * w)).collect(),
+        ),
     ];
     plot::write(
         &Plot {
@@ -153,7 +185,9 @@ fn embed_png(root: &Path, rel: &str) -> Result<String> {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 fn report(root: &Path, figures: &[Figure], seconds: f64) -> Result<()> {
@@ -164,7 +198,11 @@ fn report(root: &Path, figures: &[Figure], seconds: f64) -> Result<()> {
     for f in figures {
         let _ = write!(h, "<h2>{}</h2>", escape(&f.title));
         for p in &f.plots {
-            let _ = write!(h, "<p><img alt=\"{p}\" src=\"data:image/png;base64,{}\"></p>", embed_png(root, p)?);
+            let _ = write!(
+                h,
+                "<p><img alt=\"{p}\" src=\"data:image/png;base64,{}\"></p>",
+                embed_png(root, p)?
+            );
         }
         h.push_str("<table><tr><th>claim</th><th>paper</th><th>phrod</th><th>agree</th><th>why they differ</th></tr>");
         for c in &f.claims {
@@ -180,7 +218,11 @@ fn report(root: &Path, figures: &[Figure], seconds: f64) -> Result<()> {
             );
         }
         h.push_str("</table><p>Energy-balance residual (max |H(t) - H(0) + D(t) - S(t)| relative to the run's energy scale): ");
-        let parts: Vec<String> = f.energy_balance_rel_error.iter().map(|(n, e)| format!("{n}: {e:.1e}")).collect();
+        let parts: Vec<String> = f
+            .energy_balance_rel_error
+            .iter()
+            .map(|(n, e)| format!("{n}: {e:.1e}"))
+            .collect();
         h.push_str(&escape(&parts.join(", ")));
         h.push_str("</p>");
     }

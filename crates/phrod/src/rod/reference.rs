@@ -66,8 +66,14 @@ pub fn fit_percent(y: &[f64], y_ref: &[f64]) -> f64 {
         return f64::NAN;
     }
     let mean = y_ref[..n].iter().sum::<f64>() / n as f64;
-    let num: f64 = (0..n).map(|i| (y[i] - y_ref[i]).powi(2)).sum::<f64>().sqrt();
-    let den: f64 = (0..n).map(|i| (y_ref[i] - mean).powi(2)).sum::<f64>().sqrt();
+    let num: f64 = (0..n)
+        .map(|i| (y[i] - y_ref[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let den: f64 = (0..n)
+        .map(|i| (y_ref[i] - mean).powi(2))
+        .sum::<f64>()
+        .sqrt();
     100.0 * (1.0 - num / den)
 }
 
@@ -78,7 +84,13 @@ mod tests {
 
     #[test]
     fn release_series_starts_at_the_static_deflection() {
-        let rod = RodBuilder::new().length(0.4).radius(1.2e-3).youngs_modulus(207e9).density(8000.0).build().unwrap();
+        let rod = RodBuilder::new()
+            .length(0.4)
+            .radius(1.2e-3)
+            .youngs_modulus(207e9)
+            .density(8000.0)
+            .build()
+            .unwrap();
         let p = 0.5;
         let w0 = cantilever_release_tip(&rod, p, 8, &[0.0])[0];
         let exact = p * rod.length.powi(3) / (3.0 * rod.youngs_modulus * rod.second_moments[0]);
@@ -87,7 +99,9 @@ mod tests {
         // modes are normalized: int phi^2 = L
         let n = 2000;
         let h = rod.length / n as f64;
-        let int: f64 = (0..n).map(|i| cantilever_mode(&rod, 1, (i as f64 + 0.5) * h).powi(2) * h).sum();
+        let int: f64 = (0..n)
+            .map(|i| cantilever_mode(&rod, 1, (i as f64 + 0.5) * h).powi(2) * h)
+            .sum();
         assert!((int - rod.length).abs() < 1e-5 * rod.length);
     }
 

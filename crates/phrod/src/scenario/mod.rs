@@ -145,16 +145,15 @@ impl Scenario {
 
     /// Parse and validate scenario text; `default_name` names the run if the file does not.
     pub fn from_toml(text: &str, default_name: &str) -> Result<Self, ScenarioError> {
-        let raw: RawScenario =
-            toml::from_str(text).map_err(|e: toml::de::Error| {
-                let at = e.span().map(|span| {
-                    let before = &text[..span.start.min(text.len())];
-                    let line = before.matches('\n').count() + 1;
-                    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-                    format!("line {line}, column {column}: ")
-                });
-                ScenarioError::Parse(format!("{}{}", at.unwrap_or_default(), e.message().trim()))
-            })?;
+        let raw: RawScenario = toml::from_str(text).map_err(|e: toml::de::Error| {
+            let at = e.span().map(|span| {
+                let before = &text[..span.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                format!("line {line}, column {column}: ")
+            });
+            ScenarioError::Parse(format!("{}{}", at.unwrap_or_default(), e.message().trim()))
+        })?;
         Self::from_raw(raw, default_name)
     }
 
