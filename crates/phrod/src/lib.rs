@@ -5,6 +5,7 @@
 //! endoscopes. See `docs/model.md` for the equations as implemented.
 #![warn(missing_docs)]
 
+pub mod actuator;
 pub mod integrate;
 pub mod math;
 pub mod ph;

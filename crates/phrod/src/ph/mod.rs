@@ -5,9 +5,11 @@
 //! $H(x) = \tfrac12 \sum_i Q_i x_i^2$. For such an $H$ the implicit-midpoint gradient is a
 //! discrete gradient, so the energy balance of [`crate::integrate`] is exact.
 
+pub mod equilibrium;
 mod ledger;
 pub mod modal;
 
+pub use equilibrium::{equilibrium, EquilibriumError};
 pub use ledger::{EnergyLedger, StepEnergy};
 pub use modal::{modal_analysis, ModalError, Mode};
 

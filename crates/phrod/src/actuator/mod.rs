@@ -1,0 +1,7 @@
+//! Actuators: the piezo tube (paper Section III, eq. 29-33) and the fiber scanner it drives.
+
+mod piezo;
+mod scanner;
+
+pub use piezo::{PiezoAxis, PiezoError, PiezoSystem, PiezoTube};
+pub use scanner::FiberScanner;
