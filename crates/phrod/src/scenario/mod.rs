@@ -289,6 +289,9 @@ impl Scenario {
         if let Some(v) = raw.solver.rtol {
             solver.rtol = positive("solver.rtol", v)?;
         }
+        if let Some(v) = raw.solver.energy_rtol {
+            solver.energy_rtol = positive("solver.energy_rtol", v)?;
+        }
         solver.max_iterations = count(
             "solver.max_iterations",
             raw.solver.max_iterations,

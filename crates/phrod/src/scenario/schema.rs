@@ -103,6 +103,7 @@ pub struct RawLoads {
 #[allow(missing_docs)]
 pub struct RawSolver {
     pub rtol: Option<f64>,
+    pub energy_rtol: Option<f64>,
     pub max_iterations: Option<i64>,
     pub static_increments: Option<i64>,
 }
