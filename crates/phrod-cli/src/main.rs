@@ -73,6 +73,26 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Frequency response (Bode) of tip and piezo per volt, and the coupled modes.
+    #[command(
+        after_help = "Example:\n  phrod bode examples/paper/fig05_release_60V.toml --out out/bode"
+    )]
+    Bode {
+        /// A scenario with a [piezo] table.
+        scenario: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/bode")]
+        out: PathBuf,
+        /// Lowest frequency, Hz.
+        #[arg(long, default_value_t = 1.0)]
+        from: f64,
+        /// Highest frequency, Hz.
+        #[arg(long, default_value_t = 5000.0)]
+        to: f64,
+        /// Number of frequencies (log-spaced).
+        #[arg(long, default_value_t = 400)]
+        points: usize,
+    },
     /// Measure microseconds per step, Newton iterations per step and real-time factors.
     #[command(after_help = "Example:\n  phrod bench --json")]
     Bench {
@@ -101,6 +121,13 @@ fn main() -> ExitCode {
             shapes,
         } => commands::modes::run(&scenario, json, count, preloaded, shapes.as_deref()),
         Command::Statics { scenario, json } => commands::statics::run(&scenario, json),
+        Command::Bode {
+            scenario,
+            out,
+            from,
+            to,
+            points,
+        } => commands::bode::run(&scenario, &out, from, to, points),
         Command::Reproduce { out } => commands::reproduce::run(&out),
         Command::Bench { json, quick } => commands::bench::run(json, quick),
     };

@@ -25,14 +25,19 @@ pub struct CsvObserver {
 
 impl CsvObserver {
     /// Open the two CSV files in `dir`.
-    pub fn create(dir: &Path, rest_tip: [f64; 3], total_steps: usize) -> Result<Self> {
+    pub fn create(
+        dir: &Path,
+        rest_tip: [f64; 3],
+        total_steps: usize,
+        driven: bool,
+    ) -> Result<Self> {
         let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>> {
             let path = dir.join(name);
             let f = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
             Ok(csv::Writer::from_writer(BufWriter::new(f)))
         };
         let mut trajectory = open("trajectory.csv")?;
-        trajectory.write_record([
+        let mut header: Vec<&str> = vec![
             "time_s",
             "tip_x_m",
             "tip_y_m",
@@ -45,7 +50,18 @@ impl CsvObserver {
             "energy_supplied_j",
             "energy_balance_error_j",
             "newton_iterations",
-        ])?;
+        ];
+        if driven {
+            header.extend([
+                "piezo_x_m",
+                "piezo_y_m",
+                "piezo_vx_m_s",
+                "piezo_vy_m_s",
+                "voltage_x_v",
+                "voltage_y_v",
+            ]);
+        }
+        trajectory.write_record(&header)?;
         let mut shapes = open("shapes.csv")?;
         shapes.write_record(["time_s", "point", "s_m", "x_m", "y_m", "z_m"])?;
         let progress = indicatif::ProgressBar::new(total_steps as u64);
@@ -92,7 +108,7 @@ fn num(v: f64) -> String {
 impl Observer for CsvObserver {
     fn on_sample(&mut self, s: &Sample) -> ControlFlow<()> {
         let r = self.rest_tip;
-        let row = [
+        let mut row = vec![
             num(s.time),
             num(s.tip[0]),
             num(s.tip[1]),
@@ -106,6 +122,9 @@ impl Observer for CsvObserver {
             num(s.balance_error),
             s.newton_iterations.to_string(),
         ];
+        if let (Some(p), Some(v)) = (s.piezo, s.voltage) {
+            row.extend(p.iter().chain(&v).map(|x| num(*x)));
+        }
         let res = self.trajectory.write_record(&row);
         self.samples.push(s.clone());
         self.keep(res)

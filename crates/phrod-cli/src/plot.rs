@@ -50,6 +50,8 @@ pub struct Plot {
     pub series: Vec<Series>,
     /// Same scale on both axes (paths in a plane).
     pub equal_axes: bool,
+    /// Logarithmic axes (x, y).
+    pub log: (bool, bool),
 }
 
 const COLORS: [RGBColor; 6] = [
@@ -78,70 +80,113 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let mut xr = range(
-        plot.series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.0)),
-    );
-    let mut yr = range(
-        plot.series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.1)),
-    );
+fn ranges(plot: &Plot) -> ((f64, f64), (f64, f64)) {
+    let positive = |v: f64| v > 0.0;
+    let xs = plot
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0));
+    let ys = plot
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1));
+    let mut xr = if plot.log.0 {
+        log_range(xs.filter(|v| positive(*v)))
+    } else {
+        range(xs)
+    };
+    let mut yr = if plot.log.1 {
+        log_range(ys.filter(|v| positive(*v)))
+    } else {
+        range(ys)
+    };
     if plot.equal_axes {
         let half = 0.5 * (xr.1 - xr.0).max(yr.1 - yr.0);
         let (cx, cy) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
         xr = (cx - half, cx + half);
         yr = (cy - half, cy + half);
     }
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&plot.title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    chart
-        .configure_mesh()
-        .x_desc(&plot.x_label)
-        .y_desc(&plot.y_label)
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 16))
-        .draw()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    for (i, s) in plot.series.iter().enumerate() {
-        let color = COLORS[i % COLORS.len()];
-        let style = ShapeStyle::from(&color).stroke_width(2);
-        if s.markers {
-            chart
-                .draw_series(s.points.iter().map(|&p| Cross::new(p, 4, style)))
-                .map_err(|e| anyhow::anyhow!("{e:?}"))?
-                .label(&s.label)
-                .legend(move |(x, y)| Cross::new((x + 10, y), 4, style));
-        } else {
-            chart
-                .draw_series(LineSeries::new(s.points.iter().copied(), style))
-                .map_err(|e| anyhow::anyhow!("{e:?}"))?
-                .label(&s.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-        }
+    (xr, yr)
+}
+
+fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() || hi <= 0.0 {
+        return (1.0, 10.0);
     }
-    if plot.series.len() > 1 {
+    (lo / 1.2, hi * 1.2)
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("{e:?}")
+}
+
+macro_rules! draw_with {
+    ($root:expr, $plot:expr, $xspec:expr, $yspec:expr) => {{
+        let plot = $plot;
+        let mut chart = ChartBuilder::on(&$root)
+            .caption(&plot.title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d($xspec, $yspec)
+            .map_err(err)?;
         chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .position(SeriesLabelPosition::UpperRight)
+            .configure_mesh()
+            .x_desc(&plot.x_label)
+            .y_desc(&plot.y_label)
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
             .draw()
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(err)?;
+        for (i, s) in plot.series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            let style = ShapeStyle::from(&color).stroke_width(2);
+            if s.markers {
+                chart
+                    .draw_series(s.points.iter().map(|&p| Cross::new(p, 4, style)))
+                    .map_err(err)?
+                    .label(&s.label)
+                    .legend(move |(x, y)| Cross::new((x + 10, y), 4, style));
+            } else {
+                chart
+                    .draw_series(LineSeries::new(s.points.iter().copied(), style))
+                    .map_err(err)?
+                    .label(&s.label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            }
+        }
+        if plot.series.len() > 1 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(err)?;
+        }
+    }};
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let (xr, yr) = ranges(plot);
+    match plot.log {
+        (false, false) => draw_with!(root, plot, xr.0..xr.1, yr.0..yr.1),
+        (true, false) => draw_with!(root, plot, (xr.0..xr.1).log_scale(), yr.0..yr.1),
+        (false, true) => draw_with!(root, plot, xr.0..xr.1, (yr.0..yr.1).log_scale()),
+        (true, true) => draw_with!(
+            root,
+            plot,
+            (xr.0..xr.1).log_scale(),
+            (yr.0..yr.1).log_scale()
+        ),
     }
-    root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    root.present().map_err(err)?;
     Ok(())
 }
 

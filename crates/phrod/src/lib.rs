@@ -11,3 +11,4 @@ pub mod math;
 pub mod ph;
 pub mod rod;
 pub mod scenario;
+pub mod signal;

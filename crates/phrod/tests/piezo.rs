@@ -164,3 +164,40 @@ fn bad_piezo_parameters_name_the_field() {
     p.damping_xy = 1.0;
     assert!(p.validate().unwrap_err().to_string().contains("damping_xy"));
 }
+
+/// The Bode magnitude of tip/voltage at 50 Hz equals the amplitude ratio of a long
+/// time-domain sine run at that frequency within 1 % (after the transient has decayed:
+/// 3 s = 8 first-mode time constants 1/(zeta w1)).
+#[test]
+fn bode_magnitude_matches_a_long_sine_run() {
+    use phrod::ph::frequency_response;
+    let sys = FiberScanner::new(fiber(20), PiezoTube::paper()).unwrap();
+    let x0 = sys.rest_state();
+    let u0 = sys.zero_input();
+    let f = 50.0;
+    let c = vec![sys.tip_output_row(&x0, 0), sys.piezo_output_row(0)];
+    let g = frequency_response(&sys, &x0, &u0, 0, &c, &[f]).unwrap();
+    let (tip_gain, piezo_gain) = (g[0][0].magnitude, g[1][0].magnitude);
+    let dt = 1e-4;
+    let mut x = x0.clone();
+    let mut u = u0.clone();
+    let mut solver = ImplicitMidpoint::default();
+    let (mut tip_amp, mut piezo_amp) = (0.0f64, 0.0f64);
+    for i in 0..30_000 {
+        let t = i as f64 * dt;
+        u[0] = (2.0 * std::f64::consts::PI * f * (t + 0.5 * dt)).sin();
+        solver.step(&sys, t, &mut x, &u, dt).unwrap();
+        if t > 2.5 {
+            let (bx, by) = sys.piezo().position(&x);
+            let base = BasePose {
+                position: [bx, by, 0.0],
+                ..Default::default()
+            };
+            tip_amp = tip_amp.max(tip_position(sys.rod(), sys.rod_state(&x), &base).x.abs());
+            piezo_amp = piezo_amp.max(bx.abs());
+        }
+    }
+    println!("tip: Bode {tip_gain:.5e} m/V, time domain {tip_amp:.5e}; piezo: {piezo_gain:.5e} vs {piezo_amp:.5e}");
+    assert!((tip_amp - tip_gain).abs() < 0.01 * tip_gain);
+    assert!((piezo_amp - piezo_gain).abs() < 0.01 * piezo_gain);
+}

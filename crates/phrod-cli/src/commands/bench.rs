@@ -124,7 +124,13 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         case("fiber release, dt 1e-5", FIBER, 20, 1e-5, 0.1 * k)?,
         case("fiber release, dt 1e-4", FIBER, 20, 1e-4, 1.0 * k)?,
         case("Fig. 3 steel release, dt 1e-4", STEEL, 40, 1e-4, 1.0 * k)?,
-        case("fiber, dt 1e-5, loose tolerance", &format!("{FIBER}\n[solver]\nrtol = 1e-8\nenergy_rtol = 1e-10\n"), 20, 1e-5, 0.1 * k)?,
+        case(
+            "fiber, dt 1e-5, loose tolerance",
+            &format!("{FIBER}\n[solver]\nrtol = 1e-8\nenergy_rtol = 1e-10\n"),
+            20,
+            1e-5,
+            0.1 * k,
+        )?,
     ];
     for n in [10, 20, 40, 80, 160, 320, 640] {
         let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max(100);

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod bode;
 pub mod modes;
 pub mod reproduce;
 pub mod run;

@@ -119,6 +119,7 @@ fn fig03(root: &Path) -> Result<Figure> {
             y_label: "tip displacement x (mm)".into(),
             series,
             equal_axes: false,
+            log: (false, false),
         },
         &dir.join("fig03_tip_comparison"),
     )?;

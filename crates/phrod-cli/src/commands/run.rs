@@ -42,7 +42,12 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutpu
     let grid = scenario.grid();
     let rest =
         phrod::rod::reconstruct::tip_position(&grid, &grid.rest_state(), &Default::default());
-    let mut obs = CsvObserver::create(out, [rest.x, rest.y, rest.z], scenario.steps())?;
+    let mut obs = CsvObserver::create(
+        out,
+        [rest.x, rest.y, rest.z],
+        scenario.steps(),
+        scenario.drive.is_some(),
+    )?;
     let summary = run_scenario(scenario, &mut obs);
     obs.finish()?;
     write_json(&out.join("summary.json"), &summary)?;
@@ -74,20 +79,50 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
             .map(|p| (p.time, k * (p.tip[c] - rest[c])))
             .collect()
     };
-    let mut series = vec![
-        Series::line("tip x", comp(0)),
-        Series::line("tip y", comp(1)),
-    ];
-    if max > 0.0 && s.iter().any(|p| (p.tip[2] - rest[2]).abs() > 1e-3 * max) {
+    let mut series = vec![Series::line("tip x", comp(0))];
+    if s.iter().any(|p| p.tip[1] != rest[1]) {
+        series.push(Series::line("tip y", comp(1)));
+    }
+    if max > 0.0 && s.iter().any(|p| (p.tip[2] - rest[2]).abs() > 1e-2 * max) {
         series.push(Series::line("tip z", comp(2)));
+    }
+    if s[0].piezo.is_some() {
+        let piezo = |c: usize| -> Vec<(f64, f64)> {
+            s.iter()
+                .map(|p| (p.time, k * p.piezo.map_or(0.0, |q| q[c])))
+                .collect()
+        };
+        series.push(Series::line("piezo x", piezo(0)));
+        if s.iter().any(|p| p.piezo.is_some_and(|q| q[1] != 0.0)) {
+            series.push(Series::line("piezo y", piezo(1)));
+        }
+        let loop_points: Vec<(f64, f64)> = s
+            .iter()
+            .map(|p| (p.voltage.map_or(0.0, |v| v[0]), k * (p.tip[0] - rest[0])))
+            .collect();
+        plot::write(
+            &Plot {
+                title: format!(
+                    "{}: tip displacement against voltage (x axis)",
+                    scenario.name
+                ),
+                x_label: "applied voltage x (V)".into(),
+                y_label: format!("tip displacement x ({unit})"),
+                series: vec![Series::line("tip x", loop_points)],
+                equal_axes: false,
+                log: (false, false),
+            },
+            &out.join("tip_vs_voltage"),
+        )?;
     }
     plot::write(
         &Plot {
-            title: format!("{}: tip displacement", scenario.name),
+            title: format!("{}: tip and piezo displacement", scenario.name),
             x_label: "time (s)".into(),
-            y_label: format!("tip displacement ({unit})"),
+            y_label: format!("displacement ({unit})"),
             series,
             equal_axes: false,
+            log: (false, false),
         },
         &out.join("tip_displacement"),
     )?;
@@ -109,6 +144,7 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
                 ),
             ],
             equal_axes: false,
+            log: (false, false),
         },
         &out.join("energy"),
     )?;
@@ -119,6 +155,7 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
             y_label: "H(t) - H(0) + D(t) - S(t) (J)".into(),
             series: vec![Series::line("balance error", e(&|p| p.balance_error))],
             equal_axes: false,
+            log: (false, false),
         },
         &out.join("energy_balance_error"),
     )?;
@@ -151,6 +188,7 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
                 y_label: format!("lateral displacement x + y ({ud})"),
                 series,
                 equal_axes: false,
+                log: (false, false),
             },
             &out.join("shapes"),
         )?;

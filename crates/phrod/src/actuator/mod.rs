@@ -5,3 +5,4 @@ mod scanner;
 
 pub use piezo::{PiezoAxis, PiezoError, PiezoSystem, PiezoTube};
 pub use scanner::FiberScanner;
+pub use scanner::PIEZO_STATES;

@@ -104,3 +104,50 @@ impl PortHamiltonian for FiberScanner {
         d_rod + d_piezo
     }
 }
+
+impl FiberScanner {
+    /// The linearized tip position along `axis` (0: x, 1: y) at state `x`, as a row over the
+    /// states: $c_j = \partial p_{tip}/\partial x_j$ (exact, by dual numbers through the
+    /// reconstruction; the base moves with the tube).
+    pub fn tip_output_row(&self, x: &[f64], axis: usize) -> Vec<f64> {
+        use crate::math::{Dual, V3};
+        use crate::rod::reconstruct::{march, tip_strains, BasePose};
+        let n = x.len();
+        let mut row = vec![0.0; n];
+        let mut xd: Vec<Dual> = x.iter().map(|&v| Dual::new(v, 0.0)).collect();
+        for j in 0..n {
+            xd[j].eps = 1.0;
+            let (px, py) = self.piezo.to_electrode(xd[0], xd[2]);
+            let mut tip = Dual::default();
+            let rest = tip_strains(&self.rod, V3::<Dual>::zero(), V3::zero());
+            march(
+                &self.rod,
+                &xd[PIEZO_STATES..],
+                rest,
+                &BasePose::default(),
+                |i, p, _| {
+                    if i == self.rod.cells() + 1 {
+                        tip = p.0[axis];
+                    }
+                },
+            );
+            row[j] = (tip + if axis == 0 { px } else { py }).eps;
+            xd[j].eps = 0.0;
+        }
+        row
+    }
+    /// The tube position along `axis` as a row over the states.
+    pub fn piezo_output_row(&self, axis: usize) -> Vec<f64> {
+        let mut row = vec![0.0; self.state_dim()];
+        let (c, s) = self.piezo.to_electrode(1.0, 0.0);
+        let (c2, s2) = self.piezo.to_electrode(0.0, 1.0);
+        if axis == 0 {
+            row[0] = c;
+            row[2] = c2;
+        } else {
+            row[0] = s;
+            row[2] = s2;
+        }
+        row
+    }
+}

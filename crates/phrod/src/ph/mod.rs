@@ -6,10 +6,12 @@
 //! discrete gradient, so the energy balance of [`crate::integrate`] is exact.
 
 pub mod equilibrium;
+pub mod frequency;
 mod ledger;
 pub mod modal;
 
 pub use equilibrium::{equilibrium, EquilibriumError};
+pub use frequency::{frequency_response, log_frequencies, Response};
 pub use ledger::{EnergyLedger, StepEnergy};
 pub use modal::{modal_analysis, ModalError, Mode};
 

@@ -1,17 +1,22 @@
 //! Scenarios: the TOML files that describe a run, validated into domain values, and the runner
 //! that simulates them.
 
+mod plant;
 mod run;
 pub mod schema;
+
+pub use plant::Plant;
 
 pub use run::{
     preload_state, run_scenario, EnergySummary, Observer, RunStatus, RunSummary, Sample, TipSummary,
 };
 
+use crate::actuator::{FiberScanner, PiezoTube};
 use crate::integrate::MidpointSettings;
 use crate::rod::{
     Damping, GridError, Rod, RodBuilder, RodError, RodGrid, StaticLoads, StaticSettings,
 };
+use crate::signal::{Signal, SignalError};
 use schema::RawScenario;
 use std::path::Path;
 
@@ -46,6 +51,36 @@ pub enum ScenarioError {
     /// The discretization is invalid.
     #[error("scenario [discretization]: {0}")]
     Grid(#[from] GridError),
+    /// The piezo is invalid.
+    #[error("scenario [piezo]: {0}")]
+    Piezo(#[from] crate::actuator::PiezoError),
+    /// A signal is invalid.
+    #[error("scenario [voltage]: {0}")]
+    Signal(#[from] SignalError),
+}
+
+/// The piezo drive of a scenario: the tube, its amplifier and the commanded voltages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drive {
+    /// The tube.
+    pub tube: PiezoTube,
+    /// Amplifier gain, V applied per V commanded.
+    pub amplifier_gain: f64,
+    /// Saturation of the applied voltage, V (infinite: none).
+    pub saturation_v: f64,
+    /// Commanded voltage per axis (x, y), V.
+    pub voltage: [Signal; 2],
+    /// Start in equilibrium under these applied voltages (V), if given.
+    pub settle_voltage: Option<[f64; 2]>,
+}
+
+impl Drive {
+    /// The applied voltages at time t: gain times command, clipped to the saturation.
+    pub fn applied(&self, t: f64) -> [f64; 2] {
+        self.voltage.each_ref().map(|s| {
+            (self.amplifier_gain * s.value(t)).clamp(-self.saturation_v, self.saturation_v)
+        })
+    }
 }
 
 /// How the run starts.
@@ -87,6 +122,8 @@ pub struct Scenario {
     pub record_every: usize,
     /// Number of centerline snapshots over the run.
     pub shape_snapshots: usize,
+    /// The piezo drive, if the clamp is driven by the tube.
+    pub drive: Option<Drive>,
 }
 
 fn field_err(field: &str, value: impl std::fmt::Display, reason: &'static str) -> ScenarioError {
@@ -140,11 +177,22 @@ impl Scenario {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "run".into());
-        Self::from_toml(&text, &stem)
+        let dir = path.parent().unwrap_or_else(|| Path::new("."));
+        Self::from_toml_in(&text, &stem, dir)
     }
 
     /// Parse and validate scenario text; `default_name` names the run if the file does not.
+    /// Files named in the scenario are read relative to the working directory.
     pub fn from_toml(text: &str, default_name: &str) -> Result<Self, ScenarioError> {
+        Self::from_toml_in(text, default_name, Path::new("."))
+    }
+
+    /// As [`Scenario::from_toml`], with files read relative to `base_dir`.
+    pub fn from_toml_in(
+        text: &str,
+        default_name: &str,
+        base_dir: &Path,
+    ) -> Result<Self, ScenarioError> {
         let raw: RawScenario = toml::from_str(text).map_err(|e: toml::de::Error| {
             let at = e.span().map(|span| {
                 let before = &text[..span.start.min(text.len())];
@@ -154,11 +202,15 @@ impl Scenario {
             });
             ScenarioError::Parse(format!("{}{}", at.unwrap_or_default(), e.message().trim()))
         })?;
-        Self::from_raw(raw, default_name)
+        Self::from_raw(raw, default_name, base_dir)
     }
 
     /// Validate a parsed scenario.
-    pub fn from_raw(raw: RawScenario, default_name: &str) -> Result<Self, ScenarioError> {
+    pub fn from_raw(
+        raw: RawScenario,
+        default_name: &str,
+        base_dir: &Path,
+    ) -> Result<Self, ScenarioError> {
         let r = &raw.rod;
         let mut b = RodBuilder::new();
         if let Some(v) = r.length_m {
@@ -277,7 +329,89 @@ impl Scenario {
             None if initial_loads == StaticLoads::default() => Preload::Rest,
             None => Preload::Loads(initial_loads),
         };
-        if raw.loads.tip_displacement_m.is_some() {
+        let drive = match &raw.piezo {
+            None => {
+                if raw.voltage.is_some() || raw.initial.settle_voltage_v.is_some() {
+                    return Err(field_err("voltage", "a value", "needs a [piezo] table"));
+                }
+                None
+            }
+            Some(p) => {
+                let mut tube = match p.preset.as_deref() {
+                    None | Some("paper") => PiezoTube::paper(),
+                    Some(other) => {
+                        return Err(field_err(
+                            "piezo.preset",
+                            format!("\"{other}\""),
+                            "must be \"paper\"",
+                        ))
+                    }
+                };
+                if let Some(v) = p.mass_kg {
+                    tube.mass = v;
+                }
+                if let Some([a, b]) = p.stiffness_n_per_m {
+                    tube.axis1.stiffness = a;
+                    tube.axis2.stiffness = b;
+                }
+                if let Some([a, b]) = p.damping_n_s_per_m {
+                    tube.axis1.damping = a;
+                    tube.axis2.damping = b;
+                }
+                if let Some([a, b]) = p.force_factor_n_per_v {
+                    tube.axis1.force_factor = a;
+                    tube.axis2.force_factor = b;
+                }
+                if let Some(v) = p.misalignment_rad {
+                    tube.misalignment_rad = v;
+                }
+                if let Some(v) = p.damping_xy_n_s_per_m {
+                    tube.damping_xy = v;
+                }
+                tube.validate()?;
+                let amplifier_gain = p.amplifier_gain.unwrap_or(1.0);
+                if !amplifier_gain.is_finite() {
+                    return Err(field_err(
+                        "piezo.amplifier_gain",
+                        amplifier_gain,
+                        "must be finite",
+                    ));
+                }
+                let saturation_v =
+                    positive("piezo.saturation_v", p.saturation_v.unwrap_or(f64::MAX))?;
+                let v = raw.voltage.clone().unwrap_or_default();
+                let signal = |spec: &Option<crate::signal::SignalSpec>,
+                              field: &str|
+                 -> Result<Signal, ScenarioError> {
+                    Ok(match spec {
+                        Some(s) => Signal::from_spec(s, field, base_dir)?,
+                        None => Signal::ZERO,
+                    })
+                };
+                let settle_voltage = match raw.initial.settle_voltage_v {
+                    Some([a, b]) => {
+                        let [a, b, _] = finite3("initial.settle_voltage_v", [a, b, 0.0])?;
+                        Some([a, b])
+                    }
+                    None => None,
+                };
+                if settle_voltage.is_some() && !matches!(initial, Preload::Rest) {
+                    return Err(field_err(
+                        "initial.settle_voltage_v",
+                        "a value",
+                        "cannot be combined with a static tip preload",
+                    ));
+                }
+                Some(Drive {
+                    tube,
+                    amplifier_gain,
+                    saturation_v,
+                    voltage: [signal(&v.x, "voltage.x")?, signal(&v.y, "voltage.y")?],
+                    settle_voltage,
+                })
+            }
+        };
+        if raw.loads.tip_displacement_m.is_some() || raw.loads.settle_voltage_v.is_some() {
             return Err(field_err(
                 "loads.tip_displacement_m",
                 "a value",
@@ -318,7 +452,18 @@ impl Scenario {
             statics,
             record_every: count("output.record_every", raw.output.record_every, 1, 1)?,
             shape_snapshots: count("output.shape_snapshots", raw.output.shape_snapshots, 11, 0)?,
+            drive,
         })
+    }
+
+    /// The simulated system: the rod, or the rod on the piezo tube.
+    pub fn plant(&self) -> Plant {
+        match &self.drive {
+            None => Plant::Rod(self.grid()),
+            Some(d) => Plant::Scanner(
+                FiberScanner::new(self.grid(), d.tube.clone()).expect("validated on construction"),
+            ),
+        }
     }
 
     /// The discretized rod of this scenario.

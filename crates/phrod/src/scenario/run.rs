@@ -2,8 +2,9 @@
 //! handed to an [`Observer`] (which writes them out as they come, so a failed step loses
 //! nothing already computed).
 
-use super::{Preload, Scenario};
+use super::{Plant, Preload, Scenario};
 use crate::integrate::ImplicitMidpoint;
+use crate::ph::equilibrium;
 use crate::ph::{EnergyLedger, PortHamiltonian};
 use crate::rod::reconstruct::tip_position;
 use crate::rod::statics::dead_load_input;
@@ -29,6 +30,10 @@ pub struct Sample {
     pub balance_error: f64,
     /// Newton iterations of the last step.
     pub newton_iterations: usize,
+    /// Piezo position and velocity (x, y, vx, vy), m and m/s, when the clamp is driven.
+    pub piezo: Option<[f64; 4]>,
+    /// Applied voltages over the last step (x, y), V, when the clamp is driven.
+    pub voltage: Option<[f64; 2]>,
 }
 
 /// Receives the results of a run as they are computed.
@@ -169,27 +174,53 @@ pub fn preload_state(
     }
 }
 
+/// The initial state of the plant: the rod's static preload, or the equilibrium of the
+/// scanner under the settle voltages; and the global tip force of the preload.
+fn initial_state(scenario: &Scenario, plant: &Plant) -> Result<(Vec<f64>, StaticLoads), String> {
+    match plant {
+        Plant::Rod(grid) => {
+            preload_state(scenario, grid).map_err(|e| format!("preload failed: {e}"))
+        }
+        Plant::Scanner(_) => {
+            let rest = vec![0.0; plant.state_dim()];
+            match scenario.drive.as_ref().and_then(|d| d.settle_voltage) {
+                None => Ok((rest, StaticLoads::default())),
+                Some(v) => {
+                    let mut u = plant.zero_input();
+                    u[0] = v[0];
+                    u[1] = v[1];
+                    let x = equilibrium(plant, &rest, &u)
+                        .map_err(|e| format!("settling under {v:?} V failed: {e}"))?;
+                    Ok((x, StaticLoads::default()))
+                }
+            }
+        }
+    }
+}
+
 /// Simulate `scenario`, handing samples and snapshots to `observer`. Always returns a summary;
 /// its `status` says whether the run completed.
 pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSummary {
-    let grid = scenario.grid();
-    let base = BasePose::default();
-    let rest_tip = tip_position(&grid, &grid.rest_state(), &base);
+    let plant = scenario.plant();
+    let grid = plant.rod();
+    let rest_tip = tip_position(grid, &grid.rest_state(), &BasePose::default());
     let start = Instant::now();
-    let preload = preload_state(scenario, &grid);
+    let preload = initial_state(scenario, &plant);
     let preload_wall = start.elapsed().as_secs_f64();
     let mut status = RunStatus::Completed;
     let (mut x, preload_loads) = match preload {
         Ok(v) => v,
         Err(e) => {
-            status = RunStatus::Failed(format!("preload failed: {e}"));
-            (grid.rest_state(), StaticLoads::default())
+            status = RunStatus::Failed(e);
+            (vec![0.0; plant.state_dim()], StaticLoads::default())
         }
     };
-    let ports: Vec<String> = grid.ports().into_iter().map(|p| p.name).collect();
-    let mut ledger = EnergyLedger::new(ports, grid.energy(&x));
+    let ports: Vec<String> = plant.ports().into_iter().map(|p| p.name).collect();
+    let mut ledger = EnergyLedger::new(ports, plant.energy(&x));
     let mut solver = ImplicitMidpoint::new(scenario.solver);
-    let mut u = grid.zero_input();
+    let mut u = plant.zero_input();
+    let mut rod_u = grid.zero_input();
+    let offset = plant.rod_ports_offset();
     let dead = scenario.loads != StaticLoads::default();
     let steps = scenario.steps();
     let dt = scenario.dt;
@@ -201,15 +232,24 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
             s => (0..s).any(|k| (k * steps + (s - 1) / 2) / (s - 1) == i),
         }
     };
-    let tip0 = tip_position(&grid, &x, &base);
+    let shape_of =
+        |x: &[f64]| reconstruct(grid, plant.rod_state(x), [0.0; 3], [0.0; 3], &plant.base(x));
+    let tip_of = |x: &[f64]| tip_position(grid, plant.rod_state(x), &plant.base(x));
+    let tip0 = tip_of(&x);
     let mut tip_last = tip0;
     let mut max_disp = (tip0 - rest_tip).norm();
+    let mut applied = scenario
+        .drive
+        .as_ref()
+        .and_then(|d| d.settle_voltage)
+        .unwrap_or([0.0; 2]);
     let mut sample = |t: f64,
                       x: &[f64],
+                      volts: [f64; 2],
                       ledger: &EnergyLedger,
                       iterations: usize,
                       observer: &mut dyn Observer| {
-        let tip = tip_position(&grid, x, &base);
+        let tip = tip_of(x);
         tip_last = tip;
         max_disp = max_disp.max((tip - rest_tip).norm());
         observer.on_sample(&Sample {
@@ -220,14 +260,16 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
             supplied: ledger.total_supplied(),
             balance_error: ledger.balance_error(),
             newton_iterations: iterations,
+            piezo: plant.piezo_motion(x),
+            voltage: scenario.drive.as_ref().map(|_| volts),
         })
     };
     let loop_start = Instant::now();
     let mut done = 0usize;
     if status == RunStatus::Completed {
-        let mut flow = sample(0.0, &x, &ledger, 0, observer);
+        let mut flow = sample(0.0, &x, applied, &ledger, 0, observer);
         if flow.is_continue() && snapshot_step(0) {
-            flow = observer.on_shape(0.0, &reconstruct(&grid, &x, [0.0; 3], [0.0; 3], &base));
+            flow = observer.on_shape(0.0, &shape_of(&x));
         }
         if flow.is_break() {
             status = RunStatus::Stopped;
@@ -235,20 +277,26 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
         while status == RunStatus::Completed && done < steps {
             let t = done as f64 * dt;
             if dead {
-                dead_load_input(&grid, &x, &scenario.loads, &mut u);
+                dead_load_input(grid, plant.rod_state(&x), &scenario.loads, &mut rod_u);
+                u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
             }
-            match solver.step(&grid, t, &mut x, &u, dt) {
+            if let Some(drive) = &scenario.drive {
+                // inputs held over the step at their midpoint value
+                applied = drive.applied(t + 0.5 * dt);
+                u[0] = applied[0];
+                u[1] = applied[1];
+            }
+            match solver.step(&plant, t, &mut x, &u, dt) {
                 Ok(report) => {
                     ledger.record(&report.energy);
                     done += 1;
                     let t1 = done as f64 * dt;
                     let mut flow = ControlFlow::Continue(());
                     if done.is_multiple_of(scenario.record_every) || done == steps {
-                        flow = sample(t1, &x, &ledger, report.iterations, observer);
+                        flow = sample(t1, &x, applied, &ledger, report.iterations, observer);
                     }
                     if flow.is_continue() && snapshot_step(done) {
-                        flow = observer
-                            .on_shape(t1, &reconstruct(&grid, &x, [0.0; 3], [0.0; 3], &base));
+                        flow = observer.on_shape(t1, &shape_of(&x));
                     }
                     if done.is_multiple_of(256) || done == steps {
                         observer.on_progress(done, steps);

@@ -32,6 +32,36 @@ pub struct RawScenario {
     /// What to record.
     #[serde(default)]
     pub output: RawOutput,
+    /// The piezo tube driving the clamp (absent: the clamp is fixed).
+    pub piezo: Option<RawPiezo>,
+    /// Commanded voltages per axis (needs `[piezo]`).
+    pub voltage: Option<RawVoltage>,
+}
+
+/// `[piezo]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawPiezo {
+    /// "paper" (default): Table III in g-mm-ms units.
+    pub preset: Option<String>,
+    pub mass_kg: Option<f64>,
+    pub stiffness_n_per_m: Option<[f64; 2]>,
+    pub damping_n_s_per_m: Option<[f64; 2]>,
+    pub force_factor_n_per_v: Option<[f64; 2]>,
+    pub misalignment_rad: Option<f64>,
+    pub damping_xy_n_s_per_m: Option<f64>,
+    pub amplifier_gain: Option<f64>,
+    pub saturation_v: Option<f64>,
+}
+
+/// `[voltage]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawVoltage {
+    pub x: Option<crate::signal::SignalSpec>,
+    pub y: Option<crate::signal::SignalSpec>,
 }
 
 /// `[rod]`.
@@ -95,6 +125,8 @@ pub struct RawLoads {
     pub gravity_m_s2: Option<[f64; 3]>,
     /// Only in `[initial]`: find the perpendicular tip force that gives this tip displacement.
     pub tip_displacement_m: Option<[f64; 3]>,
+    /// Only in `[initial]`, with `[piezo]`: start in equilibrium under these applied voltages.
+    pub settle_voltage_v: Option<[f64; 2]>,
 }
 
 /// `[solver]`.

@@ -1,0 +1,346 @@
+//! Input signals of time, composable: constants, steps, hold-then-release (the paper's Fig. 5
+//! protocol), sines, sums, and piecewise-linear tables read from CSV.
+
+use serde::Deserialize;
+use std::path::Path;
+
+/// A signal that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SignalError {
+    /// A parameter is not finite or out of range.
+    #[error("signal field `{field}` {reason}, got {value}")]
+    Field {
+        /// Field.
+        field: String,
+        /// The value.
+        value: f64,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The CSV file cannot be used.
+    #[error("signal table {path}, line {line}: {reason}")]
+    Table {
+        /// File.
+        path: String,
+        /// 1-based line (0: the whole file).
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// A signal description as written in a scenario file (`kind = "..."`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SignalSpec {
+    /// `value` for all t.
+    Constant {
+        /// Value.
+        value: f64,
+    },
+    /// `before` until `at_s`, then `after`.
+    Step {
+        /// Switching time, s.
+        at_s: f64,
+        /// Value before (default 0).
+        #[serde(default)]
+        before: f64,
+        /// Value after.
+        after: f64,
+    },
+    /// `value` until `release_s`, then 0 (the paper's push-and-release protocol).
+    HoldRelease {
+        /// Held value.
+        value: f64,
+        /// Release time, s.
+        release_s: f64,
+    },
+    /// `offset + amplitude sin(2 pi frequency t + phase)`.
+    Sine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Frequency, Hz.
+        frequency_hz: f64,
+        /// Phase, rad (default 0).
+        #[serde(default)]
+        phase_rad: f64,
+        /// Offset (default 0).
+        #[serde(default)]
+        offset: f64,
+        /// Start time, s (0 before it; default 0).
+        #[serde(default)]
+        start_s: f64,
+    },
+    /// The sum of several signals.
+    Sum {
+        /// The terms.
+        terms: Vec<SignalSpec>,
+    },
+    /// Piecewise-linear interpolation of a CSV table with columns `time_s` and one value column
+    /// (held constant outside the table).
+    Table {
+        /// CSV file, relative to the scenario file.
+        file: String,
+        /// Name of the value column (default: the second column).
+        #[serde(default)]
+        column: Option<String>,
+    },
+}
+
+/// A validated signal.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Signal {
+    /// Constant.
+    Constant(f64),
+    /// Step at t0 from a to b.
+    Step(f64, f64, f64),
+    /// Hold a until t0, then 0.
+    HoldRelease(f64, f64),
+    /// amplitude, frequency (Hz), phase, offset, start.
+    Sine(f64, f64, f64, f64, f64),
+    /// Sum.
+    Sum(Vec<Signal>),
+    /// Piecewise linear (times strictly increasing).
+    Table(Vec<f64>, Vec<f64>),
+}
+
+fn finite(field: &str, v: f64) -> Result<f64, SignalError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SignalError::Field {
+            field: field.into(),
+            value: v,
+            reason: "must be finite",
+        })
+    }
+}
+
+impl Signal {
+    /// Zero.
+    pub const ZERO: Signal = Signal::Constant(0.0);
+
+    /// Validate a spec; table files are read relative to `base_dir`.
+    pub fn from_spec(spec: &SignalSpec, field: &str, base_dir: &Path) -> Result<Self, SignalError> {
+        Ok(match spec {
+            SignalSpec::Constant { value } => {
+                Signal::Constant(finite(&format!("{field}.value"), *value)?)
+            }
+            SignalSpec::Step {
+                at_s,
+                before,
+                after,
+            } => Signal::Step(
+                finite(&format!("{field}.at_s"), *at_s)?,
+                finite(&format!("{field}.before"), *before)?,
+                finite(&format!("{field}.after"), *after)?,
+            ),
+            SignalSpec::HoldRelease { value, release_s } => Signal::HoldRelease(
+                finite(&format!("{field}.value"), *value)?,
+                finite(&format!("{field}.release_s"), *release_s)?,
+            ),
+            SignalSpec::Sine {
+                amplitude,
+                frequency_hz,
+                phase_rad,
+                offset,
+                start_s,
+            } => {
+                let f = finite(&format!("{field}.frequency_hz"), *frequency_hz)?;
+                if f < 0.0 {
+                    return Err(SignalError::Field {
+                        field: format!("{field}.frequency_hz"),
+                        value: f,
+                        reason: "must be >= 0",
+                    });
+                }
+                Signal::Sine(
+                    finite(&format!("{field}.amplitude"), *amplitude)?,
+                    f,
+                    finite(&format!("{field}.phase_rad"), *phase_rad)?,
+                    finite(&format!("{field}.offset"), *offset)?,
+                    finite(&format!("{field}.start_s"), *start_s)?,
+                )
+            }
+            SignalSpec::Sum { terms } => Signal::Sum(
+                terms
+                    .iter()
+                    .enumerate()
+                    .map(|(i, t)| Signal::from_spec(t, &format!("{field}.terms[{i}]"), base_dir))
+                    .collect::<Result<_, _>>()?,
+            ),
+            SignalSpec::Table { file, column } => {
+                let path = base_dir.join(file);
+                let text = std::fs::read_to_string(&path).map_err(|e| SignalError::Table {
+                    path: path.display().to_string(),
+                    line: 0,
+                    reason: e.to_string(),
+                })?;
+                let (t, v) = read_table(&text, column.as_deref(), &path.display().to_string())?;
+                Signal::Table(t, v)
+            }
+        })
+    }
+
+    /// The value at time t.
+    pub fn value(&self, t: f64) -> f64 {
+        match self {
+            Signal::Constant(v) => *v,
+            Signal::Step(t0, a, b) => {
+                if t < *t0 {
+                    *a
+                } else {
+                    *b
+                }
+            }
+            Signal::HoldRelease(v, t0) => {
+                if t < *t0 {
+                    *v
+                } else {
+                    0.0
+                }
+            }
+            Signal::Sine(a, f, phase, offset, start) => {
+                if t < *start {
+                    0.0
+                } else {
+                    offset + a * (2.0 * std::f64::consts::PI * f * t + phase).sin()
+                }
+            }
+            Signal::Sum(terms) => terms.iter().map(|s| s.value(t)).sum(),
+            Signal::Table(ts, vs) => {
+                if t <= ts[0] {
+                    return vs[0];
+                }
+                let last = ts.len() - 1;
+                if t >= ts[last] {
+                    return vs[last];
+                }
+                let i = ts.partition_point(|&x| x <= t) - 1;
+                let w = (t - ts[i]) / (ts[i + 1] - ts[i]);
+                vs[i] + w * (vs[i + 1] - vs[i])
+            }
+        }
+    }
+}
+
+/// Read a two-column (time, value) table: header `time_s,<name>`, time strictly increasing,
+/// every value finite. Errors name the file and the line.
+pub fn read_table(
+    text: &str,
+    column: Option<&str>,
+    path: &str,
+) -> Result<(Vec<f64>, Vec<f64>), SignalError> {
+    let err = |line: usize, reason: String| SignalError::Table {
+        path: path.to_string(),
+        line,
+        reason,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = reader.headers().map_err(|e| err(1, e.to_string()))?.clone();
+    let ti = headers.iter().position(|h| h == "time_s").ok_or_else(|| {
+        err(
+            1,
+            format!(
+                "missing column `time_s` (columns: {})",
+                headers.iter().collect::<Vec<_>>().join(", ")
+            ),
+        )
+    })?;
+    let vi = match column {
+        Some(c) => headers.iter().position(|h| h == c).ok_or_else(|| {
+            err(
+                1,
+                format!(
+                    "missing column `{c}` (columns: {})",
+                    headers.iter().collect::<Vec<_>>().join(", ")
+                ),
+            )
+        })?,
+        None => (0..headers.len())
+            .find(|&i| i != ti)
+            .ok_or_else(|| err(1, "needs a value column besides `time_s`".into()))?,
+    };
+    let (mut ts, mut vs) = (Vec::new(), Vec::new());
+    for (k, rec) in reader.records().enumerate() {
+        let line = k + 2;
+        let rec = rec.map_err(|e| err(line, e.to_string()))?;
+        let parse = |i: usize, name: &str| -> Result<f64, SignalError> {
+            let s = rec
+                .get(i)
+                .ok_or_else(|| err(line, format!("missing `{name}`")))?;
+            let v: f64 = s
+                .parse()
+                .map_err(|_| err(line, format!("`{name}` = \"{s}\" is not a number")))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(err(line, format!("`{name}` = {s} is not finite")))
+            }
+        };
+        let t = parse(ti, "time_s")?;
+        let v = parse(vi, &headers[vi])?;
+        if let Some(&prev) = ts.last() {
+            if t <= prev {
+                return Err(err(
+                    line,
+                    format!("time_s = {t} does not increase (previous {prev})"),
+                ));
+            }
+        }
+        ts.push(t);
+        vs.push(v);
+    }
+    if ts.is_empty() {
+        return Err(err(0, "no data rows".into()));
+    }
+    Ok((ts, vs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signals_compose() {
+        let s = Signal::Sum(vec![
+            Signal::Constant(1.0),
+            Signal::Step(0.5, 0.0, 2.0),
+            Signal::HoldRelease(3.0, 1.0),
+        ]);
+        assert_eq!(s.value(0.0), 4.0);
+        assert_eq!(s.value(0.7), 6.0);
+        assert_eq!(s.value(1.5), 3.0);
+        let sine = Signal::Sine(2.0, 1.0, 0.0, 1.0, 0.0);
+        assert!((sine.value(0.25) - 3.0).abs() < 1e-12);
+        let table = Signal::Table(vec![0.0, 1.0, 3.0], vec![0.0, 10.0, 30.0]);
+        assert_eq!(table.value(0.5), 5.0);
+        assert_eq!(table.value(2.0), 20.0);
+        assert_eq!(table.value(9.0), 30.0);
+    }
+
+    #[test]
+    fn bad_tables_name_the_line() {
+        let cases = [
+            ("time_s,volts\n0,1\n0,2\n", "line 3", "does not increase"),
+            ("time_s,volts\n0,1\n1,NaN\n", "line 3", "not finite"),
+            ("time_s,volts\n0,1\n1,abc\n", "line 3", "not a number"),
+            ("t,volts\n0,1\n", "line 1", "missing column `time_s`"),
+            ("time_s,volts\n0,1\n1\n", "line 3", ""),
+        ];
+        for (text, line, reason) in cases {
+            let e = read_table(text, None, "v.csv").unwrap_err().to_string();
+            assert!(
+                e.contains("v.csv") && e.contains(line) && e.contains(reason),
+                "{e}"
+            );
+        }
+        let e = read_table("time_s,volts\n0,1\n", Some("amps"), "v.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing column `amps`"), "{e}");
+    }
+}
