@@ -235,3 +235,129 @@ fn unsolvable_step_keeps_earlier_results() {
     assert!(rows.lines().count() >= 2, "the t = 0 sample is kept");
     assert!(!rows.contains("NaN"));
 }
+
+const DRIVEN: &str = r#"
+[rod]
+length_m = 0.030
+radius_m = 126e-6
+youngs_modulus_pa = 9e9
+density_kg_m3 = 1930
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[discretization]
+cells = 8
+[time]
+duration_s = 0.005
+dt_s = 1e-5
+[piezo]
+preset = "paper"
+amplifier_gain = 20.0
+[voltage]
+x = { kind = "table", file = "volts.csv", column = "volts" }
+y = { kind = "sum", terms = [{ kind = "constant", value = 1.0 }, { kind = "sine", amplitude = 0.5, frequency_hz = 100.0 }] }
+"#;
+
+#[test]
+fn driven_run_books_the_electrical_supply_and_bode_writes_its_files() {
+    let dir = tmp("driven");
+    std::fs::write(
+        dir.join("volts.csv"),
+        "time_s,volts\n0,0\n0.001,5\n0.01,5\n",
+    )
+    .unwrap();
+    let scenario = dir.join("driven.toml");
+    std::fs::write(&scenario, DRIVEN).unwrap();
+    let out = dir.join("out");
+    let o = phrod()
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let header: Vec<&str> = traj.lines().next().unwrap().split(',').collect();
+    for col in ["piezo_x_m", "piezo_vx_m_s", "voltage_x_v", "voltage_y_v"] {
+        assert!(header.contains(&col), "{col} missing");
+    }
+    let last: Vec<f64> = traj
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let vx = last[header.iter().position(|h| *h == "voltage_x_v").unwrap()];
+    assert_eq!(vx, 100.0, "20 x 5 V from the table");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let ports = summary["energy"]["supplied_by_port"].as_array().unwrap();
+    assert_eq!(ports[0][0], "voltage");
+    assert!(ports[0][1].as_f64().unwrap() > 0.0);
+    assert!(out.join("tip_vs_voltage.png").exists());
+
+    let bode = dir.join("bode");
+    let o = phrod()
+        .arg("bode")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&bode)
+        .args(["--points", "20"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(bode.join("bode.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 20);
+    let first: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    // 1 Hz: static gain of tube and tip, 20 x 0.137 um/V
+    let tip: f64 = first[2].parse().unwrap();
+    assert!(
+        (tip - 20.0 * 0.137e-6).abs() < 0.01 * 20.0 * 0.137e-6,
+        "tip gain {tip}"
+    );
+    for f in ["bode.json", "bode_magnitude.png", "bode_phase.svg"] {
+        assert!(bode.join(f).exists(), "missing {f}");
+    }
+}
+
+#[test]
+fn bad_drive_input_is_one_readable_line() {
+    let run = ["run"];
+    let with_table = |csv: &str, text: &str, needle: &str| {
+        let dir = tmp(&format!(
+            "drive-{}",
+            needle.replace(['.', ' ', '/', '`'], "_")
+        ));
+        std::fs::write(dir.join("volts.csv"), csv).unwrap();
+        let p = dir.join("s.toml");
+        std::fs::write(&p, text).unwrap();
+        let o = phrod()
+            .arg("run")
+            .arg(&p)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.trim().lines().count() == 1 && err.contains(needle),
+            "{needle}: {err}"
+        );
+    };
+    with_table("time_s,volts\n0,0\n0,1\n", DRIVEN, "line 3");
+    with_table("time_s,volts\n0,0\n1,nan\n", DRIVEN, "not finite");
+    with_table("time_s,amps\n0,0\n", DRIVEN, "missing column `volts`");
+    expect_one_line_error(
+        &run,
+        Some(&DRIVEN.replace("preset = \"paper\"", "mass_kg = -1.0")),
+        "mass_kg",
+    );
+    let no_piezo = SMALL.to_string() + "\n[voltage]\nx = { kind = \"constant\", value = 1.0 }\n";
+    expect_one_line_error(&run, Some(&no_piezo), "[piezo]");
+    let bad_kind = DRIVEN.replace(
+        "kind = \"table\", file = \"volts.csv\", column = \"volts\"",
+        "kind = \"square\"",
+    );
+    expect_one_line_error(&run, Some(&bad_kind), "square");
+}

@@ -47,6 +47,22 @@ record_every = 1000000000
 shape_snapshots = 0
 "#;
 
+const SCANNER: &str = r#"
+[rod]
+length_m = 0.030
+radius_m = 126e-6
+youngs_modulus_pa = 9e9
+density_kg_m3 = 1930
+poisson_ratio = 0.17
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[piezo]
+preset = "paper"
+[output]
+record_every = 1000000000
+shape_snapshots = 0
+"#;
+
 #[derive(serde::Serialize)]
 struct Case {
     case: String,
@@ -124,6 +140,20 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         case("fiber release, dt 1e-5", FIBER, 20, 1e-5, 0.1 * k)?,
         case("fiber release, dt 1e-4", FIBER, 20, 1e-4, 1.0 * k)?,
         case("Fig. 3 steel release, dt 1e-4", STEEL, 40, 1e-4, 1.0 * k)?,
+        case(
+            "Fig. 5 release 60 V (piezo)",
+            &format!("{SCANNER}\n[initial]\nsettle_voltage_v = [60.0, 0.0]\n"),
+            20,
+            1e-5,
+            0.1 * k,
+        )?,
+        case(
+            "5 s sine 50 V 2 Hz (piezo)",
+            &format!("{SCANNER}\n[voltage]\nx = {{ kind = \"sine\", amplitude = 50.0, frequency_hz = 2.0 }}\n"),
+            20,
+            1e-4,
+            5.0 * k,
+        )?,
         case(
             "fiber, dt 1e-5, loose tolerance",
             &format!("{FIBER}\n[solver]\nrtol = 1e-8\nenergy_rtol = 1e-10\n"),

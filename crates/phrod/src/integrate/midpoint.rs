@@ -141,6 +141,8 @@ pub struct ImplicitMidpoint {
     last_increment: Option<(Vec<f64>, f64)>,
     /// Relative residual level at which Newton stagnated (round-off floor), 0 until seen.
     floor_ratio: f64,
+    /// Scratch vector for the Newton correction.
+    delta: Vec<f64>,
 }
 
 impl ImplicitMidpoint {
@@ -152,6 +154,7 @@ impl ImplicitMidpoint {
             stats: SolverStats::default(),
             last_increment: None,
             floor_ratio: 0.0,
+            delta: Vec::new(),
         }
     }
     /// The cost counters so far.
@@ -262,9 +265,11 @@ impl ImplicitMidpoint {
                 });
             }
             let (lu, _) = self.lu.as_ref().expect("factorization present");
-            let mut delta: Vec<f64> = r.iter().map(|v| -v).collect();
-            lu.solve_in_place(&mut delta);
-            for (a, d) in xm.iter_mut().zip(&delta) {
+            let delta = &mut self.delta;
+            delta.clear();
+            delta.extend(r.iter().map(|v| -v));
+            lu.solve_in_place(delta);
+            for (a, d) in xm.iter_mut().zip(delta.iter()) {
                 *a += d;
             }
             iterations += 1;
@@ -297,7 +302,10 @@ impl ImplicitMidpoint {
         }
         self.stats.steps += 1;
         let before = sys.energy(&x0);
-        let mut increment = vec![0.0; n];
+        let mut increment = match self.last_increment.take() {
+            Some((v, _)) if v.len() == n => v,
+            _ => vec![0.0; n],
+        };
         for i in 0..n {
             x[i] = 2.0 * xm[i] - x0[i];
             increment[i] = x[i] - x0[i];
