@@ -5,11 +5,13 @@
 //! $H(x) = \tfrac12 \sum_i Q_i x_i^2$. For such an $H$ the implicit-midpoint gradient is a
 //! discrete gradient, so the energy balance of [`crate::integrate`] is exact.
 
+pub mod coupled;
 pub mod equilibrium;
 pub mod frequency;
 mod ledger;
 pub mod modal;
 
+pub use coupled::{Coupled, InterconnectionError};
 pub use equilibrium::{equilibrium, EquilibriumError};
 pub use frequency::{frequency_response, log_frequencies, Response};
 pub use ledger::{EnergyLedger, StepEnergy};
@@ -39,6 +41,11 @@ pub trait PortHamiltonian {
     fn hessian_diagonal(&self) -> &[f64];
     /// The ports, as groups of input entries.
     fn ports(&self) -> Vec<Port>;
+    /// The states that the inputs and outputs of port `port` touch (for the bandwidth of an
+    /// interconnection); all states unless the system knows better.
+    fn port_state_support(&self, _port: usize) -> Range<usize> {
+        0..self.state_dim()
+    }
     /// Evaluate the dynamics: fill `xdot` and the conjugate outputs `y` (power in = y . u),
     /// and return the dissipated power $\nabla H^T R \nabla H \ge 0$.
     fn flow<T: Real>(&self, x: &[T], u: &[T], xdot: &mut [T], y: &mut [T]) -> T;

@@ -392,6 +392,14 @@ impl PortHamiltonian for RodGrid {
             },
         ]
     }
+    fn port_state_support(&self, port: usize) -> std::ops::Range<usize> {
+        let n = STATES_PER_NODE * self.n;
+        match port {
+            0 => 0..STATES_PER_NODE,
+            1 => n - STATES_PER_NODE..n,
+            _ => 0..n,
+        }
+    }
     fn flow<T: Real>(&self, x: &[T], u: &[T], xdot: &mut [T], y: &mut [T]) -> T {
         let mut e = vec![T::cst(0.0); x.len()];
         self.efforts(x, &mut e);
