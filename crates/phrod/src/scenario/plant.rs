@@ -12,7 +12,7 @@ pub enum Plant {
     /// A rod with a fixed clamp.
     Rod(RodGrid),
     /// The fiber on the piezo tube.
-    Scanner(FiberScanner),
+    Scanner(Box<FiberScanner>),
 }
 
 impl Plant {
