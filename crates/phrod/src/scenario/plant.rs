@@ -7,12 +7,14 @@ use crate::rod::reconstruct::BasePose;
 use crate::rod::RodGrid;
 
 /// The simulated system.
+// one plant per run: the size of the variants does not matter
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Plant {
     /// A rod with a fixed clamp.
     Rod(RodGrid),
     /// The fiber on the piezo tube.
-    Scanner(Box<FiberScanner>),
+    Scanner(FiberScanner),
 }
 
 impl Plant {
