@@ -460,9 +460,9 @@ impl Scenario {
     pub fn plant(&self) -> Plant {
         match &self.drive {
             None => Plant::Rod(self.grid()),
-            Some(d) => Plant::Scanner(Box::new(
+            Some(d) => Plant::Scanner(
                 FiberScanner::new(self.grid(), d.tube.clone()).expect("validated on construction"),
-            )),
+            ),
         }
     }
 
