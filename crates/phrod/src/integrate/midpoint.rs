@@ -141,8 +141,11 @@ pub struct ImplicitMidpoint {
     last_increment: Option<(Vec<f64>, f64)>,
     /// Relative residual level at which Newton stagnated (round-off floor), 0 until seen.
     floor_ratio: f64,
-    /// Scratch vector for the Newton correction.
+    /// Scratch vectors: Newton correction, start state, midpoint, residual.
     delta: Vec<f64>,
+    x0: Vec<f64>,
+    xm: Vec<f64>,
+    r: Vec<f64>,
 }
 
 impl ImplicitMidpoint {
@@ -155,6 +158,9 @@ impl ImplicitMidpoint {
             last_increment: None,
             floor_ratio: 0.0,
             delta: Vec::new(),
+            x0: Vec::new(),
+            xm: Vec::new(),
+            r: Vec::new(),
         }
     }
     /// The cost counters so far.
@@ -212,16 +218,22 @@ impl ImplicitMidpoint {
             return Err(StepError::NotFinite { time });
         }
         let n = x.len();
-        let x0 = x.to_vec();
+        let mut x0 = std::mem::take(&mut self.x0);
+        x0.clear();
+        x0.extend_from_slice(x);
         // predictor: half the last increment, scaled to this dt (first order in dt)
-        let mut xm = x0.clone();
+        let mut xm = std::mem::take(&mut self.xm);
+        xm.clear();
+        xm.extend_from_slice(&x0);
         if let Some((inc, h)) = &self.last_increment {
             if inc.len() == n {
                 let c = 0.5 * dt / h;
                 xm.iter_mut().zip(inc).for_each(|(a, d)| *a += c * d);
             }
         }
-        let mut r = vec![0.0; n];
+        let mut r = std::mem::take(&mut self.r);
+        r.clear();
+        r.resize(n, 0.0);
         let mut y = vec![0.0; u.len()];
         let scale0 = sys.energy_norm_sq(&x0).sqrt();
         let settings = self.settings;
@@ -317,6 +329,9 @@ impl ImplicitMidpoint {
             .iter()
             .map(|p| dt * p.range.clone().map(|i| y[i] * u[i]).sum::<f64>())
             .collect();
+        self.x0 = x0;
+        self.xm = xm;
+        self.r = r;
         Ok(StepReport {
             iterations,
             refreshed_jacobian: refreshed,
