@@ -30,6 +30,7 @@ impl CsvObserver {
         rest_tip: [f64; 3],
         total_steps: usize,
         driven: bool,
+        controlled: bool,
     ) -> Result<Self> {
         let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>> {
             let path = dir.join(name);
@@ -60,6 +61,9 @@ impl CsvObserver {
                 "voltage_x_v",
                 "voltage_y_v",
             ]);
+        }
+        if controlled {
+            header.extend(["reference_x_m", "reference_y_m", "closed_loop_energy_j"]);
         }
         trajectory.write_record(&header)?;
         let mut shapes = open("shapes.csv")?;
@@ -124,6 +128,9 @@ impl Observer for CsvObserver {
         ];
         if let (Some(p), Some(v)) = (s.piezo, s.voltage) {
             row.extend(p.iter().chain(&v).map(|x| num(*x)));
+        }
+        if let (Some(r), Some(h)) = (s.reference, s.closed_loop_energy) {
+            row.extend([num(r[0]), num(r[1]), num(h)]);
         }
         let res = self.trajectory.write_record(&row);
         self.samples.push(s.clone());

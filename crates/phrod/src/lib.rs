@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod actuator;
+pub mod control;
 pub mod integrate;
 pub mod math;
 pub mod ph;

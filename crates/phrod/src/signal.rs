@@ -72,6 +72,18 @@ pub enum SignalSpec {
         #[serde(default)]
         start_s: f64,
     },
+    /// `from` until `start_s`, linear to `to` at `end_s`, then `to` (a ramp).
+    Ramp {
+        /// Start of the ramp, s.
+        start_s: f64,
+        /// End of the ramp, s.
+        end_s: f64,
+        /// Value before (default 0).
+        #[serde(default)]
+        from: f64,
+        /// Value after.
+        to: f64,
+    },
     /// The sum of several signals.
     Sum {
         /// The terms.
@@ -99,6 +111,8 @@ pub enum Signal {
     HoldRelease(f64, f64),
     /// amplitude, frequency (Hz), phase, offset, start.
     Sine(f64, f64, f64, f64, f64),
+    /// Ramp from (t0, a) to (t1, b).
+    Ramp(f64, f64, f64, f64),
     /// Sum.
     Sum(Vec<Signal>),
     /// Piecewise linear (times strictly increasing).
@@ -163,6 +177,28 @@ impl Signal {
                     finite(&format!("{field}.start_s"), *start_s)?,
                 )
             }
+            SignalSpec::Ramp {
+                start_s,
+                end_s,
+                from,
+                to,
+            } => {
+                let t0 = finite(&format!("{field}.start_s"), *start_s)?;
+                let t1 = finite(&format!("{field}.end_s"), *end_s)?;
+                if t1 <= t0 {
+                    return Err(SignalError::Field {
+                        field: format!("{field}.end_s"),
+                        value: t1,
+                        reason: "must exceed start_s",
+                    });
+                }
+                Signal::Ramp(
+                    t0,
+                    t1,
+                    finite(&format!("{field}.from"), *from)?,
+                    finite(&format!("{field}.to"), *to)?,
+                )
+            }
             SignalSpec::Sum { terms } => Signal::Sum(
                 terms
                     .iter()
@@ -206,6 +242,15 @@ impl Signal {
                     0.0
                 } else {
                     offset + a * (2.0 * std::f64::consts::PI * f * t + phase).sin()
+                }
+            }
+            Signal::Ramp(t0, t1, a, b) => {
+                if t <= *t0 {
+                    *a
+                } else if t >= *t1 {
+                    *b
+                } else {
+                    a + (b - a) * (t - t0) / (t1 - t0)
                 }
             }
             Signal::Sum(terms) => terms.iter().map(|s| s.value(t)).sum(),

@@ -47,6 +47,7 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutpu
         [rest.x, rest.y, rest.z],
         scenario.steps(),
         scenario.drive.is_some(),
+        scenario.control.is_some(),
     )?;
     let summary = run_scenario(scenario, &mut obs);
     obs.finish()?;
@@ -159,6 +160,9 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
         },
         &out.join("energy_balance_error"),
     )?;
+    if s[0].reference.is_some() {
+        write_control_plots(scenario, s, out)?;
+    }
     if !obs.snapshots.is_empty() {
         let maxd = obs
             .snapshots
@@ -193,5 +197,97 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
             &out.join("shapes"),
         )?;
     }
+    Ok(())
+}
+
+fn write_control_plots(
+    scenario: &Scenario,
+    s: &[phrod::scenario::Sample],
+    out: &Path,
+) -> Result<()> {
+    let um = 1e6;
+    let r = |p: &phrod::scenario::Sample, a: usize| p.reference.map_or(0.0, |r| r[a]);
+    let mut series = Vec::new();
+    let mut errors = Vec::new();
+    for (a, name) in [(0usize, "x"), (1, "y")] {
+        if s.iter().all(|p| r(p, a) == 0.0 && p.tip[a].abs() < 1e-12) {
+            continue;
+        }
+        series.push(Series::line(
+            format!("tip {name}"),
+            s.iter().map(|p| (p.time, um * p.tip[a])).collect(),
+        ));
+        series.push(Series::line(
+            format!("reference {name}"),
+            s.iter().map(|p| (p.time, um * r(p, a))).collect(),
+        ));
+        errors.push(Series::line(
+            format!("error {name}"),
+            s.iter()
+                .map(|p| (p.time, um * (r(p, a) - p.tip[a])))
+                .collect(),
+        ));
+    }
+    plot::write(
+        &Plot {
+            title: format!("{}: tip against reference", scenario.name),
+            x_label: "time (s)".into(),
+            y_label: "tip position (um)".into(),
+            series,
+            equal_axes: false,
+            log: (false, false),
+        },
+        &out.join("tracking"),
+    )?;
+    plot::write(
+        &Plot {
+            title: format!("{}: tracking error", scenario.name),
+            x_label: "time (s)".into(),
+            y_label: "reference - tip (um)".into(),
+            series: errors,
+            equal_axes: false,
+            log: (false, false),
+        },
+        &out.join("tracking_error"),
+    )?;
+    plot::write(
+        &Plot {
+            title: format!("{}: closed-loop energy H_cl (eq. 42)", scenario.name),
+            x_label: "time (s)".into(),
+            y_label: "H_cl (J)".into(),
+            series: vec![Series::line(
+                "H_cl",
+                s.iter()
+                    .map(|p| (p.time, p.closed_loop_energy.unwrap_or(0.0)))
+                    .collect(),
+            )],
+            equal_axes: false,
+            log: (false, false),
+        },
+        &out.join("closed_loop_energy"),
+    )?;
+    let mut refs: Vec<(f64, f64)> = s.iter().map(|p| (um * r(p, 0), um * r(p, 1))).collect();
+    refs.dedup();
+    plot::write(
+        &Plot {
+            title: format!("{}: tip path in the x-y plane", scenario.name),
+            x_label: "x (um)".into(),
+            y_label: "y (um)".into(),
+            series: vec![
+                Series::line(
+                    "tip",
+                    s.iter().map(|p| (um * p.tip[0], um * p.tip[1])).collect(),
+                ),
+                Series {
+                    label: "reference".into(),
+                    points: refs,
+                    markers: true,
+                },
+            ],
+            equal_axes: true,
+            log: (false, false),
+        },
+        &out.join("path_xy"),
+    )?;
     Ok(())
 }

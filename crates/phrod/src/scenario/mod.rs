@@ -124,6 +124,8 @@ pub struct Scenario {
     pub shape_snapshots: usize,
     /// The piezo drive, if the clamp is driven by the tube.
     pub drive: Option<Drive>,
+    /// The tip controller, if the voltages are set by feedback.
+    pub control: Option<crate::control::ClosedLoopSettings>,
 }
 
 fn field_err(field: &str, value: impl std::fmt::Display, reason: &'static str) -> ScenarioError {
@@ -411,6 +413,36 @@ impl Scenario {
                 })
             }
         };
+        let control = match &raw.control {
+            None => {
+                if raw.reference.is_some() || !raw.disturbance.is_empty() {
+                    return Err(field_err(
+                        "reference",
+                        "a value",
+                        "(and [[disturbance]]) needs a [control] table",
+                    ));
+                }
+                None
+            }
+            Some(c) => {
+                if drive.is_none() {
+                    return Err(field_err("control", "a value", "needs a [piezo] table"));
+                }
+                if raw.voltage.is_some() {
+                    return Err(field_err(
+                        "voltage",
+                        "a value",
+                        "cannot be combined with [control]: the controller sets the voltages",
+                    ));
+                }
+                Some(control_settings(
+                    c,
+                    raw.reference.as_ref(),
+                    &raw.disturbance,
+                    base_dir,
+                )?)
+            }
+        };
         if raw.loads.tip_displacement_m.is_some() || raw.loads.settle_voltage_v.is_some() {
             return Err(field_err(
                 "loads.tip_displacement_m",
@@ -453,6 +485,7 @@ impl Scenario {
             record_every: count("output.record_every", raw.output.record_every, 1, 1)?,
             shape_snapshots: count("output.shape_snapshots", raw.output.shape_snapshots, 11, 0)?,
             drive,
+            control,
         })
     }
 
@@ -475,6 +508,198 @@ impl Scenario {
     pub fn steps(&self) -> usize {
         (self.duration / self.dt).round().max(1.0) as usize
     }
+}
+
+/// Validate `[control]`, `[reference]` and `[[disturbance]]`.
+fn control_settings(
+    c: &schema::RawControl,
+    reference: Option<&schema::RawReference>,
+    disturbances: &[schema::RawDisturbance],
+    base_dir: &Path,
+) -> Result<crate::control::ClosedLoopSettings, ScenarioError> {
+    use crate::control::{
+        ClosedLoopSettings, ControllerKind, Disturbance, DisturbanceTarget, EstimatorKind, Law,
+        Reference, SensorNoise,
+    };
+    let unit = match c.k_tilde_unit.as_deref() {
+        None | Some("N/m") => 1.0,
+        Some("mN/m") => 1e-3,
+        Some(other) => {
+            return Err(field_err(
+                "control.k_tilde_unit",
+                format!("\"{other}\""),
+                "must be \"N/m\" or \"mN/m\"",
+            ))
+        }
+    };
+    let nonneg = |field: &str, v: f64| -> Result<f64, ScenarioError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(field_err(field, v, "must be a finite number >= 0"))
+        }
+    };
+    let k_tilde = nonneg("control.k_tilde", c.k_tilde.unwrap_or(0.0))? * unit;
+    let b_tilde = nonneg(
+        "control.b_tilde_n_s_per_m",
+        c.b_tilde_n_s_per_m.unwrap_or(1.0),
+    )?;
+    let controller = match c.law.as_deref().unwrap_or("idapbc") {
+        "idapbc" => ControllerKind::IdaPbc {
+            k_tilde,
+            b_tilde,
+            law: Law::Tip,
+        },
+        "idapbc_matched" => ControllerKind::IdaPbc {
+            k_tilde,
+            b_tilde,
+            law: Law::Piezo,
+        },
+        "pd" => ControllerKind::Pd { k_tilde, b_tilde },
+        "feedforward" => ControllerKind::Feedforward,
+        other => {
+            return Err(field_err(
+                "control.law",
+                format!("\"{other}\""),
+                "must be \"idapbc\", \"idapbc_matched\", \"pd\" or \"feedforward\"",
+            ))
+        }
+    };
+    let estimator = match c
+        .velocity_estimator
+        .as_deref()
+        .unwrap_or("filtered_difference")
+    {
+        "filtered_difference" => EstimatorKind::FilteredDifference {
+            cutoff_hz: positive(
+                "control.estimator_cutoff_hz",
+                c.estimator_cutoff_hz.unwrap_or(500.0),
+            )?,
+        },
+        "observer" => EstimatorKind::Observer {
+            bandwidth_hz: positive(
+                "control.observer_bandwidth_hz",
+                c.observer_bandwidth_hz.unwrap_or(500.0),
+            )?,
+        },
+        "true" => EstimatorKind::True,
+        other => {
+            return Err(field_err(
+                "control.velocity_estimator",
+                format!("\"{other}\""),
+                "must be \"filtered_difference\", \"observer\" or \"true\"",
+            ))
+        }
+    };
+    let rate_hz = positive("control.rate_hz", c.rate_hz.unwrap_or(10_000.0))?;
+    let noise = SensorNoise {
+        piezo_std: nonneg("control.noise_piezo_m", c.noise_piezo_m.unwrap_or(0.0))?,
+        tip_std: nonneg("control.noise_tip_m", c.noise_tip_m.unwrap_or(0.0))?,
+        seed: c.seed.unwrap_or(1),
+    };
+    let delay_samples = count("control.delay_samples", c.delay_samples, 0, 0)?;
+    let r = reference.cloned().unwrap_or_default();
+    let given = [
+        r.x.is_some() || r.y.is_some(),
+        r.set_points.is_some(),
+        r.spiral.is_some(),
+    ]
+    .iter()
+    .filter(|b| **b)
+    .count();
+    if given > 1 {
+        return Err(field_err(
+            "reference",
+            "several kinds",
+            "must be one of x/y signals, set_points or spiral",
+        ));
+    }
+    let reference = if let Some(points) = &r.set_points {
+        if points.is_empty() {
+            return Err(field_err(
+                "reference.set_points",
+                "[]",
+                "must have at least one row [start_s, x_m, y_m]",
+            ));
+        }
+        let mut rows = Vec::new();
+        for (i, [t, x, y]) in points.iter().copied().enumerate() {
+            let [t, x, y] = finite3(&format!("reference.set_points[{i}]"), [t, x, y])?;
+            if rows
+                .last()
+                .is_some_and(|(t0, _): &(f64, [f64; 2])| t <= *t0)
+            {
+                return Err(field_err(
+                    &format!("reference.set_points[{i}]"),
+                    t,
+                    "start times must increase",
+                ));
+            }
+            rows.push((t, [x, y]));
+        }
+        Reference::SetPoints(rows)
+    } else if let Some(sp) = &r.spiral {
+        if sp.points < 2 {
+            return Err(field_err(
+                "reference.spiral.points",
+                sp.points,
+                "must be >= 2",
+            ));
+        }
+        let [radius, angle, hold] = finite3(
+            "reference.spiral",
+            [sp.radius_m, sp.max_angle_rad, sp.hold_s],
+        )?;
+        positive("reference.spiral.hold_s", hold)?;
+        Reference::spiral(sp.points as usize, radius, angle, hold, sp.start_s)
+    } else {
+        let sig = |spec: &Option<crate::signal::SignalSpec>,
+                   field: &str|
+         -> Result<Signal, ScenarioError> {
+            Ok(match spec {
+                Some(s) => Signal::from_spec(s, field, base_dir)?,
+                None => Signal::ZERO,
+            })
+        };
+        Reference::Axes([sig(&r.x, "reference.x")?, sig(&r.y, "reference.y")?])
+    };
+    let mut list = Vec::new();
+    for (i, d) in disturbances.iter().enumerate() {
+        let target = match d.target.as_str() {
+            "piezo" => DisturbanceTarget::Piezo,
+            "tip" => DisturbanceTarget::Tip,
+            other => {
+                return Err(field_err(
+                    &format!("disturbance[{i}].target"),
+                    format!("\"{other}\""),
+                    "must be \"piezo\" or \"tip\"",
+                ))
+            }
+        };
+        let [fx, fy, start] = finite3(
+            &format!("disturbance[{i}]"),
+            [d.force_n[0], d.force_n[1], d.start_s],
+        )?;
+        let duration = match d.duration_s {
+            Some(v) => Some(positive(&format!("disturbance[{i}].duration_s"), v)?),
+            None => None,
+        };
+        list.push(Disturbance {
+            target,
+            force: [fx, fy],
+            start,
+            duration,
+        });
+    }
+    Ok(ClosedLoopSettings {
+        controller,
+        estimator,
+        rate_hz,
+        noise,
+        delay_samples,
+        reference,
+        disturbances: list,
+    })
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 //! nothing already computed).
 
 use super::{Plant, Preload, Scenario};
+use crate::control::{step_metrics, tracking_metrics, AxisMetrics, ClosedLoop};
 use crate::integrate::ImplicitMidpoint;
 use crate::ph::equilibrium;
 use crate::ph::{EnergyLedger, PortHamiltonian};
@@ -34,6 +35,10 @@ pub struct Sample {
     pub piezo: Option<[f64; 4]>,
     /// Applied voltages over the last step (x, y), V, when the clamp is driven.
     pub voltage: Option<[f64; 2]>,
+    /// Tip reference of the last control sample (x, y), m, in a controlled run.
+    pub reference: Option<[f64; 2]>,
+    /// Closed-loop energy H_cl of paper eq. 42, J, in a controlled run.
+    pub closed_loop_energy: Option<f64>,
 }
 
 /// Receives the results of a run as they are computed.
@@ -125,6 +130,8 @@ pub struct RunSummary {
     pub tip: TipSummary,
     /// Tip position of the undeformed rod, m.
     pub rest_tip_position_m: [f64; 3],
+    /// Controller metrics, in a controlled run.
+    pub control: Option<ControlSummary>,
 }
 
 /// The initial state of a scenario and the global tip force that holds it.
@@ -243,15 +250,60 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
         .as_ref()
         .and_then(|d| d.settle_voltage)
         .unwrap_or([0.0; 2]);
+    // the sampled-data controller, if any
+    let mut closed_loop = match (&scenario.control, &plant) {
+        (Some(settings), Plant::Scanner(s)) => {
+            match ClosedLoop::new(settings.clone(), s.piezo(), dt) {
+                Ok(mut l) => {
+                    let tip = tip_of(&x);
+                    let p = plant.piezo_motion(&x).unwrap_or([0.0; 4]);
+                    l.reset([p[0], p[1]], [tip.x, tip.y]);
+                    Some(l)
+                }
+                Err(e) => {
+                    status = RunStatus::Failed(e);
+                    None
+                }
+            }
+        }
+        _ => None,
+    };
+    let k_tilde = closed_loop.as_ref().map_or(0.0, |l| l.k_tilde());
+    let feedback_on_piezo = matches!(
+        scenario.control.as_ref().map(|c| c.controller),
+        Some(crate::control::ControllerKind::IdaPbc {
+            law: crate::control::Law::Piezo,
+            ..
+        })
+    );
+    let q = plant.hessian_diagonal().to_vec();
+    let closed_loop_energy = |x: &[f64], reference: [f64; 2], tip: [f64; 2]| -> f64 {
+        // H_cl = H_rod + kinetic energy of the tube + K~/2 |p - p*|^2 (paper eq. 42)
+        let piezo_energy: f64 = (0..4).map(|i| 0.5 * q[i] * x[i] * x[i]).sum();
+        let kinetic = 0.5 * (q[1] * x[1] * x[1] + q[3] * x[3] * x[3]);
+        let p = if feedback_on_piezo {
+            plant.piezo_motion(x).map_or([0.0; 2], |m| [m[0], m[1]])
+        } else {
+            tip
+        };
+        plant.energy(x) - piezo_energy
+            + kinetic
+            + 0.5 * k_tilde * ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2))
+    };
+    let mut history: Vec<ControlSample> = Vec::new();
     let mut sample = |t: f64,
                       x: &[f64],
                       volts: [f64; 2],
+                      record: Option<crate::control::ClosedLoopRecord>,
                       ledger: &EnergyLedger,
                       iterations: usize,
                       observer: &mut dyn Observer| {
         let tip = tip_of(x);
         tip_last = tip;
         max_disp = max_disp.max((tip - rest_tip).norm());
+        if let Some(r) = record {
+            history.push((t, [tip.x, tip.y], r.reference, volts));
+        }
         observer.on_sample(&Sample {
             time: t,
             tip: [tip.x, tip.y, tip.z],
@@ -262,12 +314,21 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
             newton_iterations: iterations,
             piezo: plant.piezo_motion(x),
             voltage: scenario.drive.as_ref().map(|_| volts),
+            reference: record.map(|r| r.reference),
+            closed_loop_energy: record.map(|r| closed_loop_energy(x, r.reference, [tip.x, tip.y])),
         })
     };
     let loop_start = Instant::now();
     let mut done = 0usize;
     if status == RunStatus::Completed {
-        let mut flow = sample(0.0, &x, applied, &ledger, 0, observer);
+        let record0 = closed_loop
+            .as_ref()
+            .map(|l| crate::control::ClosedLoopRecord {
+                reference: l.settings.reference.at(0.0),
+                commanded: [0.0; 2],
+            });
+        let mut flow = sample(0.0, &x, applied, record0, &ledger, 0, observer);
+        let mut tip_velocity = [0.0; 2];
         if flow.is_continue() && snapshot_step(0) {
             flow = observer.on_shape(0.0, &shape_of(&x));
         }
@@ -280,7 +341,34 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
                 dead_load_input(grid, plant.rod_state(&x), &scenario.loads, &mut rod_u);
                 u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
             }
-            if let Some(drive) = &scenario.drive {
+            if let (Some(drive), Some(l)) = (&scenario.drive, closed_loop.as_mut()) {
+                let tip = tip_of(&x);
+                let m = plant.piezo_motion(&x).unwrap_or([0.0; 4]);
+                applied = l.before_step(
+                    done,
+                    t,
+                    [m[0], m[1]],
+                    [tip.x, tip.y],
+                    ([m[2], m[3]], tip_velocity),
+                    |v| {
+                        v.map(|c| {
+                            (drive.amplifier_gain * c)
+                                .clamp(-drive.saturation_v, drive.saturation_v)
+                        })
+                    },
+                );
+                let (on_piezo, at_tip) = l.disturbances(t + 0.5 * dt);
+                let kf = [drive.tube.axis1.force_factor, drive.tube.axis2.force_factor];
+                u[0] = applied[0] + on_piezo[0] / kf[0];
+                u[1] = applied[1] + on_piezo[1] / kf[1];
+                if at_tip != [0.0; 2] || dead {
+                    let mut loads = scenario.loads;
+                    loads.tip_force[0] += at_tip[0];
+                    loads.tip_force[1] += at_tip[1];
+                    dead_load_input(grid, plant.rod_state(&x), &loads, &mut rod_u);
+                    u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
+                }
+            } else if let Some(drive) = &scenario.drive {
                 // inputs held over the step at their midpoint value
                 applied = drive.applied(t + 0.5 * dt);
                 u[0] = applied[0];
@@ -289,11 +377,22 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
             match solver.step(&plant, t, &mut x, &u, dt) {
                 Ok(report) => {
                     ledger.record(&report.energy);
+                    // the tip port's conjugate output is the tip velocity (tip frame)
+                    tip_velocity = [report.outputs_mid[offset], report.outputs_mid[offset + 1]];
                     done += 1;
                     let t1 = done as f64 * dt;
                     let mut flow = ControlFlow::Continue(());
                     if done.is_multiple_of(scenario.record_every) || done == steps {
-                        flow = sample(t1, &x, applied, &ledger, report.iterations, observer);
+                        let record = closed_loop.as_ref().map(|l| l.record);
+                        flow = sample(
+                            t1,
+                            &x,
+                            applied,
+                            record,
+                            &ledger,
+                            report.iterations,
+                            observer,
+                        );
                     }
                     if flow.is_continue() && snapshot_step(done) {
                         flow = observer.on_shape(t1, &shape_of(&x));
@@ -310,6 +409,18 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
         }
     }
     let wall = loop_start.elapsed().as_secs_f64();
+    let control = scenario.control.as_ref().map(|c| {
+        let saturation = scenario
+            .drive
+            .as_ref()
+            .map_or(f64::INFINITY, |d| d.saturation_v);
+        ControlSummary {
+            law: format!("{:?}", c.controller),
+            estimator: format!("{:?}", c.estimator),
+            rate_hz: c.rate_hz,
+            axes: [0, 1].map(|a| axis_metrics(&history, a, saturation)),
+        }
+    });
     let stats = solver.stats();
     let simulated = done as f64 * dt;
     RunSummary {
@@ -351,5 +462,58 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
             max_displacement_m: max_disp,
         },
         rest_tip_position_m: [rest_tip.x, rest_tip.y, rest_tip.z],
+        control,
     }
+}
+
+/// A recorded control sample: time, tip (x, y), reference (x, y), applied volts (x, y).
+type ControlSample = (f64, [f64; 2], [f64; 2], [f64; 2]);
+
+/// Metrics of one axis from the recorded control samples.
+fn axis_metrics(history: &[ControlSample], a: usize, saturation: f64) -> AxisMetrics {
+    let t: Vec<f64> = history.iter().map(|h| h.0).collect();
+    let y: Vec<f64> = history.iter().map(|h| h.1[a]).collect();
+    let r: Vec<f64> = history.iter().map(|h| h.2[a]).collect();
+    let (rms, max) = tracking_metrics(&y, &r);
+    // the last jump of the reference, if it is piecewise constant there
+    let last_change = (1..r.len()).rev().find(|&i| r[i] != r[i - 1]);
+    let constant_after = last_change.is_some_and(|i| r[i..].iter().all(|v| *v == r[i]));
+    let (rise, settling, overshoot) = match last_change {
+        Some(i) if constant_after => step_metrics(&t, &y, t[i - 1], y[i - 1], r[i]),
+        None if !r.is_empty() && r[0] != 0.0 => step_metrics(&t, &y, 0.0, y[0], r[0]),
+        _ => (None, None, 0.0),
+    };
+    let tail = (y.len() / 20).max(1);
+    let sse = if y.is_empty() {
+        0.0
+    } else {
+        (0..tail)
+            .map(|k| r[r.len() - 1 - k] - y[y.len() - 1 - k])
+            .sum::<f64>()
+            / tail as f64
+    };
+    let peak = history.iter().map(|h| h.3[a].abs()).fold(0.0, f64::max);
+    AxisMetrics {
+        rise_time_s: rise,
+        settling_time_s: settling,
+        overshoot_percent: overshoot,
+        steady_state_error_m: sse,
+        rms_error_m: rms,
+        max_error_m: max,
+        peak_voltage_v: peak,
+        saturated: peak >= saturation * (1.0 - 1e-12),
+    }
+}
+
+/// The controller's results (`summary.json` field `control`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ControlSummary {
+    /// Law and gains (SI).
+    pub law: String,
+    /// Velocity estimator.
+    pub estimator: String,
+    /// Control rate, Hz.
+    pub rate_hz: f64,
+    /// Metrics per axis (x, y).
+    pub axes: [AxisMetrics; 2],
 }

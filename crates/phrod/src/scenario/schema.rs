@@ -36,6 +36,68 @@ pub struct RawScenario {
     pub piezo: Option<RawPiezo>,
     /// Commanded voltages per axis (needs `[piezo]`).
     pub voltage: Option<RawVoltage>,
+    /// A sampled-data tip controller (needs `[piezo]`, excludes `[voltage]`).
+    pub control: Option<RawControl>,
+    /// The tip reference of the controller.
+    pub reference: Option<RawReference>,
+    /// Disturbances acting during a controlled run.
+    #[serde(default)]
+    pub disturbance: Vec<RawDisturbance>,
+}
+
+/// `[control]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawControl {
+    pub law: Option<String>,
+    pub k_tilde: Option<f64>,
+    pub k_tilde_unit: Option<String>,
+    pub b_tilde_n_s_per_m: Option<f64>,
+    pub rate_hz: Option<f64>,
+    pub velocity_estimator: Option<String>,
+    pub estimator_cutoff_hz: Option<f64>,
+    pub observer_bandwidth_hz: Option<f64>,
+    pub noise_piezo_m: Option<f64>,
+    pub noise_tip_m: Option<f64>,
+    pub seed: Option<u64>,
+    pub delay_samples: Option<i64>,
+}
+
+/// `[reference]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawReference {
+    pub x: Option<crate::signal::SignalSpec>,
+    pub y: Option<crate::signal::SignalSpec>,
+    /// Rows [start_s, x_m, y_m].
+    pub set_points: Option<Vec<[f64; 3]>>,
+    pub spiral: Option<RawSpiral>,
+}
+
+/// `[reference.spiral]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawSpiral {
+    pub points: i64,
+    pub radius_m: f64,
+    pub max_angle_rad: f64,
+    pub hold_s: f64,
+    #[serde(default)]
+    pub start_s: f64,
+}
+
+/// `[[disturbance]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawDisturbance {
+    pub target: String,
+    pub force_n: [f64; 2],
+    pub start_s: f64,
+    pub duration_s: Option<f64>,
 }
 
 /// `[piezo]`.

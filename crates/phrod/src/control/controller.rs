@@ -1,0 +1,154 @@
+//! Control laws (paper eq. 37-43, DESIGN.md section 6), as forces on the tube converted to
+//! voltages $V = F / k_f$.
+//!
+//! - IDA-PBC: $\beta = \tilde K (p^* - p) + K p_{pzt} + (b - \tilde b)\,\dot p_{pzt}$. The
+//!   paper feeds back the tip position $p$. With the piezo position instead (the *matched*
+//!   variant) the closed loop is exactly $\dot x = (J_{cl} - R_{cl})\nabla H_{cl}$ with
+//!   $H_{cl} = H_{rod} + \tfrac{m^2}{2M} + \tfrac{\tilde K}{2}(p_{pzt} - p^*)^2$: the tube's spring
+//!   and damper are replaced by $\tilde K$ and $\tilde b$. With the tip position the matching holds
+//!   only when the fiber is straight; the mismatch is the force $\tilde K (p_{pzt} - p)$.
+//! - PD on the tip error: $F = \tilde K (p^* - p) - \tilde b\,\dot p$.
+//! - Static feedforward: $V = K p^* / k_f$.
+
+use super::estimator::{EstimatorKind, VelocityEstimator};
+use crate::actuator::PiezoTube;
+
+/// Which position the IDA-PBC's shaped spring acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Law {
+    /// The paper's law: the measured tip position.
+    Tip,
+    /// The matched law: the measured piezo position (passive for every gain).
+    Piezo,
+}
+
+/// A controller type with its gains (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControllerKind {
+    /// IDA-PBC of paper eq. 43.
+    IdaPbc {
+        /// Shaped stiffness K~, N/m.
+        k_tilde: f64,
+        /// Assigned damping b~, N s/m.
+        b_tilde: f64,
+        /// Feedback position.
+        law: Law,
+    },
+    /// PD on the tip error.
+    Pd {
+        /// Proportional gain, N/m.
+        k_tilde: f64,
+        /// Derivative gain, N s/m.
+        b_tilde: f64,
+    },
+    /// Static feedforward V = K p* / k_f.
+    Feedforward,
+}
+
+/// A sampled controller for both axes.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    /// Kind and gains.
+    pub kind: ControllerKind,
+    tube: PiezoTube,
+    piezo_velocity: [VelocityEstimator; 2],
+    tip_velocity: [VelocityEstimator; 2],
+    /// Last velocity estimates (piezo x, y), m/s.
+    pub last_piezo_velocity: [f64; 2],
+}
+
+impl Controller {
+    /// A controller sampled every `period` s on `tube`, with the velocity estimator `estimator`.
+    pub fn new(
+        kind: ControllerKind,
+        tube: &PiezoTube,
+        estimator: EstimatorKind,
+        period: f64,
+    ) -> Self {
+        let model = |axis: &crate::actuator::PiezoAxis| {
+            (tube.mass, axis.stiffness, axis.damping, axis.force_factor)
+        };
+        let tip_kind = match estimator {
+            EstimatorKind::Observer { bandwidth_hz } => EstimatorKind::FilteredDifference {
+                cutoff_hz: bandwidth_hz,
+            },
+            other => other,
+        };
+        Self {
+            kind,
+            tube: tube.clone(),
+            piezo_velocity: [
+                VelocityEstimator::new(estimator, period, model(&tube.axis1)),
+                VelocityEstimator::new(estimator, period, model(&tube.axis2)),
+            ],
+            tip_velocity: [
+                VelocityEstimator::new(tip_kind, period, model(&tube.axis1)),
+                VelocityEstimator::new(tip_kind, period, model(&tube.axis2)),
+            ],
+            last_piezo_velocity: [0.0; 2],
+        }
+    }
+
+    /// Start from rest at the given measured positions.
+    pub fn reset(&mut self, piezo: [f64; 2], tip: [f64; 2]) {
+        for a in 0..2 {
+            self.piezo_velocity[a].reset(piezo[a]);
+            self.tip_velocity[a].reset(tip[a]);
+        }
+    }
+
+    /// One sample: measured piezo and tip positions, the reference, the voltages applied over
+    /// the last period and the true velocities (for `EstimatorKind::True`). Returns the
+    /// voltages to hold until the next sample (before saturation).
+    pub fn update(
+        &mut self,
+        piezo: [f64; 2],
+        tip: [f64; 2],
+        reference: [f64; 2],
+        last_volts: [f64; 2],
+        true_velocity: ([f64; 2], [f64; 2]),
+    ) -> [f64; 2] {
+        let axes = [&self.tube.axis1, &self.tube.axis2];
+        let mut volts = [0.0; 2];
+        for a in 0..2 {
+            let q = self.piezo_velocity[a].update(piezo[a], last_volts[a], true_velocity.0[a]);
+            let dtip = self.tip_velocity[a].update(tip[a], last_volts[a], true_velocity.1[a]);
+            self.last_piezo_velocity[a] = q;
+            let (k, b, kf) = (axes[a].stiffness, axes[a].damping, axes[a].force_factor);
+            let force = match self.kind {
+                ControllerKind::IdaPbc {
+                    k_tilde,
+                    b_tilde,
+                    law,
+                } => {
+                    let p = match law {
+                        Law::Tip => tip[a],
+                        Law::Piezo => piezo[a],
+                    };
+                    k_tilde * (reference[a] - p) + k * piezo[a] + (b - b_tilde) * q
+                }
+                ControllerKind::Pd { k_tilde, b_tilde } => {
+                    k_tilde * (reference[a] - tip[a]) - b_tilde * dtip
+                }
+                ControllerKind::Feedforward => k * reference[a],
+            };
+            volts[a] = force / kf;
+        }
+        volts
+    }
+}
+
+/// The closed-loop energy of paper eq. 42: $H_{cl} = H_{rod} + \sum_a m_a^2/(2M) +
+/// \tfrac{\tilde K}{2}|p - p^*|^2$ with `p` the law's feedback position, J.
+pub fn closed_loop_energy(
+    rod_energy: f64,
+    momenta: [f64; 2],
+    mass: f64,
+    k_tilde: f64,
+    p: [f64; 2],
+    reference: [f64; 2],
+) -> f64 {
+    let kinetic = (momenta[0].powi(2) + momenta[1].powi(2)) / (2.0 * mass);
+    let spring = 0.5 * k_tilde * ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2));
+    rod_energy + kinetic + spring
+}

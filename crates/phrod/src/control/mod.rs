@@ -1,0 +1,16 @@
+//! Tip control of the piezo-driven fiber (paper Section IV, DESIGN.md section 6): controllers,
+//! velocity estimators, references, disturbances, the sampled-data loop and its metrics.
+
+mod closed_loop;
+mod controller;
+mod estimator;
+mod metrics;
+mod reference;
+
+pub use closed_loop::{
+    ClosedLoop, ClosedLoopRecord, ClosedLoopSettings, Disturbance, DisturbanceTarget, SensorNoise,
+};
+pub use controller::{closed_loop_energy, Controller, ControllerKind, Law};
+pub use estimator::{EstimatorKind, VelocityEstimator};
+pub use metrics::{step_metrics, tracking_metrics, AxisMetrics};
+pub use reference::{spiral_points, Reference};

@@ -1,0 +1,234 @@
+//! Tip control (paper Section IV, DESIGN.md section 6).
+
+use phrod::actuator::{FiberScanner, PiezoTube};
+use phrod::ph::PortHamiltonian;
+use phrod::rod::{RodBuilder, RodGrid};
+use phrod::scenario::{run_scenario, Observer, Sample, Scenario};
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+use std::ops::ControlFlow;
+
+fn fiber(cells: usize) -> RodGrid {
+    let rod = RodBuilder::new()
+        .length(0.030)
+        .radius(126e-6)
+        .youngs_modulus(9e9)
+        .poisson_ratio(0.17)
+        .density(1930.0)
+        .first_mode_damping_ratio(0.005)
+        .build()
+        .unwrap();
+    RodGrid::new(rod, cells).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, rng_seed: RngSeed::Fixed(11), ..ProptestConfig::default() })]
+
+    /// The matching condition (eq. 39): under the matched law (piezo-position feedback, true
+    /// velocity, continuous time) the closed-loop vector field equals (J_cl - R_cl) grad H_cl,
+    /// i.e. the vector field of the same scanner whose tube has stiffness K~ about p* and damping
+    /// b~. Compared entry by entry to round-off for random states.
+    #[test]
+    fn matched_idapbc_satisfies_the_matching_condition(unit in proptest::collection::vec(-1.0f64..1.0, 4 + 12 * 6),
+                                                       px in -1e-5f64..1e-5, py in -1e-5f64..1e-5) {
+        let tube = PiezoTube::paper();
+        let (k_tilde, b_tilde) = (2.0, 1.0);
+        let plant = FiberScanner::new(fiber(6), tube.clone()).unwrap();
+        let mut shaped = tube.clone();
+        shaped.axis1.stiffness = k_tilde;
+        shaped.axis2.stiffness = k_tilde;
+        shaped.axis1.damping = b_tilde;
+        shaped.axis2.damping = b_tilde;
+        let target = FiberScanner::new(fiber(6), shaped).unwrap();
+        let rod = plant.rod().rod().clone();
+        let amp = [1e-6, 1e-4 * rod.mass_per_length(), 1e-2, 1e-4 * rod.inertia_per_length()[0]];
+        let x: Vec<f64> = unit.iter().enumerate().map(|(i, r)| if i < 4 { r * 1e-6 } else { r * amp[((i - 4) % 12) / 3] }).collect();
+        // closed loop: V = beta / k_f with beta = K~ (p* - p_pzt) + K p_pzt + (b - b~) q_pzt
+        let (p, q) = (plant.piezo().position(&x), plant.piezo().velocity(&x));
+        let beta = |r: f64, p: f64, q: f64| k_tilde * (r - p) + tube.axis1.stiffness * p + (tube.axis1.damping - b_tilde) * q;
+        let mut u = plant.zero_input();
+        u[0] = beta(px, p.0, q.0) / tube.axis1.force_factor;
+        u[1] = beta(py, p.1, q.1) / tube.axis2.force_factor;
+        let mut f_cl = vec![0.0; x.len()];
+        let mut y = vec![0.0; u.len()];
+        plant.flow(&x, &u, &mut f_cl, &mut y);
+        // target: H_cl with the spring K~ (p_pzt - p*): shift the tube position by p*
+        let mut xs = x.clone();
+        xs[0] -= px;
+        xs[2] -= py;
+        let mut f_t = vec![0.0; x.len()];
+        target.flow(&xs, &target.zero_input(), &mut f_t, &mut y);
+        for i in 0..x.len() {
+            let scale = f_cl[i].abs().max(f_t[i].abs()).max(1e-300);
+            // the tube rows cancel the large K p terms: allow their rounding, eps * K |p|
+            let floor = if i < 4 { 1e-15 * tube.axis1.stiffness * 1e-5 } else { 0.0 };
+            prop_assert!((f_cl[i] - f_t[i]).abs() <= 1e-12 * scale + floor, "row {}: {:e} vs {:e}", i, f_cl[i], f_t[i]);
+        }
+    }
+}
+
+struct Keep(Vec<Sample>);
+impl Observer for Keep {
+    fn on_sample(&mut self, s: &Sample) -> ControlFlow<()> {
+        self.0.push(s.clone());
+        ControlFlow::Continue(())
+    }
+    fn on_shape(&mut self, _: f64, _: &phrod::rod::Shape) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+fn scenario(control: &str, reference: &str, duration: f64, dt: f64) -> Scenario {
+    let text = format!(
+        r#"
+[rod]
+length_m = 0.030
+radius_m = 126e-6
+youngs_modulus_pa = 9e9
+poisson_ratio = 0.17
+density_kg_m3 = 1930
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[discretization]
+cells = 10
+[time]
+duration_s = {duration}
+dt_s = {dt}
+[piezo]
+preset = "paper"
+[control]
+{control}
+[reference]
+{reference}
+[output]
+record_every = 10
+shape_snapshots = 0
+"#
+    );
+    Scenario::from_toml(&text, "test").unwrap()
+}
+
+fn run(s: &Scenario) -> (phrod::scenario::RunSummary, Vec<Sample>) {
+    let mut keep = Keep(Vec::new());
+    let summary = run_scenario(s, &mut keep);
+    assert_eq!(summary.status, phrod::scenario::RunStatus::Completed);
+    (summary, keep.0)
+}
+
+/// With the true velocity and a fast rate (100 kHz), H_cl of the matched law does not increase
+/// after a set-point change: dH_cl/dt = -b~ q^2 - D_rod <= 0. The tolerance is the ZOH error of
+/// the shaped spring over one sample, K |dp| T, relative to H_cl.
+#[test]
+fn closed_loop_energy_of_the_matched_law_does_not_increase() {
+    let s = scenario(
+        "law = \"idapbc_matched\"\nk_tilde = 2.0\nb_tilde_n_s_per_m = 1.0\nrate_hz = 100000\nvelocity_estimator = \"true\"",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
+        0.5,
+        1e-5,
+    );
+    let (_, samples) = run(&s);
+    let h: Vec<f64> = samples
+        .iter()
+        .map(|s| s.closed_loop_energy.unwrap())
+        .collect();
+    let worst = h
+        .windows(2)
+        .map(|w| (w[1] - w[0]) / h[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    println!(
+        "H_cl from {:.3e} to {:.3e} J, largest relative increase {worst:.2e}",
+        h[0],
+        h[h.len() - 1]
+    );
+    assert!(worst < 1e-6, "H_cl increased by {worst:e} of H_cl(0)");
+    assert!(h[h.len() - 1] < 0.2 * h[0]);
+}
+
+/// The paper's law (tip feedback) reaches the set point: no steady-state error in exact
+/// arithmetic (the K p term cancels the tube's spring and K~ acts on p* - p); below 1 nm after
+/// 14 s at K~ = 2 N/m. It does not satisfy the matching condition while the fiber bends: the
+/// mismatch force K~ (p_pzt - p_tip) is measured on the same run.
+#[test]
+fn paper_idapbc_settles_below_a_nanometre() {
+    let s = scenario(
+        "law = \"idapbc\"\nk_tilde = 2000.0\nk_tilde_unit = \"mN/m\"\nb_tilde_n_s_per_m = 1.0",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
+        14.0,
+        1e-4,
+    );
+    let (summary, samples) = run(&s);
+    let last = samples.last().unwrap();
+    let err = (5e-6 - last.tip[0]).abs();
+    let mismatch = samples
+        .iter()
+        .map(|s| 2.0 * (s.piezo.unwrap()[0] - s.tip[0]).abs())
+        .fold(0.0, f64::max);
+    println!("final error {err:.3e} m; largest mismatch force K~ |p_pzt - p_tip| = {mismatch:.3e} N; metrics {:?}", summary.control.as_ref().unwrap().axes[0]);
+    assert!(err < 1e-9);
+    assert!(mismatch > 0.0);
+}
+
+/// PD on the tip error settles at the closed form K~ p* / (K + K~): the tube's own spring
+/// stays in the loop. (K~ = 2 N/m, b~ = 0; the tube, at 836 Hz and zeta = 0.027, settles in
+/// 0.3 s; the fiber's slower ringing barely moves the 1000 times heavier tube, so the tube
+/// position is compared.)
+#[test]
+fn pd_steady_state_matches_its_closed_form() {
+    let s = scenario(
+        "law = \"pd\"\nk_tilde = 2.0\nb_tilde_n_s_per_m = 0.0\nvelocity_estimator = \"true\"",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
+        0.3,
+        1e-4,
+    );
+    let (_, samples) = run(&s);
+    let k = PiezoTube::paper().axis1.stiffness;
+    let expected = 2.0 * 5e-6 / (k + 2.0);
+    let piezo = samples.last().unwrap().piezo.unwrap()[0];
+    println!("PD tube {piezo:.6e} m, closed form {expected:.6e} m");
+    assert!((piezo - expected).abs() < 1e-2 * expected);
+}
+
+/// Same seed, same output, bit for bit (noisy sensors).
+#[test]
+fn same_seed_same_output() {
+    let s = scenario(
+        "law = \"idapbc\"\nk_tilde = 2.0\nnoise_piezo_m = 5e-9\nnoise_tip_m = 5e-9\nseed = 7",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
+        0.05,
+        1e-4,
+    );
+    let (_, a) = run(&s);
+    let (_, b) = run(&s);
+    assert_eq!(a, b);
+    let other = scenario(
+        "law = \"idapbc\"\nk_tilde = 2.0\nnoise_piezo_m = 5e-9\nnoise_tip_m = 5e-9\nseed = 8",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
+        0.05,
+        1e-4,
+    );
+    let (_, c) = run(&other);
+    assert_ne!(a, c);
+}
+
+/// The sampled loop adds damping: a ZOH of the spring cancellation K p over T acts like a
+/// damper K T / 2 (1.38 N s/m at 10 kHz), so the step time constant is (b~ + K T/2) / K~.
+#[test]
+fn sampled_loop_time_constant_matches_the_zoh_estimate() {
+    let tube = PiezoTube::paper();
+    let s = scenario(
+        "law = \"idapbc_matched\"\nk_tilde = 2.0\nb_tilde_n_s_per_m = 1.0\nvelocity_estimator = \"true\"",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
+        1.0,
+        1e-4,
+    );
+    let (_, samples) = run(&s);
+    let tau = (1.0 + tube.axis1.stiffness * 1e-4 / 2.0) / 2.0;
+    let at = samples.iter().find(|s| s.time >= 0.5).unwrap();
+    let expected = 5e-6 * (1.0 - (-at.time / tau).exp());
+    let got = at.piezo.unwrap()[0];
+    println!(
+        "piezo at {:.2} s: {got:.4e} m, ZOH estimate {expected:.4e} m (tau = {tau:.3} s)",
+        at.time
+    );
+    assert!((got - expected).abs() < 0.02 * expected);
+}
