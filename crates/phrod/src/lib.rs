@@ -7,6 +7,7 @@
 
 pub mod actuator;
 pub mod control;
+pub mod identify;
 pub mod integrate;
 pub mod math;
 pub mod ph;

@@ -1,0 +1,172 @@
+//! Measured data: a CSV with `time_s` and one or more signals named `tip_x`, `tip_y`,
+//! `piezo_x`, `piezo_y` with a length unit suffix (`_m`, `_mm`, `_um`), e.g. `tip_x_um`.
+
+/// A measured quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quantity {
+    /// Tip displacement x from rest.
+    TipX,
+    /// Tip displacement y from rest.
+    TipY,
+    /// Tube position x.
+    PiezoX,
+    /// Tube position y.
+    PiezoY,
+}
+
+impl Quantity {
+    /// The name used in CSV headers.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::TipX => "tip_x",
+            Quantity::TipY => "tip_y",
+            Quantity::PiezoX => "piezo_x",
+            Quantity::PiezoY => "piezo_y",
+        }
+    }
+}
+
+/// One measured signal, in metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measured {
+    /// What was measured.
+    pub quantity: Quantity,
+    /// Values, m.
+    pub values: Vec<f64>,
+}
+
+/// A measured data set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DataSet {
+    /// Sample times, s (strictly increasing).
+    pub time: Vec<f64>,
+    /// The signals.
+    pub signals: Vec<Measured>,
+}
+
+/// A data file that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("measured data {path}, line {line}: {reason}")]
+pub struct DataError {
+    /// File.
+    pub path: String,
+    /// 1-based line (0: the whole file).
+    pub line: usize,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// Parse a measured CSV.
+pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
+    let err = |line: usize, reason: String| DataError {
+        path: path.to_string(),
+        line,
+        reason,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = reader.headers().map_err(|e| err(1, e.to_string()))?.clone();
+    let ti = headers
+        .iter()
+        .position(|h| h == "time_s")
+        .ok_or_else(|| err(1, "missing column `time_s`".into()))?;
+    let mut columns = Vec::new();
+    for (i, h) in headers.iter().enumerate() {
+        if i == ti {
+            continue;
+        }
+        let (base, unit) = h
+            .rsplit_once('_')
+            .ok_or_else(|| err(1, format!("column `{h}` has no unit suffix (_m, _mm, _um)")))?;
+        let scale = match unit {
+            "m" => 1.0,
+            "mm" => 1e-3,
+            "um" => 1e-6,
+            other => {
+                return Err(err(
+                    1,
+                    format!("column `{h}`: unknown unit `{other}` (use m, mm or um)"),
+                ))
+            }
+        };
+        let quantity = match base {
+            "tip_x" => Quantity::TipX,
+            "tip_y" => Quantity::TipY,
+            "piezo_x" => Quantity::PiezoX,
+            "piezo_y" => Quantity::PiezoY,
+            other => {
+                return Err(err(
+                    1,
+                    format!("unknown column `{other}` (tip_x, tip_y, piezo_x, piezo_y)"),
+                ))
+            }
+        };
+        columns.push((i, quantity, scale));
+    }
+    if columns.is_empty() {
+        return Err(err(1, "no measured signal besides `time_s`".into()));
+    }
+    let mut time = Vec::new();
+    let mut signals: Vec<Measured> = columns
+        .iter()
+        .map(|(_, q, _)| Measured {
+            quantity: *q,
+            values: Vec::new(),
+        })
+        .collect();
+    for (k, rec) in reader.records().enumerate() {
+        let line = k + 2;
+        let rec = rec.map_err(|e| err(line, e.to_string()))?;
+        let parse = |i: usize| -> Result<f64, DataError> {
+            let s = rec
+                .get(i)
+                .ok_or_else(|| err(line, format!("missing `{}`", &headers[i])))?;
+            let v: f64 = s
+                .parse()
+                .map_err(|_| err(line, format!("`{}` = \"{s}\" is not a number", &headers[i])))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(err(line, format!("`{}` = {s} is not finite", &headers[i])))
+            }
+        };
+        let t = parse(ti)?;
+        if time.last().is_some_and(|&p| t <= p) {
+            return Err(err(line, format!("time_s = {t} does not increase")));
+        }
+        time.push(t);
+        for (j, (i, _, scale)) in columns.iter().enumerate() {
+            signals[j].values.push(parse(*i)? * scale);
+        }
+    }
+    if time.len() < 2 {
+        return Err(err(0, "fewer than two data rows".into()));
+    }
+    Ok(DataSet { time, signals })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_are_converted_and_bad_data_named() {
+        let d = read_data("time_s,tip_x_um,piezo_x_mm\n0,1,2\n1,3,4\n", "d.csv").unwrap();
+        assert_eq!(d.signals[0].values, vec![1e-6, 3e-6]);
+        assert_eq!(d.signals[1].values, vec![2e-3, 4e-3]);
+        let cases = [
+            ("time_s,tip_x_um\n0,1\n1,nan\n", "line 3"),
+            ("time_s,tip_x_um\n0,1\n0,2\n", "does not increase"),
+            ("t,tip_x_um\n0,1\n", "missing column `time_s`"),
+            ("time_s,tip_z_um\n0,1\n1,2\n", "unknown column `tip_z`"),
+            ("time_s,tip_x_in\n0,1\n1,2\n", "unknown unit `in`"),
+            ("time_s,tip_x_um\n0,1\n1\n", "line 3"),
+        ];
+        for (text, needle) in cases {
+            let e = read_data(text, "d.csv").unwrap_err().to_string();
+            assert!(e.contains("d.csv") && e.contains(needle), "{e}");
+        }
+    }
+}

@@ -1,0 +1,723 @@
+//! Least-squares identification: parameters of a scenario (Kelvin-Voigt damping, piezo mass,
+//! stiffness, damping, force factor, Young's modulus) fitted to measured data by
+//! Levenberg-Marquardt (the `levenberg-marquardt` crate), with residuals from full simulations
+//! and a forward-difference Jacobian computed in parallel (rayon), one simulation per
+//! parameter.
+//!
+//! Parameters are scaled: positive ones that span decades (damping) in log space, the others
+//! relative to their initial value; bounds are enforced by projection. Each signal's residual is
+//! divided by the spread of the measurement, so experiments and signals weigh alike. At the
+//! optimum the covariance is $s^2 (J^T J)^{-1}$ with $s^2 = \|r\|^2 / (m - n)$; a parameter whose
+//! relative standard error exceeds 50 % or whose column of J is (numerically) dependent on the
+//! others is reported as not identifiable.
+
+use super::data::{DataSet, Quantity};
+use crate::rod::Damping;
+use crate::scenario::{run_scenario, Observer, RunStatus, Sample, Scenario};
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{DMatrix, DVector, Dyn, Owned};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::ops::ControlFlow;
+use std::sync::Mutex;
+
+/// A parameter that can be fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ParameterKind {
+    /// Bse diagonal entry 0..3, N s.
+    ShearExtension(usize),
+    /// Bbt diagonal entry 0..3, N m^2 s.
+    BendingTorsion(usize),
+    /// Tube mass, kg.
+    PiezoMass,
+    /// Tube stiffness (both axes), N/m.
+    PiezoStiffness,
+    /// Tube damping (both axes), N s/m.
+    PiezoDamping,
+    /// Force factor (both axes), N/V.
+    PiezoForceFactor,
+    /// Young's modulus of the rod, Pa.
+    YoungsModulus,
+}
+
+impl ParameterKind {
+    /// Parse a name used in configuration files.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Some(match name {
+            "kelvin_voigt_shear_x" => Self::ShearExtension(0),
+            "kelvin_voigt_shear_y" => Self::ShearExtension(1),
+            "kelvin_voigt_extension" => Self::ShearExtension(2),
+            "kelvin_voigt_bending_x" => Self::BendingTorsion(0),
+            "kelvin_voigt_bending_y" => Self::BendingTorsion(1),
+            "kelvin_voigt_torsion" => Self::BendingTorsion(2),
+            "piezo_mass_kg" => Self::PiezoMass,
+            "piezo_stiffness_n_per_m" => Self::PiezoStiffness,
+            "piezo_damping_n_s_per_m" => Self::PiezoDamping,
+            "piezo_force_factor_n_per_v" => Self::PiezoForceFactor,
+            "youngs_modulus_pa" => Self::YoungsModulus,
+            _ => return None,
+        })
+    }
+    /// The configuration name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ShearExtension(0) => "kelvin_voigt_shear_x",
+            Self::ShearExtension(1) => "kelvin_voigt_shear_y",
+            Self::ShearExtension(_) => "kelvin_voigt_extension",
+            Self::BendingTorsion(0) => "kelvin_voigt_bending_x",
+            Self::BendingTorsion(1) => "kelvin_voigt_bending_y",
+            Self::BendingTorsion(_) => "kelvin_voigt_torsion",
+            Self::PiezoMass => "piezo_mass_kg",
+            Self::PiezoStiffness => "piezo_stiffness_n_per_m",
+            Self::PiezoDamping => "piezo_damping_n_s_per_m",
+            Self::PiezoForceFactor => "piezo_force_factor_n_per_v",
+            Self::YoungsModulus => "youngs_modulus_pa",
+        }
+    }
+    /// Whether it is a damping coefficient (fitted in log space by default).
+    pub fn is_damping(self) -> bool {
+        matches!(
+            self,
+            Self::ShearExtension(_) | Self::BendingTorsion(_) | Self::PiezoDamping
+        )
+    }
+    /// Set the parameter in a scenario.
+    pub fn apply(self, s: &mut Scenario, v: f64) {
+        let drive = s.drive.as_mut();
+        match self {
+            Self::ShearExtension(i) => s.rod.damping.shear_extension[i] = v,
+            Self::BendingTorsion(i) => s.rod.damping.bending_torsion[i] = v,
+            Self::YoungsModulus => {
+                let ratio = s.rod.shear_modulus / s.rod.youngs_modulus;
+                s.rod.youngs_modulus = v;
+                s.rod.shear_modulus = ratio * v;
+            }
+            Self::PiezoMass => {
+                if let Some(d) = drive {
+                    d.tube.mass = v;
+                }
+            }
+            Self::PiezoStiffness => {
+                if let Some(d) = drive {
+                    d.tube.axis1.stiffness = v;
+                    d.tube.axis2.stiffness = v;
+                }
+            }
+            Self::PiezoDamping => {
+                if let Some(d) = drive {
+                    d.tube.axis1.damping = v;
+                    d.tube.axis2.damping = v;
+                }
+            }
+            Self::PiezoForceFactor => {
+                if let Some(d) = drive {
+                    d.tube.axis1.force_factor = v;
+                    d.tube.axis2.force_factor = v;
+                }
+            }
+        }
+    }
+    /// Whether the scenario has this parameter (piezo parameters need `[piezo]`).
+    pub fn applies_to(self, s: &Scenario) -> bool {
+        !matches!(
+            self,
+            Self::PiezoMass | Self::PiezoStiffness | Self::PiezoDamping | Self::PiezoForceFactor
+        ) || s.drive.is_some()
+    }
+}
+
+/// A parameter to fit: initial value and bounds (SI), scaling.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitParameter {
+    /// Which.
+    pub kind: ParameterKind,
+    /// Initial value.
+    pub initial: f64,
+    /// Lower bound (> 0).
+    pub lower: f64,
+    /// Upper bound.
+    pub upper: f64,
+    /// Fit in log space.
+    pub log: bool,
+}
+
+impl FitParameter {
+    fn to_theta(&self, v: f64) -> f64 {
+        if self.log {
+            v.ln()
+        } else {
+            v / self.initial
+        }
+    }
+    fn from_theta(&self, t: f64) -> f64 {
+        let v = if self.log { t.exp() } else { t * self.initial };
+        v.clamp(self.lower, self.upper)
+    }
+}
+
+/// An experiment: a scenario, its measurements, and whether it is used for fitting.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// Name.
+    pub name: String,
+    /// The scenario simulated.
+    pub scenario: Scenario,
+    /// The measurements.
+    pub data: DataSet,
+    /// Used for identification (true) or only for validation.
+    pub identification: bool,
+}
+
+/// An identification that cannot be run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IdentifyError {
+    /// A simulation failed.
+    #[error("experiment `{experiment}`: simulation failed: {reason}")]
+    Simulation {
+        /// Experiment.
+        experiment: String,
+        /// Why.
+        reason: String,
+    },
+    /// The data do not fit the experiment.
+    #[error("experiment `{experiment}`: {reason}")]
+    Data {
+        /// Experiment.
+        experiment: String,
+        /// Why.
+        reason: String,
+    },
+    /// Bad parameter settings.
+    #[error("parameter `{name}`: {reason}")]
+    Parameter {
+        /// Parameter.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Settings of the fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitSettings {
+    /// Maximum residual evaluations (LM's patience is derived from it).
+    pub max_evaluations: usize,
+    /// Forward-difference step in the scaled parameters.
+    pub fd_step: f64,
+}
+
+impl Default for FitSettings {
+    fn default() -> Self {
+        Self {
+            max_evaluations: 100,
+            fd_step: 1e-5,
+        }
+    }
+}
+
+/// A fitted parameter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParameterResult {
+    /// Name.
+    pub name: String,
+    /// Initial value.
+    pub initial: f64,
+    /// Identified value.
+    pub value: f64,
+    /// Standard error.
+    pub std_error: f64,
+    /// Standard error relative to the value.
+    pub relative_std_error: f64,
+    /// Whether the data determine it.
+    pub identifiable: bool,
+}
+
+/// How well an experiment is reproduced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExperimentFit {
+    /// Name.
+    pub name: String,
+    /// "identification" or "validation".
+    pub role: String,
+    /// Fit percentage per signal, 100 (1 - |y - y_model| / |y - mean(y)|).
+    pub fit_percent: Vec<(Quantity, f64)>,
+}
+
+/// The result of an identification.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FitReport {
+    /// The parameters.
+    pub parameters: Vec<ParameterResult>,
+    /// Correlation matrix of the estimates.
+    pub correlation: Vec<Vec<f64>>,
+    /// Fit per experiment.
+    pub experiments: Vec<ExperimentFit>,
+    /// Why the optimizer stopped.
+    pub termination: String,
+    /// Residual evaluations by the optimizer.
+    pub evaluations: usize,
+    /// Simulations run in all.
+    pub simulations: usize,
+    /// Final sum of squared scaled residuals.
+    pub cost: f64,
+    /// A TOML fragment with the identified values, to paste into a scenario.
+    pub toml_fragment: String,
+}
+
+struct Keep(Vec<Sample>);
+impl Observer for Keep {
+    fn on_sample(&mut self, s: &Sample) -> ControlFlow<()> {
+        self.0.push(s.clone());
+        ControlFlow::Continue(())
+    }
+    fn on_shape(&mut self, _: f64, _: &crate::rod::Shape) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+/// Simulate `scenario` and return each measured quantity of `data` at the data's times.
+pub fn simulate_outputs(
+    scenario: &Scenario,
+    data: &DataSet,
+    name: &str,
+) -> Result<Vec<Vec<f64>>, IdentifyError> {
+    let mut s = scenario.clone();
+    s.record_every = 1;
+    s.shape_snapshots = 0;
+    let mut keep = Keep(Vec::with_capacity(s.steps() + 1));
+    let summary = run_scenario(&s, &mut keep);
+    if let RunStatus::Failed(reason) = summary.status {
+        return Err(IdentifyError::Simulation {
+            experiment: name.into(),
+            reason,
+        });
+    }
+    let samples = keep.0;
+    let rest = summary.rest_tip_position_m;
+    let value = |smp: &Sample, q: Quantity| -> f64 {
+        match q {
+            Quantity::TipX => smp.tip[0] - rest[0],
+            Quantity::TipY => smp.tip[1] - rest[1],
+            Quantity::PiezoX => smp.piezo.map_or(0.0, |p| p[0]),
+            Quantity::PiezoY => smp.piezo.map_or(0.0, |p| p[1]),
+        }
+    };
+    let times: Vec<f64> = samples.iter().map(|s| s.time).collect();
+    Ok(data
+        .signals
+        .iter()
+        .map(|sig| {
+            data.time
+                .iter()
+                .map(|&t| {
+                    let i = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1);
+                    let (t0, t1) = (times[i - 1], times[i]);
+                    let w = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+                    (1.0 - w) * value(&samples[i - 1], sig.quantity)
+                        + w * value(&samples[i], sig.quantity)
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// Fit percentage of `model` to `measured`.
+pub fn fit_percent(measured: &[f64], model: &[f64]) -> f64 {
+    crate::rod::reference::fit_percent(model, measured)
+}
+
+struct Problem<'a> {
+    experiments: &'a [Experiment],
+    params: &'a [FitParameter],
+    theta: DVector<f64>,
+    scales: Vec<Vec<f64>>,
+    fd_step: f64,
+    simulations: Mutex<usize>,
+    cache: Mutex<Option<(DVector<f64>, DVector<f64>)>>,
+    failure: Mutex<Option<IdentifyError>>,
+}
+
+impl Problem<'_> {
+    fn scenario(&self, e: &Experiment, theta: &DVector<f64>) -> Scenario {
+        let mut s = e.scenario.clone();
+        for (p, t) in self.params.iter().zip(theta.iter()) {
+            p.kind.apply(&mut s, p.from_theta(*t));
+        }
+        s
+    }
+    fn residuals_at(&self, theta: &DVector<f64>) -> Result<DVector<f64>, IdentifyError> {
+        if let Some((t, r)) = self.cache.lock().expect("no poisoning").as_ref() {
+            if t == theta {
+                return Ok(r.clone());
+            }
+        }
+        let parts: Vec<Result<Vec<f64>, IdentifyError>> = self
+            .experiments
+            .par_iter()
+            .enumerate()
+            .filter(|(_, e)| e.identification)
+            .map(|(k, e)| {
+                let out = simulate_outputs(&self.scenario(e, theta), &e.data, &e.name)?;
+                let mut r = Vec::new();
+                for (j, (sig, model)) in e.data.signals.iter().zip(&out).enumerate() {
+                    let scale = self.scales[k][j];
+                    r.extend(sig.values.iter().zip(model).map(|(y, m)| (m - y) / scale));
+                }
+                Ok(r)
+            })
+            .collect();
+        *self.simulations.lock().expect("no poisoning") += parts.len();
+        let mut all = Vec::new();
+        for p in parts {
+            all.extend(p?);
+        }
+        let r = DVector::from_vec(all);
+        *self.cache.lock().expect("no poisoning") = Some((theta.clone(), r.clone()));
+        Ok(r)
+    }
+    fn record_failure(&self, e: IdentifyError) {
+        let mut f = self.failure.lock().expect("no poisoning");
+        if f.is_none() {
+            *f = Some(e);
+        }
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        // project onto the bounds
+        self.theta = DVector::from_iterator(
+            x.len(),
+            x.iter()
+                .zip(self.params)
+                .map(|(t, p)| p.to_theta(p.from_theta(*t))),
+        );
+    }
+    fn params(&self) -> DVector<f64> {
+        self.theta.clone()
+    }
+    fn residuals(&self) -> Option<DVector<f64>> {
+        match self.residuals_at(&self.theta) {
+            Ok(r) => Some(r),
+            Err(e) => {
+                self.record_failure(e);
+                None
+            }
+        }
+    }
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        let base = self
+            .residuals_at(&self.theta)
+            .map_err(|e| self.record_failure(e))
+            .ok()?;
+        let columns: Vec<Result<DVector<f64>, IdentifyError>> = (0..self.params.len())
+            .into_par_iter()
+            .map(|j| {
+                let mut t = self.theta.clone();
+                // step inward near the upper bound
+                let p = &self.params[j];
+                let step = if p.from_theta(t[j] + self.fd_step) < p.upper {
+                    self.fd_step
+                } else {
+                    -self.fd_step
+                };
+                t[j] += step;
+                let r = self.residuals_at_uncached(&t)?;
+                Ok((r - &base) / step)
+            })
+            .collect();
+        let mut jac = DMatrix::zeros(base.len(), self.params.len());
+        for (j, c) in columns.into_iter().enumerate() {
+            match c {
+                Ok(c) => jac.set_column(j, &c),
+                Err(e) => {
+                    self.record_failure(e);
+                    return None;
+                }
+            }
+        }
+        Some(jac)
+    }
+}
+
+impl Problem<'_> {
+    fn residuals_at_uncached(&self, theta: &DVector<f64>) -> Result<DVector<f64>, IdentifyError> {
+        let mut all = Vec::new();
+        for (k, e) in self
+            .experiments
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.identification)
+        {
+            let out = simulate_outputs(&self.scenario(e, theta), &e.data, &e.name)?;
+            *self.simulations.lock().expect("no poisoning") += 1;
+            for (j, (sig, model)) in e.data.signals.iter().zip(&out).enumerate() {
+                let scale = self.scales[k][j];
+                all.extend(sig.values.iter().zip(model).map(|(y, m)| (m - y) / scale));
+            }
+        }
+        Ok(DVector::from_vec(all))
+    }
+}
+
+/// Check that the data cover each experiment and the parameters apply.
+fn validate(experiments: &[Experiment], params: &[FitParameter]) -> Result<(), IdentifyError> {
+    for e in experiments {
+        let last = *e.data.time.last().unwrap_or(&0.0);
+        if last + e.scenario.dt < e.scenario.duration {
+            return Err(IdentifyError::Data {
+                experiment: e.name.clone(),
+                reason: format!("the data end at t = {last} s, before the experiment's {} s (the CSV is shorter than the experiment)", e.scenario.duration),
+            });
+        }
+        if e.data.time[0] < 0.0 || last > e.scenario.duration + 1e-9 {
+            return Err(IdentifyError::Data {
+                experiment: e.name.clone(),
+                reason: format!(
+                    "data times {}..{last} s lie outside the experiment's 0..{} s",
+                    e.data.time[0], e.scenario.duration
+                ),
+            });
+        }
+        for s in &e.data.signals {
+            if matches!(s.quantity, Quantity::PiezoX | Quantity::PiezoY)
+                && e.scenario.drive.is_none()
+            {
+                return Err(IdentifyError::Data {
+                    experiment: e.name.clone(),
+                    reason: format!(
+                        "`{}` measured but the scenario has no [piezo]",
+                        s.quantity.name()
+                    ),
+                });
+            }
+        }
+    }
+    if !experiments.iter().any(|e| e.identification) {
+        return Err(IdentifyError::Data {
+            experiment: "(all)".into(),
+            reason: "no experiment has role = \"identification\"".into(),
+        });
+    }
+    for p in params {
+        let name = p.kind.name().to_string();
+        if !(p.lower > 0.0 && p.lower <= p.initial && p.initial <= p.upper && p.upper.is_finite()) {
+            return Err(IdentifyError::Parameter {
+                name,
+                reason: format!(
+                    "needs 0 < lower <= initial <= upper, got {} <= {} <= {}",
+                    p.lower, p.initial, p.upper
+                ),
+            });
+        }
+        if let Some(e) = experiments.iter().find(|e| !p.kind.applies_to(&e.scenario)) {
+            return Err(IdentifyError::Parameter {
+                name,
+                reason: format!("experiment `{}` has no [piezo]", e.name),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Identify `params` from `experiments`; `progress(evaluations)` is called as the fit goes.
+pub fn identify(
+    experiments: &[Experiment],
+    params: &[FitParameter],
+    settings: &FitSettings,
+) -> Result<FitReport, IdentifyError> {
+    validate(experiments, params)?;
+    let scales: Vec<Vec<f64>> = experiments
+        .iter()
+        .map(|e| {
+            e.data
+                .signals
+                .iter()
+                .map(|s| {
+                    let mean = s.values.iter().sum::<f64>() / s.values.len() as f64;
+                    let spread = (s.values.iter().map(|v| (v - mean).powi(2)).sum::<f64>()
+                        / s.values.len() as f64)
+                        .sqrt();
+                    if spread > 0.0 {
+                        spread
+                    } else {
+                        1.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let theta0 = DVector::from_iterator(params.len(), params.iter().map(|p| p.to_theta(p.initial)));
+    let problem = Problem {
+        experiments,
+        params,
+        theta: theta0,
+        scales,
+        fd_step: settings.fd_step,
+        simulations: Mutex::new(0),
+        cache: Mutex::new(None),
+        failure: Mutex::new(None),
+    };
+    let lm = LevenbergMarquardt::new()
+        .with_patience((settings.max_evaluations / (params.len() + 1)).max(1));
+    let (problem, report) = lm.minimize(problem);
+    if let Some(e) = problem.failure.lock().expect("no poisoning").take() {
+        return Err(e);
+    }
+    let theta = problem.theta.clone();
+    let r = problem.residuals_at(&theta)?;
+    let jac = problem.jacobian().ok_or_else(|| IdentifyError::Data {
+        experiment: "(all)".into(),
+        reason: "Jacobian at the optimum failed".into(),
+    })?;
+    let (m, n) = (r.len(), params.len());
+    let s2 = r.norm_squared() / (m.saturating_sub(n).max(1)) as f64;
+    let jtj = jac.transpose() * &jac;
+    // covariance in theta; singular or near-singular J^T J means non-identifiable directions
+    let svd = jtj.clone().svd(true, true);
+    let smax = svd.singular_values.max();
+    let cov = svd
+        .pseudo_inverse(1e-12 * smax)
+        .unwrap_or_else(|_| DMatrix::from_element(n, n, f64::INFINITY))
+        * s2;
+    let mut results = Vec::new();
+    for (j, p) in params.iter().enumerate() {
+        let value = p.from_theta(theta[j]);
+        let sd_theta = cov[(j, j)].max(0.0).sqrt();
+        let std_error = if p.log {
+            value * sd_theta
+        } else {
+            p.initial * sd_theta
+        };
+        let column_norm = jac.column(j).norm();
+        let rel = if value != 0.0 {
+            std_error / value.abs()
+        } else {
+            f64::INFINITY
+        };
+        let tiny_effect = column_norm <= 1e-8 * jac.norm().max(1e-300);
+        results.push(ParameterResult {
+            name: p.kind.name().into(),
+            initial: p.initial,
+            value,
+            std_error: if tiny_effect {
+                f64::INFINITY
+            } else {
+                std_error
+            },
+            relative_std_error: if tiny_effect { f64::INFINITY } else { rel },
+            identifiable: !tiny_effect && rel < 0.5,
+        });
+    }
+    let correlation: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    let d = (cov[(i, i)] * cov[(j, j)]).sqrt();
+                    if d > 0.0 && d.is_finite() {
+                        cov[(i, j)] / d
+                    } else if i == j {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    // fit per experiment with the identified parameters (validation ones simulated here)
+    let mut fits = Vec::new();
+    for e in experiments {
+        let out = simulate_outputs(&problem.scenario(e, &theta), &e.data, &e.name)?;
+        fits.push(ExperimentFit {
+            name: e.name.clone(),
+            role: if e.identification {
+                "identification".into()
+            } else {
+                "validation".into()
+            },
+            fit_percent: e
+                .data
+                .signals
+                .iter()
+                .zip(&out)
+                .map(|(s, m)| (s.quantity, fit_percent(&s.values, m)))
+                .collect(),
+        });
+    }
+    let toml_fragment = toml_fragment(&results, params, experiments[0].scenario.rod.damping);
+    let simulations = *problem.simulations.lock().expect("no poisoning") + experiments.len();
+    Ok(FitReport {
+        parameters: results,
+        correlation,
+        experiments: fits,
+        termination: format!("{:?}", report.termination),
+        evaluations: report.number_of_evaluations,
+        simulations,
+        cost: r.norm_squared(),
+        toml_fragment,
+    })
+}
+
+fn toml_fragment(results: &[ParameterResult], params: &[FitParameter], base: Damping) -> String {
+    let mut damping = base;
+    let (mut se, mut bt) = (false, false);
+    let mut piezo = Vec::new();
+    let mut rod = Vec::new();
+    for (r, p) in results.iter().zip(params) {
+        match p.kind {
+            ParameterKind::ShearExtension(i) => {
+                damping.shear_extension[i] = r.value;
+                se = true;
+            }
+            ParameterKind::BendingTorsion(i) => {
+                damping.bending_torsion[i] = r.value;
+                bt = true;
+            }
+            ParameterKind::YoungsModulus => {
+                rod.push(format!("youngs_modulus_pa = {:.6e}", r.value))
+            }
+            ParameterKind::PiezoMass => piezo.push(format!("mass_kg = {:.6e}", r.value)),
+            ParameterKind::PiezoStiffness => {
+                piezo.push(format!("stiffness_n_per_m = [{0:.6e}, {0:.6e}]", r.value))
+            }
+            ParameterKind::PiezoDamping => {
+                piezo.push(format!("damping_n_s_per_m = [{0:.6e}, {0:.6e}]", r.value))
+            }
+            ParameterKind::PiezoForceFactor => piezo.push(format!(
+                "force_factor_n_per_v = [{0:.6e}, {0:.6e}]",
+                r.value
+            )),
+        }
+    }
+    let mut out = String::from(
+        "# identified by phrod identify; entries not fitted keep the scenario's values\n",
+    );
+    if !rod.is_empty() {
+        out += &format!("[rod]\n{}\n", rod.join("\n"));
+    }
+    if se || bt {
+        out += "[rod.damping]\n";
+        if se {
+            out += &format!(
+                "kelvin_voigt_shear_extension_n_s = [{:.6e}, {:.6e}, {:.6e}]\n",
+                damping.shear_extension[0], damping.shear_extension[1], damping.shear_extension[2]
+            );
+        }
+        if bt {
+            out += &format!(
+                "kelvin_voigt_bending_torsion_n_m2_s = [{:.6e}, {:.6e}, {:.6e}]\n",
+                damping.bending_torsion[0], damping.bending_torsion[1], damping.bending_torsion[2]
+            );
+        }
+    }
+    if !piezo.is_empty() {
+        out += &format!("[piezo]\n{}\n", piezo.join("\n"));
+    }
+    out
+}

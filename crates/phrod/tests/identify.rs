@@ -1,0 +1,212 @@
+//! Identification from synthetic data: measurements simulated with known parameters plus 1 %
+//! Gaussian noise (seeded) are fitted back from initial guesses off by a factor of 3.
+
+use phrod::identify::{
+    identify, simulate_outputs, DataSet, Experiment, FitParameter, FitSettings, Measured,
+    ParameterKind, Quantity,
+};
+use phrod::scenario::Scenario;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+
+const FIBER: &str = r#"
+[rod]
+length_m = 0.030
+radius_m = 126e-6
+youngs_modulus_pa = 9e9
+poisson_ratio = 0.17
+density_kg_m3 = 1930
+[rod.damping]
+first_mode_damping_ratio = 0.01
+[discretization]
+cells = 10
+[time]
+duration_s = 0.1
+dt_s = 5e-5
+[initial]
+tip_displacement_m = [10e-6, 5e-6, 0.0]
+"#;
+
+const PIEZO: &str = r#"
+[rod]
+length_m = 0.030
+radius_m = 126e-6
+youngs_modulus_pa = 9e9
+poisson_ratio = 0.17
+density_kg_m3 = 1930
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[discretization]
+cells = 6
+[time]
+duration_s = 0.02
+dt_s = 1e-5
+[piezo]
+preset = "paper"
+[voltage]
+x = { kind = "step", at_s = 0.001, after = 200.0 }
+"#;
+
+/// Simulate the scenario and add Gaussian noise of 1 % of each signal's spread.
+fn synthetic(s: &Scenario, quantities: &[Quantity], seed: u64) -> DataSet {
+    let steps = s.steps();
+    let time: Vec<f64> = (0..=steps).map(|i| i as f64 * s.dt).collect();
+    let template = DataSet {
+        time: time.clone(),
+        signals: quantities
+            .iter()
+            .map(|q| Measured {
+                quantity: *q,
+                values: vec![0.0; time.len()],
+            })
+            .collect(),
+    };
+    let clean = simulate_outputs(s, &template, "synthetic").unwrap();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    DataSet {
+        time,
+        signals: quantities
+            .iter()
+            .zip(clean)
+            .map(|(q, v)| {
+                let mean = v.iter().sum::<f64>() / v.len() as f64;
+                let spread =
+                    (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+                let noise = Normal::new(0.0, 0.01 * spread).unwrap();
+                Measured {
+                    quantity: *q,
+                    values: v.iter().map(|x| x + noise.sample(&mut rng)).collect(),
+                }
+            })
+            .collect(),
+    }
+}
+
+fn param(kind: ParameterKind, truth: f64, factor: f64) -> FitParameter {
+    FitParameter {
+        kind,
+        initial: truth * factor,
+        lower: truth * 1e-3,
+        upper: truth * 1e3,
+        log: kind.is_damping(),
+    }
+}
+
+#[test]
+fn fiber_bending_damping_is_recovered_and_torsion_flagged() {
+    let truth = Scenario::from_toml(FIBER, "truth").unwrap();
+    let [bx, by, bz] = truth.rod.damping.bending_torsion;
+    let data = synthetic(&truth, &[Quantity::TipX, Quantity::TipY], 1);
+    let exp = Experiment {
+        name: "release".into(),
+        scenario: truth.clone(),
+        data,
+        identification: true,
+    };
+    let params = [
+        param(ParameterKind::BendingTorsion(0), bx, 3.0),
+        param(ParameterKind::BendingTorsion(1), by, 1.0 / 3.0),
+        param(ParameterKind::BendingTorsion(2), bz, 3.0),
+    ];
+    let report = identify(&[exp], &params, &FitSettings::default()).unwrap();
+    for p in &report.parameters {
+        println!(
+            "{}: {:.4e} (std {:.2e}, identifiable {})",
+            p.name, p.value, p.relative_std_error, p.identifiable
+        );
+    }
+    println!(
+        "fit {:?}, {} simulations, {}",
+        report.experiments[0].fit_percent, report.simulations, report.termination
+    );
+    for (p, truth) in report.parameters.iter().zip([bx, by]) {
+        assert!(p.identifiable, "{} should be identifiable", p.name);
+        assert!(
+            (p.value - truth).abs() < 0.05 * truth,
+            "{}: {} vs {truth}",
+            p.name,
+            p.value
+        );
+    }
+    assert!(
+        !report.parameters[2].identifiable,
+        "torsion damping has no effect on lateral tip motion"
+    );
+    for (_, f) in &report.experiments[0].fit_percent {
+        assert!(*f > 95.0, "fit {f}");
+    }
+    assert!(report
+        .toml_fragment
+        .contains("kelvin_voigt_bending_torsion_n_m2_s"));
+}
+
+#[test]
+fn piezo_parameters_are_recovered_from_a_step() {
+    let truth = Scenario::from_toml(PIEZO, "truth").unwrap();
+    let tube = truth.drive.as_ref().unwrap().tube.clone();
+    let data = synthetic(&truth, &[Quantity::PiezoX], 2);
+    let exp = Experiment {
+        name: "step".into(),
+        scenario: truth.clone(),
+        data,
+        identification: true,
+    };
+    let params = [
+        param(
+            ParameterKind::PiezoStiffness,
+            tube.axis1.stiffness,
+            1.0 / 3.0,
+        ),
+        param(ParameterKind::PiezoDamping, tube.axis1.damping, 3.0),
+        param(
+            ParameterKind::PiezoForceFactor,
+            tube.axis1.force_factor,
+            3.0,
+        ),
+    ];
+    let report = identify(&[exp], &params, &FitSettings::default()).unwrap();
+    for (p, t) in report.parameters.iter().zip([
+        tube.axis1.stiffness,
+        tube.axis1.damping,
+        tube.axis1.force_factor,
+    ]) {
+        println!(
+            "{}: {:.5e} vs {t:.5e} (rel std {:.2e})",
+            p.name, p.value, p.relative_std_error
+        );
+        assert!(
+            p.identifiable && (p.value - t).abs() < 0.05 * t,
+            "{}: {} vs {t}",
+            p.name,
+            p.value
+        );
+    }
+    assert!(report.experiments[0].fit_percent[0].1 > 95.0);
+}
+
+#[test]
+fn data_shorter_than_the_experiment_is_an_error() {
+    let truth = Scenario::from_toml(FIBER, "truth").unwrap();
+    let mut data = synthetic(&truth, &[Quantity::TipX], 3);
+    let keep = data.time.len() / 2;
+    data.time.truncate(keep);
+    data.signals[0].values.truncate(keep);
+    let exp = Experiment {
+        name: "short".into(),
+        scenario: truth.clone(),
+        data,
+        identification: true,
+    };
+    let params = [param(
+        ParameterKind::BendingTorsion(1),
+        truth.rod.damping.bending_torsion[1],
+        3.0,
+    )];
+    let e = identify(&[exp], &params, &FitSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("short") && e.contains("shorter than the experiment"),
+        "{e}"
+    );
+}
