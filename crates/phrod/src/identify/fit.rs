@@ -142,14 +142,14 @@ pub struct FitParameter {
 }
 
 impl FitParameter {
-    fn to_theta(&self, v: f64) -> f64 {
+    fn scaled(&self, v: f64) -> f64 {
         if self.log {
             v.ln()
         } else {
             v / self.initial
         }
     }
-    fn from_theta(&self, t: f64) -> f64 {
+    fn unscaled(&self, t: f64) -> f64 {
         let v = if self.log { t.exp() } else { t * self.initial };
         v.clamp(self.lower, self.upper)
     }
@@ -342,7 +342,7 @@ impl Problem<'_> {
     fn scenario(&self, e: &Experiment, theta: &DVector<f64>) -> Scenario {
         let mut s = e.scenario.clone();
         for (p, t) in self.params.iter().zip(theta.iter()) {
-            p.kind.apply(&mut s, p.from_theta(*t));
+            p.kind.apply(&mut s, p.unscaled(*t));
         }
         s
     }
@@ -395,7 +395,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
             x.len(),
             x.iter()
                 .zip(self.params)
-                .map(|(t, p)| p.to_theta(p.from_theta(*t))),
+                .map(|(t, p)| p.scaled(p.unscaled(*t))),
         );
     }
     fn params(&self) -> DVector<f64> {
@@ -421,7 +421,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
                 let mut t = self.theta.clone();
                 // step inward near the upper bound
                 let p = &self.params[j];
-                let step = if p.from_theta(t[j] + self.fd_step) < p.upper {
+                let step = if p.unscaled(t[j] + self.fd_step) < p.upper {
                     self.fd_step
                 } else {
                     -self.fd_step
@@ -552,7 +552,7 @@ pub fn identify(
                 .collect()
         })
         .collect();
-    let theta0 = DVector::from_iterator(params.len(), params.iter().map(|p| p.to_theta(p.initial)));
+    let theta0 = DVector::from_iterator(params.len(), params.iter().map(|p| p.scaled(p.initial)));
     let problem = Problem {
         experiments,
         params,
@@ -587,7 +587,7 @@ pub fn identify(
         * s2;
     let mut results = Vec::new();
     for (j, p) in params.iter().enumerate() {
-        let value = p.from_theta(theta[j]);
+        let value = p.unscaled(theta[j]);
         let sd_theta = cov[(j, j)].max(0.0).sqrt();
         let std_error = if p.log {
             value * sd_theta
