@@ -93,6 +93,40 @@ enum Command {
         #[arg(long, default_value_t = 400)]
         points: usize,
     },
+    /// Fit damping and actuator parameters to measured data (Levenberg-Marquardt).
+    #[command(
+        after_help = "Example:\n  phrod identify examples/identify/fiber_damping.toml --out out/identify"
+    )]
+    Identify {
+        /// The identification config (experiments, data, parameters; see docs/identify.md).
+        config: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/identify")]
+        out: PathBuf,
+    },
+    /// Simulate a scenario and write noisy synthetic measurements (CSV) for identification.
+    #[command(
+        after_help = "Example:\n  phrod synthesize examples/fiber_release.toml --out data.csv --signals tip_x,tip_y --noise 0.01"
+    )]
+    Synthesize {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The CSV to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Signals: tip_x, tip_y, piezo_x, piezo_y (comma separated).
+        #[arg(long, default_value = "tip_x")]
+        signals: String,
+        /// Noise standard deviation relative to each signal's spread.
+        #[arg(long, default_value_t = 0.01)]
+        noise: f64,
+        /// Seed of the noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Unit of the written values: m, mm or um.
+        #[arg(long, default_value = "um")]
+        unit: String,
+    },
     /// Measure microseconds per step, Newton iterations per step and real-time factors.
     #[command(after_help = "Example:\n  phrod bench --json")]
     Bench {
@@ -128,6 +162,15 @@ fn main() -> ExitCode {
             to,
             points,
         } => commands::bode::run(&scenario, &out, from, to, points),
+        Command::Identify { config, out } => commands::identify::run(&config, &out),
+        Command::Synthesize {
+            scenario,
+            out,
+            signals,
+            noise,
+            seed,
+            unit,
+        } => commands::identify::synthesize(&scenario, &out, &signals, noise, seed, &unit),
         Command::Reproduce { out } => commands::reproduce::run(&out),
         Command::Bench { json, quick } => commands::bench::run(json, quick),
     };

@@ -361,3 +361,95 @@ fn bad_drive_input_is_one_readable_line() {
     );
     expect_one_line_error(&run, Some(&bad_kind), "square");
 }
+
+#[test]
+fn identify_example_recovers_the_synthetic_tube_and_writes_its_report() {
+    let out = tmp("identify");
+    let o = phrod()
+        .arg("identify")
+        .arg(example("identify/piezo_step.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let params = report["report"]["parameters"].as_array().unwrap();
+    for (p, truth) in params.iter().zip([2.5e4, 0.35, 3.5e-3]) {
+        let v = p["value"].as_f64().unwrap();
+        assert!((v - truth).abs() < 0.05 * truth, "{}: {v}", p["name"]);
+    }
+    let fragment = std::fs::read_to_string(out.join("identified.toml")).unwrap();
+    assert!(fragment.contains("[piezo]") && fragment.contains("stiffness_n_per_m"));
+    assert!(out.join("step_200V_piezo_x.png").exists());
+}
+
+#[test]
+fn bad_identification_input_is_one_readable_line() {
+    let dir = tmp("identify-bad");
+    let scenario = example("identify/model_piezo_step.toml");
+    let write = |csv: &str, param: &str| {
+        std::fs::write(dir.join("d.csv"), csv).unwrap();
+        let cfg = format!(
+            "[[experiment]]\nname = \"e\"\nscenario = \"{}\"\ndata = \"d.csv\"\n[[parameter]]\nname = \"{param}\"\ninitial = 1.0\nlower = 0.1\nupper = 10.0\n",
+            scenario.display()
+        );
+        std::fs::write(dir.join("c.toml"), cfg).unwrap();
+        let o = phrod()
+            .arg("identify")
+            .arg(dir.join("c.toml"))
+            .arg("--out")
+            .arg(dir.join("out"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(!o.status.success());
+        err.lines()
+            .filter(|l| !l.starts_with("[identify]"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let good_rows: String = (0..=2000)
+        .map(|i| format!("{},{}\n", i as f64 * 1e-5, 0.0))
+        .collect();
+    for (csv, param, needle) in [
+        (
+            "time_s,piezo_x_um\n0,1\n1e-5,nan\n".to_string(),
+            "piezo_damping_n_s_per_m",
+            "line 3",
+        ),
+        (
+            "time_s,piezo_x_um\n0,1\n0,2\n".to_string(),
+            "piezo_damping_n_s_per_m",
+            "does not increase",
+        ),
+        (
+            "time_s,piezo_q_um\n0,1\n1,2\n".to_string(),
+            "piezo_damping_n_s_per_m",
+            "unknown column `piezo_q`",
+        ),
+        (
+            "time_s,piezo_x_in\n0,1\n1,2\n".to_string(),
+            "piezo_damping_n_s_per_m",
+            "unknown unit `in`",
+        ),
+        (
+            "time_s,piezo_x_um\n0,1\n0.001,2\n".to_string(),
+            "piezo_damping_n_s_per_m",
+            "shorter than the experiment",
+        ),
+        (
+            format!("time_s,piezo_x_um\n{good_rows}"),
+            "piezo_colour",
+            "unknown parameter `piezo_colour`",
+        ),
+    ] {
+        let err = write(&csv, param);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains(needle) && !err.contains("panicked"),
+            "{needle}: {err}"
+        );
+    }
+}

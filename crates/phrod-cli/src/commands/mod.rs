@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bode;
+pub mod identify;
 pub mod modes;
 pub mod reproduce;
 pub mod run;

@@ -336,6 +336,7 @@ struct Problem<'a> {
     simulations: Mutex<usize>,
     cache: Mutex<Option<(DVector<f64>, DVector<f64>)>>,
     failure: Mutex<Option<IdentifyError>>,
+    progress: &'a (dyn Fn(usize, f64) + Sync),
 }
 
 impl Problem<'_> {
@@ -374,6 +375,10 @@ impl Problem<'_> {
         }
         let r = DVector::from_vec(all);
         *self.cache.lock().expect("no poisoning") = Some((theta.clone(), r.clone()));
+        (self.progress)(
+            *self.simulations.lock().expect("no poisoning"),
+            r.norm_squared(),
+        );
         Ok(r)
     }
     fn record_failure(&self, e: IdentifyError) {
@@ -525,11 +530,21 @@ fn validate(experiments: &[Experiment], params: &[FitParameter]) -> Result<(), I
     Ok(())
 }
 
-/// Identify `params` from `experiments`; `progress(evaluations)` is called as the fit goes.
+/// Identify `params` from `experiments`.
 pub fn identify(
     experiments: &[Experiment],
     params: &[FitParameter],
     settings: &FitSettings,
+) -> Result<FitReport, IdentifyError> {
+    identify_with_progress(experiments, params, settings, &|_, _| {})
+}
+
+/// As [`identify`], calling `progress(simulations so far, cost)` after every residual evaluation.
+pub fn identify_with_progress(
+    experiments: &[Experiment],
+    params: &[FitParameter],
+    settings: &FitSettings,
+    progress: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<FitReport, IdentifyError> {
     validate(experiments, params)?;
     let scales: Vec<Vec<f64>> = experiments
@@ -562,6 +577,7 @@ pub fn identify(
         simulations: Mutex::new(0),
         cache: Mutex::new(None),
         failure: Mutex::new(None),
+        progress,
     };
     let lm = LevenbergMarquardt::new()
         .with_patience((settings.max_evaluations / (params.len() + 1)).max(1));

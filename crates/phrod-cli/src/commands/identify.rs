@@ -1,0 +1,287 @@
+//! `phrod identify`: fit parameters to measured data; `phrod synthesize`: make synthetic data.
+
+use crate::output::write_json;
+use crate::plot::{self, Plot, Series};
+use anyhow::{bail, Context, Result};
+use phrod::identify::{
+    identify_with_progress, read_data, simulate_outputs, DataSet, Experiment, FitParameter,
+    FitSettings, Measured, ParameterKind, Quantity,
+};
+use phrod::scenario::Scenario;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use serde::Deserialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Config {
+    experiment: Vec<ExperimentConfig>,
+    parameter: Vec<ParameterConfig>,
+    #[serde(default)]
+    fit: FitConfig,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExperimentConfig {
+    name: String,
+    scenario: String,
+    data: String,
+    #[serde(default = "identification")]
+    role: String,
+}
+
+fn identification() -> String {
+    "identification".into()
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParameterConfig {
+    name: String,
+    initial: f64,
+    lower: f64,
+    upper: f64,
+    scale: Option<String>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct FitConfig {
+    max_evaluations: Option<usize>,
+}
+
+/// Run an identification described by `config_path`, writing the report into `out`.
+pub fn run(config_path: &Path, out: &Path) -> Result<()> {
+    let text = std::fs::read_to_string(config_path).with_context(|| {
+        format!(
+            "cannot read identification config {}",
+            config_path.display()
+        )
+    })?;
+    let config: Config = toml::from_str(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "invalid identification config {}: {}",
+            config_path.display(),
+            e.message().trim()
+        )
+    })?;
+    let dir = config_path.parent().unwrap_or_else(|| Path::new("."));
+    let mut experiments = Vec::new();
+    for e in &config.experiment {
+        let scenario = Scenario::load(&dir.join(&e.scenario))
+            .with_context(|| format!("experiment `{}`", e.name))?;
+        let data_path = dir.join(&e.data);
+        let data_text = std::fs::read_to_string(&data_path)
+            .with_context(|| format!("cannot read measured data {}", data_path.display()))?;
+        let data = read_data(&data_text, &data_path.display().to_string())?;
+        let identification = match e.role.as_str() {
+            "identification" => true,
+            "validation" => false,
+            other => bail!("experiment `{}`: role must be \"identification\" or \"validation\", got \"{other}\"", e.name),
+        };
+        experiments.push(Experiment {
+            name: e.name.clone(),
+            scenario,
+            data,
+            identification,
+        });
+    }
+    let mut params = Vec::new();
+    for p in &config.parameter {
+        let kind = ParameterKind::from_name(&p.name)
+            .with_context(|| format!("unknown parameter `{}`", p.name))?;
+        let log = match p.scale.as_deref() {
+            None => kind.is_damping(),
+            Some("log") => true,
+            Some("linear") => false,
+            Some(other) => bail!(
+                "parameter `{}`: scale must be \"log\" or \"linear\", got \"{other}\"",
+                p.name
+            ),
+        };
+        params.push(FitParameter {
+            kind,
+            initial: p.initial,
+            lower: p.lower,
+            upper: p.upper,
+            log,
+        });
+    }
+    let mut settings = FitSettings::default();
+    if let Some(m) = config.fit.max_evaluations {
+        settings.max_evaluations = m;
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let start = Instant::now();
+    let progress = |sims: usize, cost: f64| {
+        eprintln!(
+            "[identify] {sims} simulations, cost {cost:.6e}, {:.1} s",
+            start.elapsed().as_secs_f64()
+        )
+    };
+    let report = identify_with_progress(&experiments, &params, &settings, &progress)?;
+    let seconds = start.elapsed().as_secs_f64();
+    write_json(
+        &out.join("report.json"),
+        &serde_json::json!({ "report": &report, "wall_seconds": seconds }),
+    )?;
+    std::fs::write(out.join("identified.toml"), &report.toml_fragment)?;
+    // measured against model for every experiment and signal
+    for e in &experiments {
+        let mut s = e.scenario.clone();
+        for (p, r) in params.iter().zip(&report.parameters) {
+            p.kind.apply(&mut s, r.value);
+        }
+        let model = simulate_outputs(&s, &e.data, &e.name)?;
+        for (sig, m) in e.data.signals.iter().zip(&model) {
+            plot::write(
+                &Plot {
+                    title: format!(
+                        "{}: {} measured and identified model",
+                        e.name,
+                        sig.quantity.name()
+                    ),
+                    x_label: "time (s)".into(),
+                    y_label: format!("{} (um)", sig.quantity.name()),
+                    series: vec![
+                        Series::line(
+                            "measured",
+                            e.data
+                                .time
+                                .iter()
+                                .zip(&sig.values)
+                                .map(|(t, v)| (*t, 1e6 * v))
+                                .collect(),
+                        ),
+                        Series::line(
+                            "model",
+                            e.data
+                                .time
+                                .iter()
+                                .zip(m)
+                                .map(|(t, v)| (*t, 1e6 * v))
+                                .collect(),
+                        ),
+                    ],
+                    equal_axes: false,
+                    log: (false, false),
+                },
+                &out.join(format!("{}_{}", e.name, sig.quantity.name())),
+            )?;
+        }
+    }
+    println!(
+        "{:<28} {:>14} {:>14} {:>12}  identifiable",
+        "parameter", "initial", "identified", "rel. std"
+    );
+    for p in &report.parameters {
+        println!(
+            "{:<28} {:>14.6e} {:>14.6e} {:>12.2e}  {}",
+            p.name,
+            p.initial,
+            p.value,
+            p.relative_std_error,
+            if p.identifiable {
+                "yes"
+            } else {
+                "NO (no effect on the data or correlated)"
+            }
+        );
+    }
+    for f in &report.experiments {
+        let fits: Vec<String> = f
+            .fit_percent
+            .iter()
+            .map(|(q, v)| format!("{} {v:.1} %", q.name()))
+            .collect();
+        println!("{} ({}): fit {}", f.name, f.role, fits.join(", "));
+    }
+    println!(
+        "{}; {} simulations in {seconds:.1} s; report in {}",
+        report.termination,
+        report.simulations,
+        out.display()
+    );
+    Ok(())
+}
+
+/// Simulate `scenario_path` and write its `signals` with Gaussian noise (`noise` times each
+/// signal's spread, seeded) as a measured-data CSV in `unit`.
+pub fn synthesize(
+    scenario_path: &Path,
+    out: &PathBuf,
+    signals: &str,
+    noise: f64,
+    seed: u64,
+    unit: &str,
+) -> Result<()> {
+    let scenario = Scenario::load(scenario_path)?;
+    let scale = match unit {
+        "m" => 1.0,
+        "mm" => 1e3,
+        "um" => 1e6,
+        other => bail!("--unit must be m, mm or um, got {other}"),
+    };
+    let quantities: Vec<Quantity> = signals
+        .split(',')
+        .map(|s| match s.trim() {
+            "tip_x" => Ok(Quantity::TipX),
+            "tip_y" => Ok(Quantity::TipY),
+            "piezo_x" => Ok(Quantity::PiezoX),
+            "piezo_y" => Ok(Quantity::PiezoY),
+            other => Err(anyhow::anyhow!(
+                "unknown signal `{other}` (tip_x, tip_y, piezo_x, piezo_y)"
+            )),
+        })
+        .collect::<Result<_>>()?;
+    let time: Vec<f64> = (0..=scenario.steps())
+        .map(|i| i as f64 * scenario.dt)
+        .collect();
+    let template = DataSet {
+        time: time.clone(),
+        signals: quantities
+            .iter()
+            .map(|q| Measured {
+                quantity: *q,
+                values: vec![],
+            })
+            .collect(),
+    };
+    let clean = simulate_outputs(&scenario, &template, &scenario.name)?;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let noisy: Vec<Vec<f64>> = clean
+        .iter()
+        .map(|v| {
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let spread =
+                (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+            let n = Normal::new(0.0, (noise * spread).max(0.0)).expect("a finite spread");
+            v.iter().map(|x| x + n.sample(&mut rng)).collect()
+        })
+        .collect();
+    let mut f =
+        std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
+    let header: Vec<String> = std::iter::once("time_s".to_string())
+        .chain(quantities.iter().map(|q| format!("{}_{unit}", q.name())))
+        .collect();
+    writeln!(f, "{}", header.join(","))?;
+    for (i, t) in time.iter().enumerate() {
+        let row: Vec<String> = std::iter::once(format!("{t:.9e}"))
+            .chain(noisy.iter().map(|v| format!("{:.9e}", scale * v[i])))
+            .collect();
+        writeln!(f, "{}", row.join(","))?;
+    }
+    println!(
+        "{}: {} rows of {} written to {} (synthetic: {:.1} % noise, seed {seed})",
+        scenario.name,
+        time.len(),
+        signals,
+        out.display(),
+        100.0 * noise
+    );
+    Ok(())
+}
