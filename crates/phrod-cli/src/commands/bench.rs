@@ -155,6 +155,13 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             5.0 * k,
         )?,
         case(
+            "45 s spiral, IDA-PBC at 10 kHz",
+            &format!("{SCANNER}\n[control]\nlaw = \"idapbc\"\nk_tilde = 2.0\n[reference.spiral]\npoints = 100\nradius_m = 5e-6\nmax_angle_rad = 18.84955592153876\nhold_s = 0.45\n"),
+            20,
+            1e-4,
+            45.0 * k,
+        )?,
+        case(
             "fiber, dt 1e-5, loose tolerance",
             &format!("{FIBER}\n[solver]\nrtol = 1e-8\nenergy_rtol = 1e-10\n"),
             20,

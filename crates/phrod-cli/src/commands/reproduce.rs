@@ -734,6 +734,113 @@ fn control_figures(root: &Path) -> Result<Vec<Figure>> {
     Ok(figures)
 }
 
+macro_rules! embed_identify {
+    ($($f:literal),*) => {
+        [$(($f, include_str!(concat!("../../../../examples/identify/", $f)))),*]
+    };
+}
+const IDENTIFY_INPUTS: [(&str, &str); 10] = embed_identify!(
+    "piezo_step.toml",
+    "model_piezo_step.toml",
+    "piezo_step_synthetic.csv",
+    "fiber_damping.toml",
+    "model_release_100V.toml",
+    "model_release_60V.toml",
+    "release_100V_synthetic.csv",
+    "release_60V_synthetic.csv",
+    "truth_piezo_step.toml",
+    "truth_release_100V.toml"
+);
+
+fn identification(root: &Path) -> Result<Figure> {
+    let dir = root.join("identify");
+    // the example inputs are embedded, so the report needs no checkout beside the binary
+    let base = dir.join("inputs");
+    std::fs::create_dir_all(&base)?;
+    for (file, text) in IDENTIFY_INPUTS {
+        std::fs::write(base.join(file), text)?;
+    }
+    let mut claims = Vec::new();
+    let mut plots = Vec::new();
+    for (name, truth) in [
+        ("piezo_step", vec![2.5e4, 0.35, 3.5e-3]),
+        ("fiber_damping", vec![]),
+    ] {
+        let out = dir.join(name);
+        let t = Instant::now();
+        super::identify::run(&base.join(format!("{name}.toml")), &out)?;
+        let seconds = t.elapsed().as_secs_f64();
+        say(&format!("identify {name}: {seconds:.1} s"));
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json"))?)?;
+        let params = report["report"]["parameters"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default();
+        let fits: Vec<String> = report["report"]["experiments"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|e| {
+                format!(
+                    "{} ({}): {:.1} %",
+                    e["name"].as_str().unwrap_or(""),
+                    e["role"].as_str().unwrap_or(""),
+                    e["fit_percent"][0][1].as_f64().unwrap_or(f64::NAN)
+                )
+            })
+            .collect();
+        let values: Vec<String> = params
+            .iter()
+            .map(|p| {
+                format!(
+                    "{} = {:.4e}{}",
+                    p["name"].as_str().unwrap_or(""),
+                    p["value"].as_f64().unwrap_or(f64::NAN),
+                    if p["identifiable"].as_bool() == Some(true) {
+                        ""
+                    } else {
+                        " (not identifiable)"
+                    }
+                )
+            })
+            .collect();
+        let recovered = truth.is_empty()
+            || params
+                .iter()
+                .zip(&truth)
+                .all(|(p, t)| (p["value"].as_f64().unwrap_or(0.0) - t).abs() < 0.05 * t);
+        let min_fit = report["report"]["experiments"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|e| e["fit_percent"][0][1].as_f64().unwrap_or(0.0))
+            .fold(f64::INFINITY, f64::min);
+        claims.push(Claim {
+            claim: if name == "piezo_step" { "piezo K, b and force factor identified from the 200 V step (Fig. 8)".into() } else { "fiber damping identified on 100 V, validated on 60 V (Fig. 5)".into() },
+            paper: if name == "piezo_step" { "Table III (lsqcurvefit)".into() } else { "fit over 90 % / 88 %".into() },
+            ours: format!("{}; fit {}; {} simulations in {seconds:.1} s", values.join(", "), fits.join(", "), report["report"]["simulations"]),
+            agree: recovered && min_fit > 90.0,
+            note: "SYNTHETIC data made by phrod synthesize (1 % noise) from parameters different from the paper's; lateral tip data determine only the bending damping of the plane of motion".into(),
+        });
+        if let Some(e) = report["report"]["experiments"][0]["name"].as_str() {
+            let signal = if name == "piezo_step" {
+                "piezo_x"
+            } else {
+                "tip_x"
+            };
+            plots.push(format!("identify/{name}/{e}_{signal}.png"));
+        }
+    }
+    Ok(Figure {
+        id: "identify".into(),
+        title: "Identification from (synthetic) measurements".into(),
+        plots,
+        claims,
+        energy_balance_rel_error: vec![],
+    })
+}
+
 fn embed_png(root: &Path, rel: &str) -> Result<String> {
     let bytes = std::fs::read(root.join(rel)).with_context(|| format!("reading {rel}"))?;
     Ok(base64::engine::general_purpose::STANDARD.encode(bytes))
@@ -799,6 +906,7 @@ pub fn run(out: &Path) -> Result<()> {
         fig09(out)?,
     ];
     figures.extend(control_figures(out)?);
+    figures.push(identification(out)?);
     report(out, &figures, start.elapsed().as_secs_f64())?;
     say(&format!("report: {}", out.join("report.html").display()));
     Ok(())
