@@ -22,6 +22,22 @@ const PIEZO_FORCE_PORT: usize = 1;
 const ROD_CLAMP_PORT: usize = 0;
 
 /// The fiber scanner: piezo tube plus rod.
+///
+/// ```
+/// use phrod::actuator::{FiberScanner, PiezoTube};
+/// use phrod::ph::equilibrium;
+/// use phrod::rod::{RodBuilder, RodGrid};
+/// let rod = RodBuilder::new().length(0.03).radius(126e-6).youngs_modulus(9e9).density(1930.0)
+///     .build().unwrap();
+/// let sys = FiberScanner::new(RodGrid::new(rod, 10).unwrap(), PiezoTube::paper()).unwrap();
+/// let mut u = sys.zero_input();
+/// u[0] = 100.0; // volts on the x electrodes
+/// let x = equilibrium(&sys, &sys.rest_state(), &u).unwrap();
+/// let (px, _) = sys.piezo().position(&x);
+/// // at rest the fiber carries no force: the tube sits at k_f V / K = 0.137 um/V x 100 V
+/// assert!((px - 100.0 * sys.piezo().static_gain()).abs() < 1e-15);
+/// assert!((sys.piezo().static_gain() - 0.137e-6).abs() < 0.001e-6);
+/// ```
 #[derive(Debug, Clone)]
 pub struct FiberScanner {
     coupled: Coupled<PiezoSystem, RodGrid>,

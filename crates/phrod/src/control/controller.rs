@@ -46,6 +46,18 @@ pub enum ControllerKind {
 }
 
 /// A sampled controller for both axes.
+///
+/// ```
+/// use phrod::actuator::PiezoTube;
+/// use phrod::control::{Controller, ControllerKind, EstimatorKind, Law};
+/// let tube = PiezoTube::paper();
+/// let kind = ControllerKind::IdaPbc { k_tilde: 2.0, b_tilde: 1.0, law: Law::Tip };
+/// let mut c = Controller::new(kind, &tube, EstimatorKind::FilteredDifference { cutoff_hz: 500.0 }, 1e-4);
+/// c.reset([0.0; 2], [0.0; 2]);
+/// // at rest, 5 um away from the reference: V = K~ (p* - p) / k_f
+/// let v = c.update([0.0; 2], [0.0; 2], [5e-6, 0.0], [0.0; 2], ([0.0; 2], [0.0; 2]));
+/// assert!((v[0] - 2.0 * 5e-6 / tube.axis1.force_factor).abs() < 1e-12);
+/// ```
 #[derive(Debug, Clone)]
 pub struct Controller {
     /// Kind and gains.
