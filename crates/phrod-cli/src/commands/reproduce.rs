@@ -662,7 +662,7 @@ fn control_figures(root: &Path) -> Result<Vec<Figure>> {
                 if growth > 2.0 { "unstable" } else { "stable" }
             ),
             agree: false,
-            note: "PD keeps the tube's own spring (K = 2.8e4 N/m) in the loop, so its steady state is K~ p*/(K + K~) = 0.4 nm, and derivative feedback on the non-collocated tip destabilizes the fiber's first mode; IDA-PBC cancels the spring with K p_pzt".into(),
+            note: "PD keeps the tube's own spring (K = 2.8e4 N/m) in the loop, so its steady state is K~ p*/(K + K~) = 0.4 nm, and derivative feedback on the non-collocated tip destabilizes the fiber's second bending mode (the growing oscillation is at 504 Hz); IDA-PBC cancels the spring with K p_pzt".into(),
         }],
         energy_balance_rel_error: vec![("fig15_pd".into(), pd.summary.energy.balance_max_rel_error)],
     });
