@@ -1,24 +1,17 @@
 //! Tip control (paper Section IV, DESIGN.md section 6).
 
+mod common;
+
 use phrod::actuator::{FiberScanner, PiezoTube};
 use phrod::ph::PortHamiltonian;
-use phrod::rod::{RodBuilder, RodGrid};
+use phrod::rod::RodGrid;
 use phrod::scenario::{run_scenario, Observer, Sample, Scenario};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use std::ops::ControlFlow;
 
 fn fiber(cells: usize) -> RodGrid {
-    let rod = RodBuilder::new()
-        .length(0.030)
-        .radius(126e-6)
-        .youngs_modulus(9e9)
-        .poisson_ratio(0.17)
-        .density(1930.0)
-        .first_mode_damping_ratio(0.005)
-        .build()
-        .unwrap();
-    RodGrid::new(rod, cells).unwrap()
+    common::damped_fiber(cells)
 }
 
 proptest! {

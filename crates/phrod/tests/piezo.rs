@@ -1,10 +1,12 @@
 //! The piezo tube and the interconnected fiber scanner (paper Section III, DESIGN.md section 5).
 
+mod common;
+
 use phrod::actuator::{FiberScanner, PiezoSystem, PiezoTube};
 use phrod::integrate::ImplicitMidpoint;
 use phrod::ph::{equilibrium, modal_analysis};
 use phrod::rod::reconstruct::tip_position;
-use phrod::rod::{BasePose, RodBuilder, RodGrid};
+use phrod::rod::{BasePose, RodGrid};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -60,16 +62,7 @@ fn piezo_step_response_matches_the_closed_form() {
 }
 
 fn fiber(cells: usize) -> RodGrid {
-    let rod = RodBuilder::new()
-        .length(0.030)
-        .radius(126e-6)
-        .youngs_modulus(9e9)
-        .poisson_ratio(0.17)
-        .density(1930.0)
-        .first_mode_damping_ratio(0.005)
-        .build()
-        .unwrap();
-    RodGrid::new(rod, cells).unwrap()
+    common::damped_fiber(cells)
 }
 
 proptest! {
