@@ -235,18 +235,19 @@ impl BandedLu {
             let m = self.upper_len[k];
             let row = &self.upper[k * ku2..k * ku2 + m];
             let tail = &b[k + 1..k + 1 + m];
-            let mut acc = [0.0f64; 4];
-            let mut rc = row.chunks_exact(4);
-            let mut tc = tail.chunks_exact(4);
-            for (r4, t4) in (&mut rc).zip(&mut tc) {
-                for i in 0..4 {
-                    acc[i] += r4[i] * t4[i];
-                }
+            // two independent partial sums over plain indices (cheap to set up for the short
+            // rows of a band; the rounding order is fixed, so results are reproducible)
+            let (mut s0, mut s1) = (0.0, 0.0);
+            let mut j = 0;
+            while j + 1 < m {
+                s0 += row[j] * tail[j];
+                s1 += row[j + 1] * tail[j + 1];
+                j += 2;
             }
-            let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-            for (r, t) in rc.remainder().iter().zip(tc.remainder()) {
-                s += r * t;
+            if j < m {
+                s0 += row[j] * tail[j];
             }
+            let s = s0 + s1;
             b[k] = (b[k] - s) * self.inv_diag[k];
         }
     }
