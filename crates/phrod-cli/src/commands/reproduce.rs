@@ -841,6 +841,42 @@ fn identification(root: &Path) -> Result<Figure> {
     })
 }
 
+const LISSAJOUS: &str = include_str!("../../../../examples/lissajous_scan.toml");
+
+/// Beyond the paper: the resonant Lissajous scan of scanning fiber endoscopes.
+fn lissajous(root: &Path) -> Result<Figure> {
+    let dir = root.join("lissajous_scan");
+    let o = run_named(LISSAJOUS, "lissajous_scan", &dir, |_| {})?;
+    let late: Vec<&phrod::scenario::Sample> = o.samples.iter().filter(|s| s.time > 0.5).collect();
+    let ax = late.iter().map(|s| s.tip[0].abs()).fold(0.0, f64::max);
+    let ay = late.iter().map(|s| s.tip[1].abs()).fold(0.0, f64::max);
+    let gain = 2.0 * phrod::actuator::PiezoTube::paper().static_gain();
+    Ok(Figure {
+        id: "lissajous_scan".into(),
+        title: "Beyond the paper: resonant Lissajous scan (84 Hz x, 85.5 Hz y, 2 V)".into(),
+        plots: vec!["lissajous_scan/tip_path.png".into()],
+        claims: vec![Claim {
+            claim: "a resonant drive amplifies the tube's motion by the fiber's mechanical gain"
+                .into(),
+            paper: "(future work: imaging)".into(),
+            ours: format!(
+                "tip amplitude x {:.1} um, y {:.1} um from a static tube stroke of {:.3} um",
+                1e6 * ax,
+                1e6 * ay,
+                1e6 * gain
+            ),
+            agree: ax > 20.0 * gain,
+            note:
+                "the gain at resonance is about 1 / (2 zeta1) = 100 with the zeta1 = 0.005 preset"
+                    .into(),
+        }],
+        energy_balance_rel_error: vec![(
+            "lissajous_scan".into(),
+            o.summary.energy.balance_max_rel_error,
+        )],
+    })
+}
+
 fn embed_png(root: &Path, rel: &str) -> Result<String> {
     let bytes = std::fs::read(root.join(rel)).with_context(|| format!("reading {rel}"))?;
     Ok(base64::engine::general_purpose::STANDARD.encode(bytes))
@@ -907,6 +943,7 @@ pub fn run(out: &Path) -> Result<()> {
     ];
     figures.extend(control_figures(out)?);
     figures.push(identification(out)?);
+    figures.push(lissajous(out)?);
     report(out, &figures, start.elapsed().as_secs_f64())?;
     say(&format!("report: {}", out.join("report.html").display()));
     Ok(())

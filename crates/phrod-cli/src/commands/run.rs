@@ -162,6 +162,24 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
     )?;
     if s[0].reference.is_some() {
         write_control_plots(scenario, s, out)?;
+    } else if s.iter().any(|p| p.tip[1] != rest[1]) {
+        // motion in both lateral axes: the tip's path in the x-y plane
+        plot::write(
+            &Plot {
+                title: format!("{}: tip path in the x-y plane", scenario.name),
+                x_label: format!("tip x ({unit})"),
+                y_label: format!("tip y ({unit})"),
+                series: vec![Series::line(
+                    "tip",
+                    s.iter()
+                        .map(|p| (k * (p.tip[0] - rest[0]), k * (p.tip[1] - rest[1])))
+                        .collect(),
+                )],
+                equal_axes: true,
+                log: (false, false),
+            },
+            &out.join("tip_path"),
+        )?;
     }
     if !obs.snapshots.is_empty() {
         let maxd = obs
