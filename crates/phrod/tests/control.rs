@@ -5,10 +5,9 @@ mod common;
 use phrod::actuator::{FiberScanner, PiezoTube};
 use phrod::ph::PortHamiltonian;
 use phrod::rod::RodGrid;
-use phrod::scenario::{run_scenario, Observer, Sample, Scenario};
+use phrod::scenario::{run_scenario, Recorder, Sample, Scenario};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
-use std::ops::ControlFlow;
 
 fn fiber(cells: usize) -> RodGrid {
     common::damped_fiber(cells)
@@ -60,17 +59,6 @@ proptest! {
     }
 }
 
-struct Keep(Vec<Sample>);
-impl Observer for Keep {
-    fn on_sample(&mut self, s: &Sample) -> ControlFlow<()> {
-        self.0.push(s.clone());
-        ControlFlow::Continue(())
-    }
-    fn on_shape(&mut self, _: f64, _: &phrod::rod::Shape) -> ControlFlow<()> {
-        ControlFlow::Continue(())
-    }
-}
-
 fn scenario(control: &str, reference: &str, duration: f64, dt: f64) -> Scenario {
     let text = format!(
         r#"
@@ -102,10 +90,10 @@ shape_snapshots = 0
 }
 
 fn run(s: &Scenario) -> (phrod::scenario::RunSummary, Vec<Sample>) {
-    let mut keep = Keep(Vec::new());
+    let mut keep = Recorder::default();
     let summary = run_scenario(s, &mut keep);
     assert_eq!(summary.status, phrod::scenario::RunStatus::Completed);
-    (summary, keep.0)
+    (summary, keep.samples)
 }
 
 /// With the true velocity and a fast rate (100 kHz), H_cl of the matched law does not increase

@@ -2,12 +2,9 @@
 //! Gaussian noise (seeded) are fitted back from initial guesses off by a factor of 3.
 
 use phrod::identify::{
-    identify, simulate_outputs, DataSet, Experiment, FitParameter, FitSettings, Measured,
-    ParameterKind, Quantity,
+    identify, synthesize, DataSet, Experiment, FitParameter, FitSettings, ParameterKind, Quantity,
 };
 use phrod::scenario::Scenario;
-use rand::SeedableRng;
-use rand_distr::{Distribution, Normal};
 
 const FIBER: &str = r#"
 [rod]
@@ -47,39 +44,9 @@ preset = "paper"
 x = { kind = "step", at_s = 0.001, after = 200.0 }
 "#;
 
-/// Simulate the scenario and add Gaussian noise of 1 % of each signal's spread.
+/// Simulated measurements with Gaussian noise of 1 % of each signal's spread.
 fn synthetic(s: &Scenario, quantities: &[Quantity], seed: u64) -> DataSet {
-    let steps = s.steps();
-    let time: Vec<f64> = (0..=steps).map(|i| i as f64 * s.dt).collect();
-    let template = DataSet {
-        time: time.clone(),
-        signals: quantities
-            .iter()
-            .map(|q| Measured {
-                quantity: *q,
-                values: vec![0.0; time.len()],
-            })
-            .collect(),
-    };
-    let clean = simulate_outputs(s, &template, "synthetic").unwrap();
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    DataSet {
-        time,
-        signals: quantities
-            .iter()
-            .zip(clean)
-            .map(|(q, v)| {
-                let mean = v.iter().sum::<f64>() / v.len() as f64;
-                let spread =
-                    (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
-                let noise = Normal::new(0.0, 0.01 * spread).unwrap();
-                Measured {
-                    quantity: *q,
-                    values: v.iter().map(|x| x + noise.sample(&mut rng)).collect(),
-                }
-            })
-            .collect(),
-    }
+    synthesize(s, quantities, 0.01, seed).unwrap()
 }
 
 fn param(kind: ParameterKind, truth: f64, factor: f64) -> FitParameter {

@@ -3,20 +3,8 @@
 use anyhow::Result;
 use phrod::integrate::ImplicitMidpoint;
 use phrod::rod::grid::{X1, X3};
-use phrod::rod::Shape;
-use phrod::scenario::{run_scenario, Observer, Sample, Scenario};
-use std::ops::ControlFlow;
+use phrod::scenario::{run_scenario, Recorder, Scenario};
 use std::time::Instant;
-
-struct Discard;
-impl Observer for Discard {
-    fn on_sample(&mut self, _: &Sample) -> ControlFlow<()> {
-        ControlFlow::Continue(())
-    }
-    fn on_shape(&mut self, _: f64, _: &Shape) -> ControlFlow<()> {
-        ControlFlow::Continue(())
-    }
-}
 
 const FIBER: &str = r#"
 [rod]
@@ -85,7 +73,7 @@ fn scenario(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Res
 /// A full scenario run (preload by statics, then the time loop).
 fn case(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<Case> {
     let scenario = scenario(name, base, cells, dt, duration)?;
-    let summary = run_scenario(&scenario, &mut Discard);
+    let summary = run_scenario(&scenario, &mut Recorder::default());
     if let phrod::scenario::RunStatus::Failed(e) = &summary.status {
         anyhow::bail!("bench case {name} failed: {e}");
     }

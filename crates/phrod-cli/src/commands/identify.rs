@@ -4,12 +4,10 @@ use crate::output::write_json;
 use crate::plot::{self, Plot, Series};
 use anyhow::{bail, Context, Result};
 use phrod::identify::{
-    identify_with_progress, read_data, simulate_outputs, DataSet, Experiment, FitParameter,
-    FitSettings, Measured, ParameterKind, Quantity,
+    identify_with_progress, read_data, simulate_outputs, Experiment, FitParameter, FitSettings,
+    ParameterKind, Quantity,
 };
 use phrod::scenario::Scenario;
-use rand::SeedableRng;
-use rand_distr::{Distribution, Normal};
 use serde::Deserialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -238,47 +236,27 @@ pub fn synthesize(
             )),
         })
         .collect::<Result<_>>()?;
-    let time: Vec<f64> = (0..=scenario.steps())
-        .map(|i| i as f64 * scenario.dt)
-        .collect();
-    let template = DataSet {
-        time: time.clone(),
-        signals: quantities
-            .iter()
-            .map(|q| Measured {
-                quantity: *q,
-                values: vec![],
-            })
-            .collect(),
-    };
-    let clean = simulate_outputs(&scenario, &template, &scenario.name)?;
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let noisy: Vec<Vec<f64>> = clean
-        .iter()
-        .map(|v| {
-            let mean = v.iter().sum::<f64>() / v.len() as f64;
-            let spread =
-                (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
-            let n = Normal::new(0.0, (noise * spread).max(0.0)).expect("a finite spread");
-            v.iter().map(|x| x + n.sample(&mut rng)).collect()
-        })
-        .collect();
+    let data = phrod::identify::synthesize(&scenario, &quantities, noise, seed)?;
     let mut f =
         std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
     let header: Vec<String> = std::iter::once("time_s".to_string())
         .chain(quantities.iter().map(|q| format!("{}_{unit}", q.name())))
         .collect();
     writeln!(f, "{}", header.join(","))?;
-    for (i, t) in time.iter().enumerate() {
+    for (i, t) in data.time.iter().enumerate() {
         let row: Vec<String> = std::iter::once(format!("{t:.9e}"))
-            .chain(noisy.iter().map(|v| format!("{:.9e}", scale * v[i])))
+            .chain(
+                data.signals
+                    .iter()
+                    .map(|s| format!("{:.9e}", scale * s.values[i])),
+            )
             .collect();
         writeln!(f, "{}", row.join(","))?;
     }
     println!(
         "{}: {} rows of {} written to {} (synthetic: {:.1} % noise, seed {seed})",
         scenario.name,
-        time.len(),
+        data.time.len(),
         signals,
         out.display(),
         100.0 * noise

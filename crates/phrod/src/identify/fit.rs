@@ -11,14 +11,13 @@
 //! relative standard error exceeds 50 % or whose column of J is (numerically) dependent on the
 //! others is reported as not identifiable.
 
-use super::data::{DataSet, Quantity};
+use super::data::{DataSet, Measured, Quantity};
 use crate::rod::Damping;
-use crate::scenario::{run_scenario, Observer, RunStatus, Sample, Scenario};
+use crate::scenario::{run_scenario, Recorder, RunStatus, Sample, Scenario};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::ops::ControlFlow;
 use std::sync::Mutex;
 
 /// A parameter that can be fitted.
@@ -265,17 +264,6 @@ pub struct FitReport {
     pub toml_fragment: String,
 }
 
-struct Keep(Vec<Sample>);
-impl Observer for Keep {
-    fn on_sample(&mut self, s: &Sample) -> ControlFlow<()> {
-        self.0.push(s.clone());
-        ControlFlow::Continue(())
-    }
-    fn on_shape(&mut self, _: f64, _: &crate::rod::Shape) -> ControlFlow<()> {
-        ControlFlow::Continue(())
-    }
-}
-
 /// Simulate `scenario` and return each measured quantity of `data` at the data's times.
 pub fn simulate_outputs(
     scenario: &Scenario,
@@ -285,7 +273,7 @@ pub fn simulate_outputs(
     let mut s = scenario.clone();
     s.record_every = 1;
     s.shape_snapshots = 0;
-    let mut keep = Keep(Vec::with_capacity(s.steps() + 1));
+    let mut keep = Recorder::default();
     let summary = run_scenario(&s, &mut keep);
     if let RunStatus::Failed(reason) = summary.status {
         return Err(IdentifyError::Simulation {
@@ -293,7 +281,7 @@ pub fn simulate_outputs(
             reason,
         });
     }
-    let samples = keep.0;
+    let samples = keep.samples;
     let rest = summary.rest_tip_position_m;
     let value = |smp: &Sample, q: Quantity| -> f64 {
         match q {
@@ -320,6 +308,59 @@ pub fn simulate_outputs(
                 .collect()
         })
         .collect())
+}
+
+/// The standard deviation of `values` about their mean (the scale of a signal's residuals).
+pub fn spread(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+/// Synthetic measurements: simulate `scenario`, sample `quantities` at every time step and add
+/// Gaussian noise of `noise` times each signal's spread (seeded).
+pub fn synthesize(
+    scenario: &Scenario,
+    quantities: &[Quantity],
+    noise: f64,
+    seed: u64,
+) -> Result<DataSet, IdentifyError> {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let time: Vec<f64> = (0..=scenario.steps())
+        .map(|i| i as f64 * scenario.dt)
+        .collect();
+    let template = DataSet {
+        time: time.clone(),
+        signals: quantities
+            .iter()
+            .map(|q| Measured {
+                quantity: *q,
+                values: vec![],
+            })
+            .collect(),
+    };
+    let clean = simulate_outputs(scenario, &template, &scenario.name)?;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let signals = quantities
+        .iter()
+        .zip(clean)
+        .map(|(q, v)| {
+            let std = (noise * spread(&v)).max(0.0);
+            let values = match Normal::new(0.0, std) {
+                Ok(n) if std > 0.0 => v.iter().map(|x| x + n.sample(&mut rng)).collect(),
+                _ => v,
+            };
+            Measured {
+                quantity: *q,
+                values,
+            }
+        })
+        .collect();
+    Ok(DataSet { time, signals })
 }
 
 /// Fit percentage of `model` to `measured`.
@@ -353,27 +394,7 @@ impl Problem<'_> {
                 return Ok(r.clone());
             }
         }
-        let parts: Vec<Result<Vec<f64>, IdentifyError>> = self
-            .experiments
-            .par_iter()
-            .enumerate()
-            .filter(|(_, e)| e.identification)
-            .map(|(k, e)| {
-                let out = simulate_outputs(&self.scenario(e, theta), &e.data, &e.name)?;
-                let mut r = Vec::new();
-                for (j, (sig, model)) in e.data.signals.iter().zip(&out).enumerate() {
-                    let scale = self.scales[k][j];
-                    r.extend(sig.values.iter().zip(model).map(|(y, m)| (m - y) / scale));
-                }
-                Ok(r)
-            })
-            .collect();
-        *self.simulations.lock().expect("no poisoning") += parts.len();
-        let mut all = Vec::new();
-        for p in parts {
-            all.extend(p?);
-        }
-        let r = DVector::from_vec(all);
+        let r = self.evaluate(theta, true)?;
         *self.cache.lock().expect("no poisoning") = Some((theta.clone(), r.clone()));
         (self.progress)(
             *self.simulations.lock().expect("no poisoning"),
@@ -432,7 +453,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
                     -self.fd_step
                 };
                 t[j] += step;
-                let r = self.residuals_at_uncached(&t)?;
+                let r = self.evaluate(&t, false)?;
                 Ok((r - &base) / step)
             })
             .collect();
@@ -451,20 +472,50 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
 }
 
 impl Problem<'_> {
-    fn residuals_at_uncached(&self, theta: &DVector<f64>) -> Result<DVector<f64>, IdentifyError> {
-        let mut all = Vec::new();
-        for (k, e) in self
+    /// The scaled residuals of experiment `k` (index into `experiments`) at `theta`.
+    fn experiment_residual(
+        &self,
+        k: usize,
+        e: &Experiment,
+        theta: &DVector<f64>,
+    ) -> Result<Vec<f64>, IdentifyError> {
+        let out = simulate_outputs(&self.scenario(e, theta), &e.data, &e.name)?;
+        *self.simulations.lock().expect("no poisoning") += 1;
+        let mut r = Vec::new();
+        for (j, (sig, model)) in e.data.signals.iter().zip(&out).enumerate() {
+            let scale = self.scales[k][j];
+            r.extend(sig.values.iter().zip(model).map(|(y, m)| (m - y) / scale));
+        }
+        Ok(r)
+    }
+
+    /// All identification residuals at `theta`, the experiments simulated in parallel or not
+    /// (the Jacobian already runs its columns in parallel).
+    fn evaluate(
+        &self,
+        theta: &DVector<f64>,
+        parallel: bool,
+    ) -> Result<DVector<f64>, IdentifyError> {
+        let chosen: Vec<(usize, &Experiment)> = self
             .experiments
             .iter()
             .enumerate()
             .filter(|(_, e)| e.identification)
-        {
-            let out = simulate_outputs(&self.scenario(e, theta), &e.data, &e.name)?;
-            *self.simulations.lock().expect("no poisoning") += 1;
-            for (j, (sig, model)) in e.data.signals.iter().zip(&out).enumerate() {
-                let scale = self.scales[k][j];
-                all.extend(sig.values.iter().zip(model).map(|(y, m)| (m - y) / scale));
-            }
+            .collect();
+        let parts: Vec<Result<Vec<f64>, IdentifyError>> = if parallel {
+            chosen
+                .par_iter()
+                .map(|(k, e)| self.experiment_residual(*k, e, theta))
+                .collect()
+        } else {
+            chosen
+                .iter()
+                .map(|(k, e)| self.experiment_residual(*k, e, theta))
+                .collect()
+        };
+        let mut all = Vec::new();
+        for p in parts {
+            all.extend(p?);
         }
         Ok(DVector::from_vec(all))
     }
@@ -553,16 +604,9 @@ pub fn identify_with_progress(
             e.data
                 .signals
                 .iter()
-                .map(|s| {
-                    let mean = s.values.iter().sum::<f64>() / s.values.len() as f64;
-                    let spread = (s.values.iter().map(|v| (v - mean).powi(2)).sum::<f64>()
-                        / s.values.len() as f64)
-                        .sqrt();
-                    if spread > 0.0 {
-                        spread
-                    } else {
-                        1.0
-                    }
+                .map(|s| match spread(&s.values) {
+                    v if v > 0.0 => v,
+                    _ => 1.0,
                 })
                 .collect()
         })

@@ -85,16 +85,6 @@ pub struct Equilibrium {
     pub residual: f64,
 }
 
-impl Equilibrium {
-    /// The input vector that holds this equilibrium in a dynamic run (tip loads in the tip frame).
-    pub fn holding_input(&self, grid: &RodGrid) -> Vec<f64> {
-        let mut u = grid.zero_input();
-        u[input::TIP_FORCE..input::TIP_FORCE + 3].copy_from_slice(&self.tip_loads_local.0);
-        u[input::TIP_MOMENT..input::TIP_MOMENT + 3].copy_from_slice(&self.tip_loads_local.1);
-        u
-    }
-}
-
 /// Residual of the static equations; `w` holds the 6n strains then the 6 local tip loads.
 fn residual<T: Real>(
     grid: &RodGrid,

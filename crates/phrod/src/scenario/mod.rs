@@ -8,7 +8,8 @@ pub mod schema;
 pub use plant::Plant;
 
 pub use run::{
-    preload_state, run_scenario, EnergySummary, Observer, RunStatus, RunSummary, Sample, TipSummary,
+    preload_state, run_scenario, ControlSummary, EnergySummary, Observer, Recorder, RunStatus,
+    RunSummary, Sample, TipSummary,
 };
 
 use crate::actuator::{FiberScanner, PiezoTube};

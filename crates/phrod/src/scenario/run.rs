@@ -51,6 +51,23 @@ pub trait Observer {
     fn on_progress(&mut self, _done: usize, _total: usize) {}
 }
 
+/// An observer that keeps every sample in memory (snapshots are dropped).
+#[derive(Debug, Clone, Default)]
+pub struct Recorder {
+    /// The samples, in time order.
+    pub samples: Vec<Sample>,
+}
+
+impl Observer for Recorder {
+    fn on_sample(&mut self, sample: &Sample) -> ControlFlow<()> {
+        self.samples.push(sample.clone());
+        ControlFlow::Continue(())
+    }
+    fn on_shape(&mut self, _time: f64, _shape: &Shape) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
