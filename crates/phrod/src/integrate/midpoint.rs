@@ -2,15 +2,17 @@
 //!
 //! Newton solves for $x_m$: $F(x_m) = x_m - x - \tfrac{\Delta t}{2} f(x_m, u_m) = 0$ with the
 //! Jacobian $I - \tfrac{\Delta t}{2}\,\partial f/\partial x$, computed exactly by coloured
-//! dual-number evaluation and factored by a banded LU. The factorization is kept across
+//! dual-number evaluation and factored in the energy scaling ([`super::newton_matrix`]). The
+//! factorization is kept across
 //! iterations and steps while the iteration contracts fast (a chord method), and refreshed
 //! when it does not. Convergence is measured in the energy norm $\|r\|_E^2 = \sum_i Q_i r_i^2$,
 //! which bounds the energy-balance error of the step: $H^+ - H - \Delta t(-D + y^T u) =
 //! 2\,\nabla H(x_m)^T r$. For a quadratic $H$ the midpoint gradient is a discrete gradient, so
 //! this balance is exact up to the Newton residual.
 
+use super::newton_matrix::NewtonMatrix;
 use crate::math::banded::banded_jacobian;
-use crate::math::{BandedLu, Dual};
+use crate::math::Dual;
 use crate::ph::{PortHamiltonian, StepEnergy};
 
 /// Settings of the Newton solver.
@@ -105,6 +107,9 @@ pub struct SolverStats {
     pub residual_evaluations: u64,
     /// Jacobian evaluations and LU factorizations.
     pub factorizations: u64,
+    /// Factorizations for which the block-tridiagonal LU declined and the pivoted banded LU
+    /// was used.
+    pub banded_factorizations: u64,
     /// Steps accepted at the round-off floor of the residual (within `ROUND_OFF_MARGIN` of
     /// the tolerance, no progress with a fresh Jacobian).
     pub round_off_accepts: u64,
@@ -135,7 +140,7 @@ pub const ROUND_OFF_MARGIN: f64 = 100.0;
 #[derive(Debug, Default)]
 pub struct ImplicitMidpoint {
     settings: MidpointSettings,
-    lu: Option<(BandedLu, f64)>,
+    lu: Option<NewtonMatrix>,
     stats: SolverStats,
     /// The increment x+ - x of the last step and its dt, for the predictor.
     last_increment: Option<(Vec<f64>, f64)>,
@@ -185,6 +190,7 @@ impl ImplicitMidpoint {
         u: &[f64],
         dt: f64,
         time: f64,
+        pivoted: bool,
     ) -> Result<(), StepError> {
         self.stats.factorizations += 1;
         let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
@@ -193,11 +199,16 @@ impl ImplicitMidpoint {
             sys.flow(x, &ud, out, &mut yd);
         });
         jac.scale_add_identity(1.0, -0.5 * dt);
-        let lu = jac.factor().map_err(|e| StepError::Singular {
-            time,
-            pivot: e.index,
+        let lu = NewtonMatrix::factor(jac, sys.hessian_diagonal(), dt, pivoted).map_err(|e| {
+            StepError::Singular {
+                time,
+                pivot: e.index,
+            }
         })?;
-        self.lu = Some((lu, dt));
+        if lu.is_banded() {
+            self.stats.banded_factorizations += 1;
+        }
+        self.lu = Some(lu);
         Ok(())
     }
 
@@ -238,7 +249,7 @@ impl ImplicitMidpoint {
         let scale0 = sys.energy_norm_sq(&x0).sqrt();
         let settings = self.settings;
         let q = sys.hessian_diagonal();
-        if self.lu.as_ref().is_some_and(|(_, h)| *h != dt) {
+        if self.lu.as_ref().is_some_and(|lu| lu.dt() != dt) {
             self.floor_ratio = 0.0;
         }
         let floor_ratio = self.floor_ratio;
@@ -262,8 +273,8 @@ impl ImplicitMidpoint {
         let mut iterations = 0;
         let mut refreshed = false;
         let mut fresh_jacobian = false;
-        if self.lu.as_ref().is_none_or(|(_, h)| *h != dt) {
-            self.refactor(sys, &xm, u, dt, time)?;
+        if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt) {
+            self.refactor(sys, &xm, u, dt, time, false)?;
             refreshed = true;
             fresh_jacobian = true;
         }
@@ -276,7 +287,7 @@ impl ImplicitMidpoint {
                     tolerance: tol,
                 });
             }
-            let (lu, _) = self.lu.as_ref().expect("factorization present");
+            let lu = self.lu.as_ref().expect("factorization present");
             let delta = &mut self.delta;
             delta.clear();
             delta.extend(r.iter().map(|v| -v));
@@ -304,8 +315,10 @@ impl ImplicitMidpoint {
                     self.floor_ratio = self.floor_ratio.max(2.0 * res / scale);
                     break;
                 }
-                // a Jacobian refreshed at every slow iteration is Newton's method proper
-                self.refactor(sys, &xm, u, dt, time)?;
+                // a Jacobian refreshed at every slow iteration is Newton's method proper; if a
+                // fresh block factorization was slow, its accuracy is suspect: pivot
+                let pivoted = fresh_jacobian || self.lu.as_ref().is_some_and(|lu| lu.is_banded());
+                self.refactor(sys, &xm, u, dt, time, pivoted)?;
                 refreshed = true;
                 fresh_jacobian = true;
             } else {

@@ -1,6 +1,7 @@
-//! Time integration: the implicit midpoint rule solved by Newton's method with a banded LU
-//! (DESIGN.md section 4).
+//! Time integration: the implicit midpoint rule solved by Newton's method with a
+//! block-tridiagonal (or pivoted banded) LU (DESIGN.md section 4).
 
 mod midpoint;
+mod newton_matrix;
 
 pub use midpoint::{ImplicitMidpoint, MidpointSettings, SolverStats, StepError, StepReport};

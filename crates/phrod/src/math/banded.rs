@@ -78,6 +78,19 @@ impl BandedMatrix {
             self.data[k] += a;
         }
     }
+    /// The diagonal similarity `self = S self S^-1`, `S = diag(s)`: entry (i, j) times
+    /// `s_i / s_j`.
+    pub fn scale_similar(&mut self, s: &[f64]) {
+        assert_eq!(s.len(), self.n, "scaling of the wrong size");
+        for i in 0..self.n {
+            let lo = i.saturating_sub(self.kl);
+            let hi = (i + self.ku).min(self.n - 1);
+            for j in lo..=hi {
+                let k = self.index(i, j);
+                self.data[k] *= s[i] / s[j];
+            }
+        }
+    }
     /// Dense copy (row-major `Vec<Vec<f64>>`), for tests and eigenanalysis.
     pub fn to_dense(&self) -> Vec<Vec<f64>> {
         (0..self.n)
@@ -158,22 +171,27 @@ pub struct SingularPivot {
 }
 
 /// The factors of [`BandedMatrix::factor`], repacked for fast solves: the multipliers of
-/// each elimination step and the rows of U stored contiguously, the reciprocal pivots apart.
+/// each elimination step and the columns of U stored contiguously, the reciprocal pivots apart.
+/// Both triangular solves run column by column (`b[i] -= l_ik b_k`), so their inner loops are
+/// independent multiply-adds rather than the dependent sums of row-by-row dot products.
 #[derive(Clone, Debug)]
 pub struct BandedLu {
     n: usize,
     kl: usize,
-    /// Width of the U rows beyond the diagonal (kl + ku).
+    /// Height of the stored U columns above the diagonal (kl + ku).
     ku2: usize,
     /// `lower[k * kl + i]`: multiplier of row k + 1 + i at step k.
     lower: Vec<f64>,
-    /// `upper[k * ku2 + j]`: U(k, k + 1 + j).
+    /// Multipliers of step k up to the last nonzero one.
+    lower_len: Vec<usize>,
+    /// `upper[k * ku2 + ku2 - 1 - j]`: U(i, k) / U(i, i) with i = k - 1 - j: column k of the
+    /// unit upper factor above the diagonal, the row nearest the diagonal last.
     upper: Vec<f64>,
-    /// 1 / U(k, k).
-    inv_diag: Vec<f64>,
-    /// Entries of U row k beyond the diagonal up to its last nonzero (fill-in from row
+    /// Entries of U column k above the diagonal up to its first nonzero (fill-in from row
     /// interchanges is often far below the worst case kl + ku).
     upper_len: Vec<usize>,
+    /// 1 / U(k, k).
+    inv_diag: Vec<f64>,
     pivots: Vec<usize>,
 }
 
@@ -182,17 +200,25 @@ impl BandedLu {
         let (n, kl, ku) = (a.n, a.kl, a.ku);
         let ku2 = kl + ku;
         let mut lower = vec![0.0; n * kl];
+        let mut lower_len = vec![0usize; n];
         let mut upper = vec![0.0; n * ku2];
-        let mut inv_diag = vec![0.0; n];
         let mut upper_len = vec![0usize; n];
+        let mut inv_diag = vec![0.0; n];
         for k in 0..n {
             for i in 0..kl.min(n - 1 - k) {
-                lower[k * kl + i] = a.data[a.index(k + 1 + i, k)];
+                let v = a.data[a.index(k + 1 + i, k)];
+                lower[k * kl + i] = v;
+                if v != 0.0 {
+                    lower_len[k] = i + 1;
+                }
             }
             inv_diag[k] = 1.0 / a.data[a.index(k, k)];
-            for j in 0..ku2.min(n - 1 - k) {
-                let v = a.data[a.index(k, k + 1 + j)];
-                upper[k * ku2 + j] = v;
+        }
+        for k in 0..n {
+            for j in 0..ku2.min(k) {
+                let i = k - 1 - j;
+                let v = a.data[a.index(i, k)] * inv_diag[i];
+                upper[k * ku2 + ku2 - 1 - j] = v;
                 if v != 0.0 {
                     upper_len[k] = j + 1;
                 }
@@ -203,9 +229,10 @@ impl BandedLu {
             kl,
             ku2,
             lower,
+            lower_len,
             upper,
-            inv_diag,
             upper_len,
+            inv_diag,
             pivots,
         }
     }
@@ -214,41 +241,29 @@ impl BandedLu {
     pub fn n(&self) -> usize {
         self.n
     }
-
     /// Solve `A x = b` in place.
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        let (n, kl) = (self.n, self.kl);
-        let ku2 = self.ku2;
+        let (n, kl, ku2) = (self.n, self.kl, self.ku2);
         assert_eq!(b.len(), n, "right-hand side of the wrong size");
         for (k, &p) in self.pivots.iter().enumerate() {
-            if p != k {
-                b.swap(k, p);
-            }
+            b.swap(k, p);
             let bk = b[k];
-            let m = kl.min(n - 1 - k);
+            let m = self.lower_len[k];
             let l = &self.lower[k * kl..k * kl + m];
             for (bi, li) in b[k + 1..k + 1 + m].iter_mut().zip(l) {
                 *bi -= li * bk;
             }
         }
+        for (bi, d) in b.iter_mut().zip(&self.inv_diag) {
+            *bi *= d;
+        }
         for k in (0..n).rev() {
+            let xk = b[k];
             let m = self.upper_len[k];
-            let row = &self.upper[k * ku2..k * ku2 + m];
-            let tail = &b[k + 1..k + 1 + m];
-            // two independent partial sums over plain indices (cheap to set up for the short
-            // rows of a band; the rounding order is fixed, so results are reproducible)
-            let (mut s0, mut s1) = (0.0, 0.0);
-            let mut j = 0;
-            while j + 1 < m {
-                s0 += row[j] * tail[j];
-                s1 += row[j + 1] * tail[j + 1];
-                j += 2;
+            let col = &self.upper[k * ku2 + ku2 - m..(k + 1) * ku2];
+            for (bi, ui) in b[k - m..k].iter_mut().zip(col) {
+                *bi -= ui * xk;
             }
-            if j < m {
-                s0 += row[j] * tail[j];
-            }
-            let s = s0 + s1;
-            b[k] = (b[k] - s) * self.inv_diag[k];
         }
     }
 }

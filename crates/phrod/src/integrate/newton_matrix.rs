@@ -1,0 +1,134 @@
+//! The factored Newton matrix of the implicit midpoint step, $M = I - \tfrac{\Delta t}{2}
+//! \partial f/\partial x$.
+//!
+//! It is factored in the energy scaling $S = Q^{1/2}$: $\tilde M = S M S^{-1}$, which for a
+//! port-Hamiltonian $f = (J - R) Q x + g u$ is $I - \tfrac{\Delta t}{2}(\tilde J - \tilde R)$ with
+//! $\tilde J$ skew and $\tilde R \succeq 0$, so its symmetric part is $\succeq I$ and block
+//! elimination without pivoting between blocks is safe ([`BlockTridiagonalLu`], the fast path);
+//! when that declines, the pivoted [`BandedLu`] is used. A solve is $x = S^{-1}\tilde M^{-1} S b$.
+
+use crate::math::{BandedLu, BandedMatrix, BlockTridiagonalLu, SingularPivot};
+
+/// The factors of $\tilde M$.
+#[derive(Debug, Clone)]
+enum Factors {
+    Block(BlockTridiagonalLu),
+    Banded(BandedLu),
+}
+
+/// A factored Newton matrix and the time step it was formed with.
+#[derive(Debug, Clone)]
+pub(crate) struct NewtonMatrix {
+    scale: Vec<f64>,
+    factors: Factors,
+    dt: f64,
+}
+
+impl NewtonMatrix {
+    /// Factor `m` (formed with step `dt`) in the scaling $Q^{1/2}$ of the diagonal Hessian `q`
+    /// (entries that are not positive are left unscaled); `pivoted` skips the block path.
+    pub(crate) fn factor(
+        mut m: BandedMatrix,
+        q: &[f64],
+        dt: f64,
+        pivoted: bool,
+    ) -> Result<Self, SingularPivot> {
+        let scale: Vec<f64> = q
+            .iter()
+            .map(|&v| {
+                if v > 0.0 && v.is_finite() {
+                    v.sqrt()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        m.scale_similar(&scale);
+        let block = if pivoted {
+            None
+        } else {
+            BlockTridiagonalLu::factor(&m)
+        };
+        let factors = match block {
+            Some(lu) => Factors::Block(lu),
+            None => Factors::Banded(m.factor()?),
+        };
+        Ok(Self { scale, factors, dt })
+    }
+
+    /// The time step of the matrix.
+    pub(crate) fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Whether the pivoted banded LU is in use (the block factorization declined).
+    pub(crate) fn is_banded(&self) -> bool {
+        matches!(self.factors, Factors::Banded(_))
+    }
+
+    /// Solve $M x = b$ in place.
+    pub(crate) fn solve_in_place(&self, b: &mut [f64]) {
+        for (v, s) in b.iter_mut().zip(&self.scale) {
+            *v *= s;
+        }
+        match &self.factors {
+            Factors::Block(lu) => lu.solve_in_place(b),
+            Factors::Banded(lu) => lu.solve_in_place(b),
+        }
+        for (v, s) in b.iter_mut().zip(&self.scale) {
+            *v /= s;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::banded::banded_jacobian;
+    use crate::math::Dual;
+    use crate::ph::PortHamiltonian;
+    use crate::rod::{RodBuilder, RodGrid};
+
+    /// The block and the pivoted factorizations of a rod's Newton matrix solve alike (in the
+    /// energy norm), and the block path is the one taken.
+    #[test]
+    fn block_and_pivoted_solves_agree_on_a_rod() {
+        // the steel rod of Fig. 3, lightly damped
+        let rod = RodBuilder::new()
+            .length(0.4)
+            .radius(1.2e-3)
+            .youngs_modulus(207e9)
+            .density(8000.0)
+            .first_mode_damping_ratio(0.01)
+            .build()
+            .unwrap();
+        let grid = RodGrid::new(rod, 40).unwrap();
+        let n = grid.state_dim();
+        let x: Vec<f64> = (0..n).map(|i| 1e-4 * (i as f64 * 0.37).sin()).collect();
+        let u: Vec<Dual> = vec![Dual::default(); grid.input_dim()];
+        let mut y = u.clone();
+        for dt in [1e-5, 1e-4] {
+            let mut m = banded_jacobian(&x, grid.half_bandwidth(), |x, out| {
+                grid.flow(x, &u, out, &mut y);
+            });
+            m.scale_add_identity(1.0, -0.5 * dt);
+            let q = grid.hessian_diagonal();
+            let fast = NewtonMatrix::factor(m.clone(), q, dt, false).unwrap();
+            let pivoted = NewtonMatrix::factor(m, q, dt, true).unwrap();
+            assert!(!fast.is_banded() && pivoted.is_banded());
+            let rhs: Vec<f64> = (0..n)
+                .map(|i| (i as f64 * 1.3).cos() / q[i].sqrt())
+                .collect();
+            let (mut a, mut b) = (rhs.clone(), rhs);
+            fast.solve_in_place(&mut a);
+            pivoted.solve_in_place(&mut b);
+            let diff =
+                grid.energy_norm_sq(&a.iter().zip(&b).map(|(u, v)| u - v).collect::<Vec<_>>());
+            let rel = (diff / grid.energy_norm_sq(&b)).sqrt();
+            println!("dt {dt}: block vs pivoted solve, relative difference {rel:.2e}");
+            // measured 5e-13 and 8e-10: the error grows like eps (omega_max dt)^2 (no pivoting
+            // between blocks); 1e-8 is a hundredth of the block path's acceptance bound
+            assert!(rel < 1e-8, "dt {dt}: {rel:e}");
+        }
+    }
+}

@@ -1,0 +1,420 @@
+//! Block-tridiagonal LU of a banded matrix, for fast repeated solves.
+//!
+//! The rows and columns are split into consecutive blocks such that block $k$ couples only to
+//! blocks $k-1$ and $k+1$ (found from the matrix's nonzero pattern; for the rod grid they are
+//! the nodes):
+//! $$M = \begin{pmatrix} D_0 & B_0 & \\ C_1 & D_1 & B_1 \\ & \ddots & \ddots & \ddots \end{pmatrix}
+//! = L U,\qquad L_k = C_k \hat D_{k-1}^{-1},\quad \hat D_0 = D_0,\quad \hat D_k = D_k - L_k B_{k-1},$$
+//! with $L$ unit block lower bidiagonal and $U$ block upper bidiagonal ($\hat D_k$, $B_k$).
+//! The solve is $y_k = b_k - L_k y_{k-1}$, then $x_k = \hat D_k^{-1}(y_k - B_k x_{k+1})$ with the
+//! inverses $\hat D_k^{-1}$ stored explicitly: every operation is a small dense matrix-vector
+//! product with independent rows, where the banded triangular solves are a chain of dependent
+//! multiply-adds, one per row (measured in `phrod bench`).
+//!
+//! There is no pivoting between blocks (each block is inverted with partial pivoting), so the
+//! factorization checks itself on a test vector and declines when it is not accurate; the
+//! caller then falls back to the pivoted [`super::BandedLu`]. For the implicit-midpoint Newton
+//! matrix $I - \tfrac{\Delta t}{2}(J - R)Q$ scaled to $Q^{1/2} M Q^{-1/2} = I + S_{skew} +
+//! S_{psd}$, every leading block and Schur complement has a symmetric part $\succeq I$, so no
+//! block is singular.
+
+use super::banded::BandedMatrix;
+use std::ops::Range;
+
+/// Largest block size accepted.
+pub const MAX_BLOCK: usize = 32;
+
+/// Largest relative error of the self-check solve for which the factors are accepted.
+///
+/// Without pivoting between blocks, the Schur complements subtract products of size
+/// $(\omega_{max}\Delta t)^2$ to leave entries of size $\omega_{max}\Delta t$, so the solve error
+/// grows like $\varepsilon(\omega_{max}\Delta t)^2$ (measured 1e-8 for the fiber at n = 20,
+/// dt = 1e-4 s, where the pivoted LU reaches 1e-13). A chord Newton iteration with factors of
+/// relative error $\delta$ still contracts by about $\delta$ per iteration, far below the
+/// tolerated contraction (0.05), so 1e-6 costs no iterations; beyond it the pivoted LU is used.
+pub const CHECK_TOLERANCE: f64 = 1e-6;
+
+/// The block-tridiagonal factors of a banded matrix.
+#[derive(Clone, Debug)]
+pub struct BlockTridiagonalLu {
+    n: usize,
+    /// Block k is `starts[k]..starts[k + 1]`.
+    starts: Vec<usize>,
+    /// Per block k, column-major: $\hat D_k^{-1}$, $L_k$ (k >= 1) and the nonzero rows
+    /// `upper_rows[k]` of $B_k$ (k < last), at the offsets `offsets[k]`.
+    data: Vec<f64>,
+    offsets: Vec<[usize; 3]>,
+    upper_rows: Vec<Range<usize>>,
+}
+
+impl BlockTridiagonalLu {
+    /// Factor `a`, or `None` when no block partition with blocks of at most [`MAX_BLOCK`]
+    /// exists, a block is singular, or the factors do not solve a test system to
+    /// [`CHECK_TOLERANCE`].
+    pub fn factor(a: &BandedMatrix) -> Option<Self> {
+        let n = a.n();
+        let starts = partition(a)?;
+        let blocks = starts.len() - 1;
+        let sub = |r: usize, c: usize| {
+            Small::from_banded(a, starts[r]..starts[r + 1], starts[c]..starts[c + 1])
+        };
+        let mut data = Vec::new();
+        let mut offsets = Vec::with_capacity(blocks);
+        let mut upper_rows = Vec::with_capacity(blocks);
+        let mut prev_inv: Option<Small> = None;
+        for k in 0..blocks {
+            let mut d = sub(k, k);
+            let mut offset = [0; 3];
+            offset[1] = data.len();
+            if let Some(prev) = &prev_inv {
+                let l = sub(k, k - 1).mul(prev);
+                d.sub_assign(&l.mul(&sub(k - 1, k)));
+                l.push_columns(&mut data, 0..l.rows);
+            }
+            offset[2] = data.len();
+            let mut rows = 0..0;
+            if k + 1 < blocks {
+                let b = sub(k, k + 1);
+                let nonzero = |i: &usize| (0..b.cols).any(|j| b.at(*i, j) != 0.0);
+                if let (Some(first), Some(last)) =
+                    ((0..b.rows).find(nonzero), (0..b.rows).rev().find(nonzero))
+                {
+                    rows = first..last + 1;
+                }
+                b.push_columns(&mut data, rows.clone());
+            }
+            upper_rows.push(rows);
+            let inv = d.inverse()?;
+            offset[0] = data.len();
+            inv.push_columns(&mut data, 0..inv.rows);
+            offsets.push(offset);
+            prev_inv = Some(inv);
+        }
+        let lu = Self {
+            n,
+            starts,
+            data,
+            offsets,
+            upper_rows,
+        };
+        // a-posteriori accuracy: solve M x = M t for a fixed test vector t
+        let t: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * (i as f64 * 0.7).sin()).collect();
+        let mut x = a.mul_vec(&t);
+        lu.solve_in_place(&mut x);
+        let err = x
+            .iter()
+            .zip(&t)
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max);
+        (err <= CHECK_TOLERANCE).then_some(lu)
+    }
+
+    /// Size.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// The block sizes.
+    pub fn block_sizes(&self) -> Vec<usize> {
+        self.starts.windows(2).map(|w| w[1] - w[0]).collect()
+    }
+
+    /// Solve `M x = b` in place.
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        assert_eq!(b.len(), self.n, "right-hand side of the wrong size");
+        let blocks = self.starts.len() - 1;
+        let s = &self.starts;
+        // forward: y_k = b_k - L_k y_{k-1}
+        for k in 1..blocks {
+            let (done, rest) = b.split_at_mut(s[k]);
+            let prev = &done[s[k - 1]..];
+            let m = s[k + 1] - s[k];
+            mul(
+                &self.data[self.offsets[k][1]..],
+                prev,
+                &mut rest[..m],
+                Update::Subtract,
+            );
+        }
+        // backward: x_k = D_k^-1 (y_k - B_k x_{k+1})
+        let mut t = [0.0; MAX_BLOCK];
+        for k in (0..blocks).rev() {
+            let (head, later) = b.split_at_mut(s[k + 1]);
+            let own = &mut head[s[k]..];
+            let m = own.len();
+            if k + 1 < blocks {
+                let rows = self.upper_rows[k].clone();
+                let next = &later[..s[k + 2] - s[k + 1]];
+                mul(
+                    &self.data[self.offsets[k][2]..],
+                    next,
+                    &mut own[rows],
+                    Update::Subtract,
+                );
+            }
+            t[..m].copy_from_slice(own);
+            mul(
+                &self.data[self.offsets[k][0]..],
+                &t[..m],
+                own,
+                Update::Assign,
+            );
+        }
+    }
+}
+
+/// The cheapest partition into consecutive blocks, each coupled (through nonzero entries)
+/// only to its neighbours, with blocks of at most [`MAX_BLOCK`]: `None` if there is none.
+/// Block k + 1 ends after the last index that block k couples to; the first block's size is
+/// chosen to minimize the solve cost, the sum of the squared block sizes.
+fn partition(a: &BandedMatrix) -> Option<Vec<usize>> {
+    let n = a.n();
+    if n == 0 {
+        return None;
+    }
+    let (kl, ku) = a.bandwidths();
+    // reach[i]: the largest index coupled to i (by row or by column)
+    let reach: Vec<usize> = (0..n)
+        .map(|i| {
+            (i + 1..=(i + ku.max(kl)).min(n - 1))
+                .filter(|&j| a.get(i, j) != 0.0 || a.get(j, i) != 0.0)
+                .max()
+                .unwrap_or(i)
+        })
+        .collect();
+    let build = |first: usize| -> Vec<usize> {
+        let mut starts = vec![0, first];
+        while *starts.last().expect("nonempty") < n {
+            let k = starts.len() - 1;
+            let block = starts[k - 1]..starts[k];
+            let furthest = block.map(|i| reach[i]).max().unwrap_or(0);
+            starts.push((furthest + 1).max(starts[k] + 1).min(n));
+        }
+        starts
+    };
+    (1..=n.min(MAX_BLOCK))
+        .map(build)
+        .filter(|s| s.windows(2).all(|w| w[1] - w[0] <= MAX_BLOCK))
+        .min_by_key(|s| s.windows(2).map(|w| (w[1] - w[0]).pow(2)).sum::<usize>())
+}
+
+/// A small dense row-major matrix, for the factorization of the blocks (a few dozen entries:
+/// faer's general kernels cost more in set-up than in arithmetic at this size).
+#[derive(Clone, Debug)]
+struct Small {
+    rows: usize,
+    cols: usize,
+    v: Vec<f64>,
+}
+
+impl Small {
+    fn from_banded(a: &BandedMatrix, rows: Range<usize>, cols: Range<usize>) -> Self {
+        let mut v = Vec::with_capacity(rows.len() * cols.len());
+        for i in rows.clone() {
+            v.extend(cols.clone().map(|j| a.get(i, j)));
+        }
+        Self {
+            rows: rows.len(),
+            cols: cols.len(),
+            v,
+        }
+    }
+    #[inline]
+    fn at(&self, i: usize, j: usize) -> f64 {
+        self.v[i * self.cols + j]
+    }
+    fn mul(&self, other: &Small) -> Small {
+        let mut v = vec![0.0; self.rows * other.cols];
+        for i in 0..self.rows {
+            let out = &mut v[i * other.cols..(i + 1) * other.cols];
+            for k in 0..self.cols {
+                let a = self.at(i, k);
+                if a != 0.0 {
+                    let row = &other.v[k * other.cols..(k + 1) * other.cols];
+                    out.iter_mut().zip(row).for_each(|(o, b)| *o += a * b);
+                }
+            }
+        }
+        Small {
+            rows: self.rows,
+            cols: other.cols,
+            v,
+        }
+    }
+    fn sub_assign(&mut self, other: &Small) {
+        self.v.iter_mut().zip(&other.v).for_each(|(a, b)| *a -= b);
+    }
+    /// The inverse by Gauss-Jordan elimination with partial pivoting; `None` if singular.
+    fn inverse(&self) -> Option<Small> {
+        let m = self.rows;
+        let mut a = self.v.clone();
+        let mut inv = vec![0.0; m * m];
+        for i in 0..m {
+            inv[i * m + i] = 1.0;
+        }
+        for c in 0..m {
+            let p = (c..m).max_by(|&i, &j| a[i * m + c].abs().total_cmp(&a[j * m + c].abs()))?;
+            let pivot = a[p * m + c];
+            if pivot == 0.0 || !pivot.is_finite() {
+                return None;
+            }
+            if p != c {
+                for j in 0..m {
+                    a.swap(p * m + j, c * m + j);
+                    inv.swap(p * m + j, c * m + j);
+                }
+            }
+            let scale = 1.0 / pivot;
+            for j in 0..m {
+                a[c * m + j] *= scale;
+                inv[c * m + j] *= scale;
+            }
+            for r in (0..m).filter(|&r| r != c) {
+                let f = a[r * m + c];
+                if f != 0.0 {
+                    for j in 0..m {
+                        a[r * m + j] -= f * a[c * m + j];
+                        inv[r * m + j] -= f * inv[c * m + j];
+                    }
+                }
+            }
+        }
+        inv.iter().all(|v| v.is_finite()).then_some(Small {
+            rows: m,
+            cols: m,
+            v: inv,
+        })
+    }
+    /// Append rows `rows`, column by column.
+    fn push_columns(&self, dst: &mut Vec<f64>, rows: Range<usize>) {
+        for j in 0..self.cols {
+            dst.extend(rows.clone().map(|i| self.at(i, j)));
+        }
+    }
+}
+
+/// How [`mul`] writes its product.
+#[derive(Clone, Copy)]
+enum Update {
+    /// `y = A x`.
+    Assign,
+    /// `y -= A x`.
+    Subtract,
+}
+
+/// `y = A x` or `y -= A x` for the column-major `A` with `x.len()` columns and `y.len()` rows:
+/// a sum of scaled columns into accumulators (registers for the node-sized blocks).
+#[inline]
+fn mul(a: &[f64], x: &[f64], y: &mut [f64], update: Update) {
+    match y.len() {
+        0 => {}
+        12 => write(y, columns_times::<12>(a, x), update),
+        6 => write(y, columns_times::<6>(a, x), update),
+        rows => write(y, columns_times_any(a, x, rows), update),
+    }
+}
+
+#[inline]
+fn columns_times<const R: usize>(a: &[f64], x: &[f64]) -> [f64; R] {
+    let mut acc = [0.0; R];
+    for (col, xj) in a.chunks_exact(R).zip(x) {
+        for i in 0..R {
+            acc[i] += col[i] * xj;
+        }
+    }
+    acc
+}
+
+fn columns_times_any(a: &[f64], x: &[f64], rows: usize) -> [f64; MAX_BLOCK] {
+    let mut acc = [0.0; MAX_BLOCK];
+    for (col, xj) in a.chunks_exact(rows).zip(x) {
+        for (ai, ci) in acc.iter_mut().zip(col) {
+            *ai += ci * xj;
+        }
+    }
+    acc
+}
+
+#[inline]
+fn write<const R: usize>(y: &mut [f64], acc: [f64; R], update: Update) {
+    for (yi, ai) in y.iter_mut().zip(acc) {
+        match update {
+            Update::Assign => *yi = ai,
+            Update::Subtract => *yi -= ai,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A diagonally weighted banded matrix (block LU without inter-block pivoting applies).
+    fn test_matrix(n: usize, bw: usize, vals: &[f64]) -> BandedMatrix {
+        let mut a = BandedMatrix::zeros(n, bw, bw);
+        let mut k = 0;
+        for i in 0..n {
+            for j in i.saturating_sub(bw)..=(i + bw).min(n - 1) {
+                let d = if i == j { 4.0 + bw as f64 } else { 0.0 };
+                a.set(i, j, d + vals[k % vals.len()]);
+                k += 1;
+            }
+        }
+        a
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, rng_seed: proptest::test_runner::RngSeed::Fixed(11), ..ProptestConfig::default() })]
+        /// The block LU solves what the pivoted banded LU solves, to round-off, for every size
+        /// and bandwidth (partial last blocks included).
+        #[test]
+        fn block_lu_matches_banded_lu(n in 1usize..60, bw in 0usize..8,
+                                      vals in proptest::collection::vec(-1.0f64..1.0, 50..60),
+                                      rhs in proptest::collection::vec(-1.0f64..1.0, 60)) {
+            let a = test_matrix(n, bw, &vals);
+            let block = BlockTridiagonalLu::factor(&a).expect("diagonally dominant: accepted");
+            let banded = a.clone().factor().unwrap();
+            let mut x1 = rhs[..n].to_vec();
+            let mut x2 = x1.clone();
+            block.solve_in_place(&mut x1);
+            banded.solve_in_place(&mut x2);
+            for (u, v) in x1.iter().zip(&x2) {
+                prop_assert!((u - v).abs() < 1e-12, "{u} vs {v}");
+            }
+        }
+    }
+
+    #[test]
+    fn partition_follows_the_coupling() {
+        // couplings i <-> i + 1 only within pairs (0,1), (2,3), ... and between 1 and 2, 3 and 4:
+        // a chain, so blocks of one are tridiagonal; bandwidth 2 entries that are zero do not
+        // force larger blocks
+        let mut a = BandedMatrix::zeros(6, 2, 2);
+        for i in 0..6 {
+            a.set(i, i, 2.0);
+            if i + 1 < 6 {
+                a.set(i, i + 1, -1.0);
+                a.set(i + 1, i, -1.0);
+            }
+        }
+        let lu = BlockTridiagonalLu::factor(&a).unwrap();
+        assert_eq!(lu.block_sizes(), vec![1; 6]);
+        // a coupling 0 <-> 2 forces the first two indices together or 2 into block 1
+        a.set(0, 2, 0.5);
+        let lu = BlockTridiagonalLu::factor(&a).unwrap();
+        let sizes = lu.block_sizes();
+        assert_eq!(sizes.iter().sum::<usize>(), 6);
+        assert!(sizes[0] + sizes[1] >= 3, "{sizes:?}");
+    }
+
+    #[test]
+    fn needs_pivoting_between_blocks_is_declined() {
+        // [[0, 1], [1, 0]]: the cheapest partition has a singular first 1 x 1 block
+        let mut a = BandedMatrix::zeros(2, 1, 1);
+        a.set(0, 1, 1.0);
+        a.set(1, 0, 1.0);
+        assert!(BlockTridiagonalLu::factor(&a).is_none());
+        assert!(a.factor().is_ok());
+    }
+}
