@@ -254,22 +254,21 @@ impl ImplicitMidpoint {
         }
         let floor_ratio = self.floor_ratio;
         // (residual energy norm, its tolerance, whether both criteria hold)
-        let check = |xm: &[f64], r: &[f64]| -> (f64, f64, bool) {
-            let xm_norm = sys.energy_norm_sq(xm).sqrt();
-            let s = scale0.max(xm_norm);
-            let res = sys.energy_norm_sq(r).sqrt();
+        let check = |sums: &ResidualSums| -> (f64, f64, bool) {
+            let s = scale0.max(sums.xm_norm_sq.sqrt());
+            let res = sums.r_norm_sq.sqrt();
             let tol = settings.rtol.max(floor_ratio) * s + settings.atol;
             // the step's energy error is exactly 2 grad H(x_m) . r
-            let energy_error: f64 = 2.0 * (0..r.len()).map(|i| q[i] * xm[i] * r[i]).sum::<f64>();
+            let energy_error = 2.0 * sums.xm_dot_r;
             let energy_tol =
                 (0.5 * settings.energy_rtol).max(2.0 * floor_ratio) * s * s + settings.atol * s;
             (res, tol, res <= tol && energy_error.abs() <= energy_tol)
         };
-        let mut dissipation = {
+        let mut sums = {
             self.stats.residual_evaluations += 1;
             midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
         };
-        let (mut res, mut tol, mut converged) = check(&xm, &r);
+        let (mut res, mut tol, mut converged) = check(&sums);
         let mut iterations = 0;
         let mut refreshed = false;
         let mut fresh_jacobian = false;
@@ -298,11 +297,11 @@ impl ImplicitMidpoint {
             iterations += 1;
             self.stats.newton_iterations += 1;
             let previous = res;
-            dissipation = {
+            sums = {
                 self.stats.residual_evaluations += 1;
                 midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
             };
-            (res, tol, converged) = check(&xm, &r);
+            (res, tol, converged) = check(&sums);
             let slow = res.is_nan() || res > self.settings.refresh_contraction * previous;
             if !converged && slow {
                 if fresh_jacobian && res > 0.5 * previous && res <= ROUND_OFF_MARGIN * tol {
@@ -311,7 +310,7 @@ impl ImplicitMidpoint {
                     // systems at large dt/h amplify the rounding of f)
                     self.stats.round_off_accepts += 1;
                     // remember the floor so that later steps stop there without a refresh
-                    let scale = scale0.max(sys.energy_norm_sq(&xm).sqrt());
+                    let scale = scale0.max(sums.xm_norm_sq.sqrt());
                     self.floor_ratio = self.floor_ratio.max(2.0 * res / scale);
                     break;
                 }
@@ -326,17 +325,19 @@ impl ImplicitMidpoint {
             }
         }
         self.stats.steps += 1;
-        let before = sys.energy(&x0);
+        let before = 0.5 * scale0 * scale0;
         let mut increment = match self.last_increment.take() {
             Some((v, _)) if v.len() == n => v,
             _ => vec![0.0; n],
         };
+        let mut after = 0.0;
         for i in 0..n {
             x[i] = 2.0 * xm[i] - x0[i];
             increment[i] = x[i] - x0[i];
+            after += q[i] * x[i] * x[i];
         }
+        after *= 0.5;
         self.last_increment = Some((increment, dt));
-        let after = sys.energy(x);
         let supplied = sys
             .ports()
             .iter()
@@ -352,7 +353,7 @@ impl ImplicitMidpoint {
             energy: StepEnergy {
                 before,
                 after,
-                dissipated: dt * dissipation,
+                dissipated: dt * sums.dissipation,
                 supplied,
             },
             outputs_mid: y,
@@ -360,8 +361,19 @@ impl ImplicitMidpoint {
     }
 }
 
-/// $r = x_m - x_0 - \tfrac{\Delta t}{2} f(x_m, u)$ into `r`, the outputs into `y`; returns the
-/// dissipated power at $x_m$.
+/// What one residual evaluation returns besides the residual: the dissipated power at $x_m$
+/// and the energy products that the convergence test needs.
+struct ResidualSums {
+    dissipation: f64,
+    /// $\sum_i Q_i x_{m,i}^2$.
+    xm_norm_sq: f64,
+    /// $\sum_i Q_i r_i^2$.
+    r_norm_sq: f64,
+    /// $\nabla H(x_m)^T r = \sum_i Q_i x_{m,i} r_i$.
+    xm_dot_r: f64,
+}
+
+/// $r = x_m - x_0 - \tfrac{\Delta t}{2} f(x_m, u)$ into `r`, the outputs into `y`.
 fn midpoint_residual<S: PortHamiltonian>(
     sys: &S,
     x0: &[f64],
@@ -370,10 +382,21 @@ fn midpoint_residual<S: PortHamiltonian>(
     dt: f64,
     r: &mut [f64],
     y: &mut [f64],
-) -> f64 {
-    let d = sys.flow(xm, u, r, y);
-    for ((ri, a), b) in r.iter_mut().zip(xm).zip(x0) {
+) -> ResidualSums {
+    let dissipation = sys.flow(xm, u, r, y);
+    let q = sys.hessian_diagonal();
+    let (mut xm_norm_sq, mut r_norm_sq, mut xm_dot_r) = (0.0, 0.0, 0.0);
+    for (((ri, a), b), qi) in r.iter_mut().zip(xm).zip(x0).zip(q) {
         *ri = a - b - 0.5 * dt * *ri;
+        let qr = qi * *ri;
+        xm_norm_sq += qi * a * a;
+        r_norm_sq += qr * *ri;
+        xm_dot_r += qr * a;
     }
-    d
+    ResidualSums {
+        dissipation,
+        xm_norm_sq,
+        r_norm_sq,
+        xm_dot_r,
+    }
 }

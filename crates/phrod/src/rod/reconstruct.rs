@@ -81,15 +81,18 @@ pub fn march<T: Real>(
         let b = STATES_PER_NODE * (k - 1);
         let v = v_star + V3::load(x, b + X1);
         let u = u_star + V3::load(x, b + X3);
-        let half = phi.mul(&M3::exp_so3(u.scale(0.5 * h)));
+        // exp(u h) = exp(u h / 2)^2: one exponential per cell
+        let e_half = M3::exp_so3(u.scale(0.5 * h));
+        let half = phi.mul(&e_half);
         p = p + half.apply(v).scale(h);
-        phi = phi.mul(&M3::exp_so3(u.scale(h)));
+        phi = half.mul(&e_half);
         visit(k, p, &phi);
     }
     let (v_tip, u_tip) = tip;
-    let quarter = phi.mul(&M3::exp_so3(u_tip.scale(0.25 * h)));
+    let e_quarter = M3::exp_so3(u_tip.scale(0.25 * h));
+    let quarter = phi.mul(&e_quarter);
     p = p + quarter.apply(v_tip).scale(0.5 * h);
-    phi = phi.mul(&M3::exp_so3(u_tip.scale(0.5 * h)));
+    phi = quarter.mul(&e_quarter);
     visit(grid.cells() + 1, p, &phi);
 }
 
