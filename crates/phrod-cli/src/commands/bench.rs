@@ -2,6 +2,9 @@
 
 use anyhow::Result;
 use phrod::integrate::ImplicitMidpoint;
+use phrod::math::banded::banded_jacobian;
+use phrod::math::{BlockTridiagonalLu, Dual};
+use phrod::ph::PortHamiltonian;
 use phrod::rod::grid::{X1, X3};
 use phrod::scenario::{run_scenario, Recorder, Scenario};
 use std::time::Instant;
@@ -121,6 +124,75 @@ fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
     })
 }
 
+/// The cost of one operation, the fastest of several batches (robust to the noise of a
+/// shared machine).
+#[derive(serde::Serialize)]
+struct Kernel {
+    operation: String,
+    microseconds: f64,
+}
+
+fn fastest_mean_us(mut f: impl FnMut()) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..20 {
+        let start = Instant::now();
+        for _ in 0..500 {
+            f();
+        }
+        best = best.min(start.elapsed().as_secs_f64() / 500.0 * 1e6);
+    }
+    best
+}
+
+/// The building blocks of a Newton iteration for the fiber scanner at n = 20 and dt = 1e-4 s:
+/// one flow evaluation, one solve with each factorization of the (energy-scaled) Newton matrix.
+fn kernels() -> Result<Vec<Kernel>> {
+    let s = scenario("kernels", SCANNER, 20, 1e-4, 1e-4)?;
+    let phrod::scenario::Plant::Scanner(sys) = s.plant() else {
+        anyhow::bail!("the kernel case is a scanner");
+    };
+    let n = sys.state_dim();
+    let q = sys.hessian_diagonal();
+    // a state of the size of a 10 um deflection, in energy units per entry
+    let x: Vec<f64> = (0..n)
+        .map(|i| 1e-3 * (i as f64 * 0.37).sin() / q[i].sqrt())
+        .collect();
+    let u = vec![0.0; sys.input_dim()];
+    let (mut xdot, mut y) = (vec![0.0; n], vec![0.0; u.len()]);
+    let flow = fastest_mean_us(|| {
+        std::hint::black_box(sys.flow(&x, &u, &mut xdot, &mut y));
+    });
+    let ud = vec![Dual::default(); u.len()];
+    let mut yd = ud.clone();
+    let mut m = banded_jacobian(&x, sys.half_bandwidth(), |x, out| {
+        sys.flow(x, &ud, out, &mut yd);
+    });
+    m.scale_add_identity(1.0, -0.5 * 1e-4);
+    let scale: Vec<f64> = q.iter().map(|v| v.sqrt()).collect();
+    m.scale_similar(&scale);
+    let block = BlockTridiagonalLu::factor(&m)
+        .ok_or_else(|| anyhow::anyhow!("the block LU declined the kernel case"))?;
+    let banded = m.clone().factor()?;
+    let mut b = x.clone();
+    let block_solve = fastest_mean_us(|| {
+        b.copy_from_slice(&x);
+        block.solve_in_place(std::hint::black_box(&mut b));
+    });
+    let banded_solve = fastest_mean_us(|| {
+        b.copy_from_slice(&x);
+        banded.solve_in_place(std::hint::black_box(&mut b));
+    });
+    let kernel = |operation: &str, microseconds| Kernel {
+        operation: operation.into(),
+        microseconds,
+    };
+    Ok(vec![
+        kernel("scanner flow evaluation, n = 20", flow),
+        kernel("block-tridiagonal LU solve, n = 20", block_solve),
+        kernel("pivoted banded LU solve, n = 20", banded_solve),
+    ])
+}
+
 /// Run the benchmark cases and print the table (or JSON).
 pub fn run(json: bool, quick: bool) -> Result<()> {
     let k = if quick { 0.2 } else { 1.0 };
@@ -161,8 +233,10 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max(100);
         cases.push(scaling_case(n, 1e-4, steps)?);
     }
+    let kernels = kernels()?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&cases)?);
+        let all = serde_json::json!({ "cases": cases, "kernels": kernels });
+        println!("{}", serde_json::to_string_pretty(&all)?);
     } else {
         println!(
             "{:<32} {:>6} {:>8} {:>8} {:>12} {:>10} {:>8} {:>12}",
@@ -192,6 +266,10 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 "cost growth exponent in n over {}..{} cells: {slope:.2} (1 = linear)",
                 a.cells, b.cells
             );
+        }
+        println!("\n{:<40} {:>12}", "kernel (fastest of 20 batches)", "us");
+        for k in &kernels {
+            println!("{:<40} {:>12.3}", k.operation, k.microseconds);
         }
     }
     Ok(())

@@ -5,21 +5,22 @@
 //! port-Hamiltonian $f = (J - R) Q x + g u$ is $I - \tfrac{\Delta t}{2}(\tilde J - \tilde R)$ with
 //! $\tilde J$ skew and $\tilde R \succeq 0$, so its symmetric part is $\succeq I$ and block
 //! elimination without pivoting between blocks is safe ([`BlockTridiagonalLu`], the fast path);
-//! when that declines, the pivoted [`BandedLu`] is used. A solve is $x = S^{-1}\tilde M^{-1} S b$.
+//! when that declines, the pivoted [`BandedLu`] is used, and a solve is
+//! $x = S^{-1}\tilde M^{-1} S b$.
 
 use crate::math::{BandedLu, BandedMatrix, BlockTridiagonalLu, SingularPivot};
 
-/// The factors of $\tilde M$.
+/// The factors: the block factors of $\tilde M$ turned back into factors of $M$ (the block
+/// elimination commutes with the scaling), or the pivoted factors of $\tilde M$ with $S$.
 #[derive(Debug, Clone)]
 enum Factors {
     Block(BlockTridiagonalLu),
-    Banded(BandedLu),
+    Banded { lu: BandedLu, scale: Vec<f64> },
 }
 
 /// A factored Newton matrix and the time step it was formed with.
 #[derive(Debug, Clone)]
 pub(crate) struct NewtonMatrix {
-    scale: Vec<f64>,
     factors: Factors,
     dt: f64,
 }
@@ -50,10 +51,16 @@ impl NewtonMatrix {
             BlockTridiagonalLu::factor(&m)
         };
         let factors = match block {
-            Some(lu) => Factors::Block(lu),
-            None => Factors::Banded(m.factor()?),
+            Some(mut lu) => {
+                lu.unscale(&scale);
+                Factors::Block(lu)
+            }
+            None => Factors::Banded {
+                lu: m.factor()?,
+                scale,
+            },
         };
-        Ok(Self { scale, factors, dt })
+        Ok(Self { factors, dt })
     }
 
     /// The time step of the matrix.
@@ -63,20 +70,18 @@ impl NewtonMatrix {
 
     /// Whether the pivoted banded LU is in use (the block factorization declined).
     pub(crate) fn is_banded(&self) -> bool {
-        matches!(self.factors, Factors::Banded(_))
+        matches!(self.factors, Factors::Banded { .. })
     }
 
     /// Solve $M x = b$ in place.
     pub(crate) fn solve_in_place(&self, b: &mut [f64]) {
-        for (v, s) in b.iter_mut().zip(&self.scale) {
-            *v *= s;
-        }
         match &self.factors {
             Factors::Block(lu) => lu.solve_in_place(b),
-            Factors::Banded(lu) => lu.solve_in_place(b),
-        }
-        for (v, s) in b.iter_mut().zip(&self.scale) {
-            *v /= s;
+            Factors::Banded { lu, scale } => {
+                b.iter_mut().zip(scale).for_each(|(v, s)| *v *= s);
+                lu.solve_in_place(b);
+                b.iter_mut().zip(scale).for_each(|(v, s)| *v /= s);
+            }
         }
     }
 }

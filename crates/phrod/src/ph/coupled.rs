@@ -80,6 +80,9 @@ pub struct Coupled<A, B> {
     ports: Vec<Port>,
     /// For each composite input entry: (system 0 = A / 1 = B, index in that system's input).
     input_map: Vec<(u8, usize)>,
+    /// (composite input entry, A's input entry) for the entries that go to A; likewise B.
+    a_inputs: Vec<(usize, usize)>,
+    b_inputs: Vec<(usize, usize)>,
     q: Vec<f64>,
     bandwidth: usize,
 }
@@ -184,6 +187,15 @@ impl<A: PortHamiltonian, B: PortHamiltonian> Coupled<A, B> {
                 });
             }
         }
+        let split = |which: u8| -> Vec<(usize, usize)> {
+            input_map
+                .iter()
+                .enumerate()
+                .filter(|(_, &(sys, _))| sys == which)
+                .map(|(k, &(_, i))| (k, i))
+                .collect()
+        };
+        let (a_inputs, b_inputs) = (split(0), split(1));
         let mut q = a.hessian_diagonal().to_vec();
         q.extend_from_slice(b.hessian_diagonal());
         // the coupling rows/columns join A's port support with B's, placed after A's states
@@ -202,6 +214,8 @@ impl<A: PortHamiltonian, B: PortHamiltonian> Coupled<A, B> {
             g,
             ports,
             input_map,
+            a_inputs,
+            b_inputs,
             q,
             bandwidth,
         })
@@ -265,19 +279,20 @@ impl<A: PortHamiltonian, B: PortHamiltonian> PortHamiltonian for Coupled<A, B> {
         let na = self.a.state_dim();
         let (xa, xb) = x.split_at(na);
         let (da, db) = xdot.split_at_mut(na);
-        let mut ua = vec![T::cst(0.0); self.a.input_dim()];
-        let mut ub = vec![T::cst(0.0); self.b.input_dim()];
-        for (k, &(sys, i)) in self.input_map.iter().enumerate() {
-            if sys == 0 {
-                ua[i] = u[k];
-            } else {
-                ub[i] = u[k];
-            }
+        // one scratch allocation for both systems' inputs and outputs
+        let (ia, ib) = (self.a.input_dim(), self.b.input_dim());
+        let mut scratch = vec![T::cst(0.0); 2 * (ia + ib)];
+        let (ua, rest) = scratch.split_at_mut(ia);
+        let (ya, rest) = rest.split_at_mut(ia);
+        let (ub, yb) = rest.split_at_mut(ib);
+        for &(k, i) in &self.a_inputs {
+            ua[i] = u[k];
         }
-        let mut ya = vec![T::cst(0.0); self.a.input_dim()];
-        let mut yb = vec![T::cst(0.0); self.b.input_dim()];
+        for &(k, i) in &self.b_inputs {
+            ub[i] = u[k];
+        }
         // A's port output is state-only (checked): evaluate it with its port input at zero
-        self.a.flow(xa, &ua, da, &mut ya);
+        self.a.flow(xa, ua, da, ya);
         for (r, bi) in self.b_port.clone().enumerate() {
             let mut s = T::cst(0.0);
             for (c, ai) in self.a_port.clone().enumerate() {
@@ -287,7 +302,7 @@ impl<A: PortHamiltonian, B: PortHamiltonian> PortHamiltonian for Coupled<A, B> {
             }
             ub[bi] = s;
         }
-        let d_b = self.b.flow(xb, &ub, db, &mut yb);
+        let d_b = self.b.flow(xb, ub, db, yb);
         for (c, ai) in self.a_port.clone().enumerate() {
             let mut s = T::cst(0.0);
             for (r, bi) in self.b_port.clone().enumerate() {
@@ -297,9 +312,12 @@ impl<A: PortHamiltonian, B: PortHamiltonian> PortHamiltonian for Coupled<A, B> {
             }
             ua[ai] = s;
         }
-        let d_a = self.a.flow(xa, &ua, da, &mut ya);
-        for (k, &(sys, i)) in self.input_map.iter().enumerate() {
-            y[k] = if sys == 0 { ya[i] } else { yb[i] };
+        let d_a = self.a.flow(xa, ua, da, ya);
+        for &(k, i) in &self.a_inputs {
+            y[k] = ya[i];
+        }
+        for &(k, i) in &self.b_inputs {
+            y[k] = yb[i];
         }
         d_a + d_b
     }

@@ -135,6 +135,9 @@ pub struct RunSummary {
     pub newton_iterations: u64,
     /// Jacobian evaluations and factorizations.
     pub factorizations: u64,
+    /// Of these, the factorizations by the pivoted banded LU (the block-tridiagonal LU
+    /// declined).
+    pub banded_factorizations: u64,
     /// Microseconds of wall time per step.
     pub microseconds_per_step: f64,
     /// Simulated seconds per wall second.
@@ -451,6 +454,7 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
         preload_wall_seconds: preload_wall,
         newton_iterations: stats.newton_iterations,
         factorizations: stats.factorizations,
+        banded_factorizations: stats.banded_factorizations,
         microseconds_per_step: if done > 0 {
             1e6 * wall / done as f64
         } else {
