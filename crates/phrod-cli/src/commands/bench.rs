@@ -60,10 +60,28 @@ struct Case {
     cells: usize,
     dt_s: f64,
     steps: u64,
+    /// The fastest of the runs (a shared machine only ever adds time).
     microseconds_per_step: f64,
+    /// The median of the runs.
+    median_microseconds_per_step: f64,
+    runs: usize,
     newton_iterations_per_step: f64,
     factorizations: u64,
+    /// Of the fastest run.
     real_time_factor: f64,
+}
+
+/// Run a case `runs` times: the fastest run, with the median time per step beside it.
+fn repeated(runs: usize, mut run: impl FnMut() -> Result<Case>) -> Result<Case> {
+    let mut all = (0..runs.max(1))
+        .map(|_| run())
+        .collect::<Result<Vec<_>>>()?;
+    all.sort_by(|a, b| a.microseconds_per_step.total_cmp(&b.microseconds_per_step));
+    let median = all[all.len() / 2].microseconds_per_step;
+    let mut fastest = all.swap_remove(0);
+    fastest.median_microseconds_per_step = median;
+    fastest.runs = runs.max(1);
+    Ok(fastest)
 }
 
 fn scenario(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<Scenario> {
@@ -86,6 +104,8 @@ fn case(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<
         dt_s: dt,
         steps: summary.steps,
         microseconds_per_step: summary.microseconds_per_step,
+        median_microseconds_per_step: summary.microseconds_per_step,
+        runs: 1,
         newton_iterations_per_step: summary.newton_iterations as f64 / summary.steps.max(1) as f64,
         factorizations: summary.factorizations,
         real_time_factor: summary.real_time_factor,
@@ -118,6 +138,8 @@ fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
         dt_s: dt,
         steps: stats.steps,
         microseconds_per_step: 1e6 * wall / steps as f64,
+        median_microseconds_per_step: 1e6 * wall / steps as f64,
+        runs: 1,
         newton_iterations_per_step: stats.newton_iterations as f64 / steps as f64,
         factorizations: stats.factorizations,
         real_time_factor: dt * steps as f64 / wall,
@@ -196,42 +218,57 @@ fn kernels() -> Result<Vec<Kernel>> {
 /// Run the benchmark cases and print the table (or JSON).
 pub fn run(json: bool, quick: bool) -> Result<()> {
     let k = if quick { 0.2 } else { 1.0 };
+    let runs = if quick { 1 } else { 3 };
     let mut cases = vec![
-        case("fiber release, dt 1e-5", FIBER, 20, 1e-5, 0.1 * k)?,
-        case("fiber release, dt 1e-4", FIBER, 20, 1e-4, 1.0 * k)?,
-        case("Fig. 3 steel release, dt 1e-4", STEEL, 40, 1e-4, 1.0 * k)?,
-        case(
-            "Fig. 5 release 60 V (piezo)",
-            &format!("{SCANNER}\n[initial]\nsettle_voltage_v = [60.0, 0.0]\n"),
-            20,
-            1e-5,
-            0.1 * k,
-        )?,
-        case(
+        repeated(runs, || {
+            case("fiber release, dt 1e-5", FIBER, 20, 1e-5, 0.1 * k)
+        })?,
+        repeated(runs, || {
+            case("fiber release, dt 1e-4", FIBER, 20, 1e-4, 1.0 * k)
+        })?,
+        repeated(runs, || {
+            case("Fig. 3 steel release, dt 1e-4", STEEL, 40, 1e-4, 1.0 * k)
+        })?,
+        repeated(runs, || {
+            case(
+                "Fig. 5 release 60 V (piezo)",
+                &format!("{SCANNER}\n[initial]\nsettle_voltage_v = [60.0, 0.0]\n"),
+                20,
+                1e-5,
+                0.1 * k,
+            )
+        })?,
+        repeated(runs, || {
+            case(
             "5 s sine 50 V 2 Hz (piezo)",
             &format!("{SCANNER}\n[voltage]\nx = {{ kind = \"sine\", amplitude = 50.0, frequency_hz = 2.0 }}\n"),
             20,
             1e-4,
             5.0 * k,
-        )?,
-        case(
+            )
+        })?,
+        repeated(runs, || {
+            case(
             "45 s spiral, IDA-PBC at 10 kHz",
             &format!("{SCANNER}\n[control]\nlaw = \"idapbc\"\nk_tilde = 2.0\n[reference.spiral]\npoints = 100\nradius_m = 5e-6\nmax_angle_rad = 18.84955592153876\nhold_s = 0.45\n"),
             20,
             1e-4,
             45.0 * k,
-        )?,
-        case(
-            "fiber, dt 1e-5, loose tolerance",
-            &format!("{FIBER}\n[solver]\nrtol = 1e-8\nenergy_rtol = 1e-10\n"),
-            20,
-            1e-5,
-            0.1 * k,
-        )?,
+            )
+        })?,
+        repeated(runs, || {
+            case(
+                "fiber, dt 1e-5, loose tolerance",
+                &format!("{FIBER}\n[solver]\nrtol = 1e-8\nenergy_rtol = 1e-10\n"),
+                20,
+                1e-5,
+                0.1 * k,
+            )
+        })?,
     ];
     for n in [10, 20, 40, 80, 160, 320, 640] {
         let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max(100);
-        cases.push(scaling_case(n, 1e-4, steps)?);
+        cases.push(repeated(runs, || scaling_case(n, 1e-4, steps))?);
     }
     let kernels = kernels()?;
     if json {
@@ -239,17 +276,26 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&all)?);
     } else {
         println!(
-            "{:<32} {:>6} {:>8} {:>8} {:>12} {:>10} {:>8} {:>12}",
-            "case", "cells", "dt_s", "steps", "us/step", "iter/step", "factor.", "real-time x"
+            "{:<32} {:>6} {:>8} {:>8} {:>10} {:>10} {:>10} {:>8} {:>12}",
+            "case",
+            "cells",
+            "dt_s",
+            "steps",
+            "us/step",
+            "median",
+            "iter/step",
+            "factor.",
+            "real-time x"
         );
         for c in &cases {
             println!(
-                "{:<32} {:>6} {:>8.0e} {:>8} {:>12.2} {:>10.2} {:>8} {:>12.1}",
+                "{:<32} {:>6} {:>8.0e} {:>8} {:>10.2} {:>10.2} {:>10.2} {:>8} {:>12.1}",
                 c.case,
                 c.cells,
                 c.dt_s,
                 c.steps,
                 c.microseconds_per_step,
+                c.median_microseconds_per_step,
                 c.newton_iterations_per_step,
                 c.factorizations,
                 c.real_time_factor

@@ -118,7 +118,8 @@ pub struct SolverStats {
 /// How far above the tolerance a stagnating residual may be accepted as round-off.
 pub const ROUND_OFF_MARGIN: f64 = 100.0;
 
-/// The implicit-midpoint integrator. It does not own the state.
+/// The implicit-midpoint integrator. It does not own the state; it keeps what it learns of one
+/// system (factorization, ports) until [`ImplicitMidpoint::invalidate`].
 ///
 /// ```
 /// use phrod::integrate::ImplicitMidpoint;
@@ -146,6 +147,8 @@ pub struct ImplicitMidpoint {
     last_increment: Option<(Vec<f64>, f64)>,
     /// Relative residual level at which Newton stagnated (round-off floor), 0 until seen.
     floor_ratio: f64,
+    /// The input ranges of the system's ports (asked once, not at every step).
+    port_ranges: Option<Vec<std::ops::Range<usize>>>,
     /// Scratch vectors: Newton correction, start state, midpoint, residual.
     delta: Vec<f64>,
     x0: Vec<f64>,
@@ -162,6 +165,7 @@ impl ImplicitMidpoint {
             stats: SolverStats::default(),
             last_increment: None,
             floor_ratio: 0.0,
+            port_ranges: None,
             delta: Vec::new(),
             x0: Vec::new(),
             xm: Vec::new(),
@@ -176,9 +180,11 @@ impl ImplicitMidpoint {
     pub fn settings(&self) -> MidpointSettings {
         self.settings
     }
-    /// Forget the stored factorization (after a change of the system's parameters).
+    /// Forget what the solver keeps of the system (the factorization, the predictor, the
+    /// ports): after a change of the system's parameters, or to integrate another system.
     pub fn invalidate(&mut self) {
         self.lu = None;
+        self.port_ranges = None;
         self.last_increment = None;
         self.floor_ratio = 0.0;
     }
@@ -338,10 +344,12 @@ impl ImplicitMidpoint {
         }
         after *= 0.5;
         self.last_increment = Some((increment, dt));
-        let supplied = sys
-            .ports()
+        let ranges = self
+            .port_ranges
+            .get_or_insert_with(|| sys.ports().into_iter().map(|p| p.range).collect());
+        let supplied = ranges
             .iter()
-            .map(|p| dt * p.range.clone().map(|i| y[i] * u[i]).sum::<f64>())
+            .map(|r| dt * r.clone().map(|i| y[i] * u[i]).sum::<f64>())
             .collect();
         self.x0 = x0;
         self.xm = xm;

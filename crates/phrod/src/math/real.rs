@@ -6,7 +6,9 @@
 //! so a Jacobian column (or a colour group of columns, see [`crate::math::banded`]) costs one
 //! evaluation and has no truncation error.
 
+use std::cell::RefCell;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+use std::thread::LocalKey;
 
 /// The arithmetic the model kernels need.
 pub trait Real:
@@ -36,6 +38,33 @@ pub trait Real:
     fn scale(self, s: f64) -> Self {
         self * Self::cst(s)
     }
+    /// Run `f` on a scratch slice of `len` entries taken from a per-thread pool (no allocation
+    /// once the pool holds buffers of that size). The entries hold whatever an earlier user
+    /// left there: `f` must write an entry before it reads it.
+    fn with_scratch<R>(len: usize, f: impl FnOnce(&mut [Self]) -> R) -> R;
+}
+
+/// A per-thread stack of reusable buffers (nested users each get their own).
+type Pool<T> = RefCell<Vec<Vec<T>>>;
+
+fn pooled<T: Copy, R>(
+    pool: &'static LocalKey<Pool<T>>,
+    fill: T,
+    len: usize,
+    f: impl FnOnce(&mut [T]) -> R,
+) -> R {
+    let mut buf = pool.with(|p| p.borrow_mut().pop()).unwrap_or_default();
+    if buf.len() < len {
+        buf.resize(len, fill);
+    }
+    let result = f(&mut buf[..len]);
+    pool.with(|p| p.borrow_mut().push(buf));
+    result
+}
+
+thread_local! {
+    static F64_POOL: Pool<f64> = const { RefCell::new(Vec::new()) };
+    static DUAL_POOL: Pool<Dual> = const { RefCell::new(Vec::new()) };
 }
 
 impl Real for f64 {
@@ -62,6 +91,9 @@ impl Real for f64 {
     #[inline]
     fn scale(self, s: f64) -> Self {
         self * s
+    }
+    fn with_scratch<R>(len: usize, f: impl FnOnce(&mut [Self]) -> R) -> R {
+        pooled(&F64_POOL, 0.0, len, f)
     }
 }
 
@@ -162,6 +194,9 @@ impl Real for Dual {
     #[inline]
     fn scale(self, s: f64) -> Self {
         Dual::new(self.re * s, self.eps * s)
+    }
+    fn with_scratch<R>(len: usize, f: impl FnOnce(&mut [Self]) -> R) -> R {
+        pooled(&DUAL_POOL, Dual::default(), len, f)
     }
 }
 

@@ -279,46 +279,51 @@ impl<A: PortHamiltonian, B: PortHamiltonian> PortHamiltonian for Coupled<A, B> {
         let na = self.a.state_dim();
         let (xa, xb) = x.split_at(na);
         let (da, db) = xdot.split_at_mut(na);
-        // one scratch allocation for both systems' inputs and outputs
+        // one pooled scratch for both systems' inputs and outputs; every input entry is
+        // written below before the flows read it, and the flows write all outputs
         let (ia, ib) = (self.a.input_dim(), self.b.input_dim());
-        let mut scratch = vec![T::cst(0.0); 2 * (ia + ib)];
-        let (ua, rest) = scratch.split_at_mut(ia);
-        let (ya, rest) = rest.split_at_mut(ia);
-        let (ub, yb) = rest.split_at_mut(ib);
-        for &(k, i) in &self.a_inputs {
-            ua[i] = u[k];
-        }
-        for &(k, i) in &self.b_inputs {
-            ub[i] = u[k];
-        }
-        // A's port output is state-only (checked): evaluate it with its port input at zero
-        self.a.flow(xa, ua, da, ya);
-        for (r, bi) in self.b_port.clone().enumerate() {
-            let mut s = T::cst(0.0);
-            for (c, ai) in self.a_port.clone().enumerate() {
-                if self.g[r][c] != 0.0 {
-                    s += ya[ai].scale(self.g[r][c]);
-                }
+        T::with_scratch(2 * (ia + ib), |scratch| {
+            let (ua, rest) = scratch.split_at_mut(ia);
+            let (ya, rest) = rest.split_at_mut(ia);
+            let (ub, yb) = rest.split_at_mut(ib);
+            for &(k, i) in &self.a_inputs {
+                ua[i] = u[k];
             }
-            ub[bi] = s;
-        }
-        let d_b = self.b.flow(xb, ub, db, yb);
-        for (c, ai) in self.a_port.clone().enumerate() {
-            let mut s = T::cst(0.0);
+            for i in self.a_port.clone() {
+                ua[i] = T::cst(0.0);
+            }
+            for &(k, i) in &self.b_inputs {
+                ub[i] = u[k];
+            }
+            // A's port output is state-only (checked): evaluate it with its port input at zero
+            self.a.flow(xa, ua, da, ya);
             for (r, bi) in self.b_port.clone().enumerate() {
-                if self.g[r][c] != 0.0 {
-                    s -= yb[bi].scale(self.g[r][c]);
+                let mut s = T::cst(0.0);
+                for (c, ai) in self.a_port.clone().enumerate() {
+                    if self.g[r][c] != 0.0 {
+                        s += ya[ai].scale(self.g[r][c]);
+                    }
                 }
+                ub[bi] = s;
             }
-            ua[ai] = s;
-        }
-        let d_a = self.a.flow(xa, ua, da, ya);
-        for &(k, i) in &self.a_inputs {
-            y[k] = ya[i];
-        }
-        for &(k, i) in &self.b_inputs {
-            y[k] = yb[i];
-        }
-        d_a + d_b
+            let d_b = self.b.flow(xb, ub, db, yb);
+            for (c, ai) in self.a_port.clone().enumerate() {
+                let mut s = T::cst(0.0);
+                for (r, bi) in self.b_port.clone().enumerate() {
+                    if self.g[r][c] != 0.0 {
+                        s -= yb[bi].scale(self.g[r][c]);
+                    }
+                }
+                ua[ai] = s;
+            }
+            let d_a = self.a.flow(xa, ua, da, ya);
+            for &(k, i) in &self.a_inputs {
+                y[k] = ya[i];
+            }
+            for &(k, i) in &self.b_inputs {
+                y[k] = yb[i];
+            }
+            d_a + d_b
+        })
     }
 }

@@ -46,8 +46,9 @@ pub trait PortHamiltonian {
     fn port_state_support(&self, _port: usize) -> Range<usize> {
         0..self.state_dim()
     }
-    /// Evaluate the dynamics: fill `xdot` and the conjugate outputs `y` (power in = y . u),
-    /// and return the dissipated power $\nabla H^T R \nabla H \ge 0$.
+    /// Evaluate the dynamics: fill `xdot` and the conjugate outputs `y` (power in = y . u;
+    /// every entry of both is written, whatever they held), and return the dissipated power
+    /// $\nabla H^T R \nabla H \ge 0$.
     fn flow<T: Real>(&self, x: &[T], u: &[T], xdot: &mut [T], y: &mut [T]) -> T;
 
     /// The stored energy $H(x)$.

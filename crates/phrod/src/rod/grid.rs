@@ -84,7 +84,9 @@ pub struct RodGrid {
     k_se: [f64; 3],
     k_bt: [f64; 3],
     rho_a: f64,
-    rho_i: [f64; 3],
+    /// $1/(\rho A)$ and $1/(\rho \mathcal I)$, the inverse masses of the efforts.
+    inv_rho_a: f64,
+    inv_rho_i: [f64; 3],
     b_se: [f64; 3],
     b_bt: [f64; 3],
     drag: f64,
@@ -123,7 +125,8 @@ impl RodGrid {
             k_se,
             k_bt,
             rho_a,
-            rho_i,
+            inv_rho_a: 1.0 / rho_a,
+            inv_rho_i: rho_i.map(|m| 1.0 / m),
             q_diag,
         })
     }
@@ -185,8 +188,8 @@ impl RodGrid {
             for i in 0..3 {
                 e[b + X1 + i] = x[b + X1 + i].scale(self.k_se[i]);
                 e[b + X3 + i] = x[b + X3 + i].scale(self.k_bt[i]);
-                e[b + X2 + i] = x[b + X2 + i].scale(1.0 / self.rho_a);
-                e[b + X4 + i] = x[b + X4 + i].scale(1.0 / self.rho_i[i]);
+                e[b + X2 + i] = x[b + X2 + i].scale(self.inv_rho_a);
+                e[b + X4 + i] = x[b + X4 + i].scale(self.inv_rho_i[i]);
             }
         }
     }
@@ -308,7 +311,7 @@ impl RodGrid {
             let w = V3::load(z, b + X4);
             let d = input::DISTRIBUTED + 6 * (j - 1);
             if skew {
-                let w_coef = V3::load(x, b + X4).diag(self.rho_i.map(|m| 1.0 / m));
+                let w_coef = V3::load(x, b + X4).diag(self.inv_rho_i);
                 let x4 = V3::load(x, b + X4);
                 // -rho A (w x q) and x4 x w
                 (-w_coef.cross(q).scale(self.rho_a)).add_to(out, b + X2);
@@ -401,9 +404,11 @@ impl PortHamiltonian for RodGrid {
         }
     }
     fn flow<T: Real>(&self, x: &[T], u: &[T], xdot: &mut [T], y: &mut [T]) -> T {
-        let mut e = vec![T::cst(0.0); x.len()];
-        self.efforts(x, &mut e);
-        let d = self.apply(x, &e, u, Part::Full, xdot, y);
+        // the efforts are written in full before they are read
+        let d = T::with_scratch(x.len(), |e| {
+            self.efforts(x, e);
+            self.apply(x, e, u, Part::Full, xdot, y)
+        });
         for v in y.iter_mut() {
             *v = v.scale(-self.h);
         }
