@@ -218,7 +218,7 @@ fn kernels() -> Result<Vec<Kernel>> {
 /// Run the benchmark cases and print the table (or JSON).
 pub fn run(json: bool, quick: bool) -> Result<()> {
     let k = if quick { 0.2 } else { 1.0 };
-    let runs = if quick { 1 } else { 3 };
+    let runs = if quick { 1 } else { 5 };
     let mut cases = vec![
         repeated(runs, || {
             case("fiber release, dt 1e-5", FIBER, 20, 1e-5, 0.1 * k)
@@ -267,7 +267,8 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         })?,
     ];
     for n in [10, 20, 40, 80, 160, 320, 640] {
-        let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max(100);
+        // at least 500 steps, so that the two Jacobian factorizations of a run amortize
+        let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max((500.0 * k) as usize);
         cases.push(repeated(runs, || scaling_case(n, 1e-4, steps))?);
     }
     let kernels = kernels()?;
@@ -305,13 +306,26 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             .iter()
             .filter(|c| c.case.starts_with("fiber scaling"))
             .collect();
+        let exponent = |a: &Case, b: &Case| {
+            (b.microseconds_per_step / a.microseconds_per_step).ln()
+                / ((b.cells as f64) / (a.cells as f64)).ln()
+        };
         if let (Some(a), Some(b)) = (scaling.first(), scaling.last()) {
-            let slope = (b.microseconds_per_step / a.microseconds_per_step).ln()
-                / ((b.cells as f64) / (a.cells as f64)).ln();
             println!(
-                "cost growth exponent in n over {}..{} cells: {slope:.2} (1 = linear)",
-                a.cells, b.cells
+                "cost growth exponent in n over {}..{} cells: {:.2} (1 = linear)",
+                a.cells,
+                b.cells,
+                exponent(a, b)
             );
+            if let Some(mid) = scaling.iter().find(|c| c.cells == 160) {
+                println!(
+                    "  over {}..160: {:.2}, over 160..{}: {:.2} (the factors outgrow the caches)",
+                    a.cells,
+                    exponent(a, mid),
+                    b.cells,
+                    exponent(mid, b)
+                );
+            }
         }
         println!("\n{:<40} {:>12}", "kernel (fastest of 20 batches)", "us");
         for k in &kernels {
