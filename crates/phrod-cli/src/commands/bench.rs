@@ -91,9 +91,24 @@ fn scenario(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Res
     Ok(Scenario::from_toml(&text, name)?)
 }
 
+/// The paper's Fig. 13 scenario as shipped (recording included), for the spiral case.
+const FIG13: &str = include_str!("../../../../examples/paper/fig13_spiral.toml");
+
 /// A full scenario run (preload by statics, then the time loop).
 fn case(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<Case> {
-    let scenario = scenario(name, base, cells, dt, duration)?;
+    scenario_case(name, scenario(name, base, cells, dt, duration)?)
+}
+
+/// A scenario file's run, shortened to `duration` s (the spiral is held point by point, so a
+/// quick look keeps its cost per step).
+fn file_case(name: &str, text: &str, duration: f64) -> Result<Case> {
+    let mut scenario = Scenario::from_toml(text, name)?;
+    scenario.duration = scenario.duration.min(duration);
+    scenario_case(name, scenario)
+}
+
+fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
+    let (cells, dt) = (scenario.cells, scenario.dt);
     let summary = run_scenario(&scenario, &mut Recorder::default());
     if let phrod::scenario::RunStatus::Failed(e) = &summary.status {
         anyhow::bail!("bench case {name} failed: {e}");
@@ -248,13 +263,7 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             )
         })?,
         repeated(runs, || {
-            case(
-            "45 s spiral, IDA-PBC at 10 kHz",
-            &format!("{SCANNER}\n[control]\nlaw = \"idapbc\"\nk_tilde = 2.0\n[reference.spiral]\npoints = 100\nradius_m = 5e-6\nmax_angle_rad = 18.84955592153876\nhold_s = 0.45\n"),
-            20,
-            1e-4,
-            45.0 * k,
-            )
+            file_case("45 s spiral, IDA-PBC at 10 kHz (Fig. 13)", FIG13, 45.0 * k)
         })?,
         repeated(runs, || {
             case(

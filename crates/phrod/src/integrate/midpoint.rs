@@ -231,30 +231,40 @@ impl ImplicitMidpoint {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::BadTimeStep { dt });
         }
-        if x.iter().chain(u).any(|v| !v.is_finite()) {
+        if !(x.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
             return Err(StepError::NotFinite { time });
         }
         let n = x.len();
+        let q = sys.hessian_diagonal();
+        // start state, predictor (half the last increment, scaled to this dt: first order in
+        // dt) and the start's energy norm, in one pass
         let mut x0 = std::mem::take(&mut self.x0);
-        x0.clear();
-        x0.extend_from_slice(x);
-        // predictor: half the last increment, scaled to this dt (first order in dt)
         let mut xm = std::mem::take(&mut self.xm);
-        xm.clear();
-        xm.extend_from_slice(&x0);
-        if let Some((inc, h)) = &self.last_increment {
-            if inc.len() == n {
+        x0.resize(n, 0.0);
+        xm.resize(n, 0.0);
+        let mut norm0_sq = 0.0;
+        match &self.last_increment {
+            Some((inc, h)) if inc.len() == n => {
                 let c = 0.5 * dt / h;
-                xm.iter_mut().zip(inc).for_each(|(a, d)| *a += c * d);
+                for i in 0..n {
+                    x0[i] = x[i];
+                    xm[i] = x[i] + c * inc[i];
+                    norm0_sq += q[i] * x[i] * x[i];
+                }
+            }
+            _ => {
+                for i in 0..n {
+                    x0[i] = x[i];
+                    xm[i] = x[i];
+                    norm0_sq += q[i] * x[i] * x[i];
+                }
             }
         }
         let mut r = std::mem::take(&mut self.r);
-        r.clear();
         r.resize(n, 0.0);
         let mut y = vec![0.0; u.len()];
-        let scale0 = sys.energy_norm_sq(&x0).sqrt();
+        let scale0 = norm0_sq.sqrt();
         let settings = self.settings;
-        let q = sys.hessian_diagonal();
         if self.lu.as_ref().is_some_and(|lu| lu.dt() != dt) {
             self.floor_ratio = 0.0;
         }

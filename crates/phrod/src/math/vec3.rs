@@ -155,16 +155,51 @@ impl<T: Real> M3<T> {
             let t = t2.sqrt();
             (t.sin() / t, (T::cst(1.0) - t.cos()) / t2)
         };
+        // R = I + a K + b K^2 with K = hat(theta) and K^2 = theta theta^T - |theta|^2 I
         let [x, y, z] = theta.0;
         let o = T::cst(0.0);
         let k = [[o, -z, y], [z, o, -x], [-y, x, o]];
+        let t = theta.0;
         let mut r = Self::identity().0;
         for i in 0..3 {
             for j in 0..3 {
-                let k2 = k[i][0] * k[0][j] + k[i][1] * k[1][j] + k[i][2] * k[2][j];
-                r[i][j] += a * k[i][j] + b * k2;
+                r[i][j] += a * k[i][j] + b * (t[i] * t[j]);
             }
+            r[i][i] -= b * t2;
         }
         M3(r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// exp(hat(theta)) is a rotation (R^T R = I, det R = 1) that fixes its axis and turns a
+    /// perpendicular vector by |theta|, on both sides of the small-angle switch.
+    #[test]
+    fn exponential_is_the_rotation_about_theta() {
+        for theta in [[0.3, -1.2, 0.5], [2e-5, 1e-5, -3e-5]] {
+            let angle = V3(theta).dot(V3(theta)).sqrt();
+            let r = M3::exp_so3(V3(theta)).0;
+            for i in 0..3 {
+                for j in 0..3 {
+                    let rtr: f64 = (0..3).map(|k| r[k][i] * r[k][j]).sum();
+                    assert!((rtr - if i == j { 1.0 } else { 0.0 }).abs() < 1e-15);
+                }
+            }
+            let axis = V3(theta).scale(1.0 / angle);
+            let fixed = M3(r).apply(axis);
+            assert!((fixed - axis).dot(fixed - axis).sqrt() < 1e-15);
+            // a unit vector perpendicular to the axis turns by the angle
+            let p = axis.cross(V3([1.0, 0.0, 0.0]));
+            let p = p.scale(1.0 / p.dot(p).sqrt());
+            let cos = M3(r).apply(p).dot(p);
+            assert!(
+                (cos - angle.cos()).abs() < 1e-15,
+                "{cos} vs {}",
+                angle.cos()
+            );
+        }
     }
 }
