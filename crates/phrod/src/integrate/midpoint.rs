@@ -237,29 +237,23 @@ impl ImplicitMidpoint {
         let n = x.len();
         let q = sys.hessian_diagonal();
         // start state, predictor (half the last increment, scaled to this dt: first order in
-        // dt) and the start's energy norm, in one pass
+        // dt) and the start's energy norm
         let mut x0 = std::mem::take(&mut self.x0);
         let mut xm = std::mem::take(&mut self.xm);
-        x0.resize(n, 0.0);
-        xm.resize(n, 0.0);
-        let mut norm0_sq = 0.0;
-        match &self.last_increment {
+        x0.clear();
+        x0.extend_from_slice(x);
+        xm.clear();
+        let norm0_sq: f64 = match &self.last_increment {
             Some((inc, h)) if inc.len() == n => {
                 let c = 0.5 * dt / h;
-                for i in 0..n {
-                    x0[i] = x[i];
-                    xm[i] = x[i] + c * inc[i];
-                    norm0_sq += q[i] * x[i] * x[i];
-                }
+                xm.extend(x.iter().zip(inc).map(|(a, d)| a + c * d));
+                x.iter().zip(q).map(|(a, qi)| qi * a * a).sum()
             }
             _ => {
-                for i in 0..n {
-                    x0[i] = x[i];
-                    xm[i] = x[i];
-                    norm0_sq += q[i] * x[i] * x[i];
-                }
+                xm.extend_from_slice(x);
+                x.iter().zip(q).map(|(a, qi)| qi * a * a).sum()
             }
-        }
+        };
         let mut r = std::mem::take(&mut self.r);
         r.resize(n, 0.0);
         let mut y = vec![0.0; u.len()];
@@ -347,10 +341,10 @@ impl ImplicitMidpoint {
             _ => vec![0.0; n],
         };
         let mut after = 0.0;
-        for i in 0..n {
-            x[i] = 2.0 * xm[i] - x0[i];
-            increment[i] = x[i] - x0[i];
-            after += q[i] * x[i] * x[i];
+        for ((((xi, inc), a), b), qi) in x.iter_mut().zip(&mut increment).zip(&xm).zip(&x0).zip(q) {
+            *xi = 2.0 * a - b;
+            *inc = *xi - b;
+            after += qi * *xi * *xi;
         }
         after *= 0.5;
         self.last_increment = Some((increment, dt));

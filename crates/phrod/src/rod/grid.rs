@@ -183,13 +183,13 @@ impl RodGrid {
 
     /// The co-energy (effort) vector $e = \mathcal L x$ on the interior nodes.
     pub fn efforts<T: Real>(&self, x: &[T], e: &mut [T]) {
-        for k in 0..self.n {
-            let b = STATES_PER_NODE * k;
+        let node = STATES_PER_NODE;
+        for (xk, ek) in x.chunks_exact(node).zip(e.chunks_exact_mut(node)) {
             for i in 0..3 {
-                e[b + X1 + i] = x[b + X1 + i].scale(self.k_se[i]);
-                e[b + X3 + i] = x[b + X3 + i].scale(self.k_bt[i]);
-                e[b + X2 + i] = x[b + X2 + i].scale(self.inv_rho_a);
-                e[b + X4 + i] = x[b + X4 + i].scale(self.inv_rho_i[i]);
+                ek[X1 + i] = xk[X1 + i].scale(self.k_se[i]);
+                ek[X3 + i] = xk[X3 + i].scale(self.k_bt[i]);
+                ek[X2 + i] = xk[X2 + i].scale(self.inv_rho_a);
+                ek[X4 + i] = xk[X4 + i].scale(self.inv_rho_i[i]);
             }
         }
     }
@@ -222,16 +222,18 @@ impl RodGrid {
         let mut dissipation = T::cst(0.0);
         let u_star = V3::<T>::cst(self.u_star);
         let v_star = V3::<T>::cst(self.v_star);
+        // the entries of node k (slices of it are indexed at constant offsets: no bounds checks)
+        let node = |k: usize| STATES_PER_NODE * (k - 1)..STATES_PER_NODE * k;
         // Strain node k couples velocity nodes k-1 and k; k = n+1 is the tip (boundary).
         for k in 1..=n + 1 {
             let interior = k <= n;
             let (v, u, n_k, m_k) = if interior {
-                let b = STATES_PER_NODE * (k - 1);
+                let (xk, zk) = (&x[node(k)], &z[node(k)]);
                 (
-                    v_star + V3::load(x, b + X1),
-                    u_star + V3::load(x, b + X3),
-                    V3::load(z, b + X1),
-                    V3::load(z, b + X3),
+                    v_star + V3::load(xk, X1),
+                    u_star + V3::load(xk, X3),
+                    V3::load(zk, X1),
+                    V3::load(zk, X3),
                 )
             } else {
                 (
@@ -248,12 +250,12 @@ impl RodGrid {
                     V3::load(zb, input::CLAMP_ANGULAR_VELOCITY),
                 )
             } else {
-                let b = STATES_PER_NODE * (k - 2);
-                (V3::load(z, b + X2), V3::load(z, b + X4))
+                let za = &z[node(k - 1)];
+                (V3::load(za, X2), V3::load(za, X4))
             };
             let (qb, wb) = if interior {
-                let b = STATES_PER_NODE * (k - 1);
-                (V3::load(z, b + X2), V3::load(z, b + X4))
+                let zk = &z[node(k)];
+                (V3::load(zk, X2), V3::load(zk, X4))
             } else {
                 (V3::zero(), V3::zero())
             };
@@ -269,9 +271,9 @@ impl RodGrid {
                 s1 = n_k;
                 s3 = m_k;
                 if interior {
-                    let b = STATES_PER_NODE * (k - 1);
-                    rate1.add_to(out, b + X1);
-                    rate3.add_to(out, b + X3);
+                    let ok = &mut out[node(k)];
+                    rate1.add_to(ok, X1);
+                    rate3.add_to(ok, X3);
                 } else {
                     rate1.add_to(outb, input::TIP_FORCE);
                     rate3.add_to(outb, input::TIP_MOMENT);
@@ -294,37 +296,39 @@ impl RodGrid {
                 to_qa.add_to(outb, input::CLAMP_VELOCITY);
                 to_wa.add_to(outb, input::CLAMP_ANGULAR_VELOCITY);
             } else {
-                let b = STATES_PER_NODE * (k - 2);
-                to_qa.add_to(out, b + X2);
-                to_wa.add_to(out, b + X4);
+                let oa = &mut out[node(k - 1)];
+                to_qa.add_to(oa, X2);
+                to_wa.add_to(oa, X4);
             }
             if interior {
-                let b = STATES_PER_NODE * (k - 1);
-                (us1 - s1.scale(inv_h)).add_to(out, b + X2);
-                (us3 + vs1 - s3.scale(inv_h)).add_to(out, b + X4);
+                let ok = &mut out[node(k)];
+                (us1 - s1.scale(inv_h)).add_to(ok, X2);
+                (us3 + vs1 - s3.scale(inv_h)).add_to(ok, X4);
             }
         }
         // Velocity nodes: gyroscopic blocks, distributed ports, air drag.
         for j in 1..=n {
-            let b = STATES_PER_NODE * (j - 1);
-            let q = V3::load(z, b + X2);
-            let w = V3::load(z, b + X4);
+            let (xj, zj) = (&x[node(j)], &z[node(j)]);
+            let oj = &mut out[node(j)];
+            let q = V3::load(zj, X2);
+            let w = V3::load(zj, X4);
             let d = input::DISTRIBUTED + 6 * (j - 1);
             if skew {
-                let w_coef = V3::load(x, b + X4).diag(self.inv_rho_i);
-                let x4 = V3::load(x, b + X4);
+                let x4 = V3::load(xj, X4);
+                let w_coef = x4.diag(self.inv_rho_i);
                 // -rho A (w x q) and x4 x w
-                (-w_coef.cross(q).scale(self.rho_a)).add_to(out, b + X2);
-                x4.cross(w).add_to(out, b + X4);
-                V3::load(zb, d).add_to(out, b + X2);
-                V3::load(zb, d + 3).add_to(out, b + X4);
-                (-q).add_to(outb, d);
-                (-w).add_to(outb, d + 3);
+                (-w_coef.cross(q).scale(self.rho_a)).add_to(oj, X2);
+                x4.cross(w).add_to(oj, X4);
+                let (zd, od) = (&zb[d..d + 6], &mut outb[d..d + 6]);
+                V3::load(zd, 0).add_to(oj, X2);
+                V3::load(zd, 3).add_to(oj, X4);
+                (-q).add_to(od, 0);
+                (-w).add_to(od, 3);
             }
             if damp && self.drag > 0.0 {
                 let f = q.scale(self.drag);
                 dissipation += q.dot(f);
-                (-f).add_to(out, b + X2);
+                (-f).add_to(oj, X2);
             }
         }
         dissipation
