@@ -80,9 +80,10 @@ pub struct Coupled<A, B> {
     ports: Vec<Port>,
     /// For each composite input entry: (system 0 = A / 1 = B, index in that system's input).
     input_map: Vec<(u8, usize)>,
-    /// (composite input entry, A's input entry) for the entries that go to A; likewise B.
-    a_inputs: Vec<(usize, usize)>,
-    b_inputs: Vec<(usize, usize)>,
+    /// Runs `(composite start, A's start, length)` of the input entries that go to A (copied
+    /// slice by slice); likewise B.
+    a_inputs: Vec<(usize, usize, usize)>,
+    b_inputs: Vec<(usize, usize, usize)>,
     q: Vec<f64>,
     bandwidth: usize,
 }
@@ -187,13 +188,18 @@ impl<A: PortHamiltonian, B: PortHamiltonian> Coupled<A, B> {
                 });
             }
         }
-        let split = |which: u8| -> Vec<(usize, usize)> {
-            input_map
-                .iter()
-                .enumerate()
-                .filter(|(_, &(sys, _))| sys == which)
-                .map(|(k, &(_, i))| (k, i))
-                .collect()
+        let split = |which: u8| -> Vec<(usize, usize, usize)> {
+            let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+            for (k, &(sys, i)) in input_map.iter().enumerate() {
+                if sys != which {
+                    continue;
+                }
+                match runs.last_mut() {
+                    Some((k0, i0, len)) if *k0 + *len == k && *i0 + *len == i => *len += 1,
+                    _ => runs.push((k, i, 1)),
+                }
+            }
+            runs
         };
         let (a_inputs, b_inputs) = (split(0), split(1));
         let mut q = a.hessian_diagonal().to_vec();
@@ -286,14 +292,14 @@ impl<A: PortHamiltonian, B: PortHamiltonian> PortHamiltonian for Coupled<A, B> {
             let (ua, rest) = scratch.split_at_mut(ia);
             let (ya, rest) = rest.split_at_mut(ia);
             let (ub, yb) = rest.split_at_mut(ib);
-            for &(k, i) in &self.a_inputs {
-                ua[i] = u[k];
+            for &(k, i, len) in &self.a_inputs {
+                ua[i..i + len].copy_from_slice(&u[k..k + len]);
             }
             for i in self.a_port.clone() {
                 ua[i] = T::cst(0.0);
             }
-            for &(k, i) in &self.b_inputs {
-                ub[i] = u[k];
+            for &(k, i, len) in &self.b_inputs {
+                ub[i..i + len].copy_from_slice(&u[k..k + len]);
             }
             // A's port output is state-only (checked): evaluate it with its port input at zero
             self.a.flow(xa, ua, da, ya);
@@ -317,11 +323,11 @@ impl<A: PortHamiltonian, B: PortHamiltonian> PortHamiltonian for Coupled<A, B> {
                 ua[ai] = s;
             }
             let d_a = self.a.flow(xa, ua, da, ya);
-            for &(k, i) in &self.a_inputs {
-                y[k] = ya[i];
+            for &(k, i, len) in &self.a_inputs {
+                y[k..k + len].copy_from_slice(&ya[i..i + len]);
             }
-            for &(k, i) in &self.b_inputs {
-                y[k] = yb[i];
+            for &(k, i, len) in &self.b_inputs {
+                y[k..k + len].copy_from_slice(&yb[i..i + len]);
             }
             d_a + d_b
         })
