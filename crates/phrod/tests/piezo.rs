@@ -191,6 +191,16 @@ fn bode_magnitude_matches_a_long_sine_run() {
         }
     }
     println!("tip: Bode {tip_gain:.5e} m/V, time domain {tip_amp:.5e}; piezo: {piezo_gain:.5e} vs {piezo_amp:.5e}");
+    // the fast linear algebra serves the whole run: one block factorization, which the chord
+    // iteration never needs to refresh (it contracts by more than 0.05 per iteration)
+    let stats = solver.stats();
+    let per_step = stats.newton_iterations as f64 / stats.steps as f64;
+    println!(
+        "{} factorizations ({} banded), {per_step:.3} iterations per step",
+        stats.factorizations, stats.banded_factorizations
+    );
+    assert_eq!(stats.banded_factorizations, 0);
+    assert_eq!(stats.factorizations, 1);
     assert!((tip_amp - tip_gain).abs() < 0.01 * tip_gain);
     assert!((piezo_amp - piezo_gain).abs() < 0.01 * piezo_gain);
 }
