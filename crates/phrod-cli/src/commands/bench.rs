@@ -170,13 +170,18 @@ struct Kernel {
 }
 
 fn fastest_mean_us(mut f: impl FnMut()) -> f64 {
+    // batches of about 2 ms
+    let start = Instant::now();
+    f();
+    let once = start.elapsed().as_secs_f64();
+    let reps = ((2e-3 / once.max(1e-9)) as usize).clamp(1, 500);
     let mut best = f64::INFINITY;
     for _ in 0..20 {
         let start = Instant::now();
-        for _ in 0..500 {
+        for _ in 0..reps {
             f();
         }
-        best = best.min(start.elapsed().as_secs_f64() / 500.0 * 1e6);
+        best = best.min(start.elapsed().as_secs_f64() / reps as f64 * 1e6);
     }
     best
 }
@@ -201,15 +206,27 @@ fn kernels() -> Result<Vec<Kernel>> {
     });
     let ud = vec![Dual::default(); u.len()];
     let mut yd = ud.clone();
-    let mut m = banded_jacobian(&x, sys.half_bandwidth(), |x, out| {
-        sys.flow(x, &ud, out, &mut yd);
+    let jacobian = |x: &[f64], yd: &mut Vec<Dual>| {
+        banded_jacobian(x, sys.half_bandwidth(), |x, out| {
+            sys.flow(x, &ud, out, yd);
+        })
+    };
+    let jacobian_us = fastest_mean_us(|| {
+        std::hint::black_box(jacobian(&x, &mut yd));
     });
+    let mut m = jacobian(&x, &mut yd);
     m.scale_add_identity(1.0, -0.5 * 1e-4);
     let scale: Vec<f64> = q.iter().map(|v| v.sqrt()).collect();
     m.scale_similar(&scale);
     let block = BlockTridiagonalLu::factor(&m)
         .ok_or_else(|| anyhow::anyhow!("the block LU declined the kernel case"))?;
     let banded = m.clone().factor()?;
+    let block_factor = fastest_mean_us(|| {
+        std::hint::black_box(BlockTridiagonalLu::factor(&m));
+    });
+    let banded_factor = fastest_mean_us(|| {
+        std::hint::black_box(m.clone().factor().ok());
+    });
     let mut b = x.clone();
     let block_solve = fastest_mean_us(|| {
         b.copy_from_slice(&x);
@@ -227,6 +244,9 @@ fn kernels() -> Result<Vec<Kernel>> {
         kernel("scanner flow evaluation, n = 20", flow),
         kernel("block-tridiagonal LU solve, n = 20", block_solve),
         kernel("pivoted banded LU solve, n = 20", banded_solve),
+        kernel("Jacobian, 35 dual evaluations, n = 20", jacobian_us),
+        kernel("block-tridiagonal LU factorization", block_factor),
+        kernel("pivoted banded LU factorization", banded_factor),
     ])
 }
 
