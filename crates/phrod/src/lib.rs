@@ -4,6 +4,8 @@
 //! elastic rods, built first for the piezo-tube-actuated optical fiber of scanning fiber
 //! endoscopes. See `docs/model.md` for the equations as implemented.
 #![warn(missing_docs)]
+// one audited exception: the AVX2 dispatch of `math::block_lu` (docs/decisions.md 21)
+#![deny(unsafe_code)]
 
 pub mod actuator;
 pub mod control;

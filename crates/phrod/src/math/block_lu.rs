@@ -153,12 +153,13 @@ impl BlockTridiagonalLu {
     }
 
     /// Solve `M x = b` in place.
+    #[allow(unsafe_code)]
     pub fn solve_in_place(&self, b: &mut [f64]) {
         assert_eq!(b.len(), self.n, "right-hand side of the wrong size");
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above. Measured reason (`phrod
-            // bench`, docs/decisions.md): the 4-wide products halve the solve time.
+            // SAFETY: the CPU supports AVX2, checked just above. Measured reason
+            // (docs/decisions.md 21): 1.27 us against 1.49 us per solve of the fiber scanner.
             unsafe { self.solve_avx2(b) };
             return;
         }
@@ -169,6 +170,7 @@ impl BlockTridiagonalLu {
     /// 4-wide vectors: the results are identical).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
     unsafe fn solve_avx2(&self, b: &mut [f64]) {
         self.solve_portable(b);
     }
