@@ -151,6 +151,43 @@ fn piezo_parameters_are_recovered_from_a_step() {
     assert!(report.experiments[0].fit_percent[0].1 > 95.0);
 }
 
+/// A range that excludes the truth: the fit ends on the bound, which is reported, and the
+/// parameter gets no standard error and is not called identifiable.
+#[test]
+fn a_value_on_its_bound_is_flagged() {
+    let truth = Scenario::from_toml(PIEZO, "truth").unwrap();
+    let b = truth.drive.as_ref().unwrap().tube.axis1.damping;
+    let exp = Experiment {
+        name: "step".into(),
+        scenario: truth.clone(),
+        data: synthetic(&truth, &[Quantity::PiezoX], 4),
+        identification: true,
+    };
+    let damping = FitParameter {
+        kind: ParameterKind::PiezoDamping,
+        initial: 0.25 * b,
+        lower: 0.01 * b,
+        upper: 0.5 * b,
+        log: true,
+    };
+    let report = identify(&[exp], &[damping], &FitSettings::default()).unwrap();
+    let p = &report.parameters[0];
+    println!(
+        "{}: {:.5e} (bound {:.5e}), at bound {}",
+        p.name,
+        p.value,
+        0.5 * b,
+        p.at_bound
+    );
+    assert!(
+        (p.value - 0.5 * b).abs() < 1e-9 * b,
+        "{} vs {}",
+        p.value,
+        0.5 * b
+    );
+    assert!(p.at_bound && !p.identifiable && p.std_error.is_infinite());
+}
+
 #[test]
 fn data_shorter_than_the_experiment_is_an_error() {
     let truth = Scenario::from_toml(FIBER, "truth").unwrap();

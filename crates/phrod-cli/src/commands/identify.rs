@@ -185,6 +185,8 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
             p.relative_std_error,
             if p.identifiable {
                 "yes"
+            } else if p.at_bound {
+                "NO (on a bound of its range)"
             } else {
                 "NO (no effect on the data or correlated)"
             }

@@ -799,6 +799,8 @@ fn identification(root: &Path) -> Result<Figure> {
                     p["value"].as_f64().unwrap_or(f64::NAN),
                     if p["identifiable"].as_bool() == Some(true) {
                         ""
+                    } else if p["at_bound"].as_bool() == Some(true) {
+                        " (on a bound, not identifiable)"
                     } else {
                         " (not identifiable)"
                     }

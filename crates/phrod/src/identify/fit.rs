@@ -230,6 +230,9 @@ pub struct ParameterResult {
     pub relative_std_error: f64,
     /// Whether the data determine it.
     pub identifiable: bool,
+    /// Whether the identified value sits on the lower or upper bound: the data push it out
+    /// of the range given, and the local linearization gives it no standard error.
+    pub at_bound: bool,
 }
 
 /// How well an experiment is reproduced.
@@ -661,17 +664,20 @@ pub fn identify_with_progress(
             f64::INFINITY
         };
         let tiny_effect = column_norm <= 1e-8 * jac.norm().max(1e-300);
+        let at_bound = value <= p.lower * (1.0 + 1e-9) || value >= p.upper * (1.0 - 1e-9);
+        let undetermined = tiny_effect || at_bound;
         results.push(ParameterResult {
             name: p.kind.name().into(),
             initial: p.initial,
             value,
-            std_error: if tiny_effect {
+            std_error: if undetermined {
                 f64::INFINITY
             } else {
                 std_error
             },
-            relative_std_error: if tiny_effect { f64::INFINITY } else { rel },
-            identifiable: !tiny_effect && rel < 0.5,
+            relative_std_error: if undetermined { f64::INFINITY } else { rel },
+            identifiable: !undetermined && rel < 0.5,
+            at_bound,
         });
     }
     let correlation: Vec<Vec<f64>> = (0..n)
