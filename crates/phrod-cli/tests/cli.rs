@@ -389,10 +389,10 @@ fn identify_example_recovers_the_synthetic_tube_and_writes_its_report() {
 fn bad_identification_input_is_one_readable_line() {
     let dir = tmp("identify-bad");
     let scenario = example("identify/model_piezo_step.toml");
-    let write = |csv: &str, param: &str| {
+    let write = |csv: &str, param: &str, fit: &str| {
         std::fs::write(dir.join("d.csv"), csv).unwrap();
         let cfg = format!(
-            "[[experiment]]\nname = \"e\"\nscenario = \"{}\"\ndata = \"d.csv\"\n[[parameter]]\nname = \"{param}\"\ninitial = 1.0\nlower = 0.1\nupper = 10.0\n",
+            "[[experiment]]\nname = \"e\"\nscenario = \"{}\"\ndata = \"d.csv\"\n[[parameter]]\nname = \"{param}\"\ninitial = 1.0\nlower = 0.1\nupper = 10.0\n{fit}",
             scenario.display()
         );
         std::fs::write(dir.join("c.toml"), cfg).unwrap();
@@ -413,39 +413,51 @@ fn bad_identification_input_is_one_readable_line() {
     let good_rows: String = (0..=2000)
         .map(|i| format!("{},{}\n", i as f64 * 1e-5, 0.0))
         .collect();
-    for (csv, param, needle) in [
+    for (csv, param, fit, needle) in [
         (
             "time_s,piezo_x_um\n0,1\n1e-5,nan\n".to_string(),
             "piezo_damping_n_s_per_m",
+            "",
             "line 3",
         ),
         (
             "time_s,piezo_x_um\n0,1\n0,2\n".to_string(),
             "piezo_damping_n_s_per_m",
+            "",
             "does not increase",
         ),
         (
             "time_s,piezo_q_um\n0,1\n1,2\n".to_string(),
             "piezo_damping_n_s_per_m",
+            "",
             "unknown column `piezo_q`",
         ),
         (
             "time_s,piezo_x_in\n0,1\n1,2\n".to_string(),
             "piezo_damping_n_s_per_m",
+            "",
             "unknown unit `in`",
         ),
         (
             "time_s,piezo_x_um\n0,1\n0.001,2\n".to_string(),
             "piezo_damping_n_s_per_m",
+            "",
             "shorter than the experiment",
         ),
         (
             format!("time_s,piezo_x_um\n{good_rows}"),
             "piezo_colour",
+            "",
             "unknown parameter `piezo_colour`",
         ),
+        (
+            format!("time_s,piezo_x_um\n{good_rows}"),
+            "piezo_damping_n_s_per_m",
+            "[fit]\nfd_step = 0.0\n",
+            "fit.fd_step must be a number in (0, 0.5], got 0",
+        ),
     ] {
-        let err = write(&csv, param);
+        let err = write(&csv, param, fit);
         assert_eq!(err.trim().lines().count(), 1, "{err}");
         assert!(
             err.contains(needle) && !err.contains("panicked"),

@@ -50,6 +50,7 @@ struct ParameterConfig {
 #[serde(deny_unknown_fields)]
 struct FitConfig {
     max_evaluations: Option<usize>,
+    fd_step: Option<f64>,
 }
 
 /// Run an identification described by `config_path`, writing the report into `out`.
@@ -112,6 +113,15 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
     let mut settings = FitSettings::default();
     if let Some(m) = config.fit.max_evaluations {
         settings.max_evaluations = m;
+    }
+    if let Some(h) = config.fit.fd_step {
+        if !(h.is_finite() && h > 0.0 && h <= 0.5) {
+            anyhow::bail!(
+                "{}: fit.fd_step must be a number in (0, 0.5], got {h}",
+                config_path.display()
+            );
+        }
+        settings.fd_step = h;
     }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let start = Instant::now();
