@@ -1,15 +1,16 @@
 //! `phrod bench`: the cost of a time step on the reference cases, measured on full runs.
 
 use anyhow::Result;
-use phrod::integrate::ImplicitMidpoint;
-use phrod::math::banded::banded_jacobian;
-use phrod::math::{BlockTridiagonalLu, Dual};
+use phrod::integrate::{newton_matrix, ImplicitMidpoint, NewtonMatrix};
 use phrod::ph::PortHamiltonian;
 use phrod::rod::grid::{X1, X3};
 use phrod::scenario::{run_scenario, Recorder, Scenario};
 use std::time::Instant;
 
-const FIBER: &str = r#"
+/// The paper's fiber (with the zeta1 = 0.005 damping preset), shared by the fiber cases.
+macro_rules! fiber_rod {
+    () => {
+        r#"
 [rod]
 length_m = 0.030
 radius_m = 126e-6
@@ -18,14 +19,25 @@ density_kg_m3 = 1930
 poisson_ratio = 0.17
 [rod.damping]
 first_mode_damping_ratio = 0.005
-[initial]
-tip_displacement_m = [10e-6, 0.0, 0.0]
-[output]
-record_every = 1000000000
-shape_snapshots = 0
-"#;
+"#
+    };
+}
 
-const STEEL: &str = r#"
+/// No recording beyond the summary: the bench measures the time loop.
+macro_rules! no_recording {
+    () => {
+        "[output]\nrecord_every = 1000000000\nshape_snapshots = 0\n"
+    };
+}
+
+const FIBER: &str = concat!(
+    fiber_rod!(),
+    "[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n",
+    no_recording!()
+);
+
+const STEEL: &str = concat!(
+    r#"
 [rod]
 length_m = 0.4
 radius_m = 1.2e-3
@@ -33,26 +45,15 @@ youngs_modulus_pa = 207e9
 density_kg_m3 = 8000
 [initial]
 tip_force_n = [0.5, 0.0, 0.0]
-[output]
-record_every = 1000000000
-shape_snapshots = 0
-"#;
+"#,
+    no_recording!()
+);
 
-const SCANNER: &str = r#"
-[rod]
-length_m = 0.030
-radius_m = 126e-6
-youngs_modulus_pa = 9e9
-density_kg_m3 = 1930
-poisson_ratio = 0.17
-[rod.damping]
-first_mode_damping_ratio = 0.005
-[piezo]
-preset = "paper"
-[output]
-record_every = 1000000000
-shape_snapshots = 0
-"#;
+const SCANNER: &str = concat!(
+    fiber_rod!(),
+    "[piezo]\npreset = \"paper\"\n",
+    no_recording!()
+);
 
 #[derive(serde::Serialize)]
 struct Case {
@@ -204,38 +205,34 @@ fn kernels() -> Result<Vec<Kernel>> {
     let flow = fastest_mean_us(|| {
         std::hint::black_box(sys.flow(&x, &u, &mut xdot, &mut y));
     });
-    let ud = vec![Dual::default(); u.len()];
-    let mut yd = ud.clone();
-    let jacobian = |x: &[f64], yd: &mut Vec<Dual>| {
-        banded_jacobian(x, sys.half_bandwidth(), |x, out| {
-            sys.flow(x, &ud, out, yd);
-        })
-    };
-    let jacobian_us = fastest_mean_us(|| {
-        std::hint::black_box(jacobian(&x, &mut yd));
+    let dt = 1e-4;
+    let jacobian = fastest_mean_us(|| {
+        std::hint::black_box(newton_matrix(&sys, &x, &u, dt));
     });
-    let mut m = jacobian(&x, &mut yd);
-    m.scale_add_identity(1.0, -0.5 * 1e-4);
-    let scale: Vec<f64> = q.iter().map(|v| v.sqrt()).collect();
-    m.scale_similar(&scale);
-    let block = BlockTridiagonalLu::factor(&m)
-        .ok_or_else(|| anyhow::anyhow!("the block LU declined the kernel case"))?;
-    let banded = m.clone().factor()?;
+    // the integrator's own factorizations of the energy-scaled Newton matrix
+    let m = newton_matrix(&sys, &x, &u, dt);
+    let factor = |pivoted| NewtonMatrix::factor(m.clone(), q, dt, pivoted);
+    let block = factor(false)?;
+    if block.is_banded() {
+        anyhow::bail!("the block LU declined the kernel case");
+    }
+    let banded = factor(true)?;
     let block_factor = fastest_mean_us(|| {
-        std::hint::black_box(BlockTridiagonalLu::factor(&m));
+        std::hint::black_box(factor(false).ok());
     });
     let banded_factor = fastest_mean_us(|| {
-        std::hint::black_box(m.clone().factor().ok());
+        std::hint::black_box(factor(true).ok());
     });
     let mut b = x.clone();
-    let block_solve = fastest_mean_us(|| {
-        b.copy_from_slice(&x);
-        block.solve_in_place(std::hint::black_box(&mut b));
-    });
-    let banded_solve = fastest_mean_us(|| {
-        b.copy_from_slice(&x);
-        banded.solve_in_place(std::hint::black_box(&mut b));
-    });
+    let mut solve = |solve: &dyn Fn(&mut [f64])| {
+        fastest_mean_us(|| {
+            b.copy_from_slice(&x);
+            solve(std::hint::black_box(&mut b));
+        })
+    };
+    let block_solve = solve(&|b| block.solve_in_place(b));
+    let portable_solve = solve(&|b| block.solve_in_place_portable(b));
+    let banded_solve = solve(&|b| banded.solve_in_place(b));
     let kernel = |operation: &str, microseconds| Kernel {
         operation: operation.into(),
         microseconds,
@@ -243,8 +240,9 @@ fn kernels() -> Result<Vec<Kernel>> {
     Ok(vec![
         kernel("scanner flow evaluation, n = 20", flow),
         kernel("block-tridiagonal LU solve, n = 20", block_solve),
+        kernel("  the same, portable build (no AVX2)", portable_solve),
         kernel("pivoted banded LU solve, n = 20", banded_solve),
-        kernel("Jacobian, 35 dual evaluations, n = 20", jacobian_us),
+        kernel("Newton matrix (35 dual evaluations)", jacobian),
         kernel("block-tridiagonal LU factorization", block_factor),
         kernel("pivoted banded LU factorization", banded_factor),
     ])

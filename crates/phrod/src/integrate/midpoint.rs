@@ -10,9 +10,7 @@
 //! 2\,\nabla H(x_m)^T r$. For a quadratic $H$ the midpoint gradient is a discrete gradient, so
 //! this balance is exact up to the Newton residual.
 
-use super::newton_matrix::NewtonMatrix;
-use crate::math::banded::banded_jacobian;
-use crate::math::Dual;
+use super::newton_matrix::{newton_matrix, NewtonMatrix};
 use crate::ph::{PortHamiltonian, StepEnergy};
 
 /// Settings of the Newton solver.
@@ -199,13 +197,8 @@ impl ImplicitMidpoint {
         pivoted: bool,
     ) -> Result<(), StepError> {
         self.stats.factorizations += 1;
-        let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
-        let mut yd = vec![Dual::default(); u.len()];
-        let mut jac = banded_jacobian(xm, sys.half_bandwidth(), |x, out| {
-            sys.flow(x, &ud, out, &mut yd);
-        });
-        jac.scale_add_identity(1.0, -0.5 * dt);
-        let lu = NewtonMatrix::factor(jac, sys.hessian_diagonal(), dt, pivoted).map_err(|e| {
+        let m = newton_matrix(sys, xm, u, dt);
+        let lu = NewtonMatrix::factor(m, sys.hessian_diagonal(), dt, pivoted).map_err(|e| {
             StepError::Singular {
                 time,
                 pivot: e.index,

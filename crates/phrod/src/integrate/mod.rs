@@ -5,3 +5,4 @@ mod midpoint;
 mod newton_matrix;
 
 pub use midpoint::{ImplicitMidpoint, MidpointSettings, SolverStats, StepError, StepReport};
+pub use newton_matrix::{newton_matrix, NewtonMatrix};

@@ -8,7 +8,21 @@
 //! when that declines, the pivoted [`BandedLu`] is used, and a solve is
 //! $x = S^{-1}\tilde M^{-1} S b$.
 
-use crate::math::{BandedLu, BandedMatrix, BlockTridiagonalLu, SingularPivot};
+use crate::math::banded::banded_jacobian;
+use crate::math::{BandedLu, BandedMatrix, BlockTridiagonalLu, Dual, SingularPivot};
+use crate::ph::PortHamiltonian;
+
+/// The unfactored Newton matrix $I - \tfrac{\Delta t}{2}\,\partial f/\partial x$ of `sys` at
+/// the midpoint `xm` with inputs `u`: the Jacobian exactly, by coloured dual-number evaluation.
+pub fn newton_matrix<S: PortHamiltonian>(sys: &S, xm: &[f64], u: &[f64], dt: f64) -> BandedMatrix {
+    let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
+    let mut yd = vec![Dual::default(); u.len()];
+    let mut m = banded_jacobian(xm, sys.half_bandwidth(), |x, out| {
+        sys.flow(x, &ud, out, &mut yd);
+    });
+    m.scale_add_identity(1.0, -0.5 * dt);
+    m
+}
 
 /// The factors: the block factors of $\tilde M$ turned back into factors of $M$ (the block
 /// elimination commutes with the scaling), or the pivoted factors of $\tilde M$ with $S$.
@@ -20,7 +34,7 @@ enum Factors {
 
 /// A factored Newton matrix and the time step it was formed with.
 #[derive(Debug, Clone)]
-pub(crate) struct NewtonMatrix {
+pub struct NewtonMatrix {
     factors: Factors,
     dt: f64,
 }
@@ -28,7 +42,7 @@ pub(crate) struct NewtonMatrix {
 impl NewtonMatrix {
     /// Factor `m` (formed with step `dt`) in the scaling $Q^{1/2}$ of the diagonal Hessian `q`
     /// (entries that are not positive are left unscaled); `pivoted` skips the block path.
-    pub(crate) fn factor(
+    pub fn factor(
         mut m: BandedMatrix,
         q: &[f64],
         dt: f64,
@@ -64,19 +78,30 @@ impl NewtonMatrix {
     }
 
     /// The time step of the matrix.
-    pub(crate) fn dt(&self) -> f64 {
+    pub fn dt(&self) -> f64 {
         self.dt
     }
 
     /// Whether the pivoted banded LU is in use (the block factorization declined).
-    pub(crate) fn is_banded(&self) -> bool {
+    pub fn is_banded(&self) -> bool {
         matches!(self.factors, Factors::Banded { .. })
     }
 
     /// Solve $M x = b$ in place.
-    pub(crate) fn solve_in_place(&self, b: &mut [f64]) {
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        self.solve(b, true);
+    }
+
+    /// [`Self::solve_in_place`] without the AVX2 build of the block solve (for comparison in
+    /// `phrod bench`; the results are identical).
+    pub fn solve_in_place_portable(&self, b: &mut [f64]) {
+        self.solve(b, false);
+    }
+
+    fn solve(&self, b: &mut [f64], dispatch: bool) {
         match &self.factors {
-            Factors::Block(lu) => lu.solve_in_place(b),
+            Factors::Block(lu) if dispatch => lu.solve_in_place(b),
+            Factors::Block(lu) => lu.solve_portable(b),
             Factors::Banded { lu, scale } => {
                 b.iter_mut().zip(scale).for_each(|(v, s)| *v *= s);
                 lu.solve_in_place(b);
@@ -89,8 +114,6 @@ impl NewtonMatrix {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::banded::banded_jacobian;
-    use crate::math::Dual;
     use crate::ph::PortHamiltonian;
     use crate::rod::{RodBuilder, RodGrid};
 
@@ -110,13 +133,9 @@ mod tests {
         let grid = RodGrid::new(rod, 40).unwrap();
         let n = grid.state_dim();
         let x: Vec<f64> = (0..n).map(|i| 1e-4 * (i as f64 * 0.37).sin()).collect();
-        let u: Vec<Dual> = vec![Dual::default(); grid.input_dim()];
-        let mut y = u.clone();
+        let u = grid.zero_input();
         for dt in [1e-5, 1e-4] {
-            let mut m = banded_jacobian(&x, grid.half_bandwidth(), |x, out| {
-                grid.flow(x, &u, out, &mut y);
-            });
-            m.scale_add_identity(1.0, -0.5 * dt);
+            let m = newton_matrix(&grid, &x, &u, dt);
             let q = grid.hessian_diagonal();
             let fast = NewtonMatrix::factor(m.clone(), q, dt, false).unwrap();
             let pivoted = NewtonMatrix::factor(m, q, dt, true).unwrap();

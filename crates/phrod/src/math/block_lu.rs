@@ -175,8 +175,9 @@ impl BlockTridiagonalLu {
         self.solve_portable(b);
     }
 
+    /// The portable build of the solve.
     #[inline(always)]
-    fn solve_portable(&self, b: &mut [f64]) {
+    pub(crate) fn solve_portable(&self, b: &mut [f64]) {
         let blocks = self.starts.len() - 1;
         let s = &self.starts;
         // forward: y_k = b_k - L_k y_{k-1}
