@@ -157,43 +157,24 @@ fn expect_one_line_error(args: &[&str], scenario_text: Option<&str>, needle: &st
 
 #[test]
 fn bad_input_is_one_readable_line() {
-    let run = ["run"];
-    expect_one_line_error(
-        &run,
-        Some(&SMALL.replace("length_m = 0.030", "length_m = -0.03")),
-        "length_m",
-    );
-    expect_one_line_error(
-        &run,
-        Some(&SMALL.replace("length_m = 0.030", "length_m = 0.0")),
-        "length_m",
-    );
-    expect_one_line_error(
-        &run,
-        Some(&SMALL.replace("density_kg_m3 = 1930", "density_kg_m3 = nan")),
-        "density_kg_m3",
-    );
-    expect_one_line_error(
-        &run,
-        Some(&SMALL.replace("cells = 8", "cells = 0")),
-        "cells",
-    );
-    expect_one_line_error(
-        &run,
-        Some(&SMALL.replace("dt_s = 1e-4", "dt_s = -1e-4")),
-        "time.dt_s",
-    );
-    expect_one_line_error(
-        &run,
-        Some(&SMALL.replace("dt_s = 1e-4", "dt_s = 0")),
-        "time.dt_s",
-    );
-    expect_one_line_error(
-        &run,
-        Some(&SMALL.replace("[time]", "[time]\nstep_s = 1")),
-        "step_s",
-    );
-    expect_one_line_error(&run, Some("[rod\nlength_m = 1"), "invalid scenario");
+    // (text of the small scenario, its replacement, what the error must name)
+    for (from, to, needle) in [
+        ("length_m = 0.030", "length_m = -0.03", "length_m"),
+        ("length_m = 0.030", "length_m = 0.0", "length_m"),
+        (
+            "density_kg_m3 = 1930",
+            "density_kg_m3 = nan",
+            "density_kg_m3",
+        ),
+        ("cells = 8", "cells = 0", "cells"),
+        ("dt_s = 1e-4", "dt_s = -1e-4", "time.dt_s"),
+        ("dt_s = 1e-4", "dt_s = 0", "time.dt_s"),
+        ("[time]", "[time]\nstep_s = 1", "step_s"),
+    ] {
+        assert!(SMALL.contains(from), "fixture lost `{from}`");
+        expect_one_line_error(&["run"], Some(&SMALL.replace(from, to)), needle);
+    }
+    expect_one_line_error(&["run"], Some("[rod\nlength_m = 1"), "invalid scenario");
     expect_one_line_error(
         &["run", "/nonexistent/scenario.toml"],
         None,
