@@ -139,17 +139,20 @@ impl ClosedLoop {
 
     /// Called before plant step `step` at time `t` (start of the step) with the true positions
     /// and velocities; returns the voltages to apply over this step (held between samples).
-    /// `applied` maps commanded to applied voltages (amplifier and saturation).
+    /// The tip position is asked for (`tip`, a reconstruction of the whole centerline) only at
+    /// sampling instants. `applied` maps commanded to applied voltages (amplifier and
+    /// saturation).
     pub fn before_step(
         &mut self,
         step: usize,
         t: f64,
         piezo: [f64; 2],
-        tip: [f64; 2],
+        tip: impl FnOnce() -> [f64; 2],
         velocities: ([f64; 2], [f64; 2]),
         applied: impl Fn([f64; 2]) -> [f64; 2],
     ) -> [f64; 2] {
         if step.is_multiple_of(self.substeps) {
+            let tip = tip();
             let noise = |std: f64, rng: &mut StdRng| -> f64 {
                 if std > 0.0 {
                     Normal::new(0.0, std).map(|n| n.sample(rng)).unwrap_or(0.0)

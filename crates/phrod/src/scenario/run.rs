@@ -362,13 +362,15 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
                 u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
             }
             if let (Some(drive), Some(l)) = (&scenario.drive, closed_loop.as_mut()) {
-                let tip = tip_of(&x);
                 let m = plant.piezo_motion(&x).unwrap_or([0.0; 4]);
                 applied = l.before_step(
                     done,
                     t,
                     [m[0], m[1]],
-                    [tip.x, tip.y],
+                    || {
+                        let tip = tip_of(&x);
+                        [tip.x, tip.y]
+                    },
                     ([m[2], m[3]], tip_velocity),
                     |v| {
                         v.map(|c| {
