@@ -115,18 +115,14 @@ impl NewtonMatrix {
 mod tests {
     use super::*;
     use crate::ph::PortHamiltonian;
-    use crate::rod::{RodBuilder, RodGrid};
+    use crate::rod::RodGrid;
 
     /// The block and the pivoted factorizations of a rod's Newton matrix solve alike (in the
     /// energy norm), and the block path is the one taken.
     #[test]
     fn block_and_pivoted_solves_agree_on_a_rod() {
         // the steel rod of Fig. 3, lightly damped
-        let rod = RodBuilder::new()
-            .length(0.4)
-            .radius(1.2e-3)
-            .youngs_modulus(207e9)
-            .density(8000.0)
+        let rod = crate::rod::steel()
             .first_mode_damping_ratio(0.01)
             .build()
             .unwrap();

@@ -9,6 +9,8 @@ pub mod reference;
 pub mod statics;
 
 pub use grid::{GridError, Part, RodGrid};
+#[cfg(test)]
+pub(crate) use model::steel;
 pub use model::{Damping, Rod, RodBuilder, RodError, BETA1_L};
 pub use modes::{rod_modes, ModeKind, RodMode};
 pub use reconstruct::{reconstruct, BasePose, Shape};

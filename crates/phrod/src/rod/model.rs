@@ -371,17 +371,20 @@ fn finite(field: &'static str, value: f64) -> Result<f64, RodError> {
     }
 }
 
+/// The steel rod of the paper's Fig. 3 (0.4 m, radius 1.2 mm), undamped: the unit tests'
+/// common rod.
+#[cfg(test)]
+pub(crate) fn steel() -> RodBuilder {
+    RodBuilder::new()
+        .length(0.4)
+        .radius(1.2e-3)
+        .youngs_modulus(207e9)
+        .density(8000.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn steel() -> RodBuilder {
-        RodBuilder::new()
-            .length(0.4)
-            .radius(1.2e-3)
-            .youngs_modulus(207e9)
-            .density(8000.0)
-    }
 
     #[test]
     fn bad_values_name_the_field() {

@@ -80,17 +80,10 @@ pub fn fit_percent(y: &[f64], y_ref: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rod::RodBuilder;
 
     #[test]
     fn release_series_starts_at_the_static_deflection() {
-        let rod = RodBuilder::new()
-            .length(0.4)
-            .radius(1.2e-3)
-            .youngs_modulus(207e9)
-            .density(8000.0)
-            .build()
-            .unwrap();
+        let rod = crate::rod::steel().build().unwrap();
         let p = 0.5;
         let w0 = cantilever_release_tip(&rod, p, 8, &[0.0])[0];
         let exact = p * rod.length.powi(3) / (3.0 * rod.youngs_modulus * rod.second_moments[0]);

@@ -271,19 +271,12 @@ pub fn dead_load_input(grid: &RodGrid, x: &[f64], loads: &StaticLoads, u: &mut [
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rod::RodBuilder;
 
     /// Under a small tip force P the discrete moment at strain node k is P (L - s_k) to
     /// round-off: the free-end couplings put the load at s = L, not at L - h/2 (DESIGN.md s. 3).
     #[test]
     fn tip_force_moment_is_linear_in_distance_to_the_tip() {
-        let rod = RodBuilder::new()
-            .length(0.4)
-            .radius(1.2e-3)
-            .youngs_modulus(207e9)
-            .density(8000.0)
-            .build()
-            .unwrap();
+        let rod = crate::rod::steel().build().unwrap();
         let grid = RodGrid::new(rod.clone(), 10).unwrap();
         let p = 1e-7;
         let eq = solve_statics(
