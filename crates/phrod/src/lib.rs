@@ -16,3 +16,4 @@ pub mod ph;
 pub mod rod;
 pub mod scenario;
 pub mod signal;
+pub mod simulation;

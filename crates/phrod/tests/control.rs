@@ -91,7 +91,7 @@ shape_snapshots = 0
 
 fn run(s: &Scenario) -> (phrod::scenario::RunSummary, Vec<Sample>) {
     let mut keep = Recorder::default();
-    let summary = run_scenario(s, &mut keep);
+    let summary = run_scenario(s, &mut keep).unwrap();
     assert_eq!(summary.status, phrod::scenario::RunStatus::Completed);
     (summary, keep.samples)
 }

@@ -110,7 +110,7 @@ fn file_case(name: &str, text: &str, duration: f64) -> Result<Case> {
 
 fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
     let (cells, dt) = (scenario.cells, scenario.dt);
-    let summary = run_scenario(&scenario, &mut Recorder::default());
+    let summary = run_scenario(&scenario, &mut Recorder::default())?;
     if let phrod::scenario::RunStatus::Failed(e) = &summary.status {
         anyhow::bail!("bench case {name} failed: {e}");
     }

@@ -49,7 +49,7 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutpu
         scenario.drive.is_some(),
         scenario.control.is_some(),
     )?;
-    let summary = run_scenario(scenario, &mut obs);
+    let summary = run_scenario(scenario, &mut obs)?;
     obs.finish()?;
     write_json(&out.join("summary.json"), &summary)?;
     if let Some(e) = obs.error.take() {

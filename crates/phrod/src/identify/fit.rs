@@ -277,7 +277,10 @@ pub fn simulate_outputs(
     s.record_every = 1;
     s.shape_snapshots = 0;
     let mut keep = Recorder::default();
-    let summary = run_scenario(&s, &mut keep);
+    let summary = run_scenario(&s, &mut keep).map_err(|e| IdentifyError::Simulation {
+        experiment: name.into(),
+        reason: e.to_string(),
+    })?;
     if let RunStatus::Failed(reason) = summary.status {
         return Err(IdentifyError::Simulation {
             experiment: name.into(),

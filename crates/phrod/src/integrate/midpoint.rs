@@ -136,7 +136,7 @@ pub const ROUND_OFF_MARGIN: f64 = 100.0;
 /// }
 /// assert!((grid.energy(&x) - h0).abs() < 1e-10 * h0); // undamped: energy conserved
 /// ```
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub struct ImplicitMidpoint {
     settings: MidpointSettings,
     lu: Option<NewtonMatrix>,

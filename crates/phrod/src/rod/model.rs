@@ -191,6 +191,19 @@ impl RodBuilder {
     pub fn new() -> Self {
         Self::default()
     }
+    /// The optical fiber of Table II of Perez Ayala et al. (IEEE/ASME Trans. Mechatronics
+    /// 28(1), 2023, doi:10.1109/TMECH.2022.3199566): L = 30 mm, r = 126 um, E = 9 GPa,
+    /// nu = 0.17 (fused silica), rho = 1930 kg/m^3; geometry and material only, no damping
+    /// (the examples add a first-mode damping ratio of 0.005). Every setter called after this
+    /// overrides the preset's value.
+    pub fn paper_fiber() -> Self {
+        Self::new()
+            .length(0.030)
+            .radius(126e-6)
+            .youngs_modulus(9e9)
+            .poisson_ratio(0.17)
+            .density(1930.0)
+    }
     /// Length L, m.
     pub fn length(mut self, v: f64) -> Self {
         self.length = Some(v);
@@ -199,11 +212,13 @@ impl RodBuilder {
     /// Radius of a circular section, m: A = pi r^2, I1 = I2 = pi r^4 / 4, J = pi r^4 / 2.
     pub fn radius(mut self, v: f64) -> Self {
         self.radius = Some(v);
+        self.section = None;
         self
     }
     /// A general section: area (m^2), second moments (m^4), torsion constant (m^4).
     pub fn section(mut self, area: f64, second_moments: [f64; 2], torsion_constant: f64) -> Self {
         self.section = Some((area, second_moments, torsion_constant));
+        self.radius = None;
         self
     }
     /// Young's modulus, Pa.

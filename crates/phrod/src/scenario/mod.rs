@@ -129,6 +129,27 @@ pub struct Scenario {
     pub control: Option<crate::control::ClosedLoopSettings>,
 }
 
+/// Most cells a scenario may have (the per-step cost grows linearly: about 0.4 us per cell).
+pub const MAX_CELLS: usize = 1000;
+/// Most time steps a run may take.
+pub const MAX_STEPS: u64 = 10_000_000;
+/// Most cell-steps (cells times steps) a run may take: about 80 s of wall time.
+pub const MAX_CELL_STEPS: u64 = 200_000_000;
+/// Most load increments of the static solver.
+pub const MAX_STATIC_INCREMENTS: usize = 10_000;
+
+/// A user's text cut to a few dozen characters and quoted, for error messages.
+pub fn quoted(text: &str) -> String {
+    const KEEP: usize = 40;
+    let mut chars = text.chars();
+    let head: String = chars.by_ref().take(KEEP).collect();
+    if chars.next().is_some() {
+        format!("\"{head}...\"")
+    } else {
+        format!("\"{head}\"")
+    }
+}
+
 fn field_err(field: &str, value: impl std::fmt::Display, reason: &'static str) -> ScenarioError {
     ScenarioError::Field {
         field: field.to_string(),
@@ -215,7 +236,17 @@ impl Scenario {
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
         let r = &raw.rod;
-        let mut b = RodBuilder::new();
+        let mut b = match r.preset.as_deref() {
+            None => RodBuilder::new(),
+            Some("paper_fiber") => RodBuilder::paper_fiber(),
+            Some(other) => {
+                return Err(field_err(
+                    "rod.preset",
+                    quoted(other),
+                    "must be \"paper_fiber\"",
+                ))
+            }
+        };
         if let Some(v) = r.length_m {
             b = b.length(v);
         }
@@ -227,6 +258,7 @@ impl Scenario {
         ) {
             (Some(rad), None, None, None) => b = b.radius(rad),
             (None, Some(a), Some(i), Some(j)) => b = b.section(a, i, j),
+            (None, None, None, None) if r.preset.is_some() => {}
             (None, None, None, None) => return Err(RodError::Missing { field: "radius_m" }.into()),
             _ => return Err(field_err(
                 "rod.radius_m",
@@ -262,7 +294,7 @@ impl Scenario {
             Some(other) => {
                 return Err(field_err(
                     "rod.damping.preset",
-                    format!("\"{other}\""),
+                    quoted(other),
                     "must be \"none\" or \"paper_literal\"",
                 ))
             }
@@ -283,6 +315,13 @@ impl Scenario {
         let rod = b.build()?;
 
         let cells = count("discretization.cells", raw.discretization.cells, 20, 1)?;
+        if cells > MAX_CELLS {
+            return Err(field_err(
+                "discretization.cells",
+                cells,
+                "must lie in 1..=1000",
+            ));
+        }
         RodGrid::new(rod.clone(), cells)?;
         let duration = positive("time.duration_s", raw.time.duration_s.unwrap_or(0.1))?;
         let dt = positive("time.dt_s", raw.time.dt_s.unwrap_or(1e-4))?;
@@ -345,7 +384,7 @@ impl Scenario {
                     Some(other) => {
                         return Err(field_err(
                             "piezo.preset",
-                            format!("\"{other}\""),
+                            quoted(other),
                             "must be \"paper\"",
                         ))
                     }
@@ -398,11 +437,11 @@ impl Scenario {
                     }
                     None => None,
                 };
-                if settle_voltage.is_some() && !matches!(initial, Preload::Rest) {
+                if matches!(initial, Preload::TipDisplacement(_)) {
                     return Err(field_err(
-                        "initial.settle_voltage_v",
+                        "initial.tip_displacement_m",
                         "a value",
-                        "cannot be combined with a static tip preload",
+                        "needs a fixed clamp; on the piezo tube give initial.tip_force_n",
                     ));
                 }
                 Some(Drive {
@@ -472,7 +511,7 @@ impl Scenario {
             statics.increments,
             1,
         )?;
-        Ok(Scenario {
+        let scenario = Scenario {
             name: raw.name.unwrap_or_else(|| default_name.to_string()),
             description: raw.description.unwrap_or_default(),
             rod,
@@ -487,7 +526,9 @@ impl Scenario {
             shape_snapshots: count("output.shape_snapshots", raw.output.shape_snapshots, 11, 0)?,
             drive,
             control,
-        })
+        };
+        scenario.check()?;
+        Ok(scenario)
     }
 
     /// The simulated system: the rod, or the rod on the piezo tube.
@@ -509,6 +550,70 @@ impl Scenario {
     pub fn steps(&self) -> usize {
         (self.duration / self.dt).round().max(1.0) as usize
     }
+
+    /// Check the invariants that the fields of a scenario must keep (also after it was edited
+    /// in code): sizes within [`MAX_CELLS`], [`MAX_STEPS`], [`MAX_CELL_STEPS`] and
+    /// [`MAX_STATIC_INCREMENTS`], positive finite times, at most one snapshot per step.
+    pub fn check(&self) -> Result<(), ScenarioError> {
+        if self.cells == 0 || self.cells > MAX_CELLS {
+            return Err(field_err(
+                "discretization.cells",
+                self.cells,
+                "must lie in 1..=1000",
+            ));
+        }
+        positive("time.duration_s", self.duration)?;
+        positive("time.dt_s", self.dt)?;
+        if self.dt > self.duration * (1.0 + 1e-12) {
+            return Err(field_err(
+                "time.dt_s",
+                self.dt,
+                "must not exceed time.duration_s",
+            ));
+        }
+        let steps = (self.duration / self.dt).round();
+        if steps > MAX_STEPS as f64 {
+            return Err(field_err(
+                "time.duration_s",
+                format!(
+                    "{} (with dt_s = {}: {steps:.3e} steps)",
+                    self.duration, self.dt
+                ),
+                "gives more than 10^7 time steps: shorten the run or raise time.dt_s",
+            ));
+        }
+        if steps * self.cells as f64 > MAX_CELL_STEPS as f64 {
+            return Err(field_err(
+                "time.duration_s",
+                format!(
+                    "{} (with dt_s = {} and {} cells: {:.3e} cell-steps)",
+                    self.duration,
+                    self.dt,
+                    self.cells,
+                    steps * self.cells as f64
+                ),
+                "gives more than 2e8 cells times steps (about 80 s of computing): shorten the run, raise time.dt_s or use fewer cells",
+            ));
+        }
+        if self.record_every == 0 {
+            return Err(field_err("output.record_every", 0, "must be >= 1"));
+        }
+        if self.shape_snapshots > self.steps() + 1 {
+            return Err(field_err(
+                "output.shape_snapshots",
+                self.shape_snapshots,
+                "must not exceed the number of steps + 1 (one snapshot per step at most)",
+            ));
+        }
+        if self.statics.increments == 0 || self.statics.increments > MAX_STATIC_INCREMENTS {
+            return Err(field_err(
+                "solver.static_increments",
+                self.statics.increments,
+                "must lie in 1..=10000",
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Validate `[control]`, `[reference]` and `[[disturbance]]`.
@@ -528,7 +633,7 @@ fn control_settings(
         Some(other) => {
             return Err(field_err(
                 "control.k_tilde_unit",
-                format!("\"{other}\""),
+                quoted(other),
                 "must be \"N/m\" or \"mN/m\"",
             ))
         }
@@ -561,7 +666,7 @@ fn control_settings(
         other => {
             return Err(field_err(
                 "control.law",
-                format!("\"{other}\""),
+                quoted(other),
                 "must be \"idapbc\", \"idapbc_matched\", \"pd\" or \"feedforward\"",
             ))
         }
@@ -587,7 +692,7 @@ fn control_settings(
         other => {
             return Err(field_err(
                 "control.velocity_estimator",
-                format!("\"{other}\""),
+                quoted(other),
                 "must be \"filtered_difference\", \"observer\" or \"true\"",
             ))
         }
@@ -672,7 +777,7 @@ fn control_settings(
             other => {
                 return Err(field_err(
                     &format!("disturbance[{i}].target"),
-                    format!("\"{other}\""),
+                    quoted(other),
                     "must be \"piezo\" or \"tip\"",
                 ))
             }

@@ -2,14 +2,11 @@
 //! handed to an [`Observer`] (which writes them out as they come, so a failed step loses
 //! nothing already computed).
 
-use super::{Plant, Preload, Scenario};
-use crate::control::{step_metrics, tracking_metrics, AxisMetrics, ClosedLoop};
-use crate::integrate::ImplicitMidpoint;
-use crate::ph::equilibrium;
-use crate::ph::{EnergyLedger, PortHamiltonian};
+use super::{Preload, Scenario};
+use crate::control::{step_metrics, tracking_metrics, AxisMetrics};
 use crate::rod::reconstruct::tip_position;
-use crate::rod::statics::dead_load_input;
-use crate::rod::{reconstruct, solve_statics, BasePose, RodGrid, Shape, StaticError, StaticLoads};
+use crate::rod::{solve_statics, BasePose, RodGrid, Shape, StaticError, StaticLoads};
+use crate::simulation::{Simulation, SimulationError};
 use serde::Serialize;
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -201,233 +198,55 @@ pub fn preload_state(
     }
 }
 
-/// The initial state of the plant: the rod's static preload, or the equilibrium of the
-/// scanner under the settle voltages; and the global tip force of the preload.
-fn initial_state(scenario: &Scenario, plant: &Plant) -> Result<(Vec<f64>, StaticLoads), String> {
-    match plant {
-        Plant::Rod(grid) => {
-            preload_state(scenario, grid).map_err(|e| format!("preload failed: {e}"))
-        }
-        Plant::Scanner(_) => {
-            let rest = vec![0.0; plant.state_dim()];
-            match scenario.drive.as_ref().and_then(|d| d.settle_voltage) {
-                None => Ok((rest, StaticLoads::default())),
-                Some(v) => {
-                    let mut u = plant.zero_input();
-                    u[0] = v[0];
-                    u[1] = v[1];
-                    let x = equilibrium(plant, &rest, &u)
-                        .map_err(|e| format!("settling under {v:?} V failed: {e}"))?;
-                    Ok((x, StaticLoads::default()))
-                }
-            }
-        }
-    }
-}
-
-/// Simulate `scenario`, handing samples and snapshots to `observer`. Always returns a summary;
-/// its `status` says whether the run completed.
-pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSummary {
-    let plant = scenario.plant();
-    let grid = plant.rod();
-    let rest_tip = tip_position(grid, &grid.rest_state(), &BasePose::default());
-    let start = Instant::now();
-    let preload = initial_state(scenario, &plant);
-    let preload_wall = start.elapsed().as_secs_f64();
-    let mut status = RunStatus::Completed;
-    let (mut x, preload_loads) = match preload {
-        Ok(v) => v,
-        Err(e) => {
-            status = RunStatus::Failed(e);
-            (vec![0.0; plant.state_dim()], StaticLoads::default())
-        }
-    };
-    let ports: Vec<String> = plant.ports().into_iter().map(|p| p.name).collect();
-    let mut ledger = EnergyLedger::new(ports, plant.energy(&x));
-    let mut solver = ImplicitMidpoint::new(scenario.solver);
-    let mut u = plant.zero_input();
-    let mut rod_u = grid.zero_input();
-    let offset = plant.rod_ports_offset();
-    let dead = scenario.loads != StaticLoads::default();
+/// Simulate `scenario`, handing samples and snapshots to `observer`. A scenario that cannot
+/// start (invalid, preload failed, control rate not a multiple of the step) is an error; a
+/// run that starts always returns a summary, whose `status` says whether it completed, and the
+/// samples up to a failed step have been handed to the observer.
+pub fn run_scenario(
+    scenario: &Scenario,
+    observer: &mut dyn Observer,
+) -> Result<RunSummary, SimulationError> {
+    let mut sim = Simulation::new(scenario)?;
+    let rest_tip = sim.rest_tip_position();
     let steps = scenario.steps();
-    let dt = scenario.dt;
-    let snapshots = scenario.shape_snapshots;
-    let snapshot_step = |i: usize| -> bool {
-        match snapshots {
-            0 => false,
-            1 => i == 0,
-            s => (0..s).any(|k| (k * steps + (s - 1) / 2) / (s - 1) == i),
-        }
-    };
-    let shape_of =
-        |x: &[f64]| reconstruct(grid, plant.rod_state(x), [0.0; 3], [0.0; 3], &plant.base(x));
-    let tip_of = |x: &[f64]| tip_position(grid, plant.rod_state(x), &plant.base(x));
-    let tip0 = tip_of(&x);
-    let mut tip_last = tip0;
-    let mut max_disp = (tip0 - rest_tip).norm();
-    let mut applied = scenario
-        .drive
-        .as_ref()
-        .and_then(|d| d.settle_voltage)
-        .unwrap_or([0.0; 2]);
-    // the sampled-data controller, if any
-    let mut closed_loop = match (&scenario.control, &plant) {
-        (Some(settings), Plant::Scanner(s)) => {
-            match ClosedLoop::new(settings.clone(), s.piezo(), dt) {
-                Ok(mut l) => {
-                    let tip = tip_of(&x);
-                    let p = plant.piezo_motion(&x).unwrap_or([0.0; 4]);
-                    l.reset([p[0], p[1]], [tip.x, tip.y]);
-                    Some(l)
-                }
-                Err(e) => {
-                    status = RunStatus::Failed(e);
-                    None
-                }
-            }
-        }
-        _ => None,
-    };
-    let k_tilde = closed_loop.as_ref().map_or(0.0, |l| l.k_tilde());
-    let feedback_on_piezo = matches!(
-        scenario.control.as_ref().map(|c| c.controller),
-        Some(crate::control::ControllerKind::IdaPbc {
-            law: crate::control::Law::Piezo,
-            ..
-        })
-    );
-    let q = plant.hessian_diagonal().to_vec();
-    let closed_loop_energy = |x: &[f64], reference: [f64; 2], tip: [f64; 2]| -> f64 {
-        // H_cl = H_rod + kinetic energy of the tube + K~/2 |p - p*|^2 (paper eq. 42)
-        let piezo_energy: f64 = (0..4).map(|i| 0.5 * q[i] * x[i] * x[i]).sum();
-        let kinetic = 0.5 * (q[1] * x[1] * x[1] + q[3] * x[3] * x[3]);
-        let p = if feedback_on_piezo {
-            plant.piezo_motion(x).map_or([0.0; 2], |m| [m[0], m[1]])
-        } else {
-            tip
-        };
-        plant.energy(x) - piezo_energy
-            + kinetic
-            + 0.5 * k_tilde * ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2))
-    };
+    let mut snapshots = Snapshots::new(scenario.shape_snapshots, steps);
     let mut history: Vec<ControlSample> = Vec::new();
-    let mut sample = |t: f64,
-                      x: &[f64],
-                      volts: [f64; 2],
-                      record: Option<crate::control::ClosedLoopRecord>,
-                      ledger: &EnergyLedger,
-                      iterations: usize,
-                      observer: &mut dyn Observer| {
-        let tip = tip_of(x);
-        tip_last = tip;
-        max_disp = max_disp.max((tip - rest_tip).norm());
-        if let Some(r) = record {
-            history.push((t, [tip.x, tip.y], r.reference, volts));
+    let mut tip_track = TipTrack::new(rest_tip);
+    let mut offer = |sim: &Simulation, observer: &mut dyn Observer, record: bool| {
+        let mut flow = ControlFlow::Continue(());
+        if record {
+            let s = sim.sample();
+            tip_track.add(s.tip);
+            if let Some(r) = s.reference {
+                let v = s.voltage.unwrap_or([0.0; 2]);
+                history.push((s.time, [s.tip[0], s.tip[1]], r, v));
+            }
+            flow = observer.on_sample(&s);
         }
-        observer.on_sample(&Sample {
-            time: t,
-            tip: [tip.x, tip.y, tip.z],
-            stored: ledger.stored,
-            dissipated: ledger.dissipated,
-            supplied: ledger.total_supplied(),
-            balance_error: ledger.balance_error(),
-            newton_iterations: iterations,
-            piezo: plant.piezo_motion(x),
-            voltage: scenario.drive.as_ref().map(|_| volts),
-            reference: record.map(|r| r.reference),
-            closed_loop_energy: record.map(|r| closed_loop_energy(x, r.reference, [tip.x, tip.y])),
-        })
+        let step = sim.steps() as usize;
+        if flow.is_continue() && snapshots.take(step) {
+            flow = observer.on_shape(sim.time(), &sim.shape());
+        }
+        flow
     };
     let loop_start = Instant::now();
-    let mut done = 0usize;
-    if status == RunStatus::Completed {
-        let record0 = closed_loop
-            .as_ref()
-            .map(|l| crate::control::ClosedLoopRecord {
-                reference: l.settings.reference.at(0.0),
-                commanded: [0.0; 2],
-            });
-        let mut flow = sample(0.0, &x, applied, record0, &ledger, 0, observer);
-        let mut tip_velocity = [0.0; 2];
-        if flow.is_continue() && snapshot_step(0) {
-            flow = observer.on_shape(0.0, &shape_of(&x));
+    let mut status = RunStatus::Completed;
+    if offer(&sim, observer, true).is_break() {
+        status = RunStatus::Stopped;
+    }
+    while status == RunStatus::Completed && (sim.steps() as usize) < steps {
+        if let Err(e) = sim.step() {
+            status = RunStatus::Failed(e.to_string());
+            break;
+        }
+        let done = sim.steps() as usize;
+        let record = done.is_multiple_of(scenario.record_every) || done == steps;
+        let flow = offer(&sim, observer, record);
+        if done.is_multiple_of(256) || done == steps {
+            observer.on_progress(done, steps);
         }
         if flow.is_break() {
             status = RunStatus::Stopped;
-        }
-        while status == RunStatus::Completed && done < steps {
-            let t = done as f64 * dt;
-            if dead {
-                dead_load_input(grid, plant.rod_state(&x), &scenario.loads, &mut rod_u);
-                u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
-            }
-            if let (Some(drive), Some(l)) = (&scenario.drive, closed_loop.as_mut()) {
-                let m = plant.piezo_motion(&x).unwrap_or([0.0; 4]);
-                applied = l.before_step(
-                    done,
-                    t,
-                    [m[0], m[1]],
-                    || {
-                        let tip = tip_of(&x);
-                        [tip.x, tip.y]
-                    },
-                    ([m[2], m[3]], tip_velocity),
-                    |v| {
-                        v.map(|c| {
-                            (drive.amplifier_gain * c)
-                                .clamp(-drive.saturation_v, drive.saturation_v)
-                        })
-                    },
-                );
-                let (on_piezo, at_tip) = l.disturbances(t + 0.5 * dt);
-                let kf = [drive.tube.axis1.force_factor, drive.tube.axis2.force_factor];
-                u[0] = applied[0] + on_piezo[0] / kf[0];
-                u[1] = applied[1] + on_piezo[1] / kf[1];
-                if at_tip != [0.0; 2] || dead {
-                    let mut loads = scenario.loads;
-                    loads.tip_force[0] += at_tip[0];
-                    loads.tip_force[1] += at_tip[1];
-                    dead_load_input(grid, plant.rod_state(&x), &loads, &mut rod_u);
-                    u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
-                }
-            } else if let Some(drive) = &scenario.drive {
-                // inputs held over the step at their midpoint value
-                applied = drive.applied(t + 0.5 * dt);
-                u[0] = applied[0];
-                u[1] = applied[1];
-            }
-            match solver.step(&plant, t, &mut x, &u, dt) {
-                Ok(report) => {
-                    ledger.record(&report.energy);
-                    // the tip port's conjugate output is the tip velocity (tip frame)
-                    tip_velocity = [report.outputs_mid[offset], report.outputs_mid[offset + 1]];
-                    done += 1;
-                    let t1 = done as f64 * dt;
-                    let mut flow = ControlFlow::Continue(());
-                    if done.is_multiple_of(scenario.record_every) || done == steps {
-                        let record = closed_loop.as_ref().map(|l| l.record);
-                        flow = sample(
-                            t1,
-                            &x,
-                            applied,
-                            record,
-                            &ledger,
-                            report.iterations,
-                            observer,
-                        );
-                    }
-                    if flow.is_continue() && snapshot_step(done) {
-                        flow = observer.on_shape(t1, &shape_of(&x));
-                    }
-                    if done.is_multiple_of(256) || done == steps {
-                        observer.on_progress(done, steps);
-                    }
-                    if flow.is_break() {
-                        status = RunStatus::Stopped;
-                    }
-                }
-                Err(e) => status = RunStatus::Failed(e.to_string()),
-            }
         }
     }
     let wall = loop_start.elapsed().as_secs_f64();
@@ -443,17 +262,19 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
             axes: [0, 1].map(|a| axis_metrics(&history, a, saturation)),
         }
     });
-    let stats = solver.stats();
-    let simulated = done as f64 * dt;
-    RunSummary {
+    let stats = sim.solver_stats();
+    let done = sim.steps();
+    let simulated = sim.time();
+    let ledger = sim.ledger();
+    Ok(RunSummary {
         name: scenario.name.clone(),
         status,
         cells: scenario.cells,
-        dt_s: dt,
+        dt_s: scenario.dt,
         steps: stats.steps,
         simulated_seconds: simulated,
         wall_seconds: wall,
-        preload_wall_seconds: preload_wall,
+        preload_wall_seconds: sim.preload_wall_seconds(),
         newton_iterations: stats.newton_iterations,
         factorizations: stats.factorizations,
         banded_factorizations: stats.banded_factorizations,
@@ -463,7 +284,7 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
             0.0
         },
         real_time_factor: if wall > 0.0 { simulated / wall } else { 0.0 },
-        preload_tip_force_n: preload_loads.tip_force,
+        preload_tip_force_n: sim.preload_tip_force(),
         energy: EnergySummary {
             initial: ledger.initial,
             r#final: ledger.stored,
@@ -480,12 +301,74 @@ pub fn run_scenario(scenario: &Scenario, observer: &mut dyn Observer) -> RunSumm
             step_residual_max_abs: ledger.max_step_residual,
         },
         tip: TipSummary {
-            initial_position_m: [tip0.x, tip0.y, tip0.z],
-            final_position_m: [tip_last.x, tip_last.y, tip_last.z],
-            max_displacement_m: max_disp,
+            initial_position_m: tip_track.first.unwrap_or(rest_tip),
+            final_position_m: tip_track.last.unwrap_or(rest_tip),
+            max_displacement_m: tip_track.max_displacement,
         },
-        rest_tip_position_m: [rest_tip.x, rest_tip.y, rest_tip.z],
+        rest_tip_position_m: rest_tip,
         control,
+    })
+}
+
+/// The steps at which the `count` centerline snapshots of a run of `steps` steps fall (evenly
+/// spread, first and last included), found in O(1) per step.
+struct Snapshots {
+    count: usize,
+    steps: usize,
+    next: usize,
+}
+
+impl Snapshots {
+    fn new(count: usize, steps: usize) -> Self {
+        Self {
+            count,
+            steps,
+            next: 0,
+        }
+    }
+    /// The step of snapshot k.
+    fn at(&self, k: usize) -> usize {
+        match self.count {
+            1 => 0,
+            s => (k * self.steps + (s - 1) / 2) / (s - 1),
+        }
+    }
+    /// Whether `step` gets a snapshot (steps are asked in increasing order).
+    fn take(&mut self, step: usize) -> bool {
+        let mut hit = false;
+        while self.next < self.count && self.at(self.next) <= step {
+            hit |= self.at(self.next) == step;
+            self.next += 1;
+        }
+        hit
+    }
+}
+
+/// The tip's first and last recorded position and its largest displacement from rest.
+struct TipTrack {
+    rest: [f64; 3],
+    first: Option<[f64; 3]>,
+    last: Option<[f64; 3]>,
+    max_displacement: f64,
+}
+
+impl TipTrack {
+    fn new(rest: [f64; 3]) -> Self {
+        Self {
+            rest,
+            first: None,
+            last: None,
+            max_displacement: 0.0,
+        }
+    }
+    fn add(&mut self, tip: [f64; 3]) {
+        self.first.get_or_insert(tip);
+        self.last = Some(tip);
+        let d = (0..3)
+            .map(|c| (tip[c] - self.rest[c]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        self.max_displacement = self.max_displacement.max(d);
     }
 }
 

@@ -131,6 +131,8 @@ pub struct RawVoltage {
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct RawRod {
+    /// "paper_fiber": the Table II fiber's geometry and material, each overridable.
+    pub preset: Option<String>,
     pub length_m: Option<f64>,
     pub radius_m: Option<f64>,
     pub area_m2: Option<f64>,

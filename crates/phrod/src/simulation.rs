@@ -1,0 +1,803 @@
+//! A stepping simulation: one object that owns the system (fixed-clamp rod or piezo-driven
+//! fiber), its state, the implicit-midpoint solver, the time, the energy ledger and the input
+//! schedule of a [`Scenario`]. A program steps it, sets inputs by name, reads the tip, the
+//! tube and the energy, and checkpoints or restarts it. [`crate::scenario::run_scenario`] is a
+//! loop over it.
+//!
+//! ```
+//! use phrod::actuator::PiezoTube;
+//! use phrod::rod::RodBuilder;
+//! use phrod::simulation::SimulationBuilder;
+//! let rod = RodBuilder::paper_fiber().build().unwrap();
+//! let mut sim = SimulationBuilder::new(rod).piezo(PiezoTube::paper()).dt(1e-4).build().unwrap();
+//! let mut amplitude = 0.0_f64;
+//! while sim.time() < 0.01 {
+//!     let v = 50.0 * (2.0 * std::f64::consts::PI * 100.0 * sim.time()).sin();
+//!     sim.set_voltage([v, 0.0]);
+//!     sim.step().unwrap();
+//!     amplitude = amplitude.max(sim.tip_displacement()[0].abs());
+//! }
+//! assert!(amplitude > 0.0);
+//! ```
+//!
+//! Inputs: the scenario's schedule (its `[voltage]` signals or its `[control]` law, its
+//! `[loads]` and `[[disturbance]]`s) drives every step unless the program sets an input by
+//! name ([`Simulation::set_voltage`], [`Simulation::set_tip_force`],
+//! [`Simulation::set_piezo_force`]); a value set is held over every following step until it is
+//! set again or [`Simulation::use_schedule`] is called. A voltage set by the program replaces
+//! the scenario's signal or controller; a tip or tube force set by the program is added to the
+//! scenario's loads and disturbances.
+
+use crate::actuator::PiezoTube;
+use crate::control::{ClosedLoop, ClosedLoopRecord, ControllerKind, Law};
+use crate::integrate::{ImplicitMidpoint, MidpointSettings, StepError};
+use crate::ph::{equilibrium, EnergyLedger, PortHamiltonian};
+use crate::rod::reconstruct::tip_position;
+use crate::rod::statics::dead_load_input;
+use crate::rod::{reconstruct, BasePose, Rod, Shape, StaticLoads};
+use crate::scenario::{preload_state, Drive, Plant, Preload, Sample, Scenario, ScenarioError};
+use crate::signal::Signal;
+use std::time::Instant;
+
+/// Why a simulation cannot be built or stepped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimulationError {
+    /// The initial state could not be computed.
+    #[error("preload failed: {0}")]
+    Preload(String),
+    /// The controller cannot run with this time step.
+    #[error("{0}")]
+    Control(String),
+    /// The step could not be solved (the state is unchanged).
+    #[error(transparent)]
+    Step(#[from] StepError),
+    /// A step gave a non-finite number.
+    #[error("the {quantity} became non-finite in the step ending at t = {time} s; the state is kept at the start of that step")]
+    NotFinite {
+        /// End of the step, s.
+        time: f64,
+        /// Which quantity.
+        quantity: &'static str,
+    },
+    /// An input set by name has a bad value or does not exist on this system.
+    #[error("input `{name}` {reason}, got {value}")]
+    Input {
+        /// The input's name.
+        name: String,
+        /// The value given.
+        value: String,
+        /// What is expected.
+        reason: &'static str,
+    },
+    /// A state or checkpoint that does not fit this system.
+    #[error("state has {got} entries, this system has {expected}")]
+    StateSize {
+        /// The system's state dimension.
+        expected: usize,
+        /// The given length.
+        got: usize,
+    },
+    /// A state with a non-finite entry.
+    #[error("state entry {index} is {value}, expected a finite number")]
+    StateNotFinite {
+        /// The entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The builder's values do not make a valid scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioErrorText),
+}
+
+/// A scenario error carried as text (so that [`SimulationError`] stays `Clone`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ScenarioErrorText(pub String);
+
+impl From<ScenarioError> for SimulationError {
+    fn from(e: ScenarioError) -> Self {
+        SimulationError::Scenario(ScenarioErrorText(e.to_string()))
+    }
+}
+
+/// Inputs set by the program by name; `None` leaves the input to the scenario's schedule.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct InputOverrides {
+    /// Commanded voltage (x, y), V, before the amplifier's gain and saturation; replaces the
+    /// scenario's signals or controller.
+    pub voltage: Option<[f64; 2]>,
+    /// Force at the tip (global frame, dead load), N; added to the scenario's loads.
+    pub tip_force: Option<[f64; 3]>,
+    /// Force on the tube (x, y), N; added to the scenario's disturbances.
+    pub piezo_force: Option<[f64; 2]>,
+}
+
+/// What the last step did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepStats {
+    /// Newton iterations (linear solves).
+    pub iterations: usize,
+    /// Final Newton residual, energy norm, sqrt(J).
+    pub residual: f64,
+    /// Whether the Jacobian was recomputed.
+    pub refreshed_jacobian: bool,
+    /// The step's discrete energy-balance residual $H^+ - H + D - S$, J.
+    pub balance_residual_j: f64,
+}
+
+/// The complete dynamic state of a [`Simulation`]: restoring it continues the run bit for bit
+/// (state, time, ledger, solver cache, controller, inputs).
+#[derive(Debug, Clone)]
+pub struct Checkpoint {
+    steps: u64,
+    time: f64,
+    x: Vec<f64>,
+    ledger: EnergyLedger,
+    solver: ImplicitMidpoint,
+    control: Option<ClosedLoop>,
+    overrides: InputOverrides,
+    applied: [f64; 2],
+    tip_velocity_local: [f64; 2],
+    last: StepStats,
+}
+
+impl Checkpoint {
+    /// Steps taken when the checkpoint was made.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Time of the checkpoint, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// The state vector.
+    pub fn state(&self) -> &[f64] {
+        &self.x
+    }
+}
+
+/// The stepping simulation of a [`Scenario`].
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    scenario: Scenario,
+    plant: Plant,
+    rest_tip: [f64; 3],
+    preload_tip_force: [f64; 3],
+    preload_wall_seconds: f64,
+    now: Checkpoint,
+    u: Vec<f64>,
+    rod_u: Vec<f64>,
+    /// The state at the start of the step being taken.
+    before: Vec<f64>,
+}
+
+impl Simulation {
+    /// The simulation of `scenario` at t = 0, in its initial state (the preload is solved here).
+    pub fn new(scenario: &Scenario) -> Result<Self, SimulationError> {
+        scenario.check()?;
+        let plant = scenario.plant();
+        let grid = plant.rod();
+        let rest = tip_position(grid, &grid.rest_state(), &BasePose::default());
+        let start = Instant::now();
+        let (x, preload) = initial_state(scenario, &plant)?;
+        let preload_wall_seconds = start.elapsed().as_secs_f64();
+        let ports: Vec<String> = plant.ports().into_iter().map(|p| p.name).collect();
+        let ledger = EnergyLedger::new(ports, plant.energy(&x));
+        let applied = scenario
+            .drive
+            .as_ref()
+            .and_then(|d| d.settle_voltage)
+            .unwrap_or([0.0; 2]);
+        let control = match (&scenario.control, &plant) {
+            (Some(settings), Plant::Scanner(s)) => {
+                let mut l = ClosedLoop::new(settings.clone(), s.piezo(), scenario.dt)
+                    .map_err(SimulationError::Control)?;
+                let tip = tip_position(grid, plant.rod_state(&x), &plant.base(&x));
+                let p = plant.piezo_motion(&x).unwrap_or([0.0; 4]);
+                l.reset([p[0], p[1]], [tip.x, tip.y]);
+                l.record = ClosedLoopRecord {
+                    reference: settings.reference.at(0.0),
+                    commanded: [0.0; 2],
+                };
+                Some(l)
+            }
+            _ => None,
+        };
+        let u = plant.zero_input();
+        let rod_u = grid.zero_input();
+        Ok(Self {
+            now: Checkpoint {
+                steps: 0,
+                time: 0.0,
+                x,
+                ledger,
+                solver: ImplicitMidpoint::new(scenario.solver),
+                control,
+                overrides: InputOverrides::default(),
+                applied,
+                tip_velocity_local: [0.0; 2],
+                last: StepStats::default(),
+            },
+            scenario: scenario.clone(),
+            plant,
+            rest_tip: [rest.x, rest.y, rest.z],
+            preload_tip_force: preload.tip_force,
+            preload_wall_seconds,
+            u,
+            rod_u,
+            before: Vec::new(),
+        })
+    }
+
+    /// The scenario simulated.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+    /// The simulated system.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+    /// Time, s (steps taken times the step).
+    pub fn time(&self) -> f64 {
+        self.now.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.now.steps
+    }
+    /// The time step, s.
+    pub fn dt(&self) -> f64 {
+        self.scenario.dt
+    }
+    /// The state vector (piezo states first on the scanner, then the rod's node by node).
+    pub fn state(&self) -> &[f64] {
+        &self.now.x
+    }
+    /// The energy ledger since t = 0 (or since the last [`Simulation::set_state`]).
+    pub fn ledger(&self) -> &EnergyLedger {
+        &self.now.ledger
+    }
+    /// What the last step did.
+    pub fn last_step(&self) -> StepStats {
+        self.now.last
+    }
+    /// The solver's cost counters.
+    pub fn solver_stats(&self) -> crate::integrate::SolverStats {
+        self.now.solver.stats()
+    }
+    /// Wall time spent in the preload (statics or settling), s.
+    pub fn preload_wall_seconds(&self) -> f64 {
+        self.preload_wall_seconds
+    }
+    /// Global tip force that holds the initial state (zero unless preloaded), N.
+    pub fn preload_tip_force(&self) -> [f64; 3] {
+        self.preload_tip_force
+    }
+    /// Tip position of the undeformed rod on the tube at rest, m.
+    pub fn rest_tip_position(&self) -> [f64; 3] {
+        self.rest_tip
+    }
+    /// Applied voltages over the last step (after amplifier and saturation), V.
+    pub fn applied_voltage(&self) -> [f64; 2] {
+        self.now.applied
+    }
+    /// The inputs the program has set.
+    pub fn overrides(&self) -> InputOverrides {
+        self.now.overrides
+    }
+    /// The controller's record of its last sample (reference and command), in a controlled
+    /// scenario.
+    pub fn control_record(&self) -> Option<ClosedLoopRecord> {
+        self.now.control.as_ref().map(|l| l.record)
+    }
+
+    /// Tip position, global frame, m.
+    pub fn tip_position(&self) -> [f64; 3] {
+        let x = &self.now.x;
+        let p = tip_position(
+            self.plant.rod(),
+            self.plant.rod_state(x),
+            &self.plant.base(x),
+        );
+        [p.x, p.y, p.z]
+    }
+    /// Tip displacement from the rest position, global frame, m.
+    pub fn tip_displacement(&self) -> [f64; 3] {
+        let p = self.tip_position();
+        [0, 1, 2].map(|c| p[c] - self.rest_tip[c])
+    }
+    /// Tip velocity, global frame, m/s: the tip port's output $y = g^T \nabla H$ at the current
+    /// state, turned from the tip frame to the global one.
+    pub fn tip_velocity(&self) -> [f64; 3] {
+        let x = &self.now.x;
+        let mut xdot = vec![0.0; x.len()];
+        let mut y = vec![0.0; self.plant.input_dim()];
+        self.plant.flow(x, &self.u, &mut xdot, &mut y);
+        let at = self.plant.rod_ports_offset();
+        let local = nalgebra::Vector3::new(y[at], y[at + 1], y[at + 2]);
+        let v = self.shape().tip_frame() * local;
+        [v.x, v.y, v.z]
+    }
+    /// Piezo (tube tip) position and velocity (x, y, vx, vy), m and m/s, on the scanner.
+    pub fn piezo(&self) -> Option<[f64; 4]> {
+        self.plant.piezo_motion(&self.now.x)
+    }
+    /// The centerline and frames at the current state.
+    pub fn shape(&self) -> Shape {
+        let x = &self.now.x;
+        reconstruct(
+            self.plant.rod(),
+            self.plant.rod_state(x),
+            [0.0; 3],
+            [0.0; 3],
+            &self.plant.base(x),
+        )
+    }
+
+    /// Set the commanded voltage (x, y), V, for the following steps (replaces the schedule).
+    pub fn set_voltage(&mut self, volts: [f64; 2]) -> Result<(), SimulationError> {
+        if self.scenario.drive.is_none() {
+            return Err(input_err(
+                "voltage",
+                &volts,
+                "needs a piezo tube (this rod has a fixed clamp)",
+            ));
+        }
+        finite_input("voltage", &volts)?;
+        self.now.overrides.voltage = Some(volts);
+        Ok(())
+    }
+    /// Set a tip force (global frame, dead load), N, added to the scenario's loads.
+    pub fn set_tip_force(&mut self, force: [f64; 3]) -> Result<(), SimulationError> {
+        finite_input("tip_force", &force)?;
+        self.now.overrides.tip_force = Some(force);
+        Ok(())
+    }
+    /// Set a force on the tube (x, y), N, added to the scenario's disturbances.
+    pub fn set_piezo_force(&mut self, force: [f64; 2]) -> Result<(), SimulationError> {
+        if self.scenario.drive.is_none() {
+            return Err(input_err(
+                "piezo_force",
+                &force,
+                "needs a piezo tube (this rod has a fixed clamp)",
+            ));
+        }
+        finite_input("piezo_force", &force)?;
+        self.now.overrides.piezo_force = Some(force);
+        Ok(())
+    }
+    /// Set an input by name: `voltage` (2 values, V), `tip_force` (3 values, N) or
+    /// `piezo_force` (2 values, N).
+    pub fn set_input(&mut self, name: &str, values: &[f64]) -> Result<(), SimulationError> {
+        let sized = |n: usize| -> Result<(), SimulationError> {
+            if values.len() == n {
+                Ok(())
+            } else {
+                Err(input_err(
+                    name,
+                    values,
+                    match n {
+                        2 => "needs 2 values (x, y)",
+                        _ => "needs 3 values (x, y, z)",
+                    },
+                ))
+            }
+        };
+        match name {
+            "voltage" => {
+                sized(2)?;
+                self.set_voltage([values[0], values[1]])
+            }
+            "tip_force" => {
+                sized(3)?;
+                self.set_tip_force([values[0], values[1], values[2]])
+            }
+            "piezo_force" => {
+                sized(2)?;
+                self.set_piezo_force([values[0], values[1]])
+            }
+            _ => Err(input_err(
+                name,
+                values,
+                "is not an input: expected voltage, tip_force or piezo_force",
+            )),
+        }
+    }
+    /// Hand every input back to the scenario's schedule.
+    pub fn use_schedule(&mut self) {
+        self.now.overrides = InputOverrides::default();
+    }
+
+    /// A checkpoint of everything that changes in a run.
+    pub fn checkpoint(&self) -> Checkpoint {
+        self.now.clone()
+    }
+    /// Continue from a checkpoint of this simulation (or of one built from the same scenario).
+    pub fn restore(&mut self, checkpoint: &Checkpoint) -> Result<(), SimulationError> {
+        self.check_state(&checkpoint.x)?;
+        self.now = checkpoint.clone();
+        Ok(())
+    }
+    /// Replace the state vector; time and inputs are kept, the energy ledger starts anew from
+    /// this state and the solver forgets what it learned of the old one.
+    pub fn set_state(&mut self, x: &[f64]) -> Result<(), SimulationError> {
+        self.check_state(x)?;
+        self.now.x.copy_from_slice(x);
+        self.now.solver.invalidate();
+        self.now.ledger = EnergyLedger::new(self.now.ledger.ports.clone(), self.plant.energy(x));
+        Ok(())
+    }
+    fn check_state(&self, x: &[f64]) -> Result<(), SimulationError> {
+        let expected = self.plant.state_dim();
+        if x.len() != expected {
+            return Err(SimulationError::StateSize {
+                expected,
+                got: x.len(),
+            });
+        }
+        match x.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(SimulationError::StateNotFinite {
+                index,
+                value: x[index],
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Take one step of `dt` with the inputs held at their values for this step. On an error
+    /// the state and time are those at the start of the step.
+    pub fn step(&mut self) -> Result<StepStats, SimulationError> {
+        let dt = self.scenario.dt;
+        let t = self.now.time;
+        self.assemble_input(t, dt);
+        let mut x = std::mem::take(&mut self.now.x);
+        self.before.clear();
+        self.before.extend_from_slice(&x);
+        let result = self.now.solver.step(&self.plant, t, &mut x, &self.u, dt);
+        let report = match result {
+            Ok(r) => r,
+            Err(e) => {
+                x.copy_from_slice(&self.before);
+                self.now.x = x;
+                return Err(e.into());
+            }
+        };
+        let t1 = (self.now.steps + 1) as f64 * dt;
+        let energy = &report.energy;
+        let bad = if !energy.after.is_finite() || x.iter().any(|v| !v.is_finite()) {
+            Some("state")
+        } else if !energy.dissipated.is_finite() || energy.supplied.iter().any(|s| !s.is_finite()) {
+            Some("energy ledger")
+        } else {
+            None
+        };
+        if let Some(quantity) = bad {
+            x.copy_from_slice(&self.before);
+            self.now.x = x;
+            return Err(SimulationError::NotFinite { time: t1, quantity });
+        }
+        self.now.x = x;
+        self.now.ledger.record(energy);
+        let offset = self.plant.rod_ports_offset();
+        self.now.tip_velocity_local = [report.outputs_mid[offset], report.outputs_mid[offset + 1]];
+        self.now.steps += 1;
+        self.now.time = t1;
+        self.now.last = StepStats {
+            iterations: report.iterations,
+            residual: report.residual,
+            refreshed_jacobian: report.refreshed_jacobian,
+            balance_residual_j: energy.residual(),
+        };
+        Ok(self.now.last)
+    }
+
+    /// Step to the step nearest `t_end` (s); returns the steps taken.
+    pub fn run_until(&mut self, t_end: f64) -> Result<u64, SimulationError> {
+        if !t_end.is_finite() {
+            return Err(input_err("t_end", &[t_end], "must be a finite time in s"));
+        }
+        let target = (t_end / self.scenario.dt).round();
+        let start = self.now.steps;
+        while (self.now.steps as f64) < target {
+            self.step()?;
+        }
+        Ok(self.now.steps - start)
+    }
+
+    /// The input vector of the step starting at `t`: voltages (program, controller or signals,
+    /// through the amplifier), tube forces, dead loads at the tip and gravity.
+    fn assemble_input(&mut self, t: f64, dt: f64) {
+        let o = self.now.overrides;
+        let mut loads = self.scenario.loads;
+        if let Some(f) = o.tip_force {
+            for (l, f) in loads.tip_force.iter_mut().zip(f) {
+                *l += f;
+            }
+        }
+        if let Some(drive) = &self.scenario.drive {
+            let amplify = |v: [f64; 2]| amplified(drive, v);
+            let mut on_piezo = o.piezo_force.unwrap_or([0.0; 2]);
+            if let Some(l) = self.now.control.as_mut() {
+                if o.voltage.is_none() {
+                    let x = &self.now.x;
+                    let plant = &self.plant;
+                    let m = plant.piezo_motion(x).unwrap_or([0.0; 4]);
+                    self.now.applied = l.before_step(
+                        self.now.steps as usize,
+                        t,
+                        [m[0], m[1]],
+                        || {
+                            let tip = tip_position(plant.rod(), plant.rod_state(x), &plant.base(x));
+                            [tip.x, tip.y]
+                        },
+                        ([m[2], m[3]], self.now.tip_velocity_local),
+                        amplify,
+                    );
+                }
+                let (p, q) = l.disturbances(t + 0.5 * dt);
+                on_piezo = [on_piezo[0] + p[0], on_piezo[1] + p[1]];
+                loads.tip_force[0] += q[0];
+                loads.tip_force[1] += q[1];
+            }
+            match o.voltage {
+                Some(v) => self.now.applied = amplify(v),
+                // inputs held over the step at their midpoint value
+                None if self.now.control.is_none() => {
+                    self.now.applied = drive.applied(t + 0.5 * dt)
+                }
+                None => {}
+            }
+            let kf = [drive.tube.axis1.force_factor, drive.tube.axis2.force_factor];
+            self.u[0] = self.now.applied[0] + on_piezo[0] / kf[0];
+            self.u[1] = self.now.applied[1] + on_piezo[1] / kf[1];
+        }
+        let offset = self.plant.rod_ports_offset();
+        let grid = self.plant.rod();
+        let rod_inputs = &mut self.u[offset..];
+        if loads == StaticLoads::default() {
+            rod_inputs.fill(0.0);
+        } else {
+            dead_load_input(
+                grid,
+                self.plant.rod_state(&self.now.x),
+                &loads,
+                &mut self.rod_u,
+            );
+            rod_inputs.copy_from_slice(&self.rod_u[crate::rod::grid::input::TIP_FORCE..]);
+        }
+    }
+
+    /// The trajectory sample of the current state.
+    pub fn sample(&self) -> Sample {
+        let tip = self.tip_position();
+        let ledger = &self.now.ledger;
+        let record = self.control_record();
+        Sample {
+            time: self.now.time,
+            tip,
+            stored: ledger.stored,
+            dissipated: ledger.dissipated,
+            supplied: ledger.total_supplied(),
+            balance_error: ledger.balance_error(),
+            newton_iterations: self.now.last.iterations,
+            piezo: self.piezo(),
+            voltage: self.scenario.drive.as_ref().map(|_| self.now.applied),
+            reference: record.map(|r| r.reference),
+            closed_loop_energy: record.map(|r| self.closed_loop_energy(r.reference, tip)),
+        }
+    }
+
+    /// The closed-loop energy $H_{cl} = H_{rod} + \tfrac12 m |\dot p|^2 + \tfrac12 \tilde K
+    /// |p - p^*|^2$ (paper eq. 42; p is the tip, or the tube for the matched law), J.
+    pub fn closed_loop_energy(&self, reference: [f64; 2], tip: [f64; 3]) -> f64 {
+        let x = &self.now.x;
+        let q = self.plant.hessian_diagonal();
+        let (k_tilde, on_piezo) = match self.scenario.control.as_ref().map(|c| c.controller) {
+            Some(ControllerKind::IdaPbc { k_tilde, law, .. }) => (k_tilde, law == Law::Piezo),
+            Some(ControllerKind::Pd { k_tilde, .. }) => (k_tilde, false),
+            _ => (0.0, false),
+        };
+        let (piezo_energy, kinetic) = match self.plant {
+            Plant::Scanner(_) => (
+                (0..4).map(|i| 0.5 * q[i] * x[i] * x[i]).sum::<f64>(),
+                0.5 * (q[1] * x[1] * x[1] + q[3] * x[3] * x[3]),
+            ),
+            Plant::Rod(_) => (0.0, 0.0),
+        };
+        let p = if on_piezo {
+            self.piezo().map_or([0.0; 2], |m| [m[0], m[1]])
+        } else {
+            [tip[0], tip[1]]
+        };
+        self.plant.energy(x) - piezo_energy
+            + kinetic
+            + 0.5 * k_tilde * ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2))
+    }
+}
+
+fn amplified(drive: &Drive, v: [f64; 2]) -> [f64; 2] {
+    v.map(|c| (drive.amplifier_gain * c).clamp(-drive.saturation_v, drive.saturation_v))
+}
+
+fn input_err(name: &str, values: &[f64], reason: &'static str) -> SimulationError {
+    SimulationError::Input {
+        name: name.to_string(),
+        value: format!("{values:?}"),
+        reason,
+    }
+}
+
+fn finite_input(name: &str, values: &[f64]) -> Result<(), SimulationError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(input_err(name, values, "must be finite"))
+    }
+}
+
+/// The initial state of the plant and the global tip force of the preload: the rod's static
+/// preload; on the scanner, the equilibrium under the settle voltages and the `[initial]`
+/// loads (dead loads: a fixed point on the load's direction in the tip frame).
+fn initial_state(
+    scenario: &Scenario,
+    plant: &Plant,
+) -> Result<(Vec<f64>, StaticLoads), SimulationError> {
+    match plant {
+        Plant::Rod(grid) => {
+            preload_state(scenario, grid).map_err(|e| SimulationError::Preload(e.to_string()))
+        }
+        Plant::Scanner(_) => {
+            let rest = vec![0.0; plant.state_dim()];
+            let volts = scenario.drive.as_ref().and_then(|d| d.settle_voltage);
+            let loads = match &scenario.initial {
+                Preload::Rest => StaticLoads::default(),
+                Preload::Loads(l) => *l,
+                Preload::TipDisplacement(_) => {
+                    return Err(SimulationError::Preload(
+                        "initial.tip_displacement_m needs a fixed clamp; on the piezo tube give initial.tip_force_n".into(),
+                    ))
+                }
+            };
+            if volts.is_none() && loads == StaticLoads::default() {
+                return Ok((rest, loads));
+            }
+            let mut u = plant.zero_input();
+            if let Some(v) = volts {
+                u[0] = v[0];
+                u[1] = v[1];
+            }
+            let grid = plant.rod();
+            let offset = plant.rod_ports_offset();
+            let mut rod_u = grid.zero_input();
+            let mut x = rest.clone();
+            for _ in 0..30 {
+                if loads != StaticLoads::default() {
+                    dead_load_input(grid, plant.rod_state(&x), &loads, &mut rod_u);
+                    u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
+                }
+                let next = equilibrium(plant, &rest, &u).map_err(|e| {
+                    SimulationError::Preload(format!(
+                        "settling under {volts:?} V and {loads:?} failed: {e}"
+                    ))
+                })?;
+                let change = plant
+                    .energy_norm_sq(&next.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>());
+                let scale = plant.energy_norm_sq(&next);
+                x = next;
+                if loads == StaticLoads::default() || change <= 1e-24 * scale {
+                    return Ok((x, loads));
+                }
+            }
+            Err(SimulationError::Preload(
+                "the dead-load preload on the tube did not converge in 30 fixed-point iterations"
+                    .into(),
+            ))
+        }
+    }
+}
+
+/// Builds a [`Simulation`] without a scenario file: a rod (fixed clamp, or on a piezo tube),
+/// its cells, the time step, signals and loads; everything else at the scenario defaults
+/// (docs/scenarios.md).
+#[derive(Debug, Clone)]
+pub struct SimulationBuilder {
+    rod: Rod,
+    cells: usize,
+    dt: f64,
+    tube: Option<PiezoTube>,
+    voltage: [Signal; 2],
+    loads: StaticLoads,
+    initial: Preload,
+    solver: MidpointSettings,
+}
+
+impl SimulationBuilder {
+    /// A fixed-clamp `rod` with 20 cells and a step of 1e-4 s.
+    pub fn new(rod: Rod) -> Self {
+        Self {
+            rod,
+            cells: 20,
+            dt: 1e-4,
+            tube: None,
+            voltage: [Signal::ZERO, Signal::ZERO],
+            loads: StaticLoads::default(),
+            initial: Preload::Rest,
+            solver: MidpointSettings::default(),
+        }
+    }
+    /// Number of cells.
+    pub fn cells(mut self, cells: usize) -> Self {
+        self.cells = cells;
+        self
+    }
+    /// Time step, s.
+    pub fn dt(mut self, dt: f64) -> Self {
+        self.dt = dt;
+        self
+    }
+    /// Clamp the rod on this piezo tube.
+    pub fn piezo(mut self, tube: PiezoTube) -> Self {
+        self.tube = Some(tube);
+        self
+    }
+    /// Scheduled voltage signals (x, y), V (used while no voltage is set by name).
+    pub fn voltage(mut self, x: Signal, y: Signal) -> Self {
+        self.voltage = [x, y];
+        self
+    }
+    /// Loads during the run (dead loads, global frame).
+    pub fn loads(mut self, loads: StaticLoads) -> Self {
+        self.loads = loads;
+        self
+    }
+    /// How the run starts.
+    pub fn initial(mut self, initial: Preload) -> Self {
+        self.initial = initial;
+        self
+    }
+    /// Newton settings.
+    pub fn solver(mut self, solver: MidpointSettings) -> Self {
+        self.solver = solver;
+        self
+    }
+    /// The scenario these settings describe (validated).
+    pub fn scenario(self) -> Result<Scenario, SimulationError> {
+        let drive = match self.tube {
+            Some(tube) => {
+                tube.validate().map_err(ScenarioError::from)?;
+                Some(Drive {
+                    tube,
+                    amplifier_gain: 1.0,
+                    saturation_v: f64::MAX,
+                    voltage: self.voltage,
+                    settle_voltage: None,
+                })
+            }
+            None => None,
+        };
+        let scenario = Scenario {
+            name: "simulation".into(),
+            description: String::new(),
+            rod: self.rod,
+            cells: self.cells,
+            duration: self.dt,
+            dt: self.dt,
+            initial: self.initial,
+            loads: self.loads,
+            solver: self.solver,
+            statics: Default::default(),
+            record_every: 1,
+            shape_snapshots: 0,
+            drive,
+            control: None,
+        };
+        scenario.check()?;
+        Ok(scenario)
+    }
+    /// The simulation at t = 0.
+    pub fn build(self) -> Result<Simulation, SimulationError> {
+        Simulation::new(&self.scenario()?)
+    }
+}
