@@ -3,6 +3,7 @@
 mod commands;
 mod output;
 mod plot;
+mod ui;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -19,6 +20,9 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// No status lines or progress (warnings and errors are still printed, on stderr).
+    #[arg(long, short, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -141,6 +145,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    ui::set_quiet(cli.quiet);
     let result = match cli.command {
         Command::Run {
             scenario,

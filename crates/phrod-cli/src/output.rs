@@ -21,6 +21,9 @@ pub struct CsvObserver {
     /// The first write error, if any (the run stops on it).
     pub error: Option<anyhow::Error>,
     progress: indicatif::ProgressBar,
+    tenths: crate::ui::Tenths,
+    /// Runs of fewer steps print no progress lines off a terminal.
+    long: bool,
 }
 
 impl CsvObserver {
@@ -38,37 +41,15 @@ impl CsvObserver {
             Ok(csv::Writer::from_writer(BufWriter::new(f)))
         };
         let mut trajectory = open("trajectory.csv")?;
-        let mut header: Vec<&str> = vec![
-            "time_s",
-            "tip_x_m",
-            "tip_y_m",
-            "tip_z_m",
-            "tip_dx_m",
-            "tip_dy_m",
-            "tip_dz_m",
-            "energy_stored_j",
-            "energy_dissipated_j",
-            "energy_supplied_j",
-            "energy_balance_error_j",
-            "newton_iterations",
-        ];
-        if driven {
-            header.extend([
-                "piezo_x_m",
-                "piezo_y_m",
-                "piezo_vx_m_s",
-                "piezo_vy_m_s",
-                "voltage_x_v",
-                "voltage_y_v",
-            ]);
-        }
-        if controlled {
-            header.extend(["reference_x_m", "reference_y_m", "closed_loop_energy_j"]);
-        }
+        let header = Sample::columns(driven, controlled);
         trajectory.write_record(&header)?;
         let mut shapes = open("shapes.csv")?;
         shapes.write_record(["time_s", "point", "s_m", "x_m", "y_m", "z_m"])?;
-        let progress = indicatif::ProgressBar::new(total_steps as u64);
+        let progress = if crate::ui::interactive() {
+            indicatif::ProgressBar::new(total_steps as u64)
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
         progress.set_style(
             indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} steps {elapsed_precise} eta {eta}",
@@ -83,6 +64,8 @@ impl CsvObserver {
             snapshots: Vec::new(),
             error: None,
             progress,
+            tenths: Default::default(),
+            long: total_steps >= 50_000,
         })
     }
 
@@ -105,33 +88,27 @@ impl CsvObserver {
     }
 }
 
+/// The column of the Newton iteration count (written as an integer).
+const NEWTON_COLUMN: usize = 11;
+
 fn num(v: f64) -> String {
     format!("{v:.12e}")
 }
 
 impl Observer for CsvObserver {
     fn on_sample(&mut self, s: &Sample) -> ControlFlow<()> {
-        let r = self.rest_tip;
-        let mut row = vec![
-            num(s.time),
-            num(s.tip[0]),
-            num(s.tip[1]),
-            num(s.tip[2]),
-            num(s.tip[0] - r[0]),
-            num(s.tip[1] - r[1]),
-            num(s.tip[2] - r[2]),
-            num(s.stored),
-            num(s.dissipated),
-            num(s.supplied),
-            num(s.balance_error),
-            s.newton_iterations.to_string(),
-        ];
-        if let (Some(p), Some(v)) = (s.piezo, s.voltage) {
-            row.extend(p.iter().chain(&v).map(|x| num(*x)));
-        }
-        if let (Some(r), Some(h)) = (s.reference, s.closed_loop_energy) {
-            row.extend([num(r[0]), num(r[1]), num(h)]);
-        }
+        let row: Vec<String> = s
+            .row(self.rest_tip)
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| {
+                if i == NEWTON_COLUMN {
+                    format!("{v}")
+                } else {
+                    num(v)
+                }
+            })
+            .collect();
         let res = self.trajectory.write_record(&row);
         self.samples.push(s.clone());
         self.keep(res)
@@ -157,8 +134,17 @@ impl Observer for CsvObserver {
         ControlFlow::Continue(())
     }
 
-    fn on_progress(&mut self, done: usize, _total: usize) {
+    fn on_progress(&mut self, done: usize, total: usize) {
         self.progress.set_position(done as u64);
+        if self.long {
+            let t = self.samples.last().map_or(0.0, |s| s.time);
+            self.tenths.update(
+                "run",
+                done,
+                total,
+                &format!("({done} of {total} steps, t = {t:.4} s)"),
+            );
+        }
     }
 }
 

@@ -8,6 +8,7 @@
 #![deny(unsafe_code)]
 
 pub mod actuator;
+pub mod analysis;
 pub mod control;
 pub mod identify;
 pub mod integrate;

@@ -219,6 +219,15 @@ impl Signal {
         })
     }
 
+    /// The frequencies (Hz) of the sines in this signal, for the time-step check.
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        match self {
+            Signal::Sine(_, f, ..) => vec![f.abs()],
+            Signal::Sum(terms) => terms.iter().flat_map(|s| s.frequencies_hz()).collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// The value at time t.
     pub fn value(&self, t: f64) -> f64 {
         match self {

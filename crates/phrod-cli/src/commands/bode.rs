@@ -3,44 +3,26 @@
 use crate::output::write_json;
 use crate::plot::{self, Plot, Series};
 use anyhow::{bail, Context, Result};
-use phrod::ph::{frequency_response, log_frequencies, modal_analysis};
 use phrod::scenario::{Plant, Scenario};
 use std::io::Write;
 use std::path::Path;
 
 /// Write bode.csv, bode.json and the magnitude and phase plots for both axes.
 pub fn run(path: &Path, out: &Path, from: f64, to: f64, points: usize) -> Result<()> {
-    if !(from > 0.0 && to > from && from.is_finite() && to.is_finite()) {
-        bail!("frequency range must satisfy 0 < --from < --to, got {from} .. {to}");
-    }
     let scenario = Scenario::load(path)?;
-    let Plant::Scanner(sys) = scenario.plant() else {
-        bail!(
-            "{} has no [piezo] table: a frequency response needs the piezo drive",
-            path.display()
-        );
-    };
+    let bode = phrod::analysis::bode(&scenario, from, to, points)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let x0 = sys.rest_state();
-    let u0 = sys.zero_input();
-    let freqs = log_frequencies(from, to, points.max(2));
-    let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
     let mut csv = std::fs::File::create(out.join("bode.csv"))?;
     writeln!(csv, "frequency_hz,axis,tip_magnitude_m_per_v,tip_phase_deg,piezo_magnitude_m_per_v,piezo_phase_deg")?;
     let mut plots_mag = Vec::new();
     let mut plots_phase = Vec::new();
     for (axis, name) in [(0usize, "x"), (1, "y")] {
-        let c = vec![sys.tip_output_row(&x0, axis), sys.piezo_output_row(axis)];
-        let g = frequency_response(&sys, &x0, &u0, axis, &c, &freqs)?;
-        for (t, p) in g[0].iter().zip(&g[1]) {
+        let g = [&bode.tip[axis], &bode.piezo[axis]];
+        for (t, p) in g[0].iter().zip(g[1]) {
             writeln!(
                 csv,
                 "{:.9e},{name},{:.9e},{:.6},{:.9e},{:.6}",
-                t.frequency_hz,
-                gain * t.magnitude,
-                t.phase_deg,
-                gain * p.magnitude,
-                p.phase_deg
+                t.frequency_hz, t.magnitude, t.phase_deg, p.magnitude, p.phase_deg
             )?;
         }
         let unwrap = |r: &[phrod::ph::Response]| -> Vec<(f64, f64)> {
@@ -64,13 +46,13 @@ pub fn run(path: &Path, out: &Path, from: f64, to: f64, points: usize) -> Result
         };
         let mag = |r: &[phrod::ph::Response]| -> Vec<(f64, f64)> {
             r.iter()
-                .map(|p| (p.frequency_hz, 1e6 * gain * p.magnitude))
+                .map(|p| (p.frequency_hz, 1e6 * p.magnitude))
                 .collect()
         };
-        plots_mag.push(Series::line(format!("tip / V_{name}"), mag(&g[0])));
-        plots_mag.push(Series::line(format!("piezo / V_{name}"), mag(&g[1])));
-        plots_phase.push(Series::line(format!("tip / V_{name}"), unwrap(&g[0])));
-        plots_phase.push(Series::line(format!("piezo / V_{name}"), unwrap(&g[1])));
+        plots_mag.push(Series::line(format!("tip / V_{name}"), mag(g[0])));
+        plots_mag.push(Series::line(format!("piezo / V_{name}"), mag(g[1])));
+        plots_phase.push(Series::line(format!("tip / V_{name}"), unwrap(g[0])));
+        plots_phase.push(Series::line(format!("piezo / V_{name}"), unwrap(g[1])));
     }
     plot::write(
         &Plot {
@@ -94,7 +76,11 @@ pub fn run(path: &Path, out: &Path, from: f64, to: f64, points: usize) -> Result
         },
         &out.join("bode_phase"),
     )?;
-    let modes = modal_analysis(&sys, &x0, &u0, false)?;
+    let modes = &bode.coupled_modes;
+    let Plant::Scanner(sys) = scenario.plant() else {
+        bail!("the scenario has no [piezo] table");
+    };
+    let gain = bode.amplifier_gain;
     let summary = serde_json::json!({
         "coupled_modes_hz": modes.iter().take(8).map(|m| m.frequency_hz).collect::<Vec<_>>(),
         "coupled_damping_ratios": modes.iter().take(8).map(|m| m.damping_ratio).collect::<Vec<_>>(),
@@ -103,10 +89,10 @@ pub fn run(path: &Path, out: &Path, from: f64, to: f64, points: usize) -> Result
         "piezo_damping_ratio": sys.piezo().damping_ratio(),
     });
     write_json(&out.join("bode.json"), &summary)?;
-    println!(
+    crate::ui::status(&format!(
         "{}: frequency response from {from} Hz to {to} Hz written to {}",
         scenario.name,
         out.display()
-    );
+    ));
     Ok(())
 }

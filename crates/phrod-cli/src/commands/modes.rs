@@ -1,9 +1,7 @@
 //! `phrod modes`: natural frequencies, damping ratios and mode shapes.
 
 use anyhow::{Context, Result};
-use phrod::rod::rod_modes;
-use phrod::rod::statics::dead_load_input;
-use phrod::scenario::{preload_state, Scenario};
+use phrod::scenario::Scenario;
 use std::io::Write;
 use std::path::Path;
 
@@ -16,16 +14,7 @@ pub fn run(
     shapes: Option<&Path>,
 ) -> Result<()> {
     let scenario = Scenario::load(path)?;
-    let grid = scenario.grid();
-    let (x, u) = if preloaded {
-        let (x, loads) = preload_state(&scenario, &grid)?;
-        let mut u = grid.zero_input();
-        dead_load_input(&grid, &x, &loads, &mut u);
-        (x, u)
-    } else {
-        (grid.rest_state(), grid.zero_input())
-    };
-    let modes = rod_modes(&grid, &x, &u)?;
+    let modes = phrod::analysis::modes(&scenario, preloaded)?;
     let modes: Vec<_> = modes.into_iter().take(count).collect();
     if json {
         let v = serde_json::json!({

@@ -68,7 +68,7 @@ struct Figure {
 }
 
 fn say(msg: &str) {
-    eprintln!("[reproduce] {msg}");
+    crate::ui::progress_line(&format!("[reproduce] {msg}"));
 }
 
 fn run_named(

@@ -11,7 +11,7 @@ pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
     let scenario = Scenario::load(scenario_path)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let summary = simulate(&scenario, out, plots)?.summary;
-    println!(
+    crate::ui::status(&format!(
         "{}: {} steps, {:.3} s simulated in {:.3} s ({:.1} us/step, {:.2} Newton iterations/step), energy balance error {:.2e} (relative {:.2e}); outputs in {}",
         summary.name,
         summary.steps,
@@ -22,7 +22,7 @@ pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
         summary.energy.balance_max_abs_error,
         summary.energy.balance_max_rel_error,
         out.display()
-    );
+    ));
     if let RunStatus::Failed(msg) = &summary.status {
         bail!("{msg} (results up to the failure are in {})", out.display());
     }
@@ -42,6 +42,21 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutpu
     let grid = scenario.grid();
     let rest =
         phrod::rod::reconstruct::tip_position(&grid, &grid.rest_state(), &Default::default());
+    let accuracy = phrod::analysis::step_accuracy(scenario);
+    let mut warnings = accuracy.warnings.clone();
+    let columns =
+        phrod::scenario::Sample::columns(scenario.drive.is_some(), scenario.control.is_some());
+    let rows = scenario.steps() / scenario.record_every + 1;
+    let megabytes = (rows * columns.len() * 20) as f64 / 1e6;
+    if megabytes > 100.0 {
+        warnings.push(format!(
+            "trajectory.csv will take about {megabytes:.0} MB ({rows} rows): raise output.record_every (now {}) to thin it",
+            scenario.record_every
+        ));
+    }
+    for w in &warnings {
+        crate::ui::warn(w);
+    }
     let mut obs = CsvObserver::create(
         out,
         [rest.x, rest.y, rest.z],
@@ -49,7 +64,9 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutpu
         scenario.drive.is_some(),
         scenario.control.is_some(),
     )?;
-    let summary = run_scenario(scenario, &mut obs)?;
+    let mut summary = run_scenario(scenario, &mut obs)?;
+    summary.step_accuracy = Some(accuracy);
+    summary.warnings = warnings;
     obs.finish()?;
     write_json(&out.join("summary.json"), &summary)?;
     if let Some(e) = obs.error.take() {

@@ -1,16 +1,13 @@
 //! `phrod statics`: the large-deflection equilibrium under the [initial] loads.
 
 use anyhow::Result;
-use phrod::rod::{reconstruct, BasePose};
-use phrod::scenario::{preload_state, Scenario};
+use phrod::scenario::Scenario;
 use std::path::Path;
 
 /// Print the tip pose at equilibrium.
 pub fn run(path: &Path, json: bool) -> Result<()> {
     let scenario = Scenario::load(path)?;
-    let grid = scenario.grid();
-    let (x, loads) = preload_state(&scenario, &grid)?;
-    let shape = reconstruct(&grid, &x, [0.0; 3], [0.0; 3], &BasePose::default());
+    let phrod::analysis::Statics { shape, loads } = phrod::analysis::statics(&scenario)?;
     let p = shape.tip_position();
     let r = shape.tip_frame();
     let rest = [0.0, 0.0, scenario.rod.length];

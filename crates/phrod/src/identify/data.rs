@@ -57,6 +57,84 @@ pub struct DataError {
     pub reason: String,
 }
 
+/// The quantity and the factor to metres of a data column named `tip_x_um` and the like.
+pub fn column_quantity(name: &str) -> Result<(Quantity, f64), String> {
+    let (base, unit) = name
+        .rsplit_once('_')
+        .ok_or_else(|| format!("column `{name}` has no unit suffix (_m, _mm, _um)"))?;
+    let scale = match unit {
+        "m" => 1.0,
+        "mm" => 1e-3,
+        "um" => 1e-6,
+        other => {
+            return Err(format!(
+                "column `{name}`: unknown unit `{other}` (use m, mm or um)"
+            ))
+        }
+    };
+    let quantity = match base {
+        "tip_x" => Quantity::TipX,
+        "tip_y" => Quantity::TipY,
+        "piezo_x" => Quantity::PiezoX,
+        "piezo_y" => Quantity::PiezoY,
+        other => {
+            return Err(format!(
+                "unknown column `{other}` (tip_x, tip_y, piezo_x, piezo_y)"
+            ))
+        }
+    };
+    Ok((quantity, scale))
+}
+
+impl DataSet {
+    /// A data set from named columns: `time_s` (strictly increasing) and one or more signals
+    /// named as in a data CSV (`tip_x_um`, ...), all finite and of one length.
+    pub fn from_columns(columns: &[(String, Vec<f64>)]) -> Result<DataSet, String> {
+        let time = columns
+            .iter()
+            .find(|(n, _)| n == "time_s")
+            .map(|(_, v)| v.clone())
+            .ok_or("missing column `time_s`")?;
+        let mut signals: Vec<Measured> = Vec::new();
+        for (name, values) in columns.iter().filter(|(n, _)| n != "time_s") {
+            let (quantity, scale) = column_quantity(name)?;
+            if signals.iter().any(|m| m.quantity == quantity) {
+                return Err(format!("two columns measure `{}`", quantity.name()));
+            }
+            if values.len() != time.len() {
+                return Err(format!(
+                    "column `{name}` has {} values, `time_s` has {}",
+                    values.len(),
+                    time.len()
+                ));
+            }
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(format!("`{name}`[{i}] = {} is not finite", values[i]));
+            }
+            signals.push(Measured {
+                quantity,
+                values: values.iter().map(|v| v * scale).collect(),
+            });
+        }
+        if signals.is_empty() {
+            return Err("no measured signal besides `time_s`".into());
+        }
+        if time.len() < 2 {
+            return Err("fewer than two samples".into());
+        }
+        for (i, w) in time.windows(2).enumerate() {
+            if !(w[0].is_finite() && w[1].is_finite() && w[1] > w[0]) {
+                return Err(format!(
+                    "`time_s`[{}] = {} does not increase (strictly, finite)",
+                    i + 1,
+                    w[1]
+                ));
+            }
+        }
+        Ok(DataSet { time, signals })
+    }
+}
+
 /// Parse a measured CSV.
 pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
     let err = |line: usize, reason: String| DataError {
@@ -77,32 +155,7 @@ pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
         if i == ti {
             continue;
         }
-        let (base, unit) = h
-            .rsplit_once('_')
-            .ok_or_else(|| err(1, format!("column `{h}` has no unit suffix (_m, _mm, _um)")))?;
-        let scale = match unit {
-            "m" => 1.0,
-            "mm" => 1e-3,
-            "um" => 1e-6,
-            other => {
-                return Err(err(
-                    1,
-                    format!("column `{h}`: unknown unit `{other}` (use m, mm or um)"),
-                ))
-            }
-        };
-        let quantity = match base {
-            "tip_x" => Quantity::TipX,
-            "tip_y" => Quantity::TipY,
-            "piezo_x" => Quantity::PiezoX,
-            "piezo_y" => Quantity::PiezoY,
-            other => {
-                return Err(err(
-                    1,
-                    format!("unknown column `{other}` (tip_x, tip_y, piezo_x, piezo_y)"),
-                ))
-            }
-        };
+        let (quantity, scale) = column_quantity(h).map_err(|reason| err(1, reason))?;
         columns.push((i, quantity, scale));
     }
     if columns.is_empty() {

@@ -206,6 +206,25 @@ pub struct FitSettings {
     pub fd_step: f64,
 }
 
+impl FitSettings {
+    /// Check the settings: at least one evaluation (at most 100000), a step in (0, 0.5].
+    pub fn check(&self) -> Result<(), IdentifyError> {
+        if !(1..=100_000).contains(&self.max_evaluations) {
+            return Err(IdentifyError::Parameter {
+                name: "fit.max_evaluations".into(),
+                reason: format!("must lie in 1..=100000, got {}", self.max_evaluations),
+            });
+        }
+        if !(self.fd_step.is_finite() && self.fd_step > 0.0 && self.fd_step <= 0.5) {
+            return Err(IdentifyError::Parameter {
+                name: "fit.fd_step".into(),
+                reason: format!("must be a number in (0, 0.5], got {}", self.fd_step),
+            });
+        }
+        Ok(())
+    }
+}
+
 impl Default for FitSettings {
     fn default() -> Self {
         Self {
@@ -529,6 +548,46 @@ impl Problem<'_> {
 
 /// Check that the data cover each experiment and the parameters apply.
 fn validate(experiments: &[Experiment], params: &[FitParameter]) -> Result<(), IdentifyError> {
+    if experiments.is_empty() {
+        return Err(IdentifyError::Data {
+            experiment: "(all)".into(),
+            reason: "no experiment given".into(),
+        });
+    }
+    for (i, e) in experiments.iter().enumerate() {
+        let plain = !e.name.is_empty()
+            && e.name.len() <= 64
+            && !e.name.starts_with('.')
+            && e.name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+        if !plain {
+            return Err(IdentifyError::Data {
+                experiment: crate::scenario::quoted(&e.name),
+                reason: "the name must be a plain file name: 1 to 64 letters, digits, '_', '-' or '.', not starting with '.' (it names the output files)".into(),
+            });
+        }
+        if experiments[..i].iter().any(|o| o.name == e.name) {
+            return Err(IdentifyError::Data {
+                experiment: e.name.clone(),
+                reason: "two experiments have this name".into(),
+            });
+        }
+    }
+    if params.is_empty() {
+        return Err(IdentifyError::Parameter {
+            name: "(none)".into(),
+            reason: "no parameter to fit: give at least one [[parameter]]".into(),
+        });
+    }
+    for (i, p) in params.iter().enumerate() {
+        if params[..i].iter().any(|o| o.kind == p.kind) {
+            return Err(IdentifyError::Parameter {
+                name: p.kind.name().into(),
+                reason: "is listed twice".into(),
+            });
+        }
+    }
     for e in experiments {
         let last = *e.data.time.last().unwrap_or(&0.0);
         if last + e.scenario.dt < e.scenario.duration {
@@ -603,6 +662,7 @@ pub fn identify_with_progress(
     settings: &FitSettings,
     progress: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<FitReport, IdentifyError> {
+    settings.check()?;
     validate(experiments, params)?;
     let scales: Vec<Vec<f64>> = experiments
         .iter()

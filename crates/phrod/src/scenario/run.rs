@@ -38,6 +38,65 @@ pub struct Sample {
     pub closed_loop_energy: Option<f64>,
 }
 
+impl Sample {
+    /// The columns of `trajectory.csv` (units in the names) for a run with or without the
+    /// piezo drive and the controller: the names of [`Sample::row`]'s values.
+    pub fn columns(driven: bool, controlled: bool) -> Vec<&'static str> {
+        let mut c = vec![
+            "time_s",
+            "tip_x_m",
+            "tip_y_m",
+            "tip_z_m",
+            "tip_dx_m",
+            "tip_dy_m",
+            "tip_dz_m",
+            "energy_stored_j",
+            "energy_dissipated_j",
+            "energy_supplied_j",
+            "energy_balance_error_j",
+            "newton_iterations",
+        ];
+        if driven {
+            c.extend([
+                "piezo_x_m",
+                "piezo_y_m",
+                "piezo_vx_m_s",
+                "piezo_vy_m_s",
+                "voltage_x_v",
+                "voltage_y_v",
+            ]);
+        }
+        if controlled {
+            c.extend(["reference_x_m", "reference_y_m", "closed_loop_energy_j"]);
+        }
+        c
+    }
+
+    /// The values of this sample in the order of [`Sample::columns`]; tip displacements are
+    /// measured from `rest_tip`.
+    pub fn row(&self, rest_tip: [f64; 3]) -> Vec<f64> {
+        let mut row = vec![self.time];
+        row.extend(self.tip);
+        row.extend((0..3).map(|c| self.tip[c] - rest_tip[c]));
+        row.extend([
+            self.stored,
+            self.dissipated,
+            self.supplied,
+            self.balance_error,
+            self.newton_iterations as f64,
+        ]);
+        if let (Some(p), Some(v)) = (self.piezo, self.voltage) {
+            row.extend(p);
+            row.extend(v);
+        }
+        if let (Some(r), Some(h)) = (self.reference, self.closed_loop_energy) {
+            row.extend(r);
+            row.push(h);
+        }
+        row
+    }
+}
+
 /// Receives the results of a run as they are computed.
 pub trait Observer {
     /// A trajectory sample. Return `Break` to stop the run.
@@ -149,6 +208,10 @@ pub struct RunSummary {
     pub rest_tip_position_m: [f64; 3],
     /// Controller metrics, in a controlled run.
     pub control: Option<ControlSummary>,
+    /// The time-step check ([`crate::analysis::step_accuracy`]), when the caller made it.
+    pub step_accuracy: Option<crate::analysis::StepAccuracy>,
+    /// What makes the result unreliable, one sentence each.
+    pub warnings: Vec<String>,
 }
 
 /// The initial state of a scenario and the global tip force that holds it.
@@ -307,6 +370,8 @@ pub fn run_scenario(
         },
         rest_tip_position_m: rest_tip,
         control,
+        step_accuracy: None,
+        warnings: Vec::new(),
     })
 }
 

@@ -1,0 +1,190 @@
+"""phrod: port-Hamiltonian Cosserat rods and piezo-driven optical fibers.
+
+Simulate, analyse, identify and control the energy-based model of a slender elastic rod (the
+3D Cosserat rod in port-Hamiltonian form, its structure-preserving discretization and an
+implicit-midpoint integrator with an exact discrete energy balance), clamped or driven by a
+two-axis piezo tube as in the scanning fiber endoscope of Perez Ayala, Wu, Rabenorosoa and
+Le Gorrec, "An energy-based modeling and control of a piezo-actuated optical fiber",
+IEEE/ASME Trans. Mechatronics 28(1):385-395, 2023, doi:10.1109/TMECH.2022.3199566.
+
+Scenarios are TOML files or dicts with the same keys (see docs/scenarios.md of the project).
+
+    >>> import phrod
+    >>> r = phrod.run("examples/fiber_release.toml")
+    >>> r.trajectory["tip_dx_m"].max()
+    >>> sim = phrod.Simulation.from_toml("examples/paper/fig05_release_60V.toml")
+    >>> sim.step(voltage=(10.0, 0.0)); sim.tip
+
+Bad input raises :class:`PhrodError` (a ``ValueError``) with a one-line message that names
+the field and the value; a run whose step fails raises :class:`RunFailed` carrying the part
+computed before the failure.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from dataclasses import dataclass, field
+from os import PathLike
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from ._phrod import PhrodError, Simulation, State
+from ._phrod import bode as _bode
+from ._phrod import identify as _identify
+from ._phrod import modes as _modes
+from ._phrod import run as _run
+from ._phrod import statics as _statics
+
+__all__ = [
+    "PhrodError",
+    "RunFailed",
+    "RunResult",
+    "Simulation",
+    "State",
+    "StepWarning",
+    "bode",
+    "identify",
+    "modes",
+    "run",
+    "statics",
+]
+
+ScenarioLike = Union[str, "PathLike[str]", Mapping[str, Any]]
+
+
+@dataclass
+class RunResult:
+    """The outputs of a run, as ``phrod run`` writes them.
+
+    Attributes:
+        trajectory: column name (as in ``trajectory.csv``, units in the name) to a 1-D array.
+        summary: the ``summary.json`` dict.
+        status: "completed", "stopped" or "failed".
+        shape_times_s: times of the centerline snapshots, s.
+        shape_s_m: arc length of the snapshot points, m.
+        shapes_m: snapshots x points x 3 centerline positions, m.
+    """
+
+    trajectory: Dict[str, np.ndarray]
+    summary: Dict[str, Any]
+    status: str
+    shape_times_s: np.ndarray
+    shape_s_m: np.ndarray
+    shapes_m: np.ndarray
+    columns: List[str] = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        n = len(next(iter(self.trajectory.values()), ()))
+        return f"RunResult('{self.summary.get('name')}', {self.status}, {n} samples, {len(self.columns)} columns)"
+
+
+class StepWarning(UserWarning):
+    """A setting that makes a run's result unreliable (a time step too coarse for a mode or a
+    drive); the same sentences are in ``summary["warnings"]``."""
+
+
+class RunFailed(PhrodError):
+    """A run whose step failed; ``.result`` holds what was computed before the failure."""
+
+    def __init__(self, message: str, result: RunResult):
+        super().__init__(message)
+        self.result = result
+
+
+def run(scenario: ScenarioLike) -> RunResult:
+    """Run a scenario (a TOML path or a dict with its keys) to its end.
+
+    The GIL is released while it runs. Raises :class:`PhrodError` on bad input and
+    :class:`RunFailed` (with the partial result) when a step fails.
+    """
+    raw = _run(dict(scenario) if isinstance(scenario, Mapping) else scenario)
+    result = RunResult(
+        trajectory=raw["trajectory"],
+        summary=json.loads(raw["summary_json"]),
+        status=raw["status"],
+        shape_times_s=raw["shape_times_s"],
+        shape_s_m=raw["shape_s_m"],
+        shapes_m=raw["shapes_m"],
+        columns=list(raw["columns"]),
+    )
+    for w in result.summary.get("warnings", []):
+        warnings.warn(w, StepWarning, stacklevel=2)
+    if raw["status"] == "failed":
+        raise RunFailed(raw["message"], result)
+    return result
+
+
+def modes(scenario: ScenarioLike, count: int = 10, preloaded: bool = False) -> Dict[str, Any]:
+    """Modes of the linearized rod on a fixed clamp.
+
+    Returns a dict: ``frequencies_hz`` and ``damping_ratios`` (arrays, one per mode),
+    ``kinds`` (list of str), ``energy_shares`` (modes x 6: shear 1, shear 2, extension,
+    bending 1, bending 2, torsion), ``s_m`` (points) and ``shapes`` (modes x points x 3,
+    normalized to a largest component of 1), ``euler_bernoulli_first_hz``.
+    """
+    return _modes(dict(scenario) if isinstance(scenario, Mapping) else scenario, count, preloaded)
+
+
+def statics(scenario: ScenarioLike) -> Dict[str, Any]:
+    """The large-deflection static equilibrium under the scenario's ``[initial]`` loads.
+
+    Returns a dict with ``tip_position_m``, ``tip_displacement_m`` (3,), ``tip_rotation``
+    (3 x 3), ``s_m`` and ``centerline_m`` (points x 3), and the loads that hold it.
+    """
+    return _statics(dict(scenario) if isinstance(scenario, Mapping) else scenario)
+
+
+def bode(
+    scenario: ScenarioLike, f_from: float = 1.0, f_to: float = 5000.0, points: int = 400
+) -> Dict[str, np.ndarray]:
+    """Frequency response of the piezo-driven fiber per commanded volt, linearized at rest.
+
+    Returns ``frequency_hz`` and, for each voltage axis a in (x, y),
+    ``tip_{a}_magnitude_m_per_v``, ``tip_{a}_phase_deg``, ``piezo_{a}_magnitude_m_per_v``,
+    ``piezo_{a}_phase_deg``, and the coupled modes ``coupled_modes_hz``,
+    ``coupled_damping_ratios``.
+    """
+    return _bode(dict(scenario) if isinstance(scenario, Mapping) else scenario, f_from, f_to, points)
+
+
+def identify(
+    experiments: Sequence[Mapping[str, Any]],
+    parameters: Sequence[Mapping[str, Any]],
+    max_evaluations: Optional[int] = None,
+    fd_step: Optional[float] = None,
+) -> Dict[str, Any]:
+    """Fit parameters to measured data (Levenberg-Marquardt), as ``phrod identify`` does.
+
+    Args:
+        experiments: dicts with ``name`` (a plain file name), ``scenario`` (path or dict),
+            ``data`` (a CSV path, or a dict of arrays: ``time_s`` and signals such as
+            ``tip_x_um``, ``piezo_x_m``) and optional ``role`` ("identification" or
+            "validation").
+        parameters: dicts with ``name`` (e.g. ``"kelvin_voigt_bending"``), ``initial``,
+            ``lower``, ``upper`` and optional ``scale`` ("log" or "linear").
+        max_evaluations: residual evaluations allowed (default 100).
+        fd_step: forward-difference step in the scaled parameters (default 1e-5).
+
+    Returns the report dict: ``parameters`` (value, std_error, identifiable, ...),
+    ``correlation``, ``experiments`` (fit percent per signal), ``termination``, ``cost``,
+    ``toml_fragment``.
+    """
+
+    def plain(e: Mapping[str, Any]) -> Dict[str, Any]:
+        d = dict(e)
+        if isinstance(d.get("scenario"), Mapping):
+            d["scenario"] = dict(d["scenario"])
+        data = d.get("data")
+        if isinstance(data, Mapping):
+            d["data"] = {k: np.asarray(v, dtype=float).tolist() for k, v in data.items()}
+        return d
+
+    report = _identify(
+        [plain(e) for e in experiments],
+        [dict(p) for p in parameters],
+        max_evaluations,
+        fd_step,
+    )
+    return json.loads(report)

@@ -1,0 +1,257 @@
+"""Tests of the Python package against the command line and against the library's own
+identities: the same numbers as the CLI, a Python loop that reproduces a built-in law, bitwise
+restarts, errors that name the field, and the dtype and shape of every array."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import subprocess
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import phrod
+
+ROOT = Path(__file__).resolve().parents[3]
+EXAMPLES = ROOT / "examples"
+
+
+def cli() -> Path:
+    exe = Path(os.environ.get("PHROD_BIN", ROOT / "target" / "release" / "phrod"))
+    if not exe.exists():
+        subprocess.run(
+            ["cargo", "build", "--release", "-p", "phrod-cli"], cwd=ROOT, check=True
+        )
+    return exe
+
+
+def small_scanner(**extra) -> dict:
+    d = {
+        "rod": {"preset": "paper_fiber", "damping": {"first_mode_damping_ratio": 0.005}},
+        "discretization": {"cells": 10},
+        "time": {"duration_s": 0.02, "dt_s": 1e-5},
+        "piezo": {"preset": "paper"},
+    }
+    d.update(extra)
+    return d
+
+
+def test_run_equals_the_cli_csv_and_summary(tmp_path):
+    scenario = EXAMPLES / "paper" / "fig09_sine_5Hz.toml"
+    out = tmp_path / "cli"
+    subprocess.run(
+        [str(cli()), "run", str(scenario), "--out", str(out), "--no-plots", "--quiet"],
+        check=True,
+        capture_output=True,
+    )
+    r = phrod.run(str(scenario))
+    with open(out / "trajectory.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    assert header == r.columns == list(r.trajectory)
+    for j, name in enumerate(header):
+        column = r.trajectory[name]
+        assert column.shape == (len(body),)
+        # the CSV holds 13 significant digits, correctly rounded: the same rounding of the
+        # same double gives the same number
+        ours = [float("%.12e" % v) if name != "newton_iterations" else v for v in column]
+        theirs = [float(row[j]) for row in body]
+        assert ours == theirs, name
+    summary = json.loads((out / "summary.json").read_text())
+    timing = {"wall_seconds", "preload_wall_seconds", "microseconds_per_step", "real_time_factor"}
+    for key, value in summary.items():
+        if key not in timing:
+            assert r.summary[key] == value, key
+
+
+def test_run_from_a_dict_equals_run_from_the_file():
+    text = (EXAMPLES / "fiber_release.toml").read_text()
+    import tomllib
+
+    d = tomllib.loads(text)
+    a = phrod.run(EXAMPLES / "fiber_release.toml")
+    b = phrod.run(d)
+    for name in a.columns:
+        np.testing.assert_array_equal(a.trajectory[name], b.trajectory[name])
+
+
+def test_python_feedforward_loop_reproduces_the_built_in_law():
+    """The built-in feedforward V = K p* / k_f, sampled at 10 kHz and held, against the same
+    law written in Python and fed through Simulation.step: the same trajectory to round-off
+    (the same operations in the same order: bit for bit)."""
+    reference = {"x": {"kind": "step", "at_s": 0.002, "after": 5e-6}}
+    built_in = small_scanner(
+        control={"law": "feedforward", "rate_hz": 10000.0}, reference=reference
+    )
+    r = phrod.run(built_in)
+    k, kf = 27.5713e3, 0.7557 / 200.0  # the paper tube (preset "paper")
+    sim = phrod.Simulation.from_dict(small_scanner())
+    substeps = 10  # 1e-4 s control period over 1e-5 s steps
+    tips = [sim.tip[0]]
+    volts = (0.0, 0.0)
+    steps = round(0.02 / 1e-5)
+    for i in range(steps):
+        if i % substeps == 0:
+            t = i * 1e-5
+            ref_x = 5e-6 if t >= 0.002 else 0.0
+            volts = ((k * ref_x) / kf, (k * 0.0) / kf)
+        sim.step(voltage=volts)
+        tips.append(sim.tip[0])
+    np.testing.assert_array_equal(np.array(tips), r.trajectory["tip_x_m"])
+    np.testing.assert_array_equal(sim.voltage, [r.trajectory["voltage_x_v"][-1], 0.0])
+
+
+def test_state_get_and_set_restart_a_run_exactly():
+    sim = phrod.Simulation.from_dict(
+        small_scanner(voltage={"x": {"kind": "sine", "amplitude": 40.0, "frequency_hz": 700.0}})
+    )
+    sim.run_until(0.004)
+    saved = sim.state
+    assert isinstance(saved, phrod.State)
+    assert saved.time == sim.time and saved.steps == 400
+    sim.run_until(0.008)
+    first = (sim.state.x, sim.tip, sim.energy)
+    sim.state = saved
+    assert sim.time == pytest.approx(0.004, abs=0)
+    sim.run_until(0.008)
+    np.testing.assert_array_equal(first[0], sim.state.x)
+    np.testing.assert_array_equal(first[1], sim.tip)
+    assert first[2] == sim.energy
+    # a state vector starts the ledger anew
+    other = phrod.Simulation.from_dict(small_scanner())
+    other.state = first[0]
+    np.testing.assert_array_equal(other.tip, sim.tip)
+    assert other.energy["balance_error"] == 0.0
+
+
+def test_errors_are_python_exceptions_that_name_the_field():
+    bad = small_scanner()
+    bad["discretization"] = {"cells": 0}
+    with pytest.raises(phrod.PhrodError, match="discretization.cells"):
+        phrod.Simulation.from_dict(bad)
+    with pytest.raises(ValueError, match="length_m"):
+        phrod.run({"rod": {"preset": "paper_fiber", "length_m": -0.03}})
+    with pytest.raises(phrod.PhrodError, match="unknown field `colour`"):
+        phrod.run({"rod": {"preset": "paper_fiber", "colour": 3}})
+    sim = phrod.Simulation.from_dict(small_scanner())
+    with pytest.raises(phrod.PhrodError, match="voltage"):
+        sim.step(voltage=(math.nan, 0.0))
+    with pytest.raises(phrod.PhrodError, match="state has 3 entries"):
+        sim.state = np.zeros(3)
+    with pytest.raises(phrod.PhrodError, match="cannot read scenario file"):
+        phrod.Simulation.from_toml("no/such/file.toml")
+    with pytest.raises(phrod.PhrodError, match="piezo"):
+        phrod.bode({"rod": {"preset": "paper_fiber"}})
+    with pytest.raises(phrod.PhrodError, match="points"):
+        phrod.bode(small_scanner(), points=1)
+    with pytest.raises(phrod.PhrodError, match="set"):
+        phrod.run({"rod": {"preset": "paper_fiber"}, "thing": {1, 2}})
+    fixed = phrod.Simulation.from_dict({"rod": {"preset": "paper_fiber"}})
+    with pytest.raises(phrod.PhrodError, match="piezo tube"):
+        fixed.step(voltage=(1.0, 0.0))
+
+
+def test_a_failed_run_keeps_what_was_computed():
+    d = small_scanner(
+        solver={"max_iterations": 1, "rtol": 1e-16, "energy_rtol": 1e-16},
+        voltage={"x": {"kind": "step", "at_s": 0.001, "after": 200.0}},
+    )
+    with pytest.raises(phrod.RunFailed) as info:
+        phrod.run(d)
+    partial = info.value.result
+    assert partial.status == "failed"
+    assert partial.trajectory["time_s"].shape[0] >= 1
+
+
+def test_arrays_have_documented_dtypes_and_shapes():
+    sim = phrod.Simulation.from_dict(small_scanner())
+    sim.step(voltage=(5.0, 0.0))
+    for a, shape in [
+        (sim.tip, (3,)),
+        (sim.tip_displacement, (3,)),
+        (sim.tip_velocity, (3,)),
+        (sim.piezo, (4,)),
+        (sim.voltage, (2,)),
+        (sim.state.x, (4 + 12 * 10,)),
+        (sim.centerline, (12, 3)),
+    ]:
+        assert a.dtype == np.float64 and a.shape == shape
+    assert set(sim.last_step) == {"iterations", "residual", "refreshed_jacobian", "balance_residual_j"}
+    assert set(sim.sample()) >= {"time_s", "tip_x_m", "voltage_x_v"}
+    m = phrod.modes(EXAMPLES / "fiber_release.toml", count=4)
+    assert m["frequencies_hz"].shape == (4,) and m["frequencies_hz"].dtype == np.float64
+    assert m["energy_shares"].shape == (4, 6)
+    assert m["shapes"].shape == (4, m["s_m"].shape[0], 3)
+    assert len(m["kinds"]) == 4
+    b = phrod.bode(small_scanner(), 10.0, 2000.0, 25)
+    for key in ["frequency_hz", "tip_x_magnitude_m_per_v", "piezo_y_phase_deg"]:
+        assert b[key].shape == (25,) and b[key].dtype == np.float64
+    s = phrod.statics(EXAMPLES / "paper" / "fig03_steel_release.toml")
+    assert s["tip_rotation"].shape == (3, 3)
+    assert s["centerline_m"].shape == (s["s_m"].shape[0], 3)
+    r = phrod.run(EXAMPLES / "fiber_release.toml")
+    assert r.shapes_m.shape == (11, r.shape_s_m.shape[0], 3)
+    assert r.shape_times_s.shape == (11,)
+
+
+def test_modes_and_bode_agree_with_beam_theory():
+    """The first bending frequency of the fiber at 20 cells lies within 0.5 % of
+    Euler-Bernoulli's 1.875^2/(2 pi) sqrt(EI / rho A L^4) (second-order convergence: the Rust
+    tests check the order); the static tip gain of the response is the tube's k_f / K."""
+    m = phrod.modes({"rod": {"preset": "paper_fiber"}}, count=2)
+    assert m["frequencies_hz"][0] == pytest.approx(m["euler_bernoulli_first_hz"], rel=5e-3)
+    b = phrod.bode(small_scanner(), 0.1, 1.0, 2)
+    gain = (0.7557 / 200.0) / 27.5713e3
+    assert b["piezo_x_magnitude_m_per_v"][0] == pytest.approx(gain, rel=1e-3)
+
+
+def test_identify_from_numpy_arrays_recovers_the_tube_stiffness():
+    truth = small_scanner(
+        voltage={"x": {"kind": "step", "at_s": 0.001, "after": 200.0}},
+    )
+    truth["piezo"] = {"preset": "paper", "stiffness_n_per_m": [2.5e4, 2.5e4]}
+    truth["output"] = {"record_every": 1, "shape_snapshots": 0}
+    r = phrod.run(truth)
+    data = {
+        "time_s": r.trajectory["time_s"],
+        "piezo_x_um": 1e6 * r.trajectory["piezo_x_m"],
+    }
+    model = dict(truth)
+    model["piezo"] = {"preset": "paper"}
+    report = phrod.identify(
+        [{"name": "step", "scenario": model, "data": data}],
+        [{"name": "piezo_stiffness_n_per_m", "initial": 27571.3, "lower": 1e3, "upper": 1e6}],
+    )
+    k = report["parameters"][0]["value"]
+    assert k == pytest.approx(2.5e4, rel=1e-6)
+    with pytest.raises(phrod.PhrodError, match="plain file name"):
+        phrod.identify(
+            [{"name": "../escaped", "scenario": model, "data": data}],
+            [{"name": "piezo_stiffness_n_per_m", "initial": 27571.3, "lower": 1e3, "upper": 1e6}],
+        )
+    with pytest.raises(phrod.PhrodError, match="no parameter"):
+        phrod.identify([{"name": "step", "scenario": model, "data": data}], [])
+
+
+def test_the_gil_is_released_while_a_simulation_runs():
+    sim = phrod.Simulation.from_dict(small_scanner(time={"duration_s": 1.0, "dt_s": 1e-5}))
+    done = threading.Event()
+    counter = 0
+
+    def work():
+        sim.run_until(0.3)
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    while not done.is_set():
+        counter += 1
+    t.join()
+    assert sim.steps == 30000
+    # with the GIL held, this thread would not have run at all during the 30000 steps
+    assert counter > 1000

@@ -1,0 +1,348 @@
+//! The analyses of a scenario besides time stepping: the static equilibrium of its preload, the
+//! modes of the linearized rod, and the frequency response of the piezo-driven fiber. The
+//! command line and the Python package both call these; each checks its sizes before it
+//! allocates and its results for non-finite numbers before it returns them.
+
+use crate::ph::{frequency_response, log_frequencies, modal_analysis, PortHamiltonian, Response};
+use crate::rod::statics::dead_load_input;
+use crate::rod::{reconstruct, rod_modes, BasePose, RodMode, Shape, StaticLoads};
+use crate::scenario::{preload_state, Plant, Scenario};
+
+/// Most cells of a modal analysis (a dense eigenproblem of 12 n states: 150 cells take a few
+/// seconds).
+pub const MAX_MODAL_CELLS: usize = 150;
+/// Most frequencies of a frequency response.
+pub const MAX_FREQUENCIES: usize = 100_000;
+
+/// An analysis that cannot be done.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum AnalysisError {
+    /// A setting out of its range.
+    #[error("{field} = {value}: {reason}")]
+    Setting {
+        /// The setting.
+        field: &'static str,
+        /// Its value.
+        value: String,
+        /// What is expected.
+        reason: &'static str,
+    },
+    /// The computation failed.
+    #[error("{0}")]
+    Failed(String),
+    /// The result holds a non-finite number.
+    #[error("the {what} is not finite ({where_}): the model is ill-posed at these parameters")]
+    NotFinite {
+        /// Which result.
+        what: &'static str,
+        /// Where in it.
+        where_: String,
+    },
+}
+
+/// The static equilibrium of a scenario's preload on a fixed clamp.
+#[derive(Debug, Clone)]
+pub struct Statics {
+    /// The centerline and frames.
+    pub shape: Shape,
+    /// The loads that hold it (global frame).
+    pub loads: StaticLoads,
+}
+
+/// The static equilibrium under the scenario's `[initial]` loads (large deflection).
+pub fn statics(scenario: &Scenario) -> Result<Statics, AnalysisError> {
+    scenario
+        .check()
+        .map_err(|e| AnalysisError::Failed(e.to_string()))?;
+    let grid = scenario.grid();
+    let (x, loads) =
+        preload_state(scenario, &grid).map_err(|e| AnalysisError::Failed(e.to_string()))?;
+    let shape = reconstruct(&grid, &x, [0.0; 3], [0.0; 3], &BasePose::default());
+    if let Some(i) = shape
+        .positions
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(AnalysisError::NotFinite {
+            what: "equilibrium centerline",
+            where_: format!("point {i}"),
+        });
+    }
+    Ok(Statics { shape, loads })
+}
+
+/// The modes of the scenario's rod on a fixed clamp, linearized at rest or (`preloaded`) at the
+/// static equilibrium of its `[initial]` loads, sorted by frequency.
+pub fn modes(scenario: &Scenario, preloaded: bool) -> Result<Vec<RodMode>, AnalysisError> {
+    scenario
+        .check()
+        .map_err(|e| AnalysisError::Failed(e.to_string()))?;
+    modal_size(scenario.cells)?;
+    let grid = scenario.grid();
+    let (x, u) = if preloaded {
+        let (x, loads) =
+            preload_state(scenario, &grid).map_err(|e| AnalysisError::Failed(e.to_string()))?;
+        let mut u = grid.zero_input();
+        dead_load_input(&grid, &x, &loads, &mut u);
+        (x, u)
+    } else {
+        (grid.rest_state(), grid.zero_input())
+    };
+    let modes = rod_modes(&grid, &x, &u).map_err(|e| AnalysisError::Failed(e.to_string()))?;
+    if let Some(i) = modes
+        .iter()
+        .position(|m| !(m.frequency_hz.is_finite() && m.damping_ratio.is_finite()))
+    {
+        return Err(AnalysisError::NotFinite {
+            what: "modal frequency or damping",
+            where_: format!("mode {}", i + 1),
+        });
+    }
+    Ok(modes)
+}
+
+fn modal_size(cells: usize) -> Result<(), AnalysisError> {
+    if cells > MAX_MODAL_CELLS {
+        return Err(AnalysisError::Setting {
+            field: "discretization.cells",
+            value: cells.to_string(),
+            reason:
+                "a modal analysis takes at most 150 cells (a dense eigenproblem); use fewer cells",
+        });
+    }
+    Ok(())
+}
+
+/// The frequency response of the piezo-driven fiber, linearized at rest.
+#[derive(Debug, Clone)]
+pub struct Bode {
+    /// The frequencies, Hz.
+    pub frequencies_hz: Vec<f64>,
+    /// Per voltage axis (x, y): the tip displacement per commanded volt (amplifier gain
+    /// included), along that axis.
+    pub tip: [Vec<Response>; 2],
+    /// Per voltage axis: the tube displacement per commanded volt.
+    pub piezo: [Vec<Response>; 2],
+    /// The coupled system's first modes (fiber and tube).
+    pub coupled_modes: Vec<crate::ph::Mode>,
+    /// The amplifier gain applied to the magnitudes.
+    pub amplifier_gain: f64,
+}
+
+/// The frequency response from `from` to `to` Hz at `points` log-spaced frequencies.
+pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bode, AnalysisError> {
+    if !(from.is_finite() && from > 0.0) {
+        return Err(AnalysisError::Setting {
+            field: "from",
+            value: from.to_string(),
+            reason: "the lowest frequency must be a finite number > 0 (Hz)",
+        });
+    }
+    if !(to.is_finite() && to > from) {
+        return Err(AnalysisError::Setting {
+            field: "to",
+            value: to.to_string(),
+            reason: "the highest frequency must be finite and above the lowest (Hz)",
+        });
+    }
+    if !(2..=MAX_FREQUENCIES).contains(&points) {
+        return Err(AnalysisError::Setting {
+            field: "points",
+            value: points.to_string(),
+            reason: "the number of frequencies must lie in 2..=100000",
+        });
+    }
+    scenario
+        .check()
+        .map_err(|e| AnalysisError::Failed(e.to_string()))?;
+    modal_size(scenario.cells)?;
+    let Plant::Scanner(sys) = scenario.plant() else {
+        return Err(AnalysisError::Setting {
+            field: "piezo",
+            value: "none".into(),
+            reason: "a frequency response needs the piezo drive: add a [piezo] table",
+        });
+    };
+    let x0 = sys.rest_state();
+    let u0 = sys.zero_input();
+    let freqs = log_frequencies(from, to, points);
+    let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
+    let mut tip: [Vec<Response>; 2] = Default::default();
+    let mut piezo: [Vec<Response>; 2] = Default::default();
+    for axis in 0..2 {
+        let c = vec![sys.tip_output_row(&x0, axis), sys.piezo_output_row(axis)];
+        let mut g = frequency_response(&sys, &x0, &u0, axis, &c, &freqs)
+            .map_err(|e| AnalysisError::Failed(format!("frequency response: {e}")))?;
+        for r in g.iter_mut().flatten() {
+            r.magnitude *= gain;
+            if !(r.magnitude.is_finite() && r.phase_deg.is_finite()) {
+                return Err(AnalysisError::NotFinite {
+                    what: "frequency response",
+                    where_: format!("{} Hz, voltage axis {}", r.frequency_hz, ["x", "y"][axis]),
+                });
+            }
+        }
+        piezo[axis] = g.pop().unwrap_or_default();
+        tip[axis] = g.pop().unwrap_or_default();
+    }
+    let coupled_modes =
+        modal_analysis(&sys, &x0, &u0, false).map_err(|e| AnalysisError::Failed(e.to_string()))?;
+    debug_assert_eq!(sys.state_dim(), x0.len());
+    Ok(Bode {
+        frequencies_hz: freqs,
+        tip,
+        piezo,
+        coupled_modes,
+        amplifier_gain: gain,
+    })
+}
+
+/// What the time step does to one mode: the implicit midpoint rule turns a frequency omega
+/// into $\omega_d = (2/\Delta t)\,\arctan(\omega \Delta t / 2)$ (undamped, exact for the
+/// linearized system).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ModeWarp {
+    /// The mode's frequency, Hz.
+    pub hz: f64,
+    /// The frequency the midpoint rule gives it at this step, Hz.
+    pub discrete_hz: f64,
+    /// (discrete - true) / true, percent (negative: the discrete mode is slow).
+    pub bias_percent: f64,
+    /// Time steps per period of the mode.
+    pub steps_per_period: f64,
+}
+
+/// A periodic input and how finely the step resolves it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DriveRate {
+    /// Which input (`voltage.x`, `reference.y`, `control.rate_hz`).
+    pub input: String,
+    /// Its frequency, Hz.
+    pub hz: f64,
+    /// Time steps per period.
+    pub steps_per_period: f64,
+}
+
+/// The time-step check of a scenario: the first modes at rest and the drives, with the
+/// warnings they call for.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StepAccuracy {
+    /// The time step, s.
+    pub dt_s: f64,
+    /// The first modes of the system at rest (the coupled fiber and tube on the piezo).
+    pub modes: Vec<ModeWarp>,
+    /// The periodic inputs.
+    pub drives: Vec<DriveRate>,
+    /// What makes the result unreliable, one sentence each (empty: nothing).
+    pub warnings: Vec<String>,
+}
+
+/// Fewest steps per period of a drive or a checked mode before a warning.
+pub const MIN_STEPS_PER_PERIOD: f64 = 20.0;
+/// Largest frequency bias (percent) of a checked mode before a warning.
+pub const MAX_BIAS_PERCENT: f64 = 0.5;
+
+/// Check the time step against the first modes at rest (from a modal analysis; beyond
+/// [`MAX_MODAL_CELLS`], the Euler-Bernoulli cantilever frequencies) and the inputs' sines.
+/// The lowest two modes are checked always, higher ones when a drive reaches them.
+pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
+    let dt = scenario.dt;
+    let mut hz: Vec<f64> = if scenario.cells <= MAX_MODAL_CELLS {
+        let plant = scenario.plant();
+        let x0 = vec![0.0; plant.state_dim()];
+        let x0 = match &plant {
+            Plant::Rod(g) => g.rest_state(),
+            Plant::Scanner(_) => x0,
+        };
+        let u0 = plant.zero_input();
+        modal_analysis(&plant, &x0, &u0, false)
+            .map(|m| m.iter().map(|m| m.frequency_hz).collect())
+            .unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    if hz.is_empty() {
+        let f1 = scenario.rod.first_bending_frequency_hz();
+        hz = [1.0, 6.267, 17.547, 34.386]
+            .iter()
+            .flat_map(|r| [f1 * r, f1 * r])
+            .collect();
+    }
+    hz.retain(|f| f.is_finite() && *f > 0.0);
+    hz.truncate(6);
+    let modes: Vec<ModeWarp> = hz
+        .iter()
+        .map(|&f| {
+            let w = 2.0 * std::f64::consts::PI * f;
+            let wd = (2.0 / dt) * (w * dt / 2.0).atan();
+            ModeWarp {
+                hz: f,
+                discrete_hz: wd / (2.0 * std::f64::consts::PI),
+                bias_percent: 100.0 * (wd - w) / w,
+                steps_per_period: 1.0 / (f * dt),
+            }
+        })
+        .collect();
+    let mut drives = Vec::new();
+    let mut add = |input: &str, signal: &crate::signal::Signal| {
+        for f in signal.frequencies_hz() {
+            if f > 0.0 {
+                drives.push(DriveRate {
+                    input: input.to_string(),
+                    hz: f,
+                    steps_per_period: 1.0 / (f * dt),
+                });
+            }
+        }
+    };
+    if let Some(d) = &scenario.drive {
+        add("voltage.x", &d.voltage[0]);
+        add("voltage.y", &d.voltage[1]);
+    }
+    if let Some(c) = &scenario.control {
+        if let crate::control::Reference::Axes([x, y]) = &c.reference {
+            add("reference.x", x);
+            add("reference.y", y);
+        }
+    }
+    let mut warnings = Vec::new();
+    for d in &drives {
+        if d.steps_per_period < MIN_STEPS_PER_PERIOD {
+            warnings.push(format!(
+                "{} at {:.4} Hz has {:.1} time steps per period (fewer than {MIN_STEPS_PER_PERIOD}): lower time.dt_s to at most {:.3e} s",
+                d.input,
+                d.hz,
+                d.steps_per_period,
+                1.0 / (MIN_STEPS_PER_PERIOD * d.hz)
+            ));
+        }
+    }
+    let top_drive = drives.iter().map(|d| d.hz).fold(0.0, f64::max);
+    for (i, m) in modes.iter().enumerate() {
+        let checked = i < 2 || m.hz <= 1.5 * top_drive;
+        // the second of a pair (the two lateral axes) says nothing new
+        let repeated = i > 0 && (modes[i - 1].hz - m.hz).abs() <= 1e-9 * m.hz;
+        if checked
+            && !repeated
+            && (m.steps_per_period < MIN_STEPS_PER_PERIOD
+                || m.bias_percent.abs() > MAX_BIAS_PERCENT)
+        {
+            warnings.push(format!(
+                "mode {} at {:.4} Hz runs at {:.4} Hz with time.dt_s = {dt:e} s ({:+.2} %, {:.1} steps per period): lower time.dt_s to at most {:.3e} s for 20 steps per period",
+                i + 1,
+                m.hz,
+                m.discrete_hz,
+                m.bias_percent,
+                m.steps_per_period,
+                1.0 / (MIN_STEPS_PER_PERIOD * m.hz)
+            ));
+        }
+    }
+    StepAccuracy {
+        dt_s: dt,
+        modes,
+        drives,
+        warnings,
+    }
+}
