@@ -1,6 +1,7 @@
 //! `phrod`: the command-line front end. TOML scenarios in; CSV, JSON and plots out.
 
 mod commands;
+mod interrupt;
 mod output;
 mod plot;
 mod ui;
@@ -146,6 +147,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     ui::set_quiet(cli.quiet);
+    interrupt::install();
     let result = match cli.command {
         Command::Run {
             scenario,
@@ -182,9 +184,24 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("error: {}", chain.join(": "));
-            ExitCode::FAILURE
+            eprintln!("error: {}", message(&e));
+            match interrupt::requested() {
+                Some(sig) => ExitCode::from((128 + sig) as u8),
+                None => ExitCode::FAILURE,
+            }
         }
     }
+}
+
+/// The error and its causes on one line, each cause once (a cause whose text its context
+/// already holds is not repeated).
+fn message(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !parts.iter().any(|p| p.contains(text.as_str())) {
+            parts.push(text);
+        }
+    }
+    parts.join(": ").replace('\n', " ")
 }

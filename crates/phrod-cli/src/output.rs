@@ -134,6 +134,10 @@ impl Observer for CsvObserver {
         ControlFlow::Continue(())
     }
 
+    fn keep_going(&self) -> bool {
+        crate::interrupt::requested().is_none()
+    }
+
     fn on_progress(&mut self, done: usize, total: usize) {
         self.progress.set_position(done as u64);
         if self.long {

@@ -446,3 +446,64 @@ fn bad_identification_input_is_one_readable_line() {
         );
     }
 }
+
+/// Ctrl-C (SIGINT) and SIGTERM stop a run at the next step: every CSV row complete, a
+/// summary with status `interrupted` and the time reached, exit 130 / 143.
+#[test]
+fn a_signal_stops_a_run_with_complete_files() {
+    for (signal, code) in [("INT", 130), ("TERM", 143)] {
+        let dir = tmp(&format!("signal-{signal}"));
+        let scenario = dir.join("long.toml");
+        // about 20 s of work: far longer than the test waits
+        std::fs::write(
+            &scenario,
+            SMALL
+                .replace("duration_s = 0.01", "duration_s = 20.0")
+                .replace("cells = 8", "cells = 40")
+                .replace("dt_s = 1e-4", "dt_s = 1e-5"),
+        )
+        .unwrap();
+        let out = dir.join("out");
+        let mut child = phrod()
+            .args(["run", "--no-plots", "--out"])
+            .arg(&out)
+            .arg(&scenario)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // wait until the run is stepping (rows are written), then signal it
+        let csv = out.join("trajectory.csv");
+        let start = std::time::Instant::now();
+        while std::fs::metadata(&csv).map_or(0, |m| m.len()) < 100_000 {
+            assert!(start.elapsed().as_secs() < 60, "the run did not start");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let kill = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{stderr}");
+        assert!(stderr.contains("interrupted"), "{stderr}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["status"], "interrupted");
+        let reached = summary["simulated_seconds"].as_f64().unwrap();
+        assert!(reached > 0.0 && reached < 20.0, "{reached}");
+        let text = std::fs::read_to_string(&csv).unwrap();
+        assert!(text.ends_with('\n'));
+        let mut lines = text.lines();
+        let columns = lines.next().unwrap().split(',').count();
+        let mut last = 0.0;
+        for line in lines {
+            assert_eq!(line.split(',').count(), columns, "cut row: {line}");
+            last = line.split(',').next().unwrap().parse::<f64>().unwrap();
+        }
+        assert!((last - reached).abs() < 1e-12, "{last} vs {reached}");
+    }
+}

@@ -147,14 +147,25 @@ fn points<'py>(py: Python<'py>, p: &[[f64; 3]]) -> PyResult<Bound<'py, PyAny>> {
 
 // ---------------------------------------------------------------- run
 
-/// Keeps every sample and snapshot of a run.
+/// Keeps every sample and snapshot of a run, and stops it on a Python signal (Ctrl-C).
 #[derive(Default)]
 struct Keep {
     samples: Vec<Sample>,
     shapes: Vec<(f64, Shape)>,
+    /// The exception of a signal handler (KeyboardInterrupt), which ends the run.
+    signal: Option<PyErr>,
 }
 
 impl Observer for Keep {
+    fn keep_going(&self) -> bool {
+        self.signal.is_none()
+    }
+    fn on_progress(&mut self, _done: usize, _total: usize) {
+        // every 256 steps: take the GIL for a moment to run Python's signal handlers
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            self.signal = Some(e);
+        }
+    }
     fn on_sample(&mut self, sample: &Sample) -> ControlFlow<()> {
         self.samples.push(sample.clone());
         ControlFlow::Continue(())
@@ -182,6 +193,10 @@ fn run<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py
             });
             (summary, keep)
         });
+        let mut keep = keep;
+        if let Some(e) = keep.signal.take() {
+            return Err(e);
+        }
         let summary = summary.map_err(bad)?;
         let columns = Sample::columns(s.drive.is_some(), s.control.is_some());
         let rest = summary.rest_tip_position_m;
@@ -201,6 +216,7 @@ fn run<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py
         let (status, message) = match &summary.status {
             RunStatus::Completed => ("completed", String::new()),
             RunStatus::Stopped => ("stopped", String::new()),
+            RunStatus::Interrupted => ("interrupted", String::new()),
             RunStatus::Failed(m) => ("failed", m.clone()),
         };
         out.set_item("status", status)?;
@@ -322,11 +338,25 @@ impl PySimulation {
     fn use_schedule(&mut self) {
         self.inner.use_schedule();
     }
-    /// Step to the step nearest `t` (s), with the GIL released; returns the steps taken.
+    /// Step to the step nearest `t` (s), with the GIL released (taken back every 1000 steps
+    /// to run Python's signal handlers: Ctrl-C stops it); returns the steps taken.
     fn run_until(&mut self, py: Python<'_>, t: f64) -> PyResult<u64> {
         guarded(|| {
-            let inner = &mut self.inner;
-            py.detach(|| inner.run_until(t)).map_err(sim_err)
+            if !t.is_finite() {
+                return Err(bad(format!("t = {t}: expected a finite time in s")));
+            }
+            let target = (t / self.inner.dt()).round();
+            let start = self.inner.steps();
+            while (self.inner.steps() as f64) < target {
+                let chunk_end = (self.inner.steps() as f64 + 1000.0).min(target) * self.inner.dt();
+                let inner = &mut self.inner;
+                let taken = py.detach(|| inner.run_until(chunk_end)).map_err(sim_err)?;
+                py.check_signals()?;
+                if taken == 0 {
+                    break;
+                }
+            }
+            Ok(self.inner.steps() - start)
         })
     }
     /// Time, s.

@@ -4,8 +4,8 @@ use crate::output::write_json;
 use crate::plot::{self, Plot, Series};
 use anyhow::{bail, Context, Result};
 use phrod::identify::{
-    identify_with_progress, read_data, simulate_outputs, Experiment, FitParameter, FitSettings,
-    ParameterKind, Quantity,
+    identify_with_hooks, read_data, simulate_outputs, Experiment, FitParameter, FitSettings,
+    IdentifyError, ParameterKind, Quantity,
 };
 use phrod::scenario::Scenario;
 use serde::Deserialize;
@@ -125,17 +125,59 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
     }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let start = Instant::now();
-    let progress = |sims: usize, cost: f64| {
-        eprintln!(
-            "[identify] {sims} simulations, cost {cost:.6e}, {:.1} s",
-            start.elapsed().as_secs_f64()
-        )
+    let bar = if crate::ui::interactive() {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} [identify] {msg} {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
     };
-    let report = identify_with_progress(&experiments, &params, &settings, &progress)?;
+    let next_line = std::sync::atomic::AtomicUsize::new(1);
+    let progress = |sims: usize, cost: f64| {
+        bar.set_message(format!("{sims} simulations, cost {cost:.6e}"));
+        bar.tick();
+        // off a terminal: a line at 1, 2, 4, 8, ... simulations
+        let next = next_line.load(std::sync::atomic::Ordering::Relaxed);
+        if !crate::ui::interactive() && sims >= next {
+            next_line.store(2 * next.max(sims), std::sync::atomic::Ordering::Relaxed);
+            crate::ui::progress_line(&format!(
+                "[identify] {sims} simulations, cost {cost:.6e}, {:.1} s",
+                start.elapsed().as_secs_f64()
+            ));
+        }
+    };
+    let result = identify_with_hooks(
+        &experiments,
+        &params,
+        &settings,
+        &progress,
+        Some(crate::interrupt::stop_flag()),
+    );
+    bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
+    let report = match result {
+        Err(IdentifyError::Interrupted { simulations }) => {
+            write_json(
+                &out.join("report.json"),
+                &serde_json::json!({
+                    "status": "interrupted",
+                    "simulations": simulations,
+                    "wall_seconds": seconds,
+                }),
+            )?;
+            bail!(
+                "identification interrupted after {simulations} simulations ({seconds:.1} s); report.json in {} says so",
+                out.display()
+            );
+        }
+        other => other?,
+    };
     write_json(
         &out.join("report.json"),
-        &serde_json::json!({ "report": &report, "wall_seconds": seconds }),
+        &serde_json::json!({ "status": "completed", "report": &report, "wall_seconds": seconds }),
     )?;
     std::fs::write(out.join("identified.toml"), &report.toml_fragment)?;
     // measured against model for every experiment and signal

@@ -82,8 +82,14 @@ fn run_named(
     std::fs::create_dir_all(dir)?;
     let t = Instant::now();
     let out = simulate(&scenario, dir, true)?;
-    if let RunStatus::Failed(e) = &out.summary.status {
-        anyhow::bail!("{name} failed: {e}");
+    match &out.summary.status {
+        RunStatus::Failed(e) => anyhow::bail!("{name} failed: {e}"),
+        RunStatus::Interrupted => anyhow::bail!(
+            "interrupted during {name} at t = {} s (its files are complete in {}; the report was not written)",
+            out.summary.simulated_seconds,
+            dir.display()
+        ),
+        _ => {}
     }
     say(&format!(
         "{name}: {} steps in {:.1} s",

@@ -23,8 +23,18 @@ pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
         summary.energy.balance_max_rel_error,
         out.display()
     ));
-    if let RunStatus::Failed(msg) = &summary.status {
-        bail!("{msg} (results up to the failure are in {})", out.display());
+    match &summary.status {
+        RunStatus::Failed(msg) => {
+            bail!("{msg} (results up to the failure are in {})", out.display())
+        }
+        RunStatus::Interrupted => bail!(
+            "interrupted by {} at t = {} s after {} steps (results up to it are in {})",
+            crate::interrupt::name(crate::interrupt::requested().unwrap_or(2)),
+            summary.simulated_seconds,
+            summary.steps,
+            out.display()
+        ),
+        _ => {}
     }
     Ok(())
 }

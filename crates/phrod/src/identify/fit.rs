@@ -187,6 +187,12 @@ pub enum IdentifyError {
         /// Why.
         reason: String,
     },
+    /// A stop was requested (Ctrl-C) before the fit ended.
+    #[error("interrupted after {simulations} simulations")]
+    Interrupted {
+        /// Simulations run before the stop.
+        simulations: usize,
+    },
     /// Bad parameter settings.
     #[error("parameter `{name}`: {reason}")]
     Parameter {
@@ -403,6 +409,7 @@ struct Problem<'a> {
     cache: Mutex<Option<(DVector<f64>, DVector<f64>)>>,
     failure: Mutex<Option<IdentifyError>>,
     progress: &'a (dyn Fn(usize, f64) + Sync),
+    stop: Option<&'a std::sync::atomic::AtomicBool>,
 }
 
 impl Problem<'_> {
@@ -504,12 +511,36 @@ impl Problem<'_> {
         e: &Experiment,
         theta: &DVector<f64>,
     ) -> Result<Vec<f64>, IdentifyError> {
+        if self
+            .stop
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            return Err(IdentifyError::Interrupted {
+                simulations: *self.simulations.lock().expect("no poisoning"),
+            });
+        }
         let out = simulate_outputs(&self.scenario(e, theta), &e.data, &e.name)?;
         *self.simulations.lock().expect("no poisoning") += 1;
         let mut r = Vec::new();
         for (j, (sig, model)) in e.data.signals.iter().zip(&out).enumerate() {
             let scale = self.scales[k][j];
             r.extend(sig.values.iter().zip(model).map(|(y, m)| (m - y) / scale));
+        }
+        if let Some(i) = r.iter().position(|v| !v.is_finite()) {
+            let values: Vec<String> = self
+                .params
+                .iter()
+                .zip(theta.iter())
+                .map(|(p, t)| format!("{} = {:e}", p.kind.name(), p.unscaled(*t)))
+                .collect();
+            return Err(IdentifyError::Data {
+                experiment: e.name.clone(),
+                reason: format!(
+                    "the model gives a non-finite value at data row {} with {}",
+                    i + 1,
+                    values.join(", ")
+                ),
+            });
         }
         Ok(r)
     }
@@ -662,6 +693,18 @@ pub fn identify_with_progress(
     settings: &FitSettings,
     progress: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<FitReport, IdentifyError> {
+    identify_with_hooks(experiments, params, settings, progress, None)
+}
+
+/// As [`identify_with_progress`], stopping with [`IdentifyError::Interrupted`] at the next
+/// simulation once `stop` is set.
+pub fn identify_with_hooks(
+    experiments: &[Experiment],
+    params: &[FitParameter],
+    settings: &FitSettings,
+    progress: &(dyn Fn(usize, f64) + Sync),
+    stop: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<FitReport, IdentifyError> {
     settings.check()?;
     validate(experiments, params)?;
     let scales: Vec<Vec<f64>> = experiments
@@ -688,6 +731,7 @@ pub fn identify_with_progress(
         cache: Mutex::new(None),
         failure: Mutex::new(None),
         progress,
+        stop,
     };
     let lm = LevenbergMarquardt::new()
         .with_patience((settings.max_evaluations / (params.len() + 1)).max(1));

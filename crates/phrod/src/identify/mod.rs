@@ -38,7 +38,7 @@ mod fit;
 
 pub use data::{read_data, DataError, DataSet, Measured, Quantity};
 pub use fit::{
-    fit_percent, identify, identify_with_progress, simulate_outputs, spread, synthesize,
-    Experiment, ExperimentFit, FitParameter, FitReport, FitSettings, IdentifyError, ParameterKind,
-    ParameterResult,
+    fit_percent, identify, identify_with_hooks, identify_with_progress, simulate_outputs, spread,
+    synthesize, Experiment, ExperimentFit, FitParameter, FitReport, FitSettings, IdentifyError,
+    ParameterKind, ParameterResult,
 };

@@ -105,6 +105,11 @@ pub trait Observer {
     fn on_shape(&mut self, time: f64, shape: &Shape) -> ControlFlow<()>;
     /// Progress: steps done of total.
     fn on_progress(&mut self, _done: usize, _total: usize) {}
+    /// Asked before every step: `false` ends the run with status `interrupted` (a user's stop
+    /// request, such as Ctrl-C).
+    fn keep_going(&self) -> bool {
+        true
+    }
 }
 
 /// An observer that keeps every sample in memory (snapshots are dropped).
@@ -132,6 +137,8 @@ pub enum RunStatus {
     Completed,
     /// The observer stopped the run.
     Stopped,
+    /// A stop was requested (Ctrl-C, SIGTERM) and the run ended at a step boundary.
+    Interrupted,
     /// A step or the preload failed; the message says where and why.
     Failed(String),
 }
@@ -298,6 +305,10 @@ pub fn run_scenario(
         status = RunStatus::Stopped;
     }
     while status == RunStatus::Completed && (sim.steps() as usize) < steps {
+        if !observer.keep_going() {
+            status = RunStatus::Interrupted;
+            break;
+        }
         if let Err(e) = sim.step() {
             status = RunStatus::Failed(e.to_string());
             break;
