@@ -464,7 +464,7 @@ fn a_signal_stops_a_run_with_complete_files() {
         )
         .unwrap();
         let out = dir.join("out");
-        let mut child = phrod()
+        let child = phrod()
             .args(["run", "--no-plots", "--out"])
             .arg(&out)
             .arg(&scenario)
