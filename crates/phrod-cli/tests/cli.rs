@@ -429,7 +429,7 @@ fn bad_identification_input_is_one_readable_line() {
             format!("time_s,piezo_x_um\n{good_rows}"),
             "piezo_colour",
             "",
-            "unknown parameter `piezo_colour`",
+            "\"piezo_colour\" is not a parameter",
         ),
         (
             format!("time_s,piezo_x_um\n{good_rows}"),

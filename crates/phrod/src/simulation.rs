@@ -624,7 +624,14 @@ fn amplified(drive: &Drive, v: [f64; 2]) -> [f64; 2] {
 fn input_err(name: &str, values: &[f64], reason: &'static str) -> SimulationError {
     SimulationError::Input {
         name: name.to_string(),
-        value: format!("{values:?}"),
+        value: format!(
+            "[{}]",
+            values
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
         reason,
     }
 }
@@ -678,8 +685,11 @@ fn initial_state(
                     u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
                 }
                 let next = equilibrium(plant, &rest, &u).map_err(|e| {
+                    let v = volts.unwrap_or([0.0; 2]);
+                    let f = loads.tip_force;
                     SimulationError::Preload(format!(
-                        "settling under {volts:?} V and {loads:?} failed: {e}"
+                        "settling under [{}, {}] V with the tip force [{}, {}, {}] N failed: {e}",
+                        v[0], v[1], f[0], f[1], f[2]
                     ))
                 })?;
                 let change = plant

@@ -4,125 +4,20 @@ use crate::output::write_json;
 use crate::plot::{self, Plot, Series};
 use anyhow::{bail, Context, Result};
 use phrod::identify::{
-    identify_with_hooks, read_data, simulate_outputs, Experiment, FitParameter, FitSettings,
-    IdentifyError, ParameterKind, Quantity,
+    identify_with_hooks, simulate_outputs, IdentifyConfig, IdentifyError, Quantity,
 };
 use phrod::scenario::Scenario;
-use serde::Deserialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Config {
-    experiment: Vec<ExperimentConfig>,
-    parameter: Vec<ParameterConfig>,
-    #[serde(default)]
-    fit: FitConfig,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ExperimentConfig {
-    name: String,
-    scenario: String,
-    data: String,
-    #[serde(default = "identification")]
-    role: String,
-}
-
-fn identification() -> String {
-    "identification".into()
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ParameterConfig {
-    name: String,
-    initial: f64,
-    lower: f64,
-    upper: f64,
-    scale: Option<String>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct FitConfig {
-    max_evaluations: Option<usize>,
-    fd_step: Option<f64>,
-}
-
 /// Run an identification described by `config_path`, writing the report into `out`.
 pub fn run(config_path: &Path, out: &Path) -> Result<()> {
-    let text = std::fs::read_to_string(config_path).with_context(|| {
-        format!(
-            "cannot read identification config {}",
-            config_path.display()
-        )
-    })?;
-    let config: Config = toml::from_str(&text).map_err(|e| {
-        anyhow::anyhow!(
-            "invalid identification config {}: {}",
-            config_path.display(),
-            e.message().trim()
-        )
-    })?;
-    let dir = config_path.parent().unwrap_or_else(|| Path::new("."));
-    let mut experiments = Vec::new();
-    for e in &config.experiment {
-        let scenario = Scenario::load(&dir.join(&e.scenario))
-            .with_context(|| format!("experiment `{}`", e.name))?;
-        let data_path = dir.join(&e.data);
-        let data_text = std::fs::read_to_string(&data_path)
-            .with_context(|| format!("cannot read measured data {}", data_path.display()))?;
-        let data = read_data(&data_text, &data_path.display().to_string())?;
-        let identification = match e.role.as_str() {
-            "identification" => true,
-            "validation" => false,
-            other => bail!("experiment `{}`: role must be \"identification\" or \"validation\", got \"{other}\"", e.name),
-        };
-        experiments.push(Experiment {
-            name: e.name.clone(),
-            scenario,
-            data,
-            identification,
-        });
-    }
-    let mut params = Vec::new();
-    for p in &config.parameter {
-        let kind = ParameterKind::from_name(&p.name)
-            .with_context(|| format!("unknown parameter `{}`", p.name))?;
-        let log = match p.scale.as_deref() {
-            None => kind.is_damping(),
-            Some("log") => true,
-            Some("linear") => false,
-            Some(other) => bail!(
-                "parameter `{}`: scale must be \"log\" or \"linear\", got \"{other}\"",
-                p.name
-            ),
-        };
-        params.push(FitParameter {
-            kind,
-            initial: p.initial,
-            lower: p.lower,
-            upper: p.upper,
-            log,
-        });
-    }
-    let mut settings = FitSettings::default();
-    if let Some(m) = config.fit.max_evaluations {
-        settings.max_evaluations = m;
-    }
-    if let Some(h) = config.fit.fd_step {
-        if !(h.is_finite() && h > 0.0 && h <= 0.5) {
-            anyhow::bail!(
-                "{}: fit.fd_step must be a number in (0, 0.5], got {h}",
-                config_path.display()
-            );
-        }
-        settings.fd_step = h;
-    }
+    let IdentifyConfig {
+        experiments,
+        parameters: params,
+        settings,
+    } = IdentifyConfig::load(config_path)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let start = Instant::now();
     let bar = if crate::ui::interactive() {

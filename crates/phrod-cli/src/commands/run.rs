@@ -12,7 +12,7 @@ pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let summary = simulate(&scenario, out, plots)?.summary;
     crate::ui::status(&format!(
-        "{}: {} steps, {:.3} s simulated in {:.3} s ({:.1} us/step, {:.2} Newton iterations/step), energy balance error {:.2e} (relative {:.2e}); outputs in {}",
+        "{}: {} steps, {:.3} s simulated in {:.3} s ({:.1} us/step, {:.2} Newton iterations/step), largest energy balance error {:.2e} J ({:.2e} of the largest energy of the run, {:.2e} J); outputs in {}",
         summary.name,
         summary.steps,
         summary.simulated_seconds,
@@ -21,6 +21,7 @@ pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
         summary.newton_iterations as f64 / summary.steps.max(1) as f64,
         summary.energy.balance_max_abs_error,
         summary.energy.balance_max_rel_error,
+        summary.energy.balance_reference_j,
         out.display()
     ));
     match &summary.status {

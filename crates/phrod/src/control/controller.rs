@@ -14,7 +14,8 @@ use super::estimator::{EstimatorKind, VelocityEstimator};
 use crate::actuator::PiezoTube;
 
 /// Which position the IDA-PBC's shaped spring acts on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Law {
     /// The paper's law: the measured tip position.
     Tip,
@@ -22,10 +23,12 @@ pub enum Law {
     Piezo,
 }
 
-/// A controller type with its gains (SI).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A controller type with its gains (SI). In JSON: `{"kind": "ida_pbc", "k_tilde": ..}`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ControllerKind {
     /// IDA-PBC of paper eq. 43.
+    #[serde(rename = "idapbc")]
     IdaPbc {
         /// Shaped stiffness K~, N/m.
         k_tilde: f64,

@@ -12,8 +12,9 @@
 //!   reaction on the tube is not modelled by the observer (it is 3e-3 of the tube's mass).
 //! - `True`: the simulated velocity, for analysis only.
 
-/// Which estimator.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Which estimator. In JSON: `{"kind": "filtered_difference", "cutoff_hz": ..}`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum EstimatorKind {
     /// Backward difference and first-order low-pass of this cutoff, Hz.
     FilteredDifference {

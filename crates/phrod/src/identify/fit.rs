@@ -41,6 +41,21 @@ pub enum ParameterKind {
 
 impl ParameterKind {
     /// Parse a name used in configuration files.
+    /// Every parameter, in the order of the documentation.
+    pub const ALL: [ParameterKind; 11] = [
+        Self::ShearExtension(0),
+        Self::ShearExtension(1),
+        Self::ShearExtension(2),
+        Self::BendingTorsion(0),
+        Self::BendingTorsion(1),
+        Self::BendingTorsion(2),
+        Self::PiezoMass,
+        Self::PiezoStiffness,
+        Self::PiezoDamping,
+        Self::PiezoForceFactor,
+        Self::YoungsModulus,
+    ];
+    /// The parameter of a configuration name.
     pub fn from_name(name: &str) -> Option<Self> {
         Some(match name {
             "kelvin_voigt_shear_x" => Self::ShearExtension(0),
@@ -193,6 +208,14 @@ pub enum IdentifyError {
         /// Simulations run before the stop.
         simulations: usize,
     },
+    /// A fit setting out of its range.
+    #[error("{field} {reason}")]
+    Setting {
+        /// The setting, e.g. `fit.fd_step`.
+        field: &'static str,
+        /// What is expected, with the value given.
+        reason: String,
+    },
     /// Bad parameter settings.
     #[error("parameter `{name}`: {reason}")]
     Parameter {
@@ -216,14 +239,14 @@ impl FitSettings {
     /// Check the settings: at least one evaluation (at most 100000), a step in (0, 0.5].
     pub fn check(&self) -> Result<(), IdentifyError> {
         if !(1..=100_000).contains(&self.max_evaluations) {
-            return Err(IdentifyError::Parameter {
-                name: "fit.max_evaluations".into(),
+            return Err(IdentifyError::Setting {
+                field: "fit.max_evaluations",
                 reason: format!("must lie in 1..=100000, got {}", self.max_evaluations),
             });
         }
         if !(self.fd_step.is_finite() && self.fd_step > 0.0 && self.fd_step <= 0.5) {
-            return Err(IdentifyError::Parameter {
-                name: "fit.fd_step".into(),
+            return Err(IdentifyError::Setting {
+                field: "fit.fd_step",
                 reason: format!("must be a number in (0, 0.5], got {}", self.fd_step),
             });
         }
@@ -578,7 +601,10 @@ impl Problem<'_> {
 }
 
 /// Check that the data cover each experiment and the parameters apply.
-fn validate(experiments: &[Experiment], params: &[FitParameter]) -> Result<(), IdentifyError> {
+pub(crate) fn validate(
+    experiments: &[Experiment],
+    params: &[FitParameter],
+) -> Result<(), IdentifyError> {
     if experiments.is_empty() {
         return Err(IdentifyError::Data {
             experiment: "(all)".into(),
@@ -675,6 +701,27 @@ fn validate(experiments: &[Experiment], params: &[FitParameter]) -> Result<(), I
         }
     }
     Ok(())
+}
+
+/// Why the optimizer stopped, in words.
+fn termination_text(t: &levenberg_marquardt::TerminationReason) -> String {
+    use levenberg_marquardt::TerminationReason as T;
+    match t {
+        T::User(why) => format!("stopped: {why}"),
+        T::Numerical(why) => format!("numerical failure: {why}"),
+        T::ResidualsZero => "converged: the residuals are zero".into(),
+        T::Orthogonal => "converged: the residuals are orthogonal to the Jacobian".into(),
+        T::Converged { ftol, xtol } => match (ftol, xtol) {
+            (true, true) => "converged: cost and parameters no longer change".into(),
+            (true, false) => "converged: the cost no longer changes".into(),
+            _ => "converged: the parameters no longer change".into(),
+        },
+        T::NoImprovementPossible(why) => format!("no further improvement possible: {why}"),
+        T::LostPatience => "stopped: the evaluation budget (fit.max_evaluations) is spent".into(),
+        T::NoParameters => "no parameters".into(),
+        T::NoResiduals => "no residuals".into(),
+        T::WrongDimensions(why) => format!("wrong dimensions: {why}"),
+    }
 }
 
 /// Identify `params` from `experiments`.
@@ -829,7 +876,7 @@ pub fn identify_with_hooks(
         parameters: results,
         correlation,
         experiments: fits,
-        termination: format!("{:?}", report.termination),
+        termination: termination_text(&report.termination),
         evaluations: report.number_of_evaluations,
         simulations,
         cost: r.norm_squared(),

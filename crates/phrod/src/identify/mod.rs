@@ -33,9 +33,11 @@
 //! assert!((report.parameters[0].value - 2.5e4).abs() < 1.0);
 //! ```
 
+pub mod config;
 pub mod data;
 mod fit;
 
+pub use config::{ConfigError, IdentifyConfig};
 pub use data::{read_data, DataError, DataSet, Measured, Quantity};
 pub use fit::{
     fit_percent, identify, identify_with_hooks, identify_with_progress, simulate_outputs, spread,

@@ -150,6 +150,38 @@ pub fn quoted(text: &str) -> String {
     }
 }
 
+/// A TOML error as one line: where (line, column), what, and for a bare word where a
+/// string is expected, the hint to quote it.
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let at = e.span().map(|span| {
+        let before = &text[..span.start.min(text.len())];
+        let line = before.matches('\n').count() + 1;
+        let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+        format!("line {line}, column {column}: ")
+    });
+    let mut message: String = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    // the rest of the line where the error is: a bare word there is an unquoted text value
+    let bare = e.span().is_some_and(|span| {
+        let rest = text.get(span.start..).unwrap_or("");
+        let v = rest.lines().next().unwrap_or("");
+        let v = v.split('#').next().unwrap_or("").trim();
+        !v.is_empty()
+            && v.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '/')
+            && v.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && !matches!(v, "true" | "false" | "nan" | "inf")
+    });
+    if bare {
+        message.push_str(" (text values are quoted: key = \"value\")");
+    }
+    message = message
+        .replace("f64", "number")
+        .replace("i64", "integer")
+        .replace("usize", "integer")
+        .replace("u64", "integer");
+    format!("{}{message}", at.unwrap_or_default())
+}
+
 fn field_err(field: &str, value: impl std::fmt::Display, reason: &'static str) -> ScenarioError {
     ScenarioError::Field {
         field: field.to_string(),
@@ -217,15 +249,8 @@ impl Scenario {
         default_name: &str,
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
-        let raw: RawScenario = toml::from_str(text).map_err(|e: toml::de::Error| {
-            let at = e.span().map(|span| {
-                let before = &text[..span.start.min(text.len())];
-                let line = before.matches('\n').count() + 1;
-                let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-                format!("line {line}, column {column}: ")
-            });
-            ScenarioError::Parse(format!("{}{}", at.unwrap_or_default(), e.message().trim()))
-        })?;
+        let raw: RawScenario = toml::from_str(text)
+            .map_err(|e: toml::de::Error| ScenarioError::Parse(toml_message(text, &e)))?;
         Self::from_raw(raw, default_name, base_dir)
     }
 

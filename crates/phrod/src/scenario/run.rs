@@ -158,8 +158,11 @@ pub struct EnergySummary {
     pub supplied_by_port: Vec<(String, f64)>,
     /// Largest |H(t) - H(0) + D(t) - S(t)|, J.
     pub balance_max_abs_error: f64,
-    /// The same relative to the largest energy of the run.
+    /// The same relative to `balance_reference_j`.
     pub balance_max_rel_error: f64,
+    /// The energy the relative error is measured against: the largest of |H|, D and the
+    /// summed |S| over the run, J.
+    pub balance_reference_j: f64,
     /// Largest |step balance residual|, J.
     pub step_residual_max_abs: f64,
 }
@@ -330,8 +333,8 @@ pub fn run_scenario(
             .as_ref()
             .map_or(f64::INFINITY, |d| d.saturation_v);
         ControlSummary {
-            law: format!("{:?}", c.controller),
-            estimator: format!("{:?}", c.estimator),
+            law: c.controller,
+            estimator: c.estimator,
             rate_hz: c.rate_hz,
             axes: [0, 1].map(|a| axis_metrics(&history, a, saturation)),
         }
@@ -372,6 +375,7 @@ pub fn run_scenario(
                 .collect(),
             balance_max_abs_error: ledger.max_balance_error,
             balance_max_rel_error: ledger.max_relative_balance_error(),
+            balance_reference_j: ledger.scale,
             step_residual_max_abs: ledger.max_step_residual,
         },
         tip: TipSummary {
@@ -491,9 +495,9 @@ fn axis_metrics(history: &[ControlSample], a: usize, saturation: f64) -> AxisMet
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControlSummary {
     /// Law and gains (SI).
-    pub law: String,
+    pub law: crate::control::ControllerKind,
     /// Velocity estimator.
-    pub estimator: String,
+    pub estimator: crate::control::EstimatorKind,
     /// Control rate, Hz.
     pub rate_hz: f64,
     /// Metrics per axis (x, y).

@@ -1,0 +1,227 @@
+//! Fuzzing the readers: arbitrary text and mutations of every example scenario, identification
+//! config and data CSV. Whatever the input, reading it returns a value or a one-line error,
+//! never a panic; a scenario that reads is valid (its invariants hold), and a short simulation
+//! and the analyses of it end in a value or an error, never a panic or a non-finite result
+//! reported as success.
+//!
+//! The suite runs 200 cases per property; a longer run:
+//! `PHROD_FUZZ_CASES=20000 cargo test --release -p phrod --test fuzz`.
+
+use phrod::identify::{read_data, IdentifyConfig};
+use phrod::scenario::Scenario;
+use phrod::signal::read_table;
+use phrod::simulation::Simulation;
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn files(ext: &str) -> Vec<(PathBuf, String)> {
+    let mut out = Vec::new();
+    let mut dirs = vec![examples()];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|x| x == ext) {
+                let text = std::fs::read_to_string(&p).unwrap();
+                out.push((p, text));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn scenario_files() -> Vec<(PathBuf, String)> {
+    files("toml")
+        .into_iter()
+        .filter(|(_, t)| t.contains("[rod]"))
+        .collect()
+}
+
+fn config_files() -> Vec<(PathBuf, String)> {
+    files("toml")
+        .into_iter()
+        .filter(|(_, t)| t.contains("[[experiment]]"))
+        .collect()
+}
+
+fn cases() -> u32 {
+    std::env::var("PHROD_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(200)
+}
+
+/// Values a mutation puts in place of a number, a string or a whole line.
+const VALUES: &[&str] = &[
+    "0",
+    "-1",
+    "1",
+    "0.0",
+    "-0.0",
+    "1e-30",
+    "1e300",
+    "-1e300",
+    "1e9",
+    "nan",
+    "inf",
+    "-inf",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "100000",
+    "1e7",
+    "\"x\"",
+    "\"\"",
+    "true",
+    "[]",
+    "[1.0]",
+    "[0.0, 0.0, 0.0, 0.0]",
+    "{}",
+    "idapbc",
+    "\"../escaped\"",
+    "[nan, 0.0, 0.0]",
+];
+
+/// One mutation of `text`: replace the value of line `line`, delete or duplicate the line, or
+/// insert a key.
+fn mutate(text: &str, kind: usize, line: usize, value: usize) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    if lines.is_empty() {
+        return VALUES[value % VALUES.len()].to_string();
+    }
+    let i = line % lines.len();
+    let v = VALUES[value % VALUES.len()];
+    match kind % 5 {
+        0 | 1 => {
+            if let Some((key, _)) = lines[i].split_once('=') {
+                lines[i] = format!("{key}= {v}");
+            } else {
+                lines[i] = v.to_string();
+            }
+        }
+        2 => {
+            lines.remove(i);
+        }
+        3 => {
+            let l = lines[i].clone();
+            lines.insert(i, l);
+        }
+        _ => lines.insert(i, format!("cells = {v}")),
+    }
+    lines.join("\n")
+}
+
+/// A message a user reads: one line, no Rust words.
+fn readable(msg: &str) {
+    assert!(!msg.contains('\n'), "more than one line: {msg}");
+    for word in ["f64", "usize", "i64", "Some(", "None", "panicked", "unwrap"] {
+        assert!(!msg.contains(word), "Rust word `{word}` in: {msg}");
+    }
+}
+
+/// Read, and if it reads, simulate a few steps (cells and duration cut down so that a case
+/// stays fast) and analyse.
+fn exercise(text: &str, dir: &Path) {
+    match Scenario::from_toml_in(text, "fuzz", dir) {
+        Err(e) => readable(&e.to_string()),
+        Ok(mut s) => {
+            s.check().expect("a scenario that reads is valid");
+            s.cells = s.cells.min(12);
+            s.duration = s.duration.min(20.0 * s.dt);
+            s.shape_snapshots = s.shape_snapshots.min(s.steps() + 1);
+            s.check().expect("still valid");
+            let accuracy = phrod::analysis::step_accuracy(&s);
+            assert!(accuracy.modes.iter().all(|m| m.hz.is_finite()));
+            match Simulation::new(&s) {
+                Err(e) => readable(&e.to_string()),
+                Ok(mut sim) => {
+                    for _ in 0..5 {
+                        match sim.step() {
+                            Ok(_) => {
+                                assert!(sim.state().iter().all(|v| v.is_finite()));
+                                assert!(sim.ledger().stored.is_finite());
+                            }
+                            Err(e) => {
+                                readable(&e.to_string());
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+            if s.drive.is_none() {
+                match phrod::analysis::modes(&s, false) {
+                    Ok(m) => assert!(m.iter().all(|m| m.frequency_hz.is_finite())),
+                    Err(e) => readable(&e.to_string()),
+                }
+                if let Err(e) = phrod::analysis::statics(&s) {
+                    readable(&e.to_string());
+                }
+            } else if let Err(e) = phrod::analysis::bode(&s, 1.0, 1000.0, 8) {
+                readable(&e.to_string());
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_example_scenarios_never_panic(file in 0usize..64, kind in 0usize..5, line in 0usize..200, value in 0usize..64, kind2 in 0usize..5, line2 in 0usize..200, value2 in 0usize..64) {
+        let all = scenario_files();
+        let (path, text) = &all[file % all.len()];
+        let once = mutate(text, kind, line, value);
+        let twice = mutate(&once, kind2, line2, value2);
+        let dir = path.parent().unwrap();
+        exercise(&once, dir);
+        exercise(&twice, dir);
+    }
+
+    #[test]
+    fn arbitrary_text_never_panics_a_reader(text in "\\PC{0,300}") {
+        exercise(&text, Path::new("."));
+        if let Err(e) = read_data(&text, "fuzz.csv") {
+            readable(&e.to_string());
+        }
+        if let Err(e) = read_table(&text, None, "fuzz.csv") {
+            readable(&e.to_string());
+        }
+        if let Err(e) = IdentifyConfig::from_toml_in(&text, Path::new(".")) {
+            readable(&e);
+        }
+    }
+
+    #[test]
+    fn mutated_csv_data_never_panics(file in 0usize..16, kind in 0usize..5, line in 0usize..4000, value in 0usize..64) {
+        let all = files("csv");
+        let (_, text) = &all[file % all.len()];
+        let text = mutate(&text.replace(',', " = ").replace(" = ", ","), kind, line, value);
+        match read_data(&text, "fuzz.csv") {
+            Ok(d) => {
+                assert!(d.time.windows(2).all(|w| w[1] > w[0]));
+                assert!(d.signals.iter().all(|s| s.values.iter().all(|v| v.is_finite())));
+            }
+            Err(e) => readable(&e.to_string()),
+        }
+    }
+
+    #[test]
+    fn mutated_identification_configs_never_panic(file in 0usize..16, kind in 0usize..5, line in 0usize..100, value in 0usize..64) {
+        let all = config_files();
+        let (path, text) = &all[file % all.len()];
+        let text = mutate(text, kind, line, value);
+        match IdentifyConfig::from_toml_in(&text, path.parent().unwrap()) {
+            Ok(c) => {
+                assert!(!c.parameters.is_empty() && !c.experiments.is_empty());
+                c.settings.check().unwrap();
+            }
+            Err(e) => readable(&e),
+        }
+    }
+}
