@@ -1,4 +1,4 @@
-//! Tip control (paper Section IV, DESIGN.md section 6).
+//! Tip control (paper Section IV, docs/model.md, Control).
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! The discrete energy balance of implicit midpoint (DESIGN.md section 4): for a quadratic
+//! The discrete energy balance of implicit midpoint (docs/model.md, Time integration): for a quadratic
 //! Hamiltonian the midpoint gradient is a discrete gradient, so per step
 //! H(x+) - H(x) = dt (-e_m^T R e_m + y_m^T u_m) up to the Newton residual; with no damping and
 //! no input, H is conserved whatever the time step.

@@ -1,4 +1,4 @@
-//! The piezo tube and the interconnected fiber scanner (paper Section III, DESIGN.md section 5).
+//! The piezo tube and the interconnected fiber scanner (paper Section III, docs/model.md, Piezo tube).
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! Exact identities of the discretization (DESIGN.md section 3): the assembled interconnection
+//! Exact identities of the discretization (docs/model.md, Staggered grid): the assembled interconnection
 //! is skew to round-off, the Kelvin-Voigt dissipation is symmetric positive semi-definite and
 //! strains nothing under a rigid clamp motion, the exact (dual-number) Jacobian agrees with
 //! central differences, and the semi-discrete power balance holds.
@@ -151,7 +151,7 @@ proptest! {
 }
 
 /// A rigid translation of the clamp together with the whole rod strains nothing: no
-/// dissipation, and the clamp feels no viscous force (DESIGN.md section 3, "damping at a moving
+/// dissipation, and the clamp feels no viscous force (docs/model.md, Staggered grid, "damping at a moving
 /// clamp").
 #[test]
 fn rigid_translation_is_not_damped() {

@@ -213,7 +213,7 @@ fn fiber(root: &Path) -> Result<Figure> {
                 s.energy.dissipated, s.energy.initial, s.energy.balance_max_rel_error
             ),
             agree: s.energy.balance_max_rel_error < 1e-9,
-            note: "the paper's eq. 27-28 damping overdamps this fiber (DESIGN.md section 2); the preset sets Kelvin-Voigt damping from zeta1".into(),
+            note: "the paper's eq. 27-28 damping overdamps this fiber (docs/model.md, Continuum rod); the preset sets Kelvin-Voigt damping from zeta1".into(),
         }],
         energy_balance_rel_error: vec![("fiber_release".into(), s.energy.balance_max_rel_error)],
     })
@@ -367,7 +367,7 @@ fn fig08(root: &Path) -> Result<Figure> {
                     1e6 * last / 200.0
                 ),
                 agree: (last / 200.0 * 1e6 - 0.137).abs() < 0.003,
-                note: "Table III read in g-mm-ms units (DESIGN.md section 5)".into(),
+                note: "Table III read in g-mm-ms units (docs/model.md, Piezo tube)".into(),
             },
             Claim {
                 claim: "identified second-order model describes the step".into(),
@@ -606,14 +606,14 @@ fn control_figures(root: &Path) -> Result<Vec<Figure>> {
         title: "Fig. 14: IDA-PBC with different K~".into(),
         plots: vec!["fig14/fig14_ktilde.png".into()],
         claims: vec![
-            Claim { claim: "the response is faster with larger K~".into(), paper: "500 < 1000 < 2000 < 5000".into(), ours: format!("2 % settling {}", fmt(&settle, " s")), agree: faster, note: "gains read in mN/m (DESIGN.md section 6)".into() },
+            Claim { claim: "the response is faster with larger K~".into(), paper: "500 < 1000 < 2000 < 5000".into(), ours: format!("2 % settling {}", fmt(&settle, " s")), agree: faster, note: "gains read in mN/m (docs/model.md, Control)".into() },
             Claim { claim: "no overshoot at K~ = 2000".into(), paper: "none".into(), ours: format!("{:.3} %", over[2]), agree: over[2] < 1.0, note: String::new() },
             Claim {
                 claim: "important overshoot at K~ = 5000".into(),
                 paper: "large overshoot".into(),
                 ours: format!("{:.3} %", over[3]),
                 agree: over[3] > 5.0,
-                note: format!("the two-mass estimate of DESIGN.md predicts instability above 4.3 N/m in continuous time; the sampled loop's extra damping K T/2 keeps 5 N/m stable and overdamped here. {literal_note}"),
+                note: format!("the two-mass estimate of docs/model.md (Control) predicts instability above 4.3 N/m in continuous time; the sampled loop's extra damping K T/2 keeps 5 N/m stable and overdamped here. {literal_note}"),
             },
         ],
         energy_balance_rel_error: energy,

@@ -1,5 +1,5 @@
 //! The piezo tube as a two-axis port-Hamiltonian mass-spring-damper (paper eq. 29-33,
-//! DESIGN.md section 5).
+//! docs/model.md, Piezo tube).
 //!
 //! Per principal axis a: state $(p_a, m_a)$ (position, momentum), $H = \tfrac12 (K_a p_a^2 + m_a^2/M)$,
 //! $\dot p_a = m_a/M$, $\dot m_a = -K_a p_a - b_a\, m_a/M + F_a$. The principal axes may be rotated
@@ -63,7 +63,7 @@ pub struct PiezoTube {
 }
 
 impl PiezoTube {
-    /// The paper's Table III read in gram-millimetre-millisecond units (DESIGN.md section 5):
+    /// The paper's Table III read in gram-millimetre-millisecond units (docs/model.md, Piezo tube):
     /// K = 2.757e4 N/m, b = 0.2821 N s/m, M = 1 g, k_f = 0.7557 N / 200 V = 3.779e-3 N/V,
     /// identical axes.
     pub fn paper() -> Self {

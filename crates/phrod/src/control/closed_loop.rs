@@ -1,4 +1,4 @@
-//! The sampled-data loop (DESIGN.md section 6): at every control sample the piezo and tip
+//! The sampled-data loop (docs/model.md, Control): at every control sample the piezo and tip
 //! positions are measured (with seeded Gaussian noise per sensor and an optional delay of whole
 //! samples), the controller computes the voltages, and a zero-order hold keeps them (after the
 //! amplifier's saturation) until the next sample. The plant is integrated with a step that

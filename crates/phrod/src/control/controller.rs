@@ -1,4 +1,4 @@
-//! Control laws (paper eq. 37-43, DESIGN.md section 6), as forces on the tube converted to
+//! Control laws (paper eq. 37-43, docs/model.md, Control), as forces on the tube converted to
 //! voltages $V = F / k_f$.
 //!
 //! - IDA-PBC: $\beta = \tilde K (p^* - p) + K p_{pzt} + (b - \tilde b)\,\dot p_{pzt}$. The

@@ -1,4 +1,4 @@
-//! Tip control of the piezo-driven fiber (paper Section IV, DESIGN.md section 6): controllers,
+//! Tip control of the piezo-driven fiber (paper Section IV, docs/model.md, Control): controllers,
 //! velocity estimators, references, disturbances, the sampled-data loop and its metrics.
 
 mod closed_loop;

@@ -1,5 +1,5 @@
 //! Time integration: the implicit midpoint rule solved by Newton's method with a
-//! block-tridiagonal (or pivoted banded) LU (DESIGN.md section 4).
+//! block-tridiagonal (or pivoted banded) LU (docs/model.md, Time integration).
 
 mod midpoint;
 mod newton_matrix;

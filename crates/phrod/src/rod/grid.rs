@@ -1,5 +1,5 @@
 //! The structure-preserving staggered-grid discretization of the port-Hamiltonian Cosserat rod
-//! (paper eq. 20-26, corrected and completed by DESIGN.md sections 2-3).
+//! (paper eq. 20-26, corrected and completed by docs/model.md, Continuum rod and Staggered grid).
 //!
 //! n cells, $h = L/(n + \tfrac12)$. Velocity node $j = 1..n$ at $s = jh$ carries the momenta
 //! $x_2 = \rho A q$, $x_4 = \rho\mathcal I \omega$; strain node $k = 1..n$ at

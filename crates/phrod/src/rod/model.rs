@@ -1,5 +1,5 @@
 //! The rod: geometry, material, Kelvin-Voigt damping and rest strains, validated on
-//! construction (DESIGN.md section 2).
+//! construction (docs/model.md, Continuum rod).
 
 use serde::Serialize;
 
@@ -68,7 +68,7 @@ impl Damping {
         air_drag: 0.0,
     };
     /// The values printed in the paper, eq. 27-28, read as Kelvin-Voigt in SI. They overdamp
-    /// the Table II fiber (first-mode damping ratio about 70, DESIGN.md section 2): kept only
+    /// the Table II fiber (first-mode damping ratio about 70, docs/model.md, Continuum rod): kept only
     /// to show that.
     pub const PAPER_LITERAL: Damping = Damping {
         shear_extension: [10.9e-7, 9.9e-7, 6.0e-7],
@@ -156,7 +156,7 @@ impl Rod {
     }
     /// Stiffness-proportional Kelvin-Voigt damping $B = \beta K$ with
     /// $\beta = 2\zeta_1/\omega_1$, which gives the first bending mode the damping ratio
-    /// `zeta1` (and mode m the ratio $\zeta_1 \omega_m/\omega_1$), DESIGN.md section 2.
+    /// `zeta1` (and mode m the ratio $\zeta_1 \omega_m/\omega_1$), docs/model.md, Continuum rod.
     pub fn damping_from_first_mode_ratio(&self, zeta1: f64) -> Damping {
         let beta = 2.0 * zeta1 / self.first_bending_omega();
         Damping {

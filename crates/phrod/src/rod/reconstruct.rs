@@ -1,4 +1,4 @@
-//! Centerline and frames from the strains (DESIGN.md section 3): positions and rotations are
+//! Centerline and frames from the strains (docs/model.md, Staggered grid): positions and rotations are
 //! not states; they are marched from the clamp with the exponential map,
 //! $\Phi_k = \Phi_{k-1}\exp(h\hat u_k)$, $p_k = p_{k-1} + h\,\Phi_{k-1}\exp(\tfrac h2\hat u_k)\,v_k$,
 //! and the last half cell to the tip with the tip strains $u_{n+1}, v_{n+1}$:

@@ -273,7 +273,7 @@ mod tests {
     use super::*;
 
     /// Under a small tip force P the discrete moment at strain node k is P (L - s_k) to
-    /// round-off: the free-end couplings put the load at s = L, not at L - h/2 (DESIGN.md s. 3).
+    /// round-off: the free-end couplings put the load at s = L, not at L - h/2 (docs/model.md, Staggered grid).
     #[test]
     fn tip_force_moment_is_linear_in_distance_to_the_tip() {
         let rod = crate::rod::steel().build().unwrap();

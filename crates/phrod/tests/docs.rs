@@ -1,0 +1,120 @@
+//! The documentation and the examples stay in step with the code: every scenario key is
+//! documented, every example reads, and no file of the project points to a document the
+//! repository does not contain.
+
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if p.is_dir() {
+            if !matches!(
+                name.as_str(),
+                "target" | ".git" | ".venv" | "__pycache__" | "out"
+            ) {
+                walk(&p, out);
+            }
+        } else {
+            out.push(p);
+        }
+    }
+}
+
+/// The field names of the raw structs in a source file (`pub name: Type`).
+fn fields(source: &str) -> Vec<String> {
+    source
+        .lines()
+        .filter_map(|l| {
+            let l = l.trim();
+            let rest = l.strip_prefix("pub ")?;
+            let (name, _) = rest.split_once(':')?;
+            (name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+                && !name.is_empty())
+            .then(|| name.to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn every_scenario_key_is_documented() {
+    let docs = std::fs::read_to_string(root().join("docs/scenarios.md")).unwrap();
+    let schema =
+        std::fs::read_to_string(root().join("crates/phrod/src/scenario/schema.rs")).unwrap();
+    let signal = std::fs::read_to_string(root().join("crates/phrod/src/signal.rs")).unwrap();
+    let spec = &signal[signal.find("pub enum SignalSpec").unwrap()..];
+    let spec = &spec[..spec.find("\n}\n").unwrap()];
+    let spec_fields: Vec<String> = spec
+        .lines()
+        .filter_map(|l| {
+            let (name, _) = l.trim().split_once(':')?;
+            (name.chars().all(|c| c.is_ascii_lowercase() || c == '_') && !name.is_empty())
+                .then(|| name.to_string())
+        })
+        .collect();
+    let keys: Vec<String> = fields(&schema).into_iter().chain(spec_fields).collect();
+    assert!(keys.len() > 40, "{keys:?}");
+    let missing: Vec<&String> = keys
+        .iter()
+        .filter(|k| {
+            !docs.contains(&format!("`{k}`"))
+                && !docs.contains(&format!("`{k} ="))
+                && !docs.contains(&format!(".{k}]"))
+                && !docs.contains(&format!("[{k}]"))
+        })
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "undocumented scenario keys: {missing:?}"
+    );
+}
+
+#[test]
+fn every_example_reads() {
+    let mut files = Vec::new();
+    walk(&root().join("examples"), &mut files);
+    let mut scenarios = 0;
+    for p in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+    {
+        let text = std::fs::read_to_string(p).unwrap();
+        if text.contains("[[experiment]]") {
+            phrod::identify::IdentifyConfig::load(p)
+                .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        } else {
+            phrod::scenario::Scenario::load(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            scenarios += 1;
+        }
+    }
+    assert!(scenarios >= 20, "{scenarios}");
+}
+
+#[test]
+fn no_file_points_to_a_document_the_repository_does_not_hold() {
+    let mut files = Vec::new();
+    walk(&root(), &mut files);
+    let needles = [
+        ["DESIGN", ".md"].concat(),
+        ["shared", "/"].concat(),
+        ["energy-based-piezo", "-fiber"].concat(),
+    ];
+    let mut found = Vec::new();
+    for p in files {
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            continue; // binary files
+        };
+        for n in &needles {
+            if text.contains(n.as_str()) {
+                found.push(format!("{} names {n}", p.display()));
+            }
+        }
+    }
+    assert!(found.is_empty(), "{found:#?}");
+}
