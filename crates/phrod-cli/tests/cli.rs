@@ -23,9 +23,8 @@ fn example(rel: &str) -> PathBuf {
 
 const SMALL: &str = r#"
 [rod]
+preset = "paper_fiber"
 length_m = 0.030
-radius_m = 126e-6
-youngs_modulus_pa = 9e9
 density_kg_m3 = 1930
 [rod.damping]
 first_mode_damping_ratio = 0.005
@@ -219,10 +218,7 @@ fn unsolvable_step_keeps_earlier_results() {
 
 const DRIVEN: &str = r#"
 [rod]
-length_m = 0.030
-radius_m = 126e-6
-youngs_modulus_pa = 9e9
-density_kg_m3 = 1930
+preset = "paper_fiber"
 [rod.damping]
 first_mode_damping_ratio = 0.005
 [discretization]

@@ -63,11 +63,7 @@ fn scenario(control: &str, reference: &str, duration: f64, dt: f64) -> Scenario 
     let text = format!(
         r#"
 [rod]
-length_m = 0.030
-radius_m = 126e-6
-youngs_modulus_pa = 9e9
-poisson_ratio = 0.17
-density_kg_m3 = 1930
+preset = "paper_fiber"
 [rod.damping]
 first_mode_damping_ratio = 0.005
 [discretization]

@@ -13,14 +13,7 @@ use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
 fn fiber(damping: Damping, cells: usize) -> RodGrid {
-    let rod = RodBuilder::new()
-        .length(0.030)
-        .radius(126e-6)
-        .youngs_modulus(9e9)
-        .density(1930.0)
-        .damping(damping)
-        .build()
-        .unwrap();
+    let rod = RodBuilder::paper_fiber().damping(damping).build().unwrap();
     RodGrid::new(rod, cells).unwrap()
 }
 

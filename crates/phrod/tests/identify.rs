@@ -8,11 +8,7 @@ use phrod::scenario::Scenario;
 
 const FIBER: &str = r#"
 [rod]
-length_m = 0.030
-radius_m = 126e-6
-youngs_modulus_pa = 9e9
-poisson_ratio = 0.17
-density_kg_m3 = 1930
+preset = "paper_fiber"
 [rod.damping]
 first_mode_damping_ratio = 0.01
 [discretization]
@@ -26,11 +22,7 @@ tip_displacement_m = [10e-6, 5e-6, 0.0]
 
 const PIEZO: &str = r#"
 [rod]
-length_m = 0.030
-radius_m = 126e-6
-youngs_modulus_pa = 9e9
-poisson_ratio = 0.17
-density_kg_m3 = 1930
+preset = "paper_fiber"
 [rod.damping]
 first_mode_damping_ratio = 0.005
 [discretization]

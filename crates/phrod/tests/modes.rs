@@ -105,11 +105,7 @@ fn higher_bending_axial_and_torsional_modes_match_closed_forms() {
 
 #[test]
 fn damping_preset_gives_the_requested_first_mode_ratio() {
-    let rod = RodBuilder::new()
-        .length(0.030)
-        .radius(126e-6)
-        .youngs_modulus(9e9)
-        .density(1930.0)
+    let rod = RodBuilder::paper_fiber()
         .first_mode_damping_ratio(0.005)
         .build()
         .unwrap();

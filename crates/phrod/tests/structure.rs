@@ -10,11 +10,9 @@ use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
 fn damped_rod(cells: usize) -> RodGrid {
-    let rod = RodBuilder::new()
-        .length(0.03)
-        .radius(126e-6)
-        .youngs_modulus(9e9)
-        .density(1930.0)
+    // nu = 0.3 (not the fiber's 0.17): the central-difference tolerances below were set on it
+    let rod = RodBuilder::paper_fiber()
+        .poisson_ratio(0.3)
         .damping(Damping {
             shear_extension: [1e-4, 2e-4, 3e-4],
             bending_torsion: [1e-9, 2e-9, 3e-9],

@@ -12,11 +12,7 @@ macro_rules! fiber_rod {
     () => {
         r#"
 [rod]
-length_m = 0.030
-radius_m = 126e-6
-youngs_modulus_pa = 9e9
-density_kg_m3 = 1930
-poisson_ratio = 0.17
+preset = "paper_fiber"
 [rod.damping]
 first_mode_damping_ratio = 0.005
 "#

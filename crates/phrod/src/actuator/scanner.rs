@@ -27,7 +27,7 @@ const ROD_CLAMP_PORT: usize = 0;
 /// use phrod::actuator::{FiberScanner, PiezoTube};
 /// use phrod::ph::equilibrium;
 /// use phrod::rod::{RodBuilder, RodGrid};
-/// let rod = RodBuilder::new().length(0.03).radius(126e-6).youngs_modulus(9e9).density(1930.0)
+/// let rod = RodBuilder::paper_fiber()
 ///     .build().unwrap();
 /// let sys = FiberScanner::new(RodGrid::new(rod, 10).unwrap(), PiezoTube::paper()).unwrap();
 /// let mut u = sys.zero_input();

@@ -6,10 +6,7 @@
 //! // "measurements": a 200 V step of a tube whose stiffness is 2.5e4 N/m
 //! let text = r#"
 //! [rod]
-//! length_m = 0.03
-//! radius_m = 126e-6
-//! youngs_modulus_pa = 9e9
-//! density_kg_m3 = 1930
+//! preset = "paper_fiber"
 //! [discretization]
 //! cells = 4
 //! [time]

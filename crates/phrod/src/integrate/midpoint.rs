@@ -123,7 +123,7 @@ pub const ROUND_OFF_MARGIN: f64 = 100.0;
 /// use phrod::integrate::ImplicitMidpoint;
 /// use phrod::ph::PortHamiltonian;
 /// use phrod::rod::{RodBuilder, RodGrid};
-/// let rod = RodBuilder::new().length(0.03).radius(126e-6).youngs_modulus(9e9).density(1930.0)
+/// let rod = RodBuilder::paper_fiber()
 ///     .build().unwrap();
 /// let grid = RodGrid::new(rod, 10).unwrap();
 /// let mut x = grid.rest_state();

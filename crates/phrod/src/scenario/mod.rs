@@ -846,6 +846,24 @@ mod tests {
     "#;
 
     #[test]
+    fn the_paper_fiber_preset_is_table_ii_and_each_key_overrides_it() {
+        let p = Scenario::from_toml("[rod]\npreset = \"paper_fiber\"", "x").unwrap();
+        let r = &p.rod;
+        assert_eq!((r.length, r.youngs_modulus, r.density), (0.03, 9e9, 1930.0));
+        let area = std::f64::consts::PI * 126e-6_f64.powi(2);
+        assert!((r.area - area).abs() < 1e-15 * area);
+        assert!((r.shear_modulus - 9e9 / (2.0 * 1.17)).abs() < 1e-6);
+        let q =
+            Scenario::from_toml("[rod]\npreset = \"paper_fiber\"\nlength_m = 0.05", "x").unwrap();
+        assert_eq!(q.rod.length, 0.05);
+        assert_eq!(q.rod.youngs_modulus, 9e9);
+        let e = Scenario::from_toml("[rod]\npreset = \"fibre\"", "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rod.preset") && e.contains("paper_fiber"), "{e}");
+    }
+
+    #[test]
     fn minimal_scenario_takes_the_documented_defaults() {
         let s = Scenario::from_toml(MIN, "x").unwrap();
         assert_eq!(s.cells, 20);
