@@ -319,9 +319,14 @@ pub fn read_table(
             .ok_or_else(|| err(1, "needs a value column besides `time_s`".into()))?,
     };
     let (mut ts, mut vs) = (Vec::new(), Vec::new());
-    for (k, rec) in reader.records().enumerate() {
-        let line = k + 2;
-        let rec = rec.map_err(|e| err(line, e.to_string()))?;
+    for rec in reader.records() {
+        // the physical line (blank lines counted), from the reader's position
+        let byte = match &rec {
+            Ok(r) => r.position().map(|p| p.byte()),
+            Err(e) => e.position().map(|p| p.byte()),
+        };
+        let line = byte.map_or(0, |b| physical_line(text, b as usize));
+        let rec = rec.map_err(|e| err(line, csv_message(&e)))?;
         let parse = |i: usize, name: &str| -> Result<f64, SignalError> {
             let s = rec
                 .get(i)
@@ -352,6 +357,34 @@ pub fn read_table(
         return Err(err(0, "no data rows".into()));
     }
     Ok((ts, vs))
+}
+
+/// A CSV reader's error without its own position (the caller names the line).
+pub(crate) fn csv_message(e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => {
+            format!("{len} fields where the header has {expected_len}")
+        }
+        csv::ErrorKind::Utf8 { .. } => "not valid UTF-8 text".into(),
+        _ => e
+            .to_string()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" "),
+    }
+}
+
+/// The 1-based line of the record that starts at or after `byte`, past the blank lines the
+/// CSV reader skips.
+pub(crate) fn physical_line(text: &str, byte: usize) -> usize {
+    let bytes = text.as_bytes();
+    let mut at = byte.min(bytes.len());
+    while at < bytes.len() && (bytes[at] == b'\n' || bytes[at] == b'\r') {
+        at += 1;
+    }
+    bytes[..at].iter().filter(|c| **c == b'\n').count() + 1
 }
 
 #[cfg(test)]

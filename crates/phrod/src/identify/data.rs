@@ -1,6 +1,8 @@
 //! Measured data: a CSV with `time_s` and one or more signals named `tip_x`, `tip_y`,
 //! `piezo_x`, `piezo_y` with a length unit suffix (`_m`, `_mm`, `_um`), e.g. `tip_x_um`.
 
+use crate::signal::{csv_message, physical_line};
+
 /// A measured quantity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -169,9 +171,14 @@ pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
             values: Vec::new(),
         })
         .collect();
-    for (k, rec) in reader.records().enumerate() {
-        let line = k + 2;
-        let rec = rec.map_err(|e| err(line, e.to_string()))?;
+    for rec in reader.records() {
+        // the physical line (blank lines counted), from the reader's position
+        let byte = match &rec {
+            Ok(r) => r.position().map(|p| p.byte()),
+            Err(e) => e.position().map(|p| p.byte()),
+        };
+        let line = byte.map_or(0, |b| physical_line(text, b as usize));
+        let rec = rec.map_err(|e| err(line, csv_message(&e)))?;
         let parse = |i: usize| -> Result<f64, DataError> {
             let s = rec
                 .get(i)
@@ -216,6 +223,12 @@ mod tests {
             ("time_s,tip_z_um\n0,1\n1,2\n", "unknown column `tip_z`"),
             ("time_s,tip_x_in\n0,1\n1,2\n", "unknown unit `in`"),
             ("time_s,tip_x_um\n0,1\n1\n", "line 3"),
+            // blank lines are counted: the physical line of the bad row
+            ("time_s,tip_x_um\n0,1\n\n\n1,nan\n", "line 5"),
+            (
+                "time_s,tip_x_um\n\n0,1\n1,2,3\n",
+                "line 4: 3 fields where the header has 2",
+            ),
         ];
         for (text, needle) in cases {
             let e = read_data(text, "d.csv").unwrap_err().to_string();
