@@ -209,3 +209,27 @@ fn sampled_loop_time_constant_matches_the_zoh_estimate() {
     );
     assert!((got - expected).abs() < 0.02 * expected);
 }
+
+/// The paper's K~ = 2000 read literally in N/m makes the tip-feedback loop diverge (the
+/// two-mass estimate puts the limit at 4.3 N/m): the run fails with a message that says the
+/// loop went unstable, with its growth and peak voltage, not only the solver's symptom.
+#[test]
+fn a_diverging_loop_is_reported_as_unstable() {
+    let s = scenario(
+        "law = \"idapbc\"\nk_tilde = 2000.0\nb_tilde_n_s_per_m = 1.0\nrate_hz = 10000",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
+        1.0,
+        1e-4,
+    );
+    let mut keep = Recorder::default();
+    let summary = run_scenario(&s, &mut keep).unwrap();
+    let phrod::scenario::RunStatus::Failed(why) = summary.status else {
+        panic!("the loop did not diverge: {:?}", summary.status);
+    };
+    assert!(
+        why.contains("went unstable") && why.contains("peak"),
+        "{why}"
+    );
+    assert!(summary.simulated_seconds < 0.5);
+    assert!(!keep.samples.is_empty());
+}

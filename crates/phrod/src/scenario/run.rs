@@ -303,6 +303,7 @@ pub fn run_scenario(
         flow
     };
     let loop_start = Instant::now();
+    let mut commands = CommandHistory::default();
     let mut status = RunStatus::Completed;
     if offer(&sim, observer, true).is_break() {
         status = RunStatus::Stopped;
@@ -313,8 +314,15 @@ pub fn run_scenario(
             break;
         }
         if let Err(e) = sim.step() {
-            status = RunStatus::Failed(e.to_string());
+            let why = match commands.instability() {
+                Some(unstable) => format!("{unstable}; the step then failed: {e}"),
+                None => e.to_string(),
+            };
+            status = RunStatus::Failed(why);
             break;
+        }
+        if let Some(r) = sim.control_record() {
+            commands.add(sim.time(), r.commanded);
         }
         let done = sim.steps() as usize;
         let record = done.is_multiple_of(scenario.record_every) || done == steps;
@@ -388,6 +396,77 @@ pub fn run_scenario(
         step_accuracy: None,
         warnings: Vec::new(),
     })
+}
+
+/// The controller's recent commands, to tell a diverging loop from another failure.
+#[derive(Default)]
+struct CommandHistory {
+    /// (time, commanded voltage x, y) at each new control sample, the last `KEEP`.
+    samples: std::collections::VecDeque<(f64, [f64; 2])>,
+}
+
+impl CommandHistory {
+    const KEEP: usize = 4000;
+
+    fn add(&mut self, t: f64, v: [f64; 2]) {
+        if self.samples.back().is_some_and(|(_, last)| *last == v) {
+            return; // the same sample, held
+        }
+        if self.samples.len() == Self::KEEP {
+            self.samples.pop_front();
+        }
+        self.samples.push_back((t, v));
+    }
+
+    /// A sentence on the loop's divergence, if the commanded voltage grew exponentially over
+    /// the last samples: four windows whose peaks grow, by 10x in all.
+    fn instability(&self) -> Option<String> {
+        let n = self.samples.len();
+        if n < 16 {
+            return None;
+        }
+        let axis = (0..2)
+            .max_by(|&a, &b| {
+                let peak = |k: usize| {
+                    self.samples
+                        .iter()
+                        .map(|s| s.1[k].abs())
+                        .fold(0.0, f64::max)
+                };
+                peak(a).total_cmp(&peak(b))
+            })
+            .unwrap_or(0);
+        let tail: Vec<(f64, f64)> = self
+            .samples
+            .iter()
+            .skip(n / 2)
+            .map(|(t, v)| (*t, v[axis]))
+            .collect();
+        let w = tail.len() / 4;
+        let peaks: Vec<f64> = tail
+            .chunks(w)
+            .take(4)
+            .map(|c| c.iter().map(|s| s.1.abs()).fold(0.0, f64::max))
+            .collect();
+        let growing = peaks.windows(2).all(|p| p[1] > p[0]);
+        let ratio = peaks[peaks.len() - 1] / peaks[0].max(f64::MIN_POSITIVE);
+        if !growing || ratio < 10.0 {
+            return None;
+        }
+        let span = tail[tail.len() - 1].0 - tail[0].0;
+        let rate = ratio.ln() / (span * (peaks.len() - 1) as f64 / peaks.len() as f64);
+        let mean = tail.iter().map(|s| s.1).sum::<f64>() / tail.len() as f64;
+        let crossings = tail
+            .windows(2)
+            .filter(|p| (p[0].1 - mean).signum() != (p[1].1 - mean).signum())
+            .count();
+        let frequency = crossings as f64 / (2.0 * span);
+        let peak = peaks[peaks.len() - 1];
+        Some(format!(
+            "the closed loop went unstable: the commanded voltage {} grew {ratio:.0}x in the last {span:.3e} s (growth rate {rate:.3e} 1/s, oscillating at about {frequency:.0} Hz) to a peak of {peak:.3e} V; lower control.k_tilde, check control.k_tilde_unit or use the matched law",
+            ["x", "y"][axis]
+        ))
+    }
 }
 
 /// The steps at which the `count` centerline snapshots of a run of `steps` steps fall (evenly
