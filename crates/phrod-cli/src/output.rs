@@ -160,3 +160,22 @@ pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
     f.write_all(b"\n")?;
     Ok(())
 }
+
+/// Remove the files an earlier run of the same command left in `dir`: each of `files` (full
+/// names) and each of `plots` as .png and .svg, so that a folder never mixes two runs. Other
+/// files are left alone.
+pub fn clean(dir: &Path, files: &[&str], plots: &[&str]) -> Result<()> {
+    let names = files.iter().map(|f| f.to_string()).chain(
+        plots
+            .iter()
+            .flat_map(|p| [format!("{p}.png"), format!("{p}.svg")]),
+    );
+    for name in names {
+        let path = dir.join(&name);
+        if path.is_file() {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("removing the earlier {}", path.display()))?;
+        }
+    }
+    Ok(())
+}

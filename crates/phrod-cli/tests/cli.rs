@@ -503,3 +503,38 @@ fn a_signal_stops_a_run_with_complete_files() {
         assert!((last - reached).abs() < 1e-12, "{last} vs {reached}");
     }
 }
+
+/// A second run into the folder of a first removes the first run's files (its plots, which
+/// the second run does not make, included), and leaves files of the user's alone.
+#[test]
+fn a_run_into_an_old_folder_does_not_mix_two_runs() {
+    let dir = tmp("reuse");
+    let out = dir.join("out");
+    let run = |scenario: &std::path::Path| {
+        let o = phrod()
+            .args(["run", "--quiet", "--out"])
+            .arg(&out)
+            .arg(scenario)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let controlled = dir.join("controlled.toml");
+    std::fs::write(
+        &controlled,
+        std::fs::read_to_string(example("paper/fig12_setpoint_2d.toml"))
+            .unwrap()
+            .replace("duration_s = 8.0", "duration_s = 0.01"),
+    )
+    .unwrap();
+    run(&controlled);
+    assert!(out.join("tracking.png").exists());
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let plain = dir.join("plain.toml");
+    std::fs::write(&plain, SMALL).unwrap();
+    run(&plain);
+    assert!(!out.join("tracking.png").exists());
+    assert!(!out.join("path_xy.svg").exists());
+    assert!(out.join("tip_displacement.png").exists());
+    assert!(out.join("notes.txt").exists());
+}

@@ -12,6 +12,11 @@ pub fn run(path: &Path, out: &Path, from: f64, to: f64, points: usize) -> Result
     let scenario = Scenario::load(path)?;
     let bode = phrod::analysis::bode(&scenario, from, to, points)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::output::clean(
+        out,
+        &["bode.csv", "bode.json"],
+        &["bode_magnitude", "bode_phase"],
+    )?;
     let mut csv = std::fs::File::create(out.join("bode.csv"))?;
     writeln!(csv, "frequency_hz,axis,tip_magnitude_m_per_v,tip_phase_deg,piezo_magnitude_m_per_v,piezo_phase_deg")?;
     let mut plots_mag = Vec::new();

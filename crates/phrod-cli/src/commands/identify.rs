@@ -19,6 +19,7 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
         settings,
     } = IdentifyConfig::load(config_path)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    clean_earlier(out)?;
     let start = Instant::now();
     let bar = if crate::ui::interactive() {
         let b = indicatif::ProgressBar::new_spinner();
@@ -153,6 +154,25 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
         report.simulations,
         out.display()
     );
+    Ok(())
+}
+
+/// Remove what an earlier identification left in `out`: its report, its TOML fragment and its
+/// measured-against-model plots (`<experiment>_<signal>.png/.svg`).
+fn clean_earlier(out: &Path) -> Result<()> {
+    crate::output::clean(out, &["report.json", "identified.toml"], &[])?;
+    let signals = ["tip_x", "tip_y", "piezo_x", "piezo_y"];
+    for entry in std::fs::read_dir(out)? {
+        let path = entry?.path();
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        let ext = path.extension().map(|s| s.to_string_lossy().into_owned());
+        if let (Some(stem), Some("png" | "svg")) = (stem, ext.as_deref()) {
+            if signals.iter().any(|s| stem.ends_with(&format!("_{s}"))) {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("removing the earlier {}", path.display()))?;
+            }
+        }
+    }
     Ok(())
 }
 

@@ -48,8 +48,26 @@ pub struct RunOutput {
     pub samples: Vec<phrod::scenario::Sample>,
 }
 
-/// Simulate and write trajectory.csv, shapes.csv, summary.json and the plots.
+/// The files `phrod run` writes (and removes from an earlier run in the same folder).
+pub const FILES: [&str; 3] = ["trajectory.csv", "shapes.csv", "summary.json"];
+/// The plots `phrod run` may write, as .png and .svg.
+pub const PLOTS: [&str; 10] = [
+    "tip_displacement",
+    "tip_vs_voltage",
+    "energy",
+    "energy_balance_error",
+    "tip_path",
+    "shapes",
+    "tracking",
+    "tracking_error",
+    "closed_loop_energy",
+    "path_xy",
+];
+
+/// Simulate and write trajectory.csv, shapes.csv, summary.json and the plots, after removing
+/// the files of an earlier run in `out`.
 pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutput> {
+    crate::output::clean(out, &FILES, &PLOTS)?;
     let grid = scenario.grid();
     let rest =
         phrod::rod::reconstruct::tip_position(&grid, &grid.rest_state(), &Default::default());
