@@ -25,6 +25,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Draw as markers instead of a line.
     pub markers: bool,
+    /// Line width in pixels (a wide, pale line lets a curve drawn after it show on top).
+    pub width: u32,
 }
 
 impl Series {
@@ -34,8 +36,40 @@ impl Series {
             label: label.into(),
             points,
             markers: false,
+            width: 2,
         }
     }
+    /// A wide line, for a curve that another one drawn after it may cover exactly.
+    pub fn wide(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            width: 7,
+            ..Self::line(label, points)
+        }
+    }
+}
+
+/// Canvas size, pixels.
+const SIZE: (u32, u32) = (960, 600);
+/// Margins of the chart, pixels: around, caption, x labels, y labels.
+const MARGIN: u32 = 12;
+const CAPTION: u32 = 34;
+const X_LABELS: u32 = 45;
+const Y_LABELS: u32 = 90;
+
+/// Tick labels that differ from each other: as many significant digits as the tick spacing
+/// (about a tenth of the span) needs, in scientific notation for very small or large values.
+pub fn tick_label(v: f64, span: f64) -> String {
+    if v.abs() <= 1e-9 * span.abs() || !v.is_finite() {
+        return "0".into();
+    }
+    let step = (span / 10.0).abs().max(f64::MIN_POSITIVE);
+    let magnitude = v.abs().max(step);
+    if !(1e-3..1e5).contains(&magnitude) {
+        let digits = ((magnitude / step).log10().ceil().max(0.0) as usize).min(12);
+        return format!("{v:.digits$e}");
+    }
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    format!("{v:.decimals$}")
 }
 
 /// A plot: title, axis labels (with units) and series.
@@ -101,10 +135,13 @@ fn ranges(plot: &Plot) -> ((f64, f64), (f64, f64)) {
         range(ys)
     };
     if plot.equal_axes {
-        let half = 0.5 * (xr.1 - xr.0).max(yr.1 - yr.0);
+        // one metre per pixel on both axes: widen the axis whose scale is finer
+        let px = f64::from(SIZE.0 - 2 * MARGIN - Y_LABELS);
+        let py = f64::from(SIZE.1 - 2 * MARGIN - CAPTION - X_LABELS);
+        let per_pixel = ((xr.1 - xr.0) / px).max((yr.1 - yr.0) / py);
         let (cx, cy) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
-        xr = (cx - half, cx + half);
-        yr = (cy - half, cy + half);
+        xr = (cx - 0.5 * per_pixel * px, cx + 0.5 * per_pixel * px);
+        yr = (cy - 0.5 * per_pixel * py, cy + 0.5 * per_pixel * py);
     }
     (xr, yr)
 }
@@ -121,27 +158,102 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("{e:?}")
 }
 
+/// The corner of the plot where the fewest points lie, for the legend.
+fn legend_corner(plot: &Plot, xr: (f64, f64), yr: (f64, f64)) -> (SeriesLabelPosition, usize) {
+    let corners = [
+        (SeriesLabelPosition::UpperRight, 1.0, 1.0),
+        (SeriesLabelPosition::UpperLeft, 0.0, 1.0),
+        (SeriesLabelPosition::LowerRight, 1.0, 0.0),
+        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
+    ];
+    let unit = |v: f64, r: (f64, f64), log: bool| {
+        if log {
+            (v.max(r.0).ln() - r.0.ln()) / (r.1.ln() - r.0.ln())
+        } else {
+            (v - r.0) / (r.1 - r.0)
+        }
+    };
+    // the cells of a 24 x 24 grid that a line or marker passes through
+    const N: usize = 24;
+    let mut occupied = vec![[false; N]; N];
+    let cell = |u: f64| ((u * N as f64).floor().max(0.0) as usize).min(N - 1);
+    for series in &plot.series {
+        let pts: Vec<(f64, f64)> = series
+            .points
+            .iter()
+            .map(|p| (unit(p.0, xr, plot.log.0), unit(p.1, yr, plot.log.1)))
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        for w in pts.windows(2).chain(pts.chunks(1).take(1)) {
+            let (a, b) = (w[0], *w.last().unwrap_or(&w[0]));
+            let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()) * 2.0 * N as f64).ceil() as usize;
+            for k in 0..=n.min(4 * N) {
+                let t = if n == 0 { 0.0 } else { k as f64 / n as f64 };
+                occupied[cell(a.0 + t * (b.0 - a.0))][cell(a.1 + t * (b.1 - a.1))] = true;
+            }
+        }
+    }
+    // the legend box: about 35 % of the width and 25 % of the height in a corner
+    let crowd = |cx: f64, cy: f64| {
+        let xs = if cx > 0.5 {
+            (N * 65 / 100)..N
+        } else {
+            0..(N * 35 / 100)
+        };
+        let ys = if cy > 0.5 {
+            (N * 75 / 100)..N
+        } else {
+            0..(N * 25 / 100)
+        };
+        xs.flat_map(|i| ys.clone().map(move |j| (i, j)))
+            .filter(|&(i, j)| occupied[i][j])
+            .count()
+    };
+    corners
+        .into_iter()
+        .map(|(p, cx, cy)| (p, crowd(cx, cy)))
+        .min_by_key(|c| c.1)
+        .unwrap_or((SeriesLabelPosition::UpperRight, 0))
+}
+
 macro_rules! draw_with {
-    ($root:expr, $plot:expr, $xspec:expr, $yspec:expr) => {{
+    ($root:expr, $plot:expr, $xspec:expr, $yspec:expr, $xr:expr, $yr:expr, $bitmap:expr) => {{
         let plot = $plot;
+        let (xspan, yspan) = ($xr.1 - $xr.0, $yr.1 - $yr.0);
         let mut chart = ChartBuilder::on(&$root)
             .caption(&plot.title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(80)
+            .margin(MARGIN)
+            .x_label_area_size(X_LABELS)
+            .y_label_area_size(Y_LABELS)
             .build_cartesian_2d($xspec, $yspec)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc(&plot.x_label)
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(&plot.x_label)
             .y_desc(&plot.y_label)
             .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .draw()
-            .map_err(err)?;
+            .axis_desc_style(("sans-serif", 16));
+        let xf = |v: &f64| tick_label(*v, xspan);
+        let yf = |v: &f64| tick_label(*v, yspan);
+        if !plot.log.0 {
+            mesh.x_label_formatter(&xf);
+        }
+        if !plot.log.1 {
+            mesh.y_label_formatter(&yf);
+        }
+        mesh.draw().map_err(err)?;
         for (i, s) in plot.series.iter().enumerate() {
-            let color = COLORS[i % COLORS.len()];
-            let style = ShapeStyle::from(&color).stroke_width(2);
+            let mut color = COLORS[i % COLORS.len()].to_rgba();
+            if s.width > 2 {
+                color = color.mix(0.35);
+            }
+            // thick polylines leave spikes at sharp corners in bitmaps: dense lines are drawn
+            // one pixel wide there
+            let width = if $bitmap && s.points.len() > 2000 && s.width <= 2 {
+                1
+            } else {
+                s.width
+            };
+            let style = ShapeStyle::from(&color).stroke_width(width);
             if s.markers {
                 chart
                     .draw_series(s.points.iter().map(|&p| Cross::new(p, 4, style)))
@@ -162,28 +274,52 @@ macro_rules! draw_with {
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))
-                .position(SeriesLabelPosition::UpperRight)
+                .position(legend_corner(plot, $xr, $yr).0)
                 .draw()
                 .map_err(err)?;
         }
     }};
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot) -> Result<()>
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot, bitmap: bool) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
-    let (xr, yr) = ranges(plot);
+    let (xr, mut yr) = ranges(plot);
+    // no free corner for the legend: make room above the data
+    if plot.series.len() > 1 && !plot.log.1 && !plot.equal_axes && legend_corner(plot, xr, yr).1 > 0
+    {
+        yr.1 += 0.4 * (yr.1 - yr.0);
+    }
     match plot.log {
-        (false, false) => draw_with!(root, plot, xr.0..xr.1, yr.0..yr.1),
-        (true, false) => draw_with!(root, plot, (xr.0..xr.1).log_scale(), yr.0..yr.1),
-        (false, true) => draw_with!(root, plot, xr.0..xr.1, (yr.0..yr.1).log_scale()),
+        (false, false) => draw_with!(root, plot, xr.0..xr.1, yr.0..yr.1, xr, yr, bitmap),
+        (true, false) => draw_with!(
+            root,
+            plot,
+            (xr.0..xr.1).log_scale(),
+            yr.0..yr.1,
+            xr,
+            yr,
+            bitmap
+        ),
+        (false, true) => draw_with!(
+            root,
+            plot,
+            xr.0..xr.1,
+            (yr.0..yr.1).log_scale(),
+            xr,
+            yr,
+            bitmap
+        ),
         (true, true) => draw_with!(
             root,
             plot,
             (xr.0..xr.1).log_scale(),
-            (yr.0..yr.1).log_scale()
+            (yr.0..yr.1).log_scale(),
+            xr,
+            yr,
+            bitmap
         ),
     }
     root.present().map_err(err)?;
@@ -196,13 +332,25 @@ pub fn write(plot: &Plot, stem: &Path) -> Result<()> {
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     draw(
-        BitMapBackend::new(&png, (960, 600)).into_drawing_area(),
+        BitMapBackend::new(&png, SIZE).into_drawing_area(),
         plot,
+        true,
     )
     .with_context(|| format!("writing {}", png.display()))?;
-    draw(SVGBackend::new(&svg, (960, 600)).into_drawing_area(), plot)
+    draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), plot, false)
         .with_context(|| format!("writing {}", svg.display()))?;
     Ok(())
+}
+
+/// An energy unit that makes `max_abs` (J) read well: (factor, name).
+pub fn energy_unit(max_abs: f64) -> (f64, &'static str) {
+    match max_abs {
+        v if v < 1e-9 => (1e12, "pJ"),
+        v if v < 1e-6 => (1e9, "nJ"),
+        v if v < 1e-3 => (1e6, "uJ"),
+        v if v < 1.0 => (1e3, "mJ"),
+        _ => (1.0, "J"),
+    }
 }
 
 /// A length unit that makes `max_abs` (m) read well: (factor, name).
@@ -213,5 +361,36 @@ pub fn length_unit(max_abs: f64) -> (f64, &'static str) {
         (1e3, "mm")
     } else {
         (1.0, "m")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Ticks a tenth of the span apart get distinct labels, whatever the scale and offset
+    /// (energies of 1e-22 J, stored energies of a few pJ around an offset, volts).
+    #[test]
+    fn tick_labels_are_distinct() {
+        for (lo, hi) in [
+            (0.0, 1e-12),
+            (9.3e-7, 9.4e-7),
+            (-2e-25, 6e-25),
+            (0.0, 0.2),
+            (-30.0, 30.0),
+            (1e5, 1e5 + 3.0),
+            (0.0, 1e9),
+            (-1.0, 1.0),
+        ] {
+            let span = hi - lo;
+            let labels: Vec<String> = (0..=10)
+                .map(|k| tick_label(lo + span * k as f64 / 10.0, span))
+                .collect();
+            let mut unique = labels.clone();
+            unique.sort();
+            unique.dedup();
+            assert_eq!(unique.len(), labels.len(), "{lo}..{hi}: {labels:?}");
+        }
+        assert_eq!(tick_label(3e-30, 1.0), "0");
     }
 }

@@ -173,34 +173,48 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
         },
         &out.join("tip_displacement"),
     )?;
+    let top = s
+        .iter()
+        .map(|p| p.stored.abs().max(p.dissipated.abs()).max(p.supplied.abs()))
+        .fold(0.0, f64::max);
+    let (ke, eu) = plot::energy_unit(top);
     let e = |f: &dyn Fn(&phrod::scenario::Sample) -> f64| -> Vec<(f64, f64)> {
-        s.iter().map(|p| (p.time, f(p))).collect()
+        s.iter().map(|p| (p.time, ke * f(p))).collect()
     };
     plot::write(
         &Plot {
             title: format!("{}: energy ledger", scenario.name),
             x_label: "time (s)".into(),
-            y_label: "energy (J)".into(),
+            y_label: format!("energy ({eu})"),
             series: vec![
-                Series::line("stored H", e(&|p| p.stored)),
-                Series::line("dissipated", e(&|p| p.dissipated)),
-                Series::line("supplied", e(&|p| p.supplied)),
-                Series::line(
+                // drawn first and wide: the stored energy, drawn on it, shows the balance
+                Series::wide(
                     "H(0) + supplied - dissipated",
                     e(&|p| s[0].stored + p.supplied - p.dissipated),
                 ),
+                Series::line("stored H", e(&|p| p.stored)),
+                Series::line("dissipated", e(&|p| p.dissipated)),
+                Series::line("supplied", e(&|p| p.supplied)),
             ],
             equal_axes: false,
             log: (false, false),
         },
         &out.join("energy"),
     )?;
+    let worst = s.iter().map(|p| p.balance_error.abs()).fold(0.0, f64::max);
     plot::write(
         &Plot {
-            title: format!("{}: energy balance error", scenario.name),
+            title: format!(
+                "{}: energy balance error (largest {worst:.2e} J, {:.1e} of the largest energy)",
+                scenario.name,
+                if top > 0.0 { worst / top } else { 0.0 }
+            ),
             x_label: "time (s)".into(),
             y_label: "H(t) - H(0) + D(t) - S(t) (J)".into(),
-            series: vec![Series::line("balance error", e(&|p| p.balance_error))],
+            series: vec![Series::line(
+                "balance error",
+                s.iter().map(|p| (p.time, p.balance_error)).collect(),
+            )],
             equal_axes: false,
             log: (false, false),
         },
@@ -270,6 +284,11 @@ fn write_control_plots(
     out: &Path,
 ) -> Result<()> {
     let um = 1e6;
+    let (kh, hu) = plot::energy_unit(
+        s.iter()
+            .map(|p| p.closed_loop_energy.unwrap_or(0.0).abs())
+            .fold(0.0, f64::max),
+    );
     let r = |p: &phrod::scenario::Sample, a: usize| p.reference.map_or(0.0, |r| r[a]);
     let mut series = Vec::new();
     let mut errors = Vec::new();
@@ -318,11 +337,11 @@ fn write_control_plots(
         &Plot {
             title: format!("{}: closed-loop energy H_cl (eq. 42)", scenario.name),
             x_label: "time (s)".into(),
-            y_label: "H_cl (J)".into(),
+            y_label: format!("H_cl ({hu})"),
             series: vec![Series::line(
                 "H_cl",
                 s.iter()
-                    .map(|p| (p.time, p.closed_loop_energy.unwrap_or(0.0)))
+                    .map(|p| (p.time, kh * p.closed_loop_energy.unwrap_or(0.0)))
                     .collect(),
             )],
             equal_axes: false,
@@ -343,9 +362,8 @@ fn write_control_plots(
                     s.iter().map(|p| (um * p.tip[0], um * p.tip[1])).collect(),
                 ),
                 Series {
-                    label: "reference".into(),
-                    points: refs,
                     markers: true,
+                    ..Series::line("reference", refs)
                 },
             ],
             equal_axes: true,
