@@ -538,3 +538,105 @@ fn a_run_into_an_old_folder_does_not_mix_two_runs() {
     assert!(out.join("tip_displacement.png").exists());
     assert!(out.join("notes.txt").exists());
 }
+
+/// `phrod reproduce` writes its report and every claim keeps its verdict: the claims where
+/// the physics agrees with the paper stay agreeing, and the documented disagreements
+/// (docs/results.md) stay disagreements, so a change of either shows here.
+#[test]
+fn reproduce_keeps_every_claims_verdict() {
+    let out = tmp("reproduce");
+    let o = phrod()
+        .args(["reproduce", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("report.html").exists());
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let disagree = [
+        ("fig05", "identified model fits the measured release"),
+        (
+            "fig09",
+            "the interconnected model reproduces the hysteresis loops",
+        ),
+        ("fig12", "the desired position is reached in about 1 s"),
+        ("fig13", "the tip follows the spiral in a satisfactory way"),
+        ("fig14", "important overshoot at K~ = 5000"),
+        ("fig15", "PD is slower than IDA-PBC"),
+        ("fig17", "the tracking error stays within"),
+    ];
+    let mut claims = 0;
+    for figure in report.as_array().unwrap() {
+        let id = figure["id"].as_str().unwrap();
+        for c in figure["claims"].as_array().unwrap() {
+            claims += 1;
+            let text = c["claim"].as_str().unwrap();
+            let expected = !disagree
+                .iter()
+                .any(|(f, prefix)| *f == id && text.starts_with(prefix));
+            assert_eq!(
+                c["agree"].as_bool().unwrap(),
+                expected,
+                "{id}: {text}: {}",
+                c["ours"]
+            );
+        }
+    }
+    assert!(claims >= 22, "{claims} claims");
+}
+
+/// `phrod synthesize` writes a data CSV that `phrod identify` reads: the header in the unit
+/// asked for and one row per step.
+#[test]
+fn synthesize_writes_measured_data_in_the_unit_asked_for() {
+    let dir = tmp("synthesize");
+    let scenario = dir.join("s.toml");
+    std::fs::write(&scenario, SMALL).unwrap();
+    let csv = dir.join("d.csv");
+    let o = phrod()
+        .args([
+            "synthesize",
+            "--signals",
+            "tip_x,tip_y",
+            "--unit",
+            "mm",
+            "--noise",
+            "0",
+            "--out",
+        ])
+        .arg(&csv)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), "time_s,tip_x_mm,tip_y_mm");
+    assert_eq!(lines.count(), 101); // 0.01 s at 1e-4 s, both ends
+    let data = phrod::identify::read_data(&text, "d.csv").unwrap();
+    // the 10 um release, in metres after the unit is read back
+    assert!((data.signals[0].values[0] - 10e-6).abs() < 1e-8);
+    expect_one_line_error(&["synthesize", "--unit", "inch"], Some(SMALL), "--unit");
+}
+
+/// `phrod bench --quick --json` measures every case: steps taken, finite costs, and the
+/// Newton iterations per step of a converged implicit midpoint (about 1 to 7).
+#[test]
+fn bench_reports_every_case() {
+    let o = phrod()
+        .args(["bench", "--quick", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cases = v["cases"].as_array().unwrap();
+    assert!(cases.len() >= 10);
+    for c in cases {
+        assert!(c["steps"].as_u64().unwrap() > 0);
+        let us = c["microseconds_per_step"].as_f64().unwrap();
+        assert!(us.is_finite() && us > 0.0);
+        let it = c["newton_iterations_per_step"].as_f64().unwrap();
+        assert!((0.5..8.0).contains(&it), "{}: {it}", c["case"]);
+    }
+}
