@@ -217,7 +217,7 @@ fn run<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py
             RunStatus::Completed => ("completed", String::new()),
             RunStatus::Stopped => ("stopped", String::new()),
             RunStatus::Interrupted => ("interrupted", String::new()),
-            RunStatus::Failed(m) => ("failed", m.clone()),
+            RunStatus::Failed(m) => ("failed", m.to_string()),
         };
         out.set_item("status", status)?;
         out.set_item("message", message)?;

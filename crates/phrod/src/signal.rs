@@ -105,18 +105,55 @@ pub enum SignalSpec {
 pub enum Signal {
     /// Constant.
     Constant(f64),
-    /// Step at t0 from a to b.
-    Step(f64, f64, f64),
-    /// Hold a until t0, then 0.
-    HoldRelease(f64, f64),
-    /// amplitude, frequency (Hz), phase, offset, start.
-    Sine(f64, f64, f64, f64, f64),
-    /// Ramp from (t0, a) to (t1, b).
-    Ramp(f64, f64, f64, f64),
+    /// A step from `before` to `after` at `at_s`.
+    Step {
+        /// Time of the step, s.
+        at_s: f64,
+        /// Value before.
+        before: f64,
+        /// Value from `at_s` on.
+        after: f64,
+    },
+    /// `value` until `release_s`, then 0.
+    HoldRelease {
+        /// Value held.
+        value: f64,
+        /// Release time, s.
+        release_s: f64,
+    },
+    /// `offset + amplitude sin(2 pi frequency_hz t + phase_rad)` from `start_s` (0 before).
+    Sine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Frequency, Hz.
+        frequency_hz: f64,
+        /// Phase, rad.
+        phase_rad: f64,
+        /// Offset.
+        offset: f64,
+        /// Start, s.
+        start_s: f64,
+    },
+    /// Linear from `from` at `start_s` to `to` at `end_s`, constant outside.
+    Ramp {
+        /// Start, s.
+        start_s: f64,
+        /// End, s.
+        end_s: f64,
+        /// Value at the start.
+        from: f64,
+        /// Value at the end.
+        to: f64,
+    },
     /// Sum.
     Sum(Vec<Signal>),
-    /// Piecewise linear (times strictly increasing).
-    Table(Vec<f64>, Vec<f64>),
+    /// Piecewise linear through (times, values), times strictly increasing.
+    Table {
+        /// Times, s.
+        times: Vec<f64>,
+        /// Values.
+        values: Vec<f64>,
+    },
 }
 
 fn finite(field: &str, v: f64) -> Result<f64, SignalError> {
@@ -145,15 +182,15 @@ impl Signal {
                 at_s,
                 before,
                 after,
-            } => Signal::Step(
-                finite(&format!("{field}.at_s"), *at_s)?,
-                finite(&format!("{field}.before"), *before)?,
-                finite(&format!("{field}.after"), *after)?,
-            ),
-            SignalSpec::HoldRelease { value, release_s } => Signal::HoldRelease(
-                finite(&format!("{field}.value"), *value)?,
-                finite(&format!("{field}.release_s"), *release_s)?,
-            ),
+            } => Signal::Step {
+                at_s: finite(&format!("{field}.at_s"), *at_s)?,
+                before: finite(&format!("{field}.before"), *before)?,
+                after: finite(&format!("{field}.after"), *after)?,
+            },
+            SignalSpec::HoldRelease { value, release_s } => Signal::HoldRelease {
+                value: finite(&format!("{field}.value"), *value)?,
+                release_s: finite(&format!("{field}.release_s"), *release_s)?,
+            },
             SignalSpec::Sine {
                 amplitude,
                 frequency_hz,
@@ -169,13 +206,13 @@ impl Signal {
                         reason: "must be >= 0",
                     });
                 }
-                Signal::Sine(
-                    finite(&format!("{field}.amplitude"), *amplitude)?,
-                    f,
-                    finite(&format!("{field}.phase_rad"), *phase_rad)?,
-                    finite(&format!("{field}.offset"), *offset)?,
-                    finite(&format!("{field}.start_s"), *start_s)?,
-                )
+                Signal::Sine {
+                    amplitude: finite(&format!("{field}.amplitude"), *amplitude)?,
+                    frequency_hz: f,
+                    phase_rad: finite(&format!("{field}.phase_rad"), *phase_rad)?,
+                    offset: finite(&format!("{field}.offset"), *offset)?,
+                    start_s: finite(&format!("{field}.start_s"), *start_s)?,
+                }
             }
             SignalSpec::Ramp {
                 start_s,
@@ -192,12 +229,12 @@ impl Signal {
                         reason: "must exceed start_s",
                     });
                 }
-                Signal::Ramp(
-                    t0,
-                    t1,
-                    finite(&format!("{field}.from"), *from)?,
-                    finite(&format!("{field}.to"), *to)?,
-                )
+                Signal::Ramp {
+                    start_s: t0,
+                    end_s: t1,
+                    from: finite(&format!("{field}.from"), *from)?,
+                    to: finite(&format!("{field}.to"), *to)?,
+                }
             }
             SignalSpec::Sum { terms } => Signal::Sum(
                 terms
@@ -214,7 +251,10 @@ impl Signal {
                     reason: e.to_string(),
                 })?;
                 let (t, v) = read_table(&text, column.as_deref(), &path.display().to_string())?;
-                Signal::Table(t, v)
+                Signal::Table {
+                    times: t,
+                    values: v,
+                }
             }
         })
     }
@@ -222,7 +262,7 @@ impl Signal {
     /// The frequencies (Hz) of the sines in this signal, for the time-step check.
     pub fn frequencies_hz(&self) -> Vec<f64> {
         match self {
-            Signal::Sine(_, f, ..) => vec![f.abs()],
+            Signal::Sine { frequency_hz, .. } => vec![frequency_hz.abs()],
             Signal::Sum(terms) => terms.iter().flat_map(|s| s.frequencies_hz()).collect(),
             _ => Vec::new(),
         }
@@ -232,38 +272,58 @@ impl Signal {
     pub fn value(&self, t: f64) -> f64 {
         match self {
             Signal::Constant(v) => *v,
-            Signal::Step(t0, a, b) => {
-                if t < *t0 {
-                    *a
+            Signal::Step {
+                at_s,
+                before,
+                after,
+            } => {
+                if t < *at_s {
+                    *before
                 } else {
-                    *b
+                    *after
                 }
             }
-            Signal::HoldRelease(v, t0) => {
-                if t < *t0 {
-                    *v
+            Signal::HoldRelease { value, release_s } => {
+                if t < *release_s {
+                    *value
                 } else {
                     0.0
                 }
             }
-            Signal::Sine(a, f, phase, offset, start) => {
-                if t < *start {
+            Signal::Sine {
+                amplitude,
+                frequency_hz,
+                phase_rad,
+                offset,
+                start_s,
+            } => {
+                if t < *start_s {
                     0.0
                 } else {
-                    offset + a * (2.0 * std::f64::consts::PI * f * t + phase).sin()
+                    offset
+                        + amplitude
+                            * (2.0 * std::f64::consts::PI * frequency_hz * t + phase_rad).sin()
                 }
             }
-            Signal::Ramp(t0, t1, a, b) => {
-                if t <= *t0 {
-                    *a
-                } else if t >= *t1 {
-                    *b
+            Signal::Ramp {
+                start_s,
+                end_s,
+                from,
+                to,
+            } => {
+                if t <= *start_s {
+                    *from
+                } else if t >= *end_s {
+                    *to
                 } else {
-                    a + (b - a) * (t - t0) / (t1 - t0)
+                    from + (to - from) * (t - start_s) / (end_s - start_s)
                 }
             }
             Signal::Sum(terms) => terms.iter().map(|s| s.value(t)).sum(),
-            Signal::Table(ts, vs) => {
+            Signal::Table {
+                times: ts,
+                values: vs,
+            } => {
                 if t <= ts[0] {
                     return vs[0];
                 }
@@ -395,15 +455,31 @@ mod tests {
     fn signals_compose() {
         let s = Signal::Sum(vec![
             Signal::Constant(1.0),
-            Signal::Step(0.5, 0.0, 2.0),
-            Signal::HoldRelease(3.0, 1.0),
+            Signal::Step {
+                at_s: 0.5,
+                before: 0.0,
+                after: 2.0,
+            },
+            Signal::HoldRelease {
+                value: 3.0,
+                release_s: 1.0,
+            },
         ]);
         assert_eq!(s.value(0.0), 4.0);
         assert_eq!(s.value(0.7), 6.0);
         assert_eq!(s.value(1.5), 3.0);
-        let sine = Signal::Sine(2.0, 1.0, 0.0, 1.0, 0.0);
+        let sine = Signal::Sine {
+            amplitude: 2.0,
+            frequency_hz: 1.0,
+            phase_rad: 0.0,
+            offset: 1.0,
+            start_s: 0.0,
+        };
         assert!((sine.value(0.25) - 3.0).abs() < 1e-12);
-        let table = Signal::Table(vec![0.0, 1.0, 3.0], vec![0.0, 10.0, 30.0]);
+        let table = Signal::Table {
+            times: vec![0.0, 1.0, 3.0],
+            values: vec![0.0, 10.0, 30.0],
+        };
         assert_eq!(table.value(0.5), 5.0);
         assert_eq!(table.value(2.0), 20.0);
         assert_eq!(table.value(9.0), 30.0);

@@ -47,8 +47,16 @@ pub enum SimulationError {
     #[error("preload failed: {0}")]
     Preload(String),
     /// The controller cannot run with this time step.
-    #[error("{0}")]
-    Control(String),
+    #[error(transparent)]
+    Control(#[from] crate::control::ControlError),
+    /// The closed loop diverged, and a step then failed.
+    #[error("{diagnosis}; the step then failed: {cause}")]
+    Unstable {
+        /// What grew, how fast, at what frequency, to what peak.
+        diagnosis: String,
+        /// The failure it led to.
+        cause: Box<SimulationError>,
+    },
     /// The step could not be solved (the state is unchanged).
     #[error(transparent)]
     Step(#[from] StepError),
@@ -192,8 +200,7 @@ impl Simulation {
             .unwrap_or([0.0; 2]);
         let control = match (&scenario.control, &plant) {
             (Some(settings), Plant::Scanner(s)) => {
-                let mut l = ClosedLoop::new(settings.clone(), s.piezo(), scenario.dt)
-                    .map_err(SimulationError::Control)?;
+                let mut l = ClosedLoop::new(settings.clone(), s.piezo(), scenario.dt)?;
                 let tip = tip_position(grid, plant.rod_state(&x), &plant.base(&x));
                 let p = plant.piezo_motion(&x).unwrap_or([0.0; 4]);
                 l.reset([p[0], p[1]], [tip.x, tip.y]);

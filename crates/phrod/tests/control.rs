@@ -223,9 +223,14 @@ fn a_diverging_loop_is_reported_as_unstable() {
     );
     let mut keep = Recorder::default();
     let summary = run_scenario(&s, &mut keep).unwrap();
-    let phrod::scenario::RunStatus::Failed(why) = summary.status else {
+    let phrod::scenario::RunStatus::Failed(error) = summary.status else {
         panic!("the loop did not diverge: {:?}", summary.status);
     };
+    assert!(matches!(
+        error,
+        phrod::simulation::SimulationError::Unstable { .. }
+    ));
+    let why = error.to_string();
     assert!(
         why.contains("went unstable") && why.contains("peak"),
         "{why}"

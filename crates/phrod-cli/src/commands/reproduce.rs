@@ -392,7 +392,7 @@ fn fig09(root: &Path) -> Result<Figure> {
         let scenario = Scenario::from_toml(text, name)?;
         let period = match &scenario.drive {
             Some(d) => match d.voltage[0] {
-                phrod::signal::Signal::Sine(_, f, ..) => 1.0 / f,
+                phrod::signal::Signal::Sine { frequency_hz, .. } => 1.0 / frequency_hz,
                 _ => scenario.duration,
             },
             None => scenario.duration,

@@ -13,6 +13,22 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::collections::VecDeque;
 
+/// A loop that cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// The control period is not a whole number of plant steps.
+    #[error(
+        "control period 1/rate_hz = {period} s must be a whole multiple of time.dt_s = {dt} s"
+    )]
+    PeriodNotAMultiple {
+        /// 1 / rate_hz, s.
+        period: f64,
+        /// The plant step, s.
+        dt: f64,
+    },
+}
+
 /// Where a disturbance acts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DisturbanceTarget {
@@ -103,12 +119,16 @@ pub struct ClosedLoop {
 impl ClosedLoop {
     /// A loop on `tube` with the plant step `dt`; the control period must be a whole multiple
     /// of dt (to 1e-9).
-    pub fn new(settings: ClosedLoopSettings, tube: &PiezoTube, dt: f64) -> Result<Self, String> {
+    pub fn new(
+        settings: ClosedLoopSettings,
+        tube: &PiezoTube,
+        dt: f64,
+    ) -> Result<Self, ControlError> {
         let period = 1.0 / settings.rate_hz;
         let ratio = period / dt;
         let substeps = ratio.round() as usize;
         if substeps == 0 || (ratio - substeps as f64).abs() > 1e-9 * ratio {
-            return Err(format!("control period 1/rate_hz = {period} s must be a whole multiple of time.dt_s = {dt} s"));
+            return Err(ControlError::PeriodNotAMultiple { period, dt });
         }
         let controller = Controller::new(settings.controller, tube, settings.estimator, period);
         let rng = StdRng::seed_from_u64(settings.noise.seed);

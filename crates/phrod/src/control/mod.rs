@@ -8,7 +8,8 @@ mod metrics;
 mod reference;
 
 pub use closed_loop::{
-    ClosedLoop, ClosedLoopRecord, ClosedLoopSettings, Disturbance, DisturbanceTarget, SensorNoise,
+    ClosedLoop, ClosedLoopRecord, ClosedLoopSettings, ControlError, Disturbance, DisturbanceTarget,
+    SensorNoise,
 };
 pub use controller::{closed_loop_energy, Controller, ControllerKind, Law};
 pub use estimator::{EstimatorKind, VelocityEstimator};

@@ -332,7 +332,7 @@ pub fn simulate_outputs(
     if let RunStatus::Failed(reason) = summary.status {
         return Err(IdentifyError::Simulation {
             experiment: name.into(),
-            reason,
+            reason: reason.to_string(),
         });
     }
     let samples = keep.samples;

@@ -129,9 +129,9 @@ impl Observer for Recorder {
     }
 }
 
-/// How a run ended.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
+/// How a run ended. In JSON: `"completed"`, `"stopped"`, `"interrupted"` or
+/// `{"failed": "why"}`.
+#[derive(Debug, Clone, PartialEq)]
 pub enum RunStatus {
     /// All steps done.
     Completed,
@@ -139,8 +139,24 @@ pub enum RunStatus {
     Stopped,
     /// A stop was requested (Ctrl-C, SIGTERM) and the run ended at a step boundary.
     Interrupted,
-    /// A step or the preload failed; the message says where and why.
-    Failed(String),
+    /// A step failed; the error says where and why (the samples before it were handed on).
+    Failed(SimulationError),
+}
+
+impl Serialize for RunStatus {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        match self {
+            RunStatus::Completed => s.serialize_str("completed"),
+            RunStatus::Stopped => s.serialize_str("stopped"),
+            RunStatus::Interrupted => s.serialize_str("interrupted"),
+            RunStatus::Failed(e) => {
+                let mut m = s.serialize_map(Some(1))?;
+                m.serialize_entry("failed", &e.to_string())?;
+                m.end()
+            }
+        }
+    }
 }
 
 /// Energy totals of a run.
@@ -314,11 +330,13 @@ pub fn run_scenario(
             break;
         }
         if let Err(e) = sim.step() {
-            let why = match commands.instability() {
-                Some(unstable) => format!("{unstable}; the step then failed: {e}"),
-                None => e.to_string(),
-            };
-            status = RunStatus::Failed(why);
+            status = RunStatus::Failed(match commands.instability() {
+                Some(diagnosis) => SimulationError::Unstable {
+                    diagnosis,
+                    cause: Box::new(e),
+                },
+                None => e,
+            });
             break;
         }
         if let Some(r) = sim.control_record() {
