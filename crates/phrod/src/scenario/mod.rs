@@ -3,7 +3,7 @@
 
 mod plant;
 mod run;
-pub mod schema;
+pub(crate) mod schema;
 
 pub use plant::Plant;
 
@@ -157,7 +157,12 @@ pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
         let before = &text[..span.start.min(text.len())];
         let line = before.matches('\n').count() + 1;
         let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-        format!("line {line}, column {column}: ")
+        let key = e
+            .span()
+            .and_then(|span| key_at(text, span.start))
+            .map(|k| format!("`{k}`: "))
+            .unwrap_or_default();
+        format!("line {line}, column {column}: {key}")
     });
     let mut message: String = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
     // the rest of the line where the error is: a bare word there is an unquoted text value
@@ -180,6 +185,29 @@ pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
         .replace("usize", "integer")
         .replace("u64", "integer");
     format!("{}{message}", at.unwrap_or_default())
+}
+
+/// The dotted key whose value holds byte `at` of a TOML text: the last `[table]` header
+/// before it and the key of its line (`key = value`), when the line has one.
+fn key_at(text: &str, at: usize) -> Option<String> {
+    let at = at.min(text.len());
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim();
+    if key.is_empty() || key.starts_with('[') || key.contains(['{', '"', '#']) {
+        return None;
+    }
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
 }
 
 fn field_err(field: &str, value: impl std::fmt::Display, reason: &'static str) -> ScenarioError {
@@ -255,22 +283,15 @@ impl Scenario {
     }
 
     /// Validate a parsed scenario.
-    pub fn from_raw(
+    pub(crate) fn from_raw(
         raw: RawScenario,
         default_name: &str,
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
         let r = &raw.rod;
-        let mut b = match r.preset.as_deref() {
+        let mut b = match r.preset {
             None => RodBuilder::new(),
-            Some("paper_fiber") => RodBuilder::paper_fiber(),
-            Some(other) => {
-                return Err(field_err(
-                    "rod.preset",
-                    quoted(other),
-                    "must be \"paper_fiber\"",
-                ))
-            }
+            Some(schema::RodPreset::PaperFiber) => RodBuilder::paper_fiber(),
         };
         if let Some(v) = r.length_m {
             b = b.length(v);
@@ -313,16 +334,9 @@ impl Scenario {
             b = b.rest_curvature(v);
         }
         let d = &r.damping;
-        let mut damping = match d.preset.as_deref() {
-            None | Some("none") => Damping::NONE,
-            Some("paper_literal") => Damping::PAPER_LITERAL,
-            Some(other) => {
-                return Err(field_err(
-                    "rod.damping.preset",
-                    quoted(other),
-                    "must be \"none\" or \"paper_literal\"",
-                ))
-            }
+        let mut damping = match d.preset {
+            None | Some(schema::DampingPreset::None) => Damping::NONE,
+            Some(schema::DampingPreset::PaperLiteral) => Damping::PAPER_LITERAL,
         };
         if let Some(v) = d.kelvin_voigt_shear_extension_n_s {
             damping.shear_extension = v;
@@ -404,15 +418,8 @@ impl Scenario {
                 None
             }
             Some(p) => {
-                let mut tube = match p.preset.as_deref() {
-                    None | Some("paper") => PiezoTube::paper(),
-                    Some(other) => {
-                        return Err(field_err(
-                            "piezo.preset",
-                            quoted(other),
-                            "must be \"paper\"",
-                        ))
-                    }
+                let mut tube = match p.preset {
+                    None | Some(schema::PiezoPreset::Paper) => PiezoTube::paper(),
                 };
                 if let Some(v) = p.mass_kg {
                     tube.mass = v;
@@ -652,16 +659,10 @@ fn control_settings(
         ClosedLoopSettings, ControllerKind, Disturbance, DisturbanceTarget, EstimatorKind, Law,
         Reference, SensorNoise,
     };
-    let unit = match c.k_tilde_unit.as_deref() {
-        None | Some("N/m") => 1.0,
-        Some("mN/m") => 1e-3,
-        Some(other) => {
-            return Err(field_err(
-                "control.k_tilde_unit",
-                quoted(other),
-                "must be \"N/m\" or \"mN/m\"",
-            ))
-        }
+    use schema::{EstimatorChoice, LawChoice, StiffnessUnit, TargetChoice};
+    let unit = match c.k_tilde_unit {
+        None | Some(StiffnessUnit::NewtonPerMetre) => 1.0,
+        Some(StiffnessUnit::MilliNewtonPerMetre) => 1e-3,
     };
     let nonneg = |field: &str, v: f64| -> Result<f64, ScenarioError> {
         if v.is_finite() && v >= 0.0 {
@@ -675,52 +676,37 @@ fn control_settings(
         "control.b_tilde_n_s_per_m",
         c.b_tilde_n_s_per_m.unwrap_or(1.0),
     )?;
-    let controller = match c.law.as_deref().unwrap_or("idapbc") {
-        "idapbc" => ControllerKind::IdaPbc {
+    let controller = match c.law.unwrap_or(LawChoice::Idapbc) {
+        LawChoice::Idapbc => ControllerKind::IdaPbc {
             k_tilde,
             b_tilde,
             law: Law::Tip,
         },
-        "idapbc_matched" => ControllerKind::IdaPbc {
+        LawChoice::IdapbcMatched => ControllerKind::IdaPbc {
             k_tilde,
             b_tilde,
             law: Law::Piezo,
         },
-        "pd" => ControllerKind::Pd { k_tilde, b_tilde },
-        "feedforward" => ControllerKind::Feedforward,
-        other => {
-            return Err(field_err(
-                "control.law",
-                quoted(other),
-                "must be \"idapbc\", \"idapbc_matched\", \"pd\" or \"feedforward\"",
-            ))
-        }
+        LawChoice::Pd => ControllerKind::Pd { k_tilde, b_tilde },
+        LawChoice::Feedforward => ControllerKind::Feedforward,
     };
     let estimator = match c
         .velocity_estimator
-        .as_deref()
-        .unwrap_or("filtered_difference")
+        .unwrap_or(EstimatorChoice::FilteredDifference)
     {
-        "filtered_difference" => EstimatorKind::FilteredDifference {
+        EstimatorChoice::FilteredDifference => EstimatorKind::FilteredDifference {
             cutoff_hz: positive(
                 "control.estimator_cutoff_hz",
                 c.estimator_cutoff_hz.unwrap_or(500.0),
             )?,
         },
-        "observer" => EstimatorKind::Observer {
+        EstimatorChoice::Observer => EstimatorKind::Observer {
             bandwidth_hz: positive(
                 "control.observer_bandwidth_hz",
                 c.observer_bandwidth_hz.unwrap_or(500.0),
             )?,
         },
-        "true" => EstimatorKind::True,
-        other => {
-            return Err(field_err(
-                "control.velocity_estimator",
-                quoted(other),
-                "must be \"filtered_difference\", \"observer\" or \"true\"",
-            ))
-        }
+        EstimatorChoice::True => EstimatorKind::True,
     };
     let rate_hz = positive("control.rate_hz", c.rate_hz.unwrap_or(10_000.0))?;
     let noise = SensorNoise {
@@ -796,16 +782,9 @@ fn control_settings(
     };
     let mut list = Vec::new();
     for (i, d) in disturbances.iter().enumerate() {
-        let target = match d.target.as_str() {
-            "piezo" => DisturbanceTarget::Piezo,
-            "tip" => DisturbanceTarget::Tip,
-            other => {
-                return Err(field_err(
-                    &format!("disturbance[{i}].target"),
-                    quoted(other),
-                    "must be \"piezo\" or \"tip\"",
-                ))
-            }
+        let target = match d.target {
+            TargetChoice::Piezo => DisturbanceTarget::Piezo,
+            TargetChoice::Tip => DisturbanceTarget::Tip,
         };
         let [fx, fy, start] = finite3(
             &format!("disturbance[{i}]"),

@@ -4,6 +4,71 @@
 
 use serde::Deserialize;
 
+/// `rod.preset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum RodPreset {
+    PaperFiber,
+}
+
+/// `rod.damping.preset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum DampingPreset {
+    None,
+    PaperLiteral,
+}
+
+/// `piezo.preset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum PiezoPreset {
+    Paper,
+}
+
+/// `control.law`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum LawChoice {
+    Idapbc,
+    IdapbcMatched,
+    Pd,
+    Feedforward,
+}
+
+/// `control.k_tilde_unit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[allow(missing_docs)]
+pub enum StiffnessUnit {
+    #[serde(rename = "N/m")]
+    NewtonPerMetre,
+    #[serde(rename = "mN/m")]
+    MilliNewtonPerMetre,
+}
+
+/// `control.velocity_estimator`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum EstimatorChoice {
+    FilteredDifference,
+    Observer,
+    True,
+}
+
+/// `disturbance.target`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum TargetChoice {
+    Piezo,
+    Tip,
+}
+
 /// A whole scenario file.
 #[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -50,12 +115,12 @@ pub struct RawScenario {
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct RawControl {
-    pub law: Option<String>,
+    pub law: Option<LawChoice>,
     pub k_tilde: Option<f64>,
-    pub k_tilde_unit: Option<String>,
+    pub k_tilde_unit: Option<StiffnessUnit>,
     pub b_tilde_n_s_per_m: Option<f64>,
     pub rate_hz: Option<f64>,
-    pub velocity_estimator: Option<String>,
+    pub velocity_estimator: Option<EstimatorChoice>,
     pub estimator_cutoff_hz: Option<f64>,
     pub observer_bandwidth_hz: Option<f64>,
     pub noise_piezo_m: Option<f64>,
@@ -94,7 +159,7 @@ pub struct RawSpiral {
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct RawDisturbance {
-    pub target: String,
+    pub target: TargetChoice,
     pub force_n: [f64; 2],
     pub start_s: f64,
     pub duration_s: Option<f64>,
@@ -106,7 +171,7 @@ pub struct RawDisturbance {
 #[allow(missing_docs)]
 pub struct RawPiezo {
     /// "paper" (default): Table III in g-mm-ms units.
-    pub preset: Option<String>,
+    pub preset: Option<PiezoPreset>,
     pub mass_kg: Option<f64>,
     pub stiffness_n_per_m: Option<[f64; 2]>,
     pub damping_n_s_per_m: Option<[f64; 2]>,
@@ -132,7 +197,7 @@ pub struct RawVoltage {
 #[allow(missing_docs)]
 pub struct RawRod {
     /// "paper_fiber": the Table II fiber's geometry and material, each overridable.
-    pub preset: Option<String>,
+    pub preset: Option<RodPreset>,
     pub length_m: Option<f64>,
     pub radius_m: Option<f64>,
     pub area_m2: Option<f64>,
@@ -155,7 +220,7 @@ pub struct RawRod {
 #[allow(missing_docs)]
 pub struct RawDamping {
     /// "none" (default) or "paper_literal".
-    pub preset: Option<String>,
+    pub preset: Option<DampingPreset>,
     pub first_mode_damping_ratio: Option<f64>,
     pub kelvin_voigt_shear_extension_n_s: Option<[f64; 3]>,
     pub kelvin_voigt_bending_torsion_n_m2_s: Option<[f64; 3]>,
