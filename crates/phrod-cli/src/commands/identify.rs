@@ -120,12 +120,12 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
             )?;
         }
     }
-    println!(
+    crate::ui::status(&format!(
         "{:<28} {:>14} {:>14} {:>12}  identifiable",
         "parameter", "initial", "identified", "rel. std"
-    );
+    ));
     for p in &report.parameters {
-        println!(
+        crate::ui::status(&format!(
             "{:<28} {:>14.6e} {:>14.6e} {:>12.2e}  {}",
             p.name,
             p.initial,
@@ -138,7 +138,7 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
             } else {
                 "NO (no effect on the data or correlated)"
             }
-        );
+        ));
     }
     for f in &report.experiments {
         let fits: Vec<String> = f
@@ -146,14 +146,14 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
             .iter()
             .map(|(q, v)| format!("{} {v:.1} %", q.name()))
             .collect();
-        println!("{} ({}): fit {}", f.name, f.role, fits.join(", "));
+        crate::ui::status(&format!("{} ({}): fit {}", f.name, f.role, fits.join(", ")));
     }
-    println!(
+    crate::ui::status(&format!(
         "{}; {} simulations in {seconds:.1} s; report in {}",
         report.termination,
         report.simulations,
         out.display()
-    );
+    ));
     Ok(())
 }
 
@@ -222,13 +222,13 @@ pub fn synthesize(
             .collect();
         writeln!(f, "{}", row.join(","))?;
     }
-    println!(
+    crate::ui::status(&format!(
         "{}: {} rows of {} written to {} (synthetic: {:.1} % noise, seed {seed})",
         scenario.name,
         data.time.len(),
         signals,
         out.display(),
         100.0 * noise
-    );
+    ));
     Ok(())
 }
