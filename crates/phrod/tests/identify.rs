@@ -205,4 +205,20 @@ fn data_shorter_than_the_experiment_is_an_error() {
         e.contains("short") && e.contains("shorter than the experiment"),
         "{e}"
     );
+    // data running on past the simulated time are refused too (docs/identify.md)
+    let mut long = synthetic(&truth, &[Quantity::TipX], 3);
+    let dt = long.time[1] - long.time[0];
+    let last = *long.time.last().unwrap();
+    long.time.push(last + 10.0 * dt);
+    long.signals[0].values.push(0.0);
+    let exp = Experiment {
+        name: "long".into(),
+        scenario: truth.clone(),
+        data: long,
+        identification: true,
+    };
+    let e = identify(&[exp], &params, &FitSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("long") && e.contains("outside"), "{e}");
 }
