@@ -4,6 +4,7 @@
 mod plant;
 mod run;
 pub(crate) mod schema;
+mod section;
 
 pub use plant::Plant;
 
@@ -14,9 +15,7 @@ pub use run::{
 
 use crate::actuator::{FiberScanner, PiezoTube};
 use crate::integrate::MidpointSettings;
-use crate::rod::{
-    Damping, GridError, Rod, RodBuilder, RodError, RodGrid, StaticLoads, StaticSettings,
-};
+use crate::rod::{GridError, Rod, RodError, RodGrid, StaticLoads, StaticSettings};
 use crate::signal::{Signal, SignalError};
 use schema::RawScenario;
 use std::path::Path;
@@ -288,70 +287,7 @@ impl Scenario {
         default_name: &str,
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
-        let r = &raw.rod;
-        let mut b = match r.preset {
-            None => RodBuilder::new(),
-            Some(schema::RodPreset::PaperFiber) => RodBuilder::paper_fiber(),
-        };
-        if let Some(v) = r.length_m {
-            b = b.length(v);
-        }
-        match (
-            r.radius_m,
-            r.area_m2,
-            r.second_moments_m4,
-            r.torsion_constant_m4,
-        ) {
-            (Some(rad), None, None, None) => b = b.radius(rad),
-            (None, Some(a), Some(i), Some(j)) => b = b.section(a, i, j),
-            (None, None, None, None) if r.preset.is_some() => {}
-            (None, None, None, None) => return Err(RodError::Missing { field: "radius_m" }.into()),
-            _ => return Err(field_err(
-                "rod.radius_m",
-                "a mix",
-                "or all of area_m2, second_moments_m4, torsion_constant_m4 must be given, not both",
-            )),
-        }
-        if let Some(v) = r.youngs_modulus_pa {
-            b = b.youngs_modulus(v);
-        }
-        if let Some(v) = r.shear_modulus_pa {
-            b = b.shear_modulus(v);
-        }
-        if let Some(v) = r.poisson_ratio {
-            b = b.poisson_ratio(v);
-        }
-        if let Some(v) = r.density_kg_m3 {
-            b = b.density(v);
-        }
-        if let Some(v) = r.shear_coefficient {
-            b = b.shear_coefficient(v);
-        }
-        if let Some(v) = r.rest_shear {
-            b = b.rest_shear(v);
-        }
-        if let Some(v) = r.rest_curvature_per_m {
-            b = b.rest_curvature(v);
-        }
-        let d = &r.damping;
-        let mut damping = match d.preset {
-            None | Some(schema::DampingPreset::None) => Damping::NONE,
-            Some(schema::DampingPreset::PaperLiteral) => Damping::PAPER_LITERAL,
-        };
-        if let Some(v) = d.kelvin_voigt_shear_extension_n_s {
-            damping.shear_extension = v;
-        }
-        if let Some(v) = d.kelvin_voigt_bending_torsion_n_m2_s {
-            damping.bending_torsion = v;
-        }
-        if let Some(v) = d.air_drag_n_s_per_m2 {
-            damping.air_drag = v;
-        }
-        b = b.damping(damping);
-        if let Some(z) = d.first_mode_damping_ratio {
-            b = b.first_mode_damping_ratio(z);
-        }
-        let rod = b.build()?;
+        let rod = Rod::try_from(&raw.rod)?;
 
         let cells = count("discretization.cells", raw.discretization.cells, 20, 1)?;
         if cells > MAX_CELLS {
@@ -418,41 +354,7 @@ impl Scenario {
                 None
             }
             Some(p) => {
-                let mut tube = match p.preset {
-                    None | Some(schema::PiezoPreset::Paper) => PiezoTube::paper(),
-                };
-                if let Some(v) = p.mass_kg {
-                    tube.mass = v;
-                }
-                if let Some([a, b]) = p.stiffness_n_per_m {
-                    tube.axis1.stiffness = a;
-                    tube.axis2.stiffness = b;
-                }
-                if let Some([a, b]) = p.damping_n_s_per_m {
-                    tube.axis1.damping = a;
-                    tube.axis2.damping = b;
-                }
-                if let Some([a, b]) = p.force_factor_n_per_v {
-                    tube.axis1.force_factor = a;
-                    tube.axis2.force_factor = b;
-                }
-                if let Some(v) = p.misalignment_rad {
-                    tube.misalignment_rad = v;
-                }
-                if let Some(v) = p.damping_xy_n_s_per_m {
-                    tube.damping_xy = v;
-                }
-                tube.validate()?;
-                let amplifier_gain = p.amplifier_gain.unwrap_or(1.0);
-                if !amplifier_gain.is_finite() {
-                    return Err(field_err(
-                        "piezo.amplifier_gain",
-                        amplifier_gain,
-                        "must be finite",
-                    ));
-                }
-                let saturation_v =
-                    positive("piezo.saturation_v", p.saturation_v.unwrap_or(f64::MAX))?;
+                let (tube, amplifier_gain, saturation_v) = section::piezo(p)?;
                 let v = raw.voltage.clone().unwrap_or_default();
                 let signal = |spec: &Option<crate::signal::SignalSpec>,
                               field: &str|
@@ -507,7 +409,7 @@ impl Scenario {
                         "cannot be combined with [control]: the controller sets the voltages",
                     ));
                 }
-                Some(control_settings(
+                Some(section::control(
                     c,
                     raw.reference.as_ref(),
                     &raw.disturbance,
@@ -646,170 +548,6 @@ impl Scenario {
         }
         Ok(())
     }
-}
-
-/// Validate `[control]`, `[reference]` and `[[disturbance]]`.
-fn control_settings(
-    c: &schema::RawControl,
-    reference: Option<&schema::RawReference>,
-    disturbances: &[schema::RawDisturbance],
-    base_dir: &Path,
-) -> Result<crate::control::ClosedLoopSettings, ScenarioError> {
-    use crate::control::{
-        ClosedLoopSettings, ControllerKind, Disturbance, DisturbanceTarget, EstimatorKind, Law,
-        Reference, SensorNoise,
-    };
-    use schema::{EstimatorChoice, LawChoice, StiffnessUnit, TargetChoice};
-    let unit = match c.k_tilde_unit {
-        None | Some(StiffnessUnit::NewtonPerMetre) => 1.0,
-        Some(StiffnessUnit::MilliNewtonPerMetre) => 1e-3,
-    };
-    let nonneg = |field: &str, v: f64| -> Result<f64, ScenarioError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(field_err(field, v, "must be a finite number >= 0"))
-        }
-    };
-    let k_tilde = nonneg("control.k_tilde", c.k_tilde.unwrap_or(0.0))? * unit;
-    let b_tilde = nonneg(
-        "control.b_tilde_n_s_per_m",
-        c.b_tilde_n_s_per_m.unwrap_or(1.0),
-    )?;
-    let controller = match c.law.unwrap_or(LawChoice::Idapbc) {
-        LawChoice::Idapbc => ControllerKind::IdaPbc {
-            k_tilde,
-            b_tilde,
-            law: Law::Tip,
-        },
-        LawChoice::IdapbcMatched => ControllerKind::IdaPbc {
-            k_tilde,
-            b_tilde,
-            law: Law::Piezo,
-        },
-        LawChoice::Pd => ControllerKind::Pd { k_tilde, b_tilde },
-        LawChoice::Feedforward => ControllerKind::Feedforward,
-    };
-    let estimator = match c
-        .velocity_estimator
-        .unwrap_or(EstimatorChoice::FilteredDifference)
-    {
-        EstimatorChoice::FilteredDifference => EstimatorKind::FilteredDifference {
-            cutoff_hz: positive(
-                "control.estimator_cutoff_hz",
-                c.estimator_cutoff_hz.unwrap_or(500.0),
-            )?,
-        },
-        EstimatorChoice::Observer => EstimatorKind::Observer {
-            bandwidth_hz: positive(
-                "control.observer_bandwidth_hz",
-                c.observer_bandwidth_hz.unwrap_or(500.0),
-            )?,
-        },
-        EstimatorChoice::True => EstimatorKind::True,
-    };
-    let rate_hz = positive("control.rate_hz", c.rate_hz.unwrap_or(10_000.0))?;
-    let noise = SensorNoise {
-        piezo_std: nonneg("control.noise_piezo_m", c.noise_piezo_m.unwrap_or(0.0))?,
-        tip_std: nonneg("control.noise_tip_m", c.noise_tip_m.unwrap_or(0.0))?,
-        seed: c.seed.unwrap_or(1),
-    };
-    let delay_samples = count("control.delay_samples", c.delay_samples, 0, 0)?;
-    let r = reference.cloned().unwrap_or_default();
-    let given = [
-        r.x.is_some() || r.y.is_some(),
-        r.set_points.is_some(),
-        r.spiral.is_some(),
-    ]
-    .iter()
-    .filter(|b| **b)
-    .count();
-    if given > 1 {
-        return Err(field_err(
-            "reference",
-            "several kinds",
-            "must be one of x/y signals, set_points or spiral",
-        ));
-    }
-    let reference = if let Some(points) = &r.set_points {
-        if points.is_empty() {
-            return Err(field_err(
-                "reference.set_points",
-                "[]",
-                "must have at least one row [start_s, x_m, y_m]",
-            ));
-        }
-        let mut rows = Vec::new();
-        for (i, [t, x, y]) in points.iter().copied().enumerate() {
-            let [t, x, y] = finite3(&format!("reference.set_points[{i}]"), [t, x, y])?;
-            if rows
-                .last()
-                .is_some_and(|(t0, _): &(f64, [f64; 2])| t <= *t0)
-            {
-                return Err(field_err(
-                    &format!("reference.set_points[{i}]"),
-                    t,
-                    "start times must increase",
-                ));
-            }
-            rows.push((t, [x, y]));
-        }
-        Reference::SetPoints(rows)
-    } else if let Some(sp) = &r.spiral {
-        if sp.points < 2 {
-            return Err(field_err(
-                "reference.spiral.points",
-                sp.points,
-                "must be >= 2",
-            ));
-        }
-        let [radius, angle, hold] = finite3(
-            "reference.spiral",
-            [sp.radius_m, sp.max_angle_rad, sp.hold_s],
-        )?;
-        positive("reference.spiral.hold_s", hold)?;
-        Reference::spiral(sp.points as usize, radius, angle, hold, sp.start_s)
-    } else {
-        let sig = |spec: &Option<crate::signal::SignalSpec>,
-                   field: &str|
-         -> Result<Signal, ScenarioError> {
-            Ok(match spec {
-                Some(s) => Signal::from_spec(s, field, base_dir)?,
-                None => Signal::ZERO,
-            })
-        };
-        Reference::Axes([sig(&r.x, "reference.x")?, sig(&r.y, "reference.y")?])
-    };
-    let mut list = Vec::new();
-    for (i, d) in disturbances.iter().enumerate() {
-        let target = match d.target {
-            TargetChoice::Piezo => DisturbanceTarget::Piezo,
-            TargetChoice::Tip => DisturbanceTarget::Tip,
-        };
-        let [fx, fy, start] = finite3(
-            &format!("disturbance[{i}]"),
-            [d.force_n[0], d.force_n[1], d.start_s],
-        )?;
-        let duration = match d.duration_s {
-            Some(v) => Some(positive(&format!("disturbance[{i}].duration_s"), v)?),
-            None => None,
-        };
-        list.push(Disturbance {
-            target,
-            force: [fx, fy],
-            start,
-            duration,
-        });
-    }
-    Ok(ClosedLoopSettings {
-        controller,
-        estimator,
-        rate_hz,
-        noise,
-        delay_samples,
-        reference,
-        disturbances: list,
-    })
 }
 
 #[cfg(test)]
