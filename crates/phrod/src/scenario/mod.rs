@@ -356,14 +356,6 @@ impl Scenario {
             Some(p) => {
                 let (tube, amplifier_gain, saturation_v) = section::piezo(p)?;
                 let v = raw.voltage.clone().unwrap_or_default();
-                let signal = |spec: &Option<crate::signal::SignalSpec>,
-                              field: &str|
-                 -> Result<Signal, ScenarioError> {
-                    Ok(match spec {
-                        Some(s) => Signal::from_spec(s, field, base_dir)?,
-                        None => Signal::ZERO,
-                    })
-                };
                 let settle_voltage = match raw.initial.settle_voltage_v {
                     Some([a, b]) => {
                         let [a, b, _] = finite3("initial.settle_voltage_v", [a, b, 0.0])?;
@@ -382,7 +374,10 @@ impl Scenario {
                     tube,
                     amplifier_gain,
                     saturation_v,
-                    voltage: [signal(&v.x, "voltage.x")?, signal(&v.y, "voltage.y")?],
+                    voltage: [
+                        section::signal_or_zero(&v.x, "voltage.x", base_dir)?,
+                        section::signal_or_zero(&v.y, "voltage.y", base_dir)?,
+                    ],
                     settle_voltage,
                 })
             }

@@ -82,6 +82,18 @@ impl TryFrom<&RawRod> for Rod {
     }
 }
 
+/// A signal of the file, or zero where it gives none (files read relative to `base_dir`).
+pub(super) fn signal_or_zero(
+    spec: &Option<crate::signal::SignalSpec>,
+    field: &str,
+    base_dir: &Path,
+) -> Result<Signal, ScenarioError> {
+    Ok(match spec {
+        Some(s) => Signal::from_spec(s, field, base_dir)?,
+        None => Signal::ZERO,
+    })
+}
+
 /// `[piezo]`: the tube (preset, then every key given), the amplifier gain and the saturation.
 pub(super) fn piezo(p: &schema::RawPiezo) -> Result<(PiezoTube, f64, f64), ScenarioError> {
     let mut tube = match p.preset {
@@ -243,15 +255,10 @@ pub(super) fn control(
         positive("reference.spiral.hold_s", hold)?;
         Reference::spiral(sp.points as usize, radius, angle, hold, sp.start_s)
     } else {
-        let sig = |spec: &Option<crate::signal::SignalSpec>,
-                   field: &str|
-         -> Result<Signal, ScenarioError> {
-            Ok(match spec {
-                Some(s) => Signal::from_spec(s, field, base_dir)?,
-                None => Signal::ZERO,
-            })
-        };
-        Reference::Axes([sig(&r.x, "reference.x")?, sig(&r.y, "reference.y")?])
+        Reference::Axes([
+            signal_or_zero(&r.x, "reference.x", base_dir)?,
+            signal_or_zero(&r.y, "reference.y", base_dir)?,
+        ])
     };
     let mut list = Vec::new();
     for (i, d) in disturbances.iter().enumerate() {
