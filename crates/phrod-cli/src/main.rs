@@ -169,7 +169,7 @@ fn main() -> ExitCode {
             to,
             points,
         } => commands::bode::run(&scenario, &out, from, to, points),
-        Command::Identify { config, out } => commands::identify::run(&config, &out),
+        Command::Identify { config, out } => commands::identify::run(&config, &out).map(|_| ()),
         Command::Synthesize {
             scenario,
             out,

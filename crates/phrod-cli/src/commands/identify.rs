@@ -4,15 +4,16 @@ use crate::output::write_json;
 use crate::plot::{self, Plot, Series};
 use anyhow::{bail, Context, Result};
 use phrod::identify::{
-    identify_with_hooks, simulate_outputs, IdentifyConfig, IdentifyError, Quantity,
+    identify_with_hooks, simulate_outputs, FitReport, IdentifyConfig, IdentifyError, Quantity,
 };
 use phrod::scenario::Scenario;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Run an identification described by `config_path`, writing the report into `out`.
-pub fn run(config_path: &Path, out: &Path) -> Result<()> {
+/// Run an identification described by `config_path`, writing the report into `out`; returns
+/// the report.
+pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
     let IdentifyConfig {
         experiments,
         parameters: params,
@@ -154,7 +155,7 @@ pub fn run(config_path: &Path, out: &Path) -> Result<()> {
         report.simulations,
         out.display()
     ));
-    Ok(())
+    Ok(report)
 }
 
 /// Remove what an earlier identification left in `out`: its report, its TOML fragment and its

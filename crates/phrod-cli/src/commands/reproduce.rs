@@ -301,13 +301,28 @@ fn fig05(root: &Path) -> Result<Figure> {
 fn fig08(root: &Path) -> Result<Figure> {
     let dir = root.join("fig08");
     let out = run_named(FIG08, "fig08_piezo_step_200V", &dir, |_| {})?;
-    let tube = phrod::actuator::PiezoTube::paper();
-    let xs = 200.0 * tube.static_gain();
+    let scenario = Scenario::from_toml(FIG08, "fig08")?;
+    let drive = scenario
+        .drive
+        .as_ref()
+        .context("the Fig. 8 scenario has a [piezo] table")?;
+    let tube = drive.tube.clone();
+    // the step of the scenario's voltage: its time and height
+    let phrod::signal::Signal::Step {
+        at_s: step_at,
+        before,
+        after,
+    } = drive.voltage[0]
+    else {
+        anyhow::bail!("the Fig. 8 scenario's voltage.x is not a step");
+    };
+    let volts = drive.amplifier_gain * (after - before);
+    let xs = volts * tube.static_gain();
     let w = 2.0 * std::f64::consts::PI * tube.natural_frequency_hz();
     let z = tube.damping_ratio();
     let wd = w * (1.0 - z * z).sqrt();
     let closed = |t: f64| {
-        let t = t - 0.001;
+        let t = t - step_at;
         if t <= 0.0 {
             0.0
         } else {
@@ -364,9 +379,9 @@ fn fig08(root: &Path) -> Result<Figure> {
                 ours: format!(
                     "{:.2} um = {:.3} um/V (datasheet: 35 um at 250 V = 0.14 um/V)",
                     1e6 * last,
-                    1e6 * last / 200.0
+                    1e6 * last / volts
                 ),
-                agree: (last / 200.0 * 1e6 - 0.137).abs() < 0.003,
+                agree: (last / volts * 1e6 - 0.137).abs() < 0.003,
                 note: "Table III read in g-mm-ms units (docs/model.md, Piezo tube)".into(),
             },
             Claim {
@@ -774,38 +789,27 @@ fn identification(root: &Path) -> Result<Figure> {
     ] {
         let out = dir.join(name);
         let t = Instant::now();
-        super::identify::run(&base.join(format!("{name}.toml")), &out)?;
+        let report = super::identify::run(&base.join(format!("{name}.toml")), &out)?;
         let seconds = t.elapsed().as_secs_f64();
         say(&format!("identify {name}: {seconds:.1} s"));
-        let report: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("report.json"))?)?;
-        let params = report["report"]["parameters"]
-            .as_array()
-            .cloned()
-            .unwrap_or_default();
-        let fits: Vec<String> = report["report"]["experiments"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .map(|e| {
-                format!(
-                    "{} ({}): {:.1} %",
-                    e["name"].as_str().unwrap_or(""),
-                    e["role"].as_str().unwrap_or(""),
-                    e["fit_percent"][0][1].as_f64().unwrap_or(f64::NAN)
-                )
-            })
+        let first_fit =
+            |e: &phrod::identify::ExperimentFit| e.fit_percent.first().map_or(f64::NAN, |f| f.1);
+        let fits: Vec<String> = report
+            .experiments
+            .iter()
+            .map(|e| format!("{} ({}): {:.1} %", e.name, e.role, first_fit(e)))
             .collect();
-        let values: Vec<String> = params
+        let values: Vec<String> = report
+            .parameters
             .iter()
             .map(|p| {
                 format!(
                     "{} = {:.4e}{}",
-                    p["name"].as_str().unwrap_or(""),
-                    p["value"].as_f64().unwrap_or(f64::NAN),
-                    if p["identifiable"].as_bool() == Some(true) {
+                    p.name,
+                    p.value,
+                    if p.identifiable {
                         ""
-                    } else if p["at_bound"].as_bool() == Some(true) {
+                    } else if p.at_bound {
                         " (on a bound, not identifiable)"
                     } else {
                         " (not identifiable)"
@@ -814,24 +818,24 @@ fn identification(root: &Path) -> Result<Figure> {
             })
             .collect();
         let recovered = truth.is_empty()
-            || params
+            || report
+                .parameters
                 .iter()
                 .zip(&truth)
-                .all(|(p, t)| (p["value"].as_f64().unwrap_or(0.0) - t).abs() < 0.05 * t);
-        let min_fit = report["report"]["experiments"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .map(|e| e["fit_percent"][0][1].as_f64().unwrap_or(0.0))
+                .all(|(p, t)| (p.value - t).abs() < 0.05 * t);
+        let min_fit = report
+            .experiments
+            .iter()
+            .map(first_fit)
             .fold(f64::INFINITY, f64::min);
         claims.push(Claim {
             claim: if name == "piezo_step" { "piezo K, b and force factor identified from the 200 V step (Fig. 8)".into() } else { "fiber damping identified on 100 V, validated on 60 V (Fig. 5)".into() },
             paper: if name == "piezo_step" { "Table III (lsqcurvefit)".into() } else { "fit over 90 % / 88 %".into() },
-            ours: format!("{}; fit {}; {} simulations in {seconds:.1} s", values.join(", "), fits.join(", "), report["report"]["simulations"]),
+            ours: format!("{}; fit {}; {} simulations in {seconds:.1} s", values.join(", "), fits.join(", "), report.simulations),
             agree: recovered && min_fit > 90.0,
             note: "SYNTHETIC data made by phrod synthesize (1 % noise) from parameters different from the paper's; lateral tip data determine only the bending damping of the plane of motion".into(),
         });
-        if let Some(e) = report["report"]["experiments"][0]["name"].as_str() {
+        if let Some(e) = report.experiments.first().map(|e| e.name.as_str()) {
             let signal = if name == "piezo_step" {
                 "piezo_x"
             } else {
