@@ -346,6 +346,7 @@ pub fn read_table(
     column: Option<&str>,
     path: &str,
 ) -> Result<(Vec<f64>, Vec<f64>), SignalError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let err = |line: usize, reason: String| SignalError::Table {
         path: path.to_string(),
         line,

@@ -139,6 +139,8 @@ impl DataSet {
 
 /// Parse a measured CSV.
 pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
+    // a byte-order mark (spreadsheet exports) is not part of the first column's name
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let err = |line: usize, reason: String| DataError {
         path: path.to_string(),
         line,
@@ -216,6 +218,9 @@ mod tests {
         let d = read_data("time_s,tip_x_um,piezo_x_mm\n0,1,2\n1,3,4\n", "d.csv").unwrap();
         assert_eq!(d.signals[0].values, vec![1e-6, 3e-6]);
         assert_eq!(d.signals[1].values, vec![2e-3, 4e-3]);
+        // a byte-order mark and Windows line ends, as spreadsheets export them
+        let bom = read_data("\u{feff}time_s,tip_x_um\r\n0,1\r\n1,3\r\n", "d.csv").unwrap();
+        assert_eq!(bom.time, vec![0.0, 1.0]);
         let cases = [
             ("time_s,tip_x_um\n0,1\n1,nan\n", "line 3"),
             ("time_s,tip_x_um\n0,1\n0,2\n", "does not increase"),
