@@ -384,6 +384,29 @@ pub fn synthesize(
 ) -> Result<DataSet, IdentifyError> {
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
+    if !(noise.is_finite() && noise >= 0.0) {
+        return Err(IdentifyError::Setting {
+            field: "noise",
+            reason: format!(
+                "must be a finite number >= 0 (relative to each signal's spread), got {noise}"
+            ),
+        });
+    }
+    if let Some(q) = quantities
+        .iter()
+        .find(|q| matches!(q, Quantity::PiezoX | Quantity::PiezoY) && scenario.drive.is_none())
+    {
+        return Err(IdentifyError::Data {
+            experiment: scenario.name.clone(),
+            reason: format!("`{}` needs a [piezo] table in the scenario", q.name()),
+        });
+    }
+    if quantities.is_empty() {
+        return Err(IdentifyError::Setting {
+            field: "signals",
+            reason: "must name at least one of tip_x, tip_y, piezo_x, piezo_y".into(),
+        });
+    }
     let time: Vec<f64> = (0..=scenario.steps())
         .map(|i| i as f64 * scenario.dt)
         .collect();
