@@ -13,6 +13,9 @@ pub fn run(
     preloaded: bool,
     shapes: Option<&Path>,
 ) -> Result<()> {
+    if count == 0 {
+        anyhow::bail!("--count 0: expected the number of modes to report, at least 1");
+    }
     let scenario = Scenario::load(path)?;
     let modes = phrod::analysis::modes(&scenario, preloaded)?;
     let modes: Vec<_> = modes.into_iter().take(count).collect();
