@@ -1,0 +1,290 @@
+//! The controlled scanner: Figs. 12 to 17 (set points, spiral, gains, IDA-PBC against PD,
+//! disturbance, ramp).
+
+use super::{run_named, Claim, Figure};
+use crate::commands::run::RunOutput;
+use crate::plot::{self, Plot, Series};
+use anyhow::Result;
+use std::path::Path;
+
+const FIG12: &str = include_str!("../../../../../examples/paper/fig12_setpoint_2d.toml");
+const FIG13: &str = include_str!("../../../../../examples/paper/fig13_spiral.toml");
+const FIG14: [(&str, &str); 4] = [
+    (
+        "fig14_ktilde_500",
+        include_str!("../../../../../examples/paper/fig14_ktilde_500.toml"),
+    ),
+    (
+        "fig14_ktilde_1000",
+        include_str!("../../../../../examples/paper/fig14_ktilde_1000.toml"),
+    ),
+    (
+        "fig14_ktilde_2000",
+        include_str!("../../../../../examples/paper/fig14_ktilde_2000.toml"),
+    ),
+    (
+        "fig14_ktilde_5000",
+        include_str!("../../../../../examples/paper/fig14_ktilde_5000.toml"),
+    ),
+];
+const FIG15: &str = include_str!("../../../../../examples/paper/fig15_idapbc_vs_pd.toml");
+const FIG16: &str = include_str!("../../../../../examples/paper/fig16_disturbance.toml");
+const FIG17: &str = include_str!("../../../../../examples/paper/fig17_ramp.toml");
+
+fn metrics(out: &RunOutput, axis: usize) -> phrod::control::AxisMetrics {
+    out.summary.control.as_ref().expect("a controlled run").axes[axis].clone()
+}
+
+fn secs(v: Option<f64>) -> String {
+    v.map_or("not within the run".into(), |t| format!("{t:.2} s"))
+}
+
+fn tip_series(out: &RunOutput, label: &str, axis: usize) -> Series {
+    Series::line(
+        label,
+        out.samples
+            .iter()
+            .map(|s| (s.time, 1e6 * s.tip[axis]))
+            .collect(),
+    )
+}
+
+pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
+    let mut figures = Vec::new();
+    // Fig. 12
+    let dir = root.join("fig12");
+    let o = run_named(FIG12, "fig12_setpoint_2d", &dir, |_| {})?;
+    let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
+    figures.push(Figure {
+        id: "fig12".into(),
+        title: "Fig. 12: IDA-PBC to the set point (10, -10) um".into(),
+        plots: vec!["fig12/tracking.png".into(), "fig12/tracking_error.png".into()],
+        claims: vec![Claim {
+            claim: "the desired position is reached in about 1 s".into(),
+            paper: "about 1 s".into(),
+            ours: format!("2 % settling x {}, y {}; 10-90 % rise {}", secs(mx.settling_time_s), secs(my.settling_time_s), secs(mx.rise_time_s)),
+            agree: mx.settling_time_s.is_some_and(|t| t < 1.5),
+            note: "with K~ = 2000 read in mN/m and b~ = 1 N s/m the continuous-time time constant is b~/K~ = 0.5 s; the 10 kHz zero-order hold of the spring cancellation K p adds a damping K T / 2 = 1.38 N s/m (test sampled_loop_time_constant_matches_the_zoh_estimate), so tau = 1.19 s".into(),
+        }],
+        energy_balance_rel_error: vec![("fig12".into(), o.summary.energy.balance_max_rel_error)],
+    });
+    // Fig. 13
+    let dir = root.join("fig13");
+    let o = run_named(FIG13, "fig13_spiral", &dir, |_| {})?;
+    let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
+    figures.push(Figure {
+        id: "fig13".into(),
+        title: "Fig. 13: spiral of eq. 44 (100 points, 0 to 5 um, 0 to 6 pi, 45 s)".into(),
+        plots: vec!["fig13/path_xy.png".into(), "fig13/tracking.png".into()],
+        claims: vec![Claim {
+            claim: "the tip follows the spiral in a satisfactory way".into(),
+            paper: "(plot only)".into(),
+            ours: format!("RMS error x {:.3} um, y {:.3} um; largest {:.3} um", 1e6 * mx.rms_error_m, 1e6 * my.rms_error_m, 1e6 * mx.max_error_m.max(my.max_error_m)),
+            agree: mx.rms_error_m.max(my.rms_error_m) < 0.5e-6,
+            note: "each point is held 0.45 s, shorter than the closed-loop time constant (1.19 s): the tip cuts the corners of the reference and lags it".into(),
+        }],
+        energy_balance_rel_error: vec![("fig13".into(), o.summary.energy.balance_max_rel_error)],
+    });
+    // Fig. 14
+    let dir = root.join("fig14");
+    let mut series = Vec::new();
+    let mut settle = Vec::new();
+    let mut over = Vec::new();
+    let mut energy = Vec::new();
+    let mut outs = Vec::new();
+    for (name, text) in FIG14 {
+        let o = run_named(text, name, &dir.join(name), |_| {})?;
+        let m = metrics(&o, 0);
+        settle.push(m.settling_time_s.unwrap_or(f64::INFINITY));
+        over.push(m.overshoot_percent);
+        series.push(tip_series(
+            &o,
+            &format!("K~ = {}", name.trim_start_matches("fig14_ktilde_")),
+            0,
+        ));
+        energy.push((name.to_string(), o.summary.energy.balance_max_rel_error));
+        outs.push(o);
+    }
+    plot::write(
+        &Plot {
+            title: "Fig. 14: IDA-PBC 5 um steps for K~ = 500, 1000, 2000, 5000 (mN/m)".into(),
+            x_label: "time (s)".into(),
+            y_label: "tip x (um)".into(),
+            series,
+            equal_axes: false,
+            log: (false, false),
+        },
+        &dir.join("fig14_ktilde"),
+    )?;
+    let faster = settle.windows(2).all(|w| w[1] < w[0]);
+    let fmt = |v: &[f64], unit: &str| {
+        v.iter()
+            .map(|x| {
+                if x.is_finite() {
+                    format!("{x:.2}{unit}")
+                } else {
+                    "not settled".into()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    // the literal reading: K~ = 2000 N/m
+    let literal = run_named(
+        FIG14[2].1,
+        "fig14_ktilde_2000_literal_N_per_m",
+        &dir.join("literal_n_per_m"),
+        |s| {
+            if let Some(c) = s.control.as_mut() {
+                if let phrod::control::ControllerKind::IdaPbc { k_tilde, .. } = &mut c.controller {
+                    *k_tilde *= 1e3;
+                }
+            }
+            s.duration = 0.2;
+        },
+    );
+    let literal_note = match &literal {
+        Ok(o) => {
+            let peak = o.samples.iter().map(|s| s.tip[0].abs()).fold(0.0, f64::max);
+            format!("read literally in N/m, K~ = 2000 N/m: tip peak {:.1} um in 0.2 s for a 5 um step ({})", 1e6 * peak, if peak > 20e-6 { "unstable" } else { "stable" })
+        }
+        Err(e) => format!("read literally in N/m, K~ = 2000 N/m, the loop is unstable: the state grows until a step cannot be solved ({e})"),
+    };
+    figures.push(Figure {
+        id: "fig14".into(),
+        title: "Fig. 14: IDA-PBC with different K~".into(),
+        plots: vec!["fig14/fig14_ktilde.png".into()],
+        claims: vec![
+            Claim { claim: "the response is faster with larger K~".into(), paper: "500 < 1000 < 2000 < 5000".into(), ours: format!("2 % settling {}", fmt(&settle, " s")), agree: faster, note: "gains read in mN/m (docs/model.md, Control)".into() },
+            Claim { claim: "no overshoot at K~ = 2000".into(), paper: "none".into(), ours: format!("{:.3} %", over[2]), agree: over[2] < 1.0, note: String::new() },
+            Claim {
+                claim: "important overshoot at K~ = 5000".into(),
+                paper: "large overshoot".into(),
+                ours: format!("{:.3} %", over[3]),
+                agree: over[3] > 5.0,
+                note: format!("the two-mass estimate of docs/model.md (Control) predicts instability above 4.3 N/m in continuous time; the sampled loop's extra damping K T/2 keeps 5 N/m stable and overdamped here. {literal_note}"),
+            },
+        ],
+        energy_balance_rel_error: energy,
+    });
+    // Fig. 15
+    let dir = root.join("fig15");
+    let pd = run_named(FIG15, "fig15_pd", &dir, |_| {})?;
+    let ida = &outs[2];
+    let mut s15 = vec![
+        tip_series(ida, "IDA-PBC, K~ = 2000, b~ = 1", 0),
+        tip_series(&pd, "PD, K~ = 2000, b~ = 1", 0),
+    ];
+    for s in &mut s15 {
+        s.points.retain(|p| p.0 <= pd.summary.simulated_seconds);
+    }
+    plot::write(
+        &Plot {
+            title: "Fig. 15: IDA-PBC against PD (same gains)".into(),
+            x_label: "time (s)".into(),
+            y_label: "tip x (um)".into(),
+            series: s15,
+            equal_axes: false,
+            log: (false, false),
+        },
+        &dir.join("fig15_idapbc_vs_pd"),
+    )?;
+    let pd_peak = pd
+        .samples
+        .iter()
+        .map(|s| s.tip[0].abs())
+        .fold(0.0, f64::max);
+    // growth of the oscillation envelope: last second against the first
+    let envelope = |a: f64, b: f64| {
+        pd.samples
+            .iter()
+            .filter(|s| s.time >= a && s.time < b)
+            .map(|s| s.tip[0].abs())
+            .fold(0.0, f64::max)
+    };
+    let end = pd.summary.simulated_seconds;
+    let growth = envelope(end - 1.0, end + 1.0) / envelope(0.0, 1.0).max(1e-300);
+    figures.push(Figure {
+        id: "fig15".into(),
+        title: "Fig. 15: IDA-PBC against PD".into(),
+        plots: vec!["fig15/fig15_idapbc_vs_pd.png".into()],
+        claims: vec![Claim {
+            claim: "PD is slower than IDA-PBC".into(),
+            paper: "slower".into(),
+            ours: format!(
+                "PD on the tip error with K~ = 2 N/m, b~ = 1 N s/m: the tip oscillation grows {growth:.0}x from the first to the last second (peak {:.2} um for a 5 um step): {}",
+                1e6 * pd_peak,
+                if growth > 2.0 { "unstable" } else { "stable" }
+            ),
+            agree: false,
+            note: "PD keeps the tube's own spring (K = 2.8e4 N/m) in the loop, so its steady state is K~ p*/(K + K~) = 0.4 nm, and derivative feedback on the non-collocated tip destabilizes the fiber's second bending mode (the growing oscillation is at 504 Hz); IDA-PBC cancels the spring with K p_pzt".into(),
+        }],
+        energy_balance_rel_error: vec![("fig15_pd".into(), pd.summary.energy.balance_max_rel_error)],
+    });
+    // Fig. 16
+    let dir = root.join("fig16");
+    let o = run_named(FIG16, "fig16_disturbance", &dir, |_| {})?;
+    let after = |t0: f64, target: f64| -> Option<f64> {
+        let tail: Vec<&phrod::scenario::Sample> =
+            o.samples.iter().filter(|s| s.time >= t0).collect();
+        let last_out = tail
+            .iter()
+            .rev()
+            .find(|s| (s.tip[0] - target).abs() > 0.02 * 1e-6);
+        match last_out {
+            Some(s) if s.time < o.summary.simulated_seconds - 1e-9 => Some(s.time - t0),
+            Some(_) => None,
+            None => Some(0.0),
+        }
+    };
+    let settle_switch = {
+        let tail: Vec<&phrod::scenario::Sample> = o
+            .samples
+            .iter()
+            .filter(|s| s.time >= 2.0 && s.time < 4.0)
+            .collect();
+        tail.iter()
+            .find(|s| (s.tip[0] - 5e-6).abs() <= 0.02 * 5e-6)
+            .map(|s| s.time - 2.0)
+    };
+    let recover = after(4.0, 5e-6);
+    figures.push(Figure {
+        id: "fig16".into(),
+        title: "Fig. 16: set point 6 um then 5 um, disturbance at t = 4 s".into(),
+        plots: vec!["fig16/tracking.png".into()],
+        claims: vec![
+            Claim { claim: "after the switch at t = 2 s the tip reaches 5 um in less than 1 s".into(), paper: "< 1 s".into(), ours: format!("within 2 % of 5 um after {}", secs(settle_switch)), agree: settle_switch.is_some_and(|t| t < 1.0), note: "the 1 um step settles with the same 1.19 s time constant as Fig. 12".into() },
+            Claim { claim: "the tip returns after the disturbance by about t = 6 s".into(), paper: "about 2 s".into(), ours: format!("back within 20 nm of 5 um {} after t = 4 s (2 uN for 0.2 s on the tube)", secs(recover)), agree: recover.is_some_and(|t| t < 2.5), note: "the disturbance of the paper (a table movement) is not specified; ours is a force pulse on the tube".into() },
+        ],
+        energy_balance_rel_error: vec![("fig16".into(), o.summary.energy.balance_max_rel_error)],
+    });
+    // Fig. 17
+    let dir = root.join("fig17");
+    let o = run_named(FIG17, "fig17_ramp", &dir, |_| {})?;
+    let ramp_err = o
+        .samples
+        .iter()
+        .filter(|s| s.time > 2.0 && s.time <= 10.0)
+        .map(|s| (s.reference.map_or(0.0, |r| r[0]) - s.tip[0]).abs())
+        .fold(0.0, f64::max);
+    figures.push(Figure {
+        id: "fig17".into(),
+        title: "Fig. 17: ramp tracking".into(),
+        plots: vec![
+            "fig17/tracking.png".into(),
+            "fig17/tracking_error.png".into(),
+        ],
+        claims: vec![Claim {
+            claim: "the tracking error stays within +-0.5 um".into(),
+            paper: "+-0.5 um".into(),
+            ours: format!(
+                "largest error during the ramp {:.3} um (0.5 um/s ramp)",
+                1e6 * ramp_err
+            ),
+            agree: ramp_err <= 0.5e-6,
+            note: "a type-0 loop lags a ramp by slope x tau = 0.5 um/s x 1.19 s = 0.6 um".into(),
+        }],
+        energy_balance_rel_error: vec![("fig17".into(), o.summary.energy.balance_max_rel_error)],
+    });
+    Ok(figures)
+}
