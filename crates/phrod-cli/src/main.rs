@@ -41,6 +41,10 @@ enum Command {
         /// Skip the plots.
         #[arg(long)]
         no_plots: bool,
+        /// Override a scenario key by its dotted path, as if it stood in the file (repeatable):
+        /// `--set rod.length_m=0.04 --set control.k_tilde=3000`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Natural frequencies, damping ratios and mode shapes of the linearized rod.
     #[command(after_help = "Example:\n  phrod modes examples/fiber_release.toml --json --count 6")]
@@ -59,6 +63,10 @@ enum Command {
         /// Also write the mode shapes as CSV to this file.
         #[arg(long)]
         shapes: Option<PathBuf>,
+        /// Override a scenario key by its dotted path, as if it stood in the file (repeatable):
+        /// `--set rod.length_m=0.04 --set control.k_tilde=3000`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Static equilibrium under the [initial] loads (large deflection).
     #[command(
@@ -70,6 +78,10 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        /// Override a scenario key by its dotted path, as if it stood in the file (repeatable):
+        /// `--set rod.length_m=0.04 --set control.k_tilde=3000`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Run every paper scenario and write one folder per figure plus report.html (the main job).
     #[command(after_help = "Example:\n  phrod reproduce --out out")]
@@ -97,6 +109,10 @@ enum Command {
         /// Number of frequencies (log-spaced).
         #[arg(long, default_value_t = 400)]
         points: usize,
+        /// Override a scenario key by its dotted path, as if it stood in the file (repeatable):
+        /// `--set rod.length_m=0.04 --set control.k_tilde=3000`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Fit damping and actuator parameters to measured data (Levenberg-Marquardt).
     #[command(
@@ -153,22 +169,30 @@ fn main() -> ExitCode {
             scenario,
             out,
             no_plots,
-        } => commands::run::run(&scenario, &out, !no_plots),
+            set,
+        } => load(&scenario, &set).and_then(|s| commands::run::run(&s, &out, !no_plots)),
         Command::Modes {
             scenario,
             json,
             count,
             preloaded,
             shapes,
-        } => commands::modes::run(&scenario, json, count, preloaded, shapes.as_deref()),
-        Command::Statics { scenario, json } => commands::statics::run(&scenario, json),
+            set,
+        } => load(&scenario, &set)
+            .and_then(|s| commands::modes::run(&s, json, count, preloaded, shapes.as_deref())),
+        Command::Statics {
+            scenario,
+            json,
+            set,
+        } => load(&scenario, &set).and_then(|s| commands::statics::run(&s, json)),
         Command::Bode {
             scenario,
             out,
             from,
             to,
             points,
-        } => commands::bode::run(&scenario, &out, from, to, points),
+            set,
+        } => load(&scenario, &set).and_then(|s| commands::bode::run(&s, &out, from, to, points)),
         Command::Identify { config, out } => commands::identify::run(&config, &out).map(|_| ()),
         Command::Synthesize {
             scenario,
@@ -191,6 +215,15 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// A scenario file with the `--set` overrides applied.
+fn load(path: &std::path::Path, set: &[String]) -> anyhow::Result<phrod::scenario::Scenario> {
+    let overrides = set
+        .iter()
+        .map(|s| s.parse())
+        .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
+    Ok(phrod::scenario::Scenario::load_with(path, &overrides)?)
 }
 
 /// The error and its causes on one line, each cause once (a cause whose text its context

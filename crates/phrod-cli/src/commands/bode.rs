@@ -8,9 +8,8 @@ use std::io::Write;
 use std::path::Path;
 
 /// Write bode.csv, bode.json and the magnitude and phase plots for both axes.
-pub fn run(path: &Path, out: &Path, from: f64, to: f64, points: usize) -> Result<()> {
-    let scenario = Scenario::load(path)?;
-    let bode = phrod::analysis::bode(&scenario, from, to, points)?;
+pub fn run(scenario: &Scenario, out: &Path, from: f64, to: f64, points: usize) -> Result<()> {
+    let bode = phrod::analysis::bode(scenario, from, to, points)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     crate::output::clean(
         out,

@@ -7,7 +7,7 @@ use std::path::Path;
 
 /// Print the modes of the scenario's rod.
 pub fn run(
-    path: &Path,
+    scenario: &Scenario,
     json: bool,
     count: usize,
     preloaded: bool,
@@ -16,8 +16,7 @@ pub fn run(
     if count == 0 {
         anyhow::bail!("--count 0: expected the number of modes to report, at least 1");
     }
-    let scenario = Scenario::load(path)?;
-    let modes = phrod::analysis::modes(&scenario, preloaded)?;
+    let modes = phrod::analysis::modes(scenario, preloaded)?;
     let modes: Vec<_> = modes.into_iter().take(count).collect();
     if json {
         let v = serde_json::json!({

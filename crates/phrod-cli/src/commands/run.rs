@@ -7,8 +7,7 @@ use phrod::scenario::{run_scenario, RunStatus, RunSummary, Scenario};
 use std::path::Path;
 
 /// Run `scenario_path`, writing into `out`.
-pub fn run(scenario_path: &Path, out: &Path, plots: bool) -> Result<()> {
-    let scenario = Scenario::load(scenario_path)?;
+pub fn run(scenario: &Scenario, out: &Path, plots: bool) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let summary = simulate(&scenario, out, plots)?.summary;
     crate::ui::status(&format!(

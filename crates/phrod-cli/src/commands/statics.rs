@@ -2,12 +2,10 @@
 
 use anyhow::Result;
 use phrod::scenario::Scenario;
-use std::path::Path;
 
 /// Print the tip pose at equilibrium.
-pub fn run(path: &Path, json: bool) -> Result<()> {
-    let scenario = Scenario::load(path)?;
-    let phrod::analysis::Statics { shape, loads } = phrod::analysis::statics(&scenario)?;
+pub fn run(scenario: &Scenario, json: bool) -> Result<()> {
+    let phrod::analysis::Statics { shape, loads } = phrod::analysis::statics(scenario)?;
     let p = shape.tip_position();
     let r = shape.tip_frame();
     let rest = [0.0, 0.0, scenario.rod.length];

@@ -1,6 +1,7 @@
 //! Scenarios: the TOML files that describe a run, validated into domain values, and the runner
 //! that simulates them.
 
+pub mod overrides;
 mod plant;
 mod run;
 pub(crate) mod schema;
@@ -252,6 +253,12 @@ fn count(field: &str, v: Option<i64>, default: usize, min: i64) -> Result<usize,
 impl Scenario {
     /// Read and validate a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        Self::load_with(path, &[])
+    }
+
+    /// Read a scenario file, apply `overrides` (dotted key paths, as `--set` gives them) and
+    /// validate the result as one file.
+    pub fn load_with(path: &Path, changes: &[overrides::Override]) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
             path: path.display().to_string(),
             source,
@@ -261,7 +268,29 @@ impl Scenario {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "run".into());
         let dir = path.parent().unwrap_or_else(|| Path::new("."));
-        Self::from_toml_in(&text, &stem, dir)
+        let text = overrides::apply(&text, changes)?;
+        Self::from_toml_in(&text, &stem, dir).map_err(|e| match e {
+            // the line numbers of a rewritten text are no use: name the override instead
+            ScenarioError::Parse(msg) if !changes.is_empty() => {
+                let culprit = changes
+                    .iter()
+                    .map(|c| c.path.join("."))
+                    .find(|p| msg.contains(&format!("`{p}`")));
+                let rest = culprit.as_ref().and_then(|p| {
+                    let key = format!("`{p}`: ");
+                    msg.find(&key).map(|i| msg[i + key.len()..].to_string())
+                });
+                match (culprit, rest) {
+                    (Some(p), Some(rest)) => ScenarioError::Parse(format!("--set {p}: {rest}")),
+                    _ => {
+                        let all: Vec<String> = changes.iter().map(|c| c.path.join(".")).collect();
+                        let what = msg.split_once(": ").map_or(msg.as_str(), |(_, r)| r);
+                        ScenarioError::Parse(format!("with --set {}: {what}", all.join(", ")))
+                    }
+                }
+            }
+            other => other,
+        })
     }
 
     /// Parse and validate scenario text; `default_name` names the run if the file does not.

@@ -1,0 +1,83 @@
+//! Overrides of scenario keys by their dotted path (`rod.length_m=0.04`), applied to the file's
+//! text before it is validated, so that an overridden value is parsed and checked exactly as if
+//! it stood in the file.
+
+use super::ScenarioError;
+
+/// One `path=value` override. The value is read as a TOML value (`0.04`, `[1e-5, 0.0]`,
+/// `"idapbc"`); a bare word that is not one (`idapbc`) is taken as a string.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// Dotted path of the key, e.g. `control.k_tilde`.
+    pub path: Vec<String>,
+    /// The value.
+    pub value: toml::Value,
+}
+
+impl std::str::FromStr for Override {
+    type Err = ScenarioError;
+
+    fn from_str(text: &str) -> Result<Self, ScenarioError> {
+        let bad = |reason: &'static str| ScenarioError::Field {
+            field: "--set".into(),
+            value: super::quoted(text),
+            reason,
+        };
+        let (path, value) = text
+            .split_once('=')
+            .ok_or_else(|| bad("must read key.path=value"))?;
+        let path: Vec<String> = path
+            .trim()
+            .split('.')
+            .map(|k| k.trim().to_string())
+            .collect();
+        if path.iter().any(|k| {
+            k.is_empty()
+                || !k
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        }) {
+            return Err(bad("needs a dotted path of plain keys before `=`"));
+        }
+        let value = value.trim();
+        let parsed = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"));
+        let value = match parsed {
+            Some(v) => v,
+            None if !value.is_empty() => toml::Value::String(value.to_string()),
+            None => return Err(bad("needs a value after `=`")),
+        };
+        Ok(Override { path, value })
+    }
+}
+
+/// The scenario text with `overrides` applied in order (tables created as needed).
+pub fn apply(text: &str, overrides: &[Override]) -> Result<String, ScenarioError> {
+    if overrides.is_empty() {
+        return Ok(text.to_string());
+    }
+    let mut table: toml::Table =
+        toml::from_str(text).map_err(|e| ScenarioError::Parse(super::toml_message(text, &e)))?;
+    for o in overrides {
+        let (last, parents) = o.path.split_last().expect("a path has a key");
+        let mut at = &mut table;
+        for (i, key) in parents.iter().enumerate() {
+            let entry = at
+                .entry(key.clone())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            at = match entry {
+                toml::Value::Table(t) => t,
+                _ => {
+                    return Err(ScenarioError::Field {
+                        field: o.path[..=i].join("."),
+                        value: "a value".into(),
+                        reason: "is not a table: --set cannot reach below it",
+                    })
+                }
+            };
+        }
+        at.insert(last.clone(), o.value.clone());
+    }
+    toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))
+}
