@@ -9,7 +9,7 @@ use std::path::Path;
 /// Run `scenario_path`, writing into `out`.
 pub fn run(scenario: &Scenario, out: &Path, plots: bool) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let summary = simulate(&scenario, out, plots)?.summary;
+    let summary = simulate(scenario, out, plots)?.summary;
     crate::ui::status(&format!(
         "{}: {} steps, {:.3} s simulated in {:.3} s ({:.1} us/step, {:.2} Newton iterations/step), largest energy balance error {:.2e} J ({:.2e} of the largest energy of the run, {:.2e} J); outputs in {}",
         summary.name,
