@@ -13,7 +13,8 @@ use phrod::identify::{
     ParameterKind,
 };
 use phrod::rod::Shape;
-use phrod::scenario::{run_scenario, Observer, RunStatus, Sample, Scenario};
+use phrod::scenario::overrides::Override;
+use phrod::scenario::{quoted, run_scenario, Observer, RunStatus, Sample, Scenario};
 use phrod::simulation::{Checkpoint, Simulation};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -111,12 +112,57 @@ fn to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
     )))
 }
 
-/// A scenario from a path (str or os.PathLike) or a dict with the keys of a scenario file.
-fn scenario_of(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+/// Overrides from a dict of dotted key paths to values (`{"rod.length_m": 0.04}`).
+fn overrides_of(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
+    let Some(set) = set else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for (k, v) in set.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| bad("set: the keys must be dotted paths such as \"rod.length_m\""))?;
+        let path: Vec<String> = key.split('.').map(str::to_string).collect();
+        if path.iter().any(|p| p.is_empty()) {
+            return Err(bad(format!(
+                "set: {} is not a dotted key path",
+                quoted(&key)
+            )));
+        }
+        out.push(Override {
+            path,
+            value: to_toml(&v, &key)?,
+        });
+    }
+    Ok(out)
+}
+
+/// A scenario from a path (str or os.PathLike) or a dict with the keys of a scenario file,
+/// with the overrides `set` applied as `--set` applies them.
+fn scenario_with(obj: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
+    let changes = overrides_of(set)?;
     if let Ok(d) = obj.cast::<PyDict>() {
         let value = to_toml(d.as_any(), "")?;
         let text = toml::to_string(&value).map_err(bad)?;
+        let text = phrod::scenario::overrides::apply(&text, &changes).map_err(bad)?;
         return Scenario::from_toml_in(&text, "scenario", Path::new(".")).map_err(bad);
+    }
+    let path: PathBuf = obj.extract().map_err(|_| {
+        bad(format!(
+            "scenario: expected a path to a TOML file or a dict, got a {}",
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
+    })?;
+    Scenario::load_with(&path, &changes).map_err(bad)
+}
+
+/// A scenario from a path or a dict, as it is.
+fn scenario_of(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if obj.cast::<PyDict>().is_ok() {
+        return scenario_with(obj, None);
     }
     let path: PathBuf = obj.extract().map_err(|_| {
         bad(format!(
@@ -180,9 +226,14 @@ impl Observer for Keep {
 /// `trajectory` (column -> array), `summary_json`, `status`, `shape_times_s`, `shape_s_m` and
 /// `shapes_m` (snapshots x points x 3).
 #[pyfunction]
-fn run<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (scenario, set=None))]
+fn run<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    set: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let s = scenario_of(scenario)?;
+        let s = scenario_with(scenario, set)?;
         let (summary, keep) = py.detach(|| {
             let accuracy = phrod::analysis::step_accuracy(&s);
             let mut keep = Keep::default();
@@ -292,9 +343,10 @@ fn sim_err(e: phrod::simulation::SimulationError) -> PyErr {
 impl PySimulation {
     /// A simulation of the scenario at `path` (TOML), or of a dict with its keys.
     #[new]
-    fn new(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (scenario, set=None))]
+    fn new(scenario: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         guarded(|| {
-            let s = scenario_of(scenario)?;
+            let s = scenario_with(scenario, set)?;
             let py = scenario.py();
             let inner = py.detach(|| Simulation::new(&s)).map_err(sim_err)?;
             Ok(Self { inner })
@@ -302,13 +354,15 @@ impl PySimulation {
     }
     /// A simulation of the scenario file at `path`.
     #[staticmethod]
-    fn from_toml(path: &Bound<'_, PyAny>) -> PyResult<Self> {
-        Self::new(path)
+    #[pyo3(signature = (path, set=None))]
+    fn from_toml(path: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        Self::new(path, set)
     }
     /// A simulation of a scenario given as a dict with the keys of a scenario file.
     #[staticmethod]
-    fn from_dict(scenario: &Bound<'_, PyDict>) -> PyResult<Self> {
-        Self::new(scenario.as_any())
+    #[pyo3(signature = (scenario, set=None))]
+    fn from_dict(scenario: &Bound<'_, PyDict>, set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        Self::new(scenario.as_any(), set)
     }
     /// Take one step; inputs given here are set by name first and held until set again.
     #[pyo3(signature = (voltage=None, tip_force=None, piezo_force=None))]

@@ -255,3 +255,20 @@ def test_the_gil_is_released_while_a_simulation_runs():
     assert sim.steps == 30000
     # with the GIL held, this thread would not have run at all during the 30000 steps
     assert counter > 1000
+
+
+def test_set_overrides_equal_the_edited_scenario():
+    """`set` applies dotted-path overrides as `phrod run --set` does: the same run as the
+    edited dict, and an unknown path is an error that names it."""
+    base = small_scanner(voltage={"x": {"kind": "sine", "amplitude": 30.0, "frequency_hz": 300.0}})
+    base["time"] = {"duration_s": 0.002, "dt_s": 1e-5}
+    edited = json.loads(json.dumps(base))
+    edited["rod"]["length_m"] = 0.025
+    edited["voltage"]["x"]["amplitude"] = 45.0
+    a = phrod.run(base, set={"rod.length_m": 0.025, "voltage.x.amplitude": 45.0})
+    b = phrod.run(edited)
+    np.testing.assert_array_equal(a.trajectory["tip_x_m"], b.trajectory["tip_x_m"])
+    sim = phrod.Simulation.from_toml(EXAMPLES / "fiber_release.toml", set={"discretization.cells": 8})
+    assert sim.centerline.shape == (10, 3)
+    with pytest.raises(phrod.PhrodError, match="--set rod.colour"):
+        phrod.run(EXAMPLES / "fiber_release.toml", set={"rod.colour": 1})

@@ -93,13 +93,18 @@ class RunFailed(PhrodError):
         self.result = result
 
 
-def run(scenario: ScenarioLike) -> RunResult:
+def run(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> RunResult:
     """Run a scenario (a TOML path or a dict with its keys) to its end.
 
+    ``set`` overrides keys by their dotted path, as ``phrod run --set`` does:
+    ``phrod.run("fig14.toml", set={"control.k_tilde": 3000.0, "rod.length_m": 0.04})``.
     The GIL is released while it runs. Raises :class:`PhrodError` on bad input and
     :class:`RunFailed` (with the partial result) when a step fails.
     """
-    raw = _run(dict(scenario) if isinstance(scenario, Mapping) else scenario)
+    raw = _run(
+        dict(scenario) if isinstance(scenario, Mapping) else scenario,
+        dict(set) if set is not None else None,
+    )
     result = RunResult(
         trajectory=raw["trajectory"],
         summary=json.loads(raw["summary_json"]),

@@ -34,12 +34,15 @@ class Simulation:
     following step until set again or use_schedule() is called.
     """
 
-    def __init__(self, scenario: _Scenario) -> None: ...
+    def __init__(self, scenario: _Scenario, set: Optional[Mapping[str, Any]] = None) -> None:
+        """set: overrides by dotted key path, as `phrod run --set` applies them."""
     @staticmethod
-    def from_toml(path: Union[str, PathLike[str]]) -> Simulation:
+    def from_toml(
+        path: Union[str, PathLike[str]], set: Optional[Mapping[str, Any]] = None
+    ) -> Simulation:
         """A simulation of the scenario file at path."""
     @staticmethod
-    def from_dict(scenario: Mapping[str, Any]) -> Simulation:
+    def from_dict(scenario: Mapping[str, Any], set: Optional[Mapping[str, Any]] = None) -> Simulation:
         """A simulation of a scenario given as a dict with the keys of a scenario file."""
     def step(
         self,
@@ -103,7 +106,7 @@ class Simulation:
     def sample(self) -> Dict[str, float]:
         """The current values in the columns of trajectory.csv."""
 
-def run(scenario: _Scenario) -> Dict[str, Any]: ...
+def run(scenario: _Scenario, set: Optional[Dict[str, Any]] = None) -> Dict[str, Any]: ...
 def modes(scenario: _Scenario, count: int = 10, preloaded: bool = False) -> Dict[str, Any]: ...
 def statics(scenario: _Scenario) -> Dict[str, Any]: ...
 def bode(
