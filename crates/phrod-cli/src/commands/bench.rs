@@ -32,6 +32,9 @@ const FIBER: &str = concat!(
     no_recording!()
 );
 
+/// The fiber at rest (the scaling cases set their initial state by hand).
+const FIBER_AT_REST: &str = concat!(fiber_rod!(), no_recording!());
+
 const STEEL: &str = concat!(
     r#"
 [rod]
@@ -127,7 +130,7 @@ fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
 /// The time loop alone from the linear cantilever state under a tip force P along x
 /// (curvature P (L - s) / EI, shear P / GA): the dense statics solve would dominate at large n.
 fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
-    let s = scenario("fiber scaling", FIBER, cells, dt, dt * steps as f64)?;
+    let s = scenario("fiber scaling", FIBER_AT_REST, cells, dt, dt * steps as f64)?;
     let grid = s.grid();
     let (kse, kbt) = grid.stiffness();
     let p = 3.0 * kbt[1] * 10e-6 / s.rod.length.powi(3);

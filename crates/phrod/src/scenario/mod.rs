@@ -135,6 +135,12 @@ pub const MAX_CELLS: usize = 1000;
 pub const MAX_STEPS: u64 = 10_000_000;
 /// Most cell-steps (cells times steps) a run may take: about 80 s of wall time.
 pub const MAX_CELL_STEPS: u64 = 200_000_000;
+/// Most cells of a static preload on a fixed clamp: a dense Newton solve (the dead load's
+/// direction depends on every strain) whose cost grows like n^3: measured 3.8 s at 160 cells,
+/// 39 s at 400 for the fiber's tip displacement.
+pub const MAX_STATIC_CELLS: usize = 200;
+/// Most static work, load increments times cells^3, of a static preload (about 10 s).
+pub const MAX_STATIC_WORK: f64 = 8e7;
 /// Most load increments of the static solver.
 pub const MAX_STATIC_INCREMENTS: usize = 10_000;
 
@@ -556,6 +562,24 @@ impl Scenario {
         if self.record_every == 0 {
             return Err(field_err("output.record_every", 0, "must be >= 1"));
         }
+        if self.drive.is_none() && self.initial != Preload::Rest {
+            if self.cells > MAX_STATIC_CELLS {
+                return Err(field_err(
+                    "discretization.cells",
+                    self.cells,
+                    "must be at most 200 with a static preload in [initial] (a dense solve); use fewer cells",
+                ));
+            }
+            // the static solve costs about increments x cells^3: 8 x 200^3 took 3.6 s
+            let work = self.statics.increments as f64 * (self.cells as f64).powi(3);
+            if work > MAX_STATIC_WORK {
+                return Err(field_err(
+                    "solver.static_increments",
+                    format!("{} (with {} cells)", self.statics.increments, self.cells),
+                    "times cells^3 must stay below 8e7 for a static preload (about 10 s): use fewer increments or cells",
+                ));
+            }
+        }
         if self.shape_snapshots > self.steps() + 1 {
             return Err(field_err(
                 "output.shape_snapshots",
@@ -585,6 +609,53 @@ mod tests {
         youngs_modulus_pa = 9e9
         density_kg_m3 = 1930
     "#;
+
+    /// Sizes are bounded before anything is computed: the step count, the cells (and those of
+    /// a dense static preload), the static work, the snapshots.
+    #[test]
+    fn sizes_are_bounded_before_anything_runs() {
+        let pre = "\n[initial]\ntip_force_n = [1e-6, 0.0, 0.0]";
+        for (extra, needle) in [
+            ("\n[discretization]\ncells = 1001", "discretization.cells"),
+            (
+                "\n[discretization]\ncells = 9223372036854775807",
+                "discretization.cells",
+            ),
+            ("\n[time]\ndt_s = 1e-30", "10^7 time steps"),
+            ("\n[time]\nduration_s = 1e9", "10^7 time steps"),
+            (
+                "\n[discretization]\ncells = 1000\n[time]\nduration_s = 10.0\ndt_s = 1e-5",
+                "cells times steps",
+            ),
+            ("\n[output]\nshape_snapshots = 10000000", "shape_snapshots"),
+            (
+                "\n[solver]\nstatic_increments = 100000",
+                "static_increments",
+            ),
+        ] {
+            let e = Scenario::from_toml(&format!("{MIN}{extra}"), "x")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{extra}: {e}");
+        }
+        for (extra, needle) in [
+            (
+                "\n[discretization]\ncells = 300",
+                "at most 200 with a static preload",
+            ),
+            (
+                "\n[discretization]\ncells = 40\n[solver]\nstatic_increments = 5000",
+                "solver.static_increments",
+            ),
+        ] {
+            let e = Scenario::from_toml(&format!("{MIN}{pre}{extra}"), "x")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{extra}: {e}");
+            // without the preload the same sizes are fine
+            Scenario::from_toml(&format!("{MIN}{extra}"), "x").unwrap();
+        }
+    }
 
     #[test]
     fn the_paper_fiber_preset_is_table_ii_and_each_key_overrides_it() {
