@@ -569,15 +569,16 @@ impl PySimulation {
 /// Modes of the linearized rod (fixed clamp): dict with frequencies_hz, damping_ratios,
 /// kinds, energy_shares (modes x 6), s_m and shapes (modes x points x 3).
 #[pyfunction]
-#[pyo3(signature = (scenario, count=10, preloaded=false))]
+#[pyo3(signature = (scenario, count=10, preloaded=false, set=None))]
 fn modes<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
     count: usize,
     preloaded: bool,
+    set: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let s = scenario_of(scenario)?;
+        let s = scenario_with(scenario, set)?;
         let modes = py
             .detach(|| phrod::analysis::modes(&s, preloaded))
             .map_err(bad)?;
@@ -626,9 +627,14 @@ fn modes<'py>(
 
 /// Static equilibrium under the scenario's [initial] loads (fixed clamp, large deflection).
 #[pyfunction]
-fn statics<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (scenario, set=None))]
+fn statics<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    set: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let s = scenario_of(scenario)?;
+        let s = scenario_with(scenario, set)?;
         let st = py.detach(|| phrod::analysis::statics(&s)).map_err(bad)?;
         let p = st.shape.tip_position();
         let r = st.shape.tip_frame();
@@ -655,16 +661,17 @@ fn statics<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound
 
 /// Frequency response of tip and tube per commanded volt, linearized at rest.
 #[pyfunction]
-#[pyo3(signature = (scenario, f_from=1.0, f_to=5000.0, points=400))]
+#[pyo3(signature = (scenario, f_from=1.0, f_to=5000.0, points=400, set=None))]
 fn bode<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
     f_from: f64,
     f_to: f64,
     points: usize,
+    set: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let s = scenario_of(scenario)?;
+        let s = scenario_with(scenario, set)?;
         let b = py
             .detach(|| phrod::analysis::bode(&s, f_from, f_to, points))
             .map_err(bad)?;

@@ -272,3 +272,12 @@ def test_set_overrides_equal_the_edited_scenario():
     assert sim.centerline.shape == (10, 3)
     with pytest.raises(phrod.PhrodError, match="--set rod.colour"):
         phrod.run(EXAMPLES / "fiber_release.toml", set={"rod.colour": 1})
+    # the analyses take it too: a fiber 4/3 as long has a first mode (3/4)^2 as high
+    short = phrod.modes({"rod": {"preset": "paper_fiber"}}, count=1)["frequencies_hz"][0]
+    long = phrod.modes({"rod": {"preset": "paper_fiber"}}, count=1, set={"rod.length_m": 0.04})
+    assert long["frequencies_hz"][0] == pytest.approx(short * (0.03 / 0.04) ** 2, rel=1e-3)
+    s = phrod.statics(EXAMPLES / "fiber_release.toml", set={"discretization.cells": 10})
+    assert s["centerline_m"].shape == (12, 3)
+    b = phrod.bode(small_scanner(), 1.0, 10.0, 3, set={"piezo.amplifier_gain": 20.0})
+    b1 = phrod.bode(small_scanner(), 1.0, 10.0, 3)
+    np.testing.assert_allclose(b["piezo_x_magnitude_m_per_v"], 20.0 * b1["piezo_x_magnitude_m_per_v"], rtol=1e-12)

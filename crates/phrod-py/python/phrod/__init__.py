@@ -93,6 +93,14 @@ class RunFailed(PhrodError):
         self.result = result
 
 
+def _plain(scenario: ScenarioLike) -> Any:
+    return dict(scenario) if isinstance(scenario, Mapping) else scenario
+
+
+def _plain_set(set: Optional[Mapping[str, Any]]) -> Optional[Dict[str, Any]]:
+    return dict(set) if set is not None else None
+
+
 def run(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> RunResult:
     """Run a scenario (a TOML path or a dict with its keys) to its end.
 
@@ -101,10 +109,7 @@ def run(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> RunR
     The GIL is released while it runs. Raises :class:`PhrodError` on bad input and
     :class:`RunFailed` (with the partial result) when a step fails.
     """
-    raw = _run(
-        dict(scenario) if isinstance(scenario, Mapping) else scenario,
-        dict(set) if set is not None else None,
-    )
+    raw = _run(_plain(scenario), _plain_set(set))
     result = RunResult(
         trajectory=raw["trajectory"],
         summary=json.loads(raw["summary_json"]),
@@ -121,7 +126,12 @@ def run(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> RunR
     return result
 
 
-def modes(scenario: ScenarioLike, count: int = 10, preloaded: bool = False) -> Dict[str, Any]:
+def modes(
+    scenario: ScenarioLike,
+    count: int = 10,
+    preloaded: bool = False,
+    set: Optional[Mapping[str, Any]] = None,
+) -> Dict[str, Any]:
     """Modes of the linearized rod on a fixed clamp.
 
     Returns a dict: ``frequencies_hz`` and ``damping_ratios`` (arrays, one per mode),
@@ -129,20 +139,24 @@ def modes(scenario: ScenarioLike, count: int = 10, preloaded: bool = False) -> D
     bending 1, bending 2, torsion), ``s_m`` (points) and ``shapes`` (modes x points x 3,
     normalized to a largest component of 1), ``euler_bernoulli_first_hz``.
     """
-    return _modes(dict(scenario) if isinstance(scenario, Mapping) else scenario, count, preloaded)
+    return _modes(_plain(scenario), count, preloaded, _plain_set(set))
 
 
-def statics(scenario: ScenarioLike) -> Dict[str, Any]:
+def statics(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> Dict[str, Any]:
     """The large-deflection static equilibrium under the scenario's ``[initial]`` loads.
 
     Returns a dict with ``tip_position_m``, ``tip_displacement_m`` (3,), ``tip_rotation``
     (3 x 3), ``s_m`` and ``centerline_m`` (points x 3), and the loads that hold it.
     """
-    return _statics(dict(scenario) if isinstance(scenario, Mapping) else scenario)
+    return _statics(_plain(scenario), _plain_set(set))
 
 
 def bode(
-    scenario: ScenarioLike, f_from: float = 1.0, f_to: float = 5000.0, points: int = 400
+    scenario: ScenarioLike,
+    f_from: float = 1.0,
+    f_to: float = 5000.0,
+    points: int = 400,
+    set: Optional[Mapping[str, Any]] = None,
 ) -> Dict[str, np.ndarray]:
     """Frequency response of the piezo-driven fiber per commanded volt, linearized at rest.
 
@@ -151,7 +165,7 @@ def bode(
     ``piezo_{a}_phase_deg``, and the coupled modes ``coupled_modes_hz``,
     ``coupled_damping_ratios``.
     """
-    return _bode(dict(scenario) if isinstance(scenario, Mapping) else scenario, f_from, f_to, points)
+    return _bode(_plain(scenario), f_from, f_to, points, _plain_set(set))
 
 
 def identify(

@@ -107,10 +107,19 @@ class Simulation:
         """The current values in the columns of trajectory.csv."""
 
 def run(scenario: _Scenario, set: Optional[Dict[str, Any]] = None) -> Dict[str, Any]: ...
-def modes(scenario: _Scenario, count: int = 10, preloaded: bool = False) -> Dict[str, Any]: ...
-def statics(scenario: _Scenario) -> Dict[str, Any]: ...
+def modes(
+    scenario: _Scenario,
+    count: int = 10,
+    preloaded: bool = False,
+    set: Optional[Dict[str, Any]] = None,
+) -> Dict[str, Any]: ...
+def statics(scenario: _Scenario, set: Optional[Dict[str, Any]] = None) -> Dict[str, Any]: ...
 def bode(
-    scenario: _Scenario, f_from: float = 1.0, f_to: float = 5000.0, points: int = 400
+    scenario: _Scenario,
+    f_from: float = 1.0,
+    f_to: float = 5000.0,
+    points: int = 400,
+    set: Optional[Dict[str, Any]] = None,
 ) -> Dict[str, _F64]: ...
 def identify(
     experiments: List[Dict[str, Any]],
