@@ -24,6 +24,8 @@ pub struct CsvObserver {
     tenths: crate::ui::Tenths,
     /// Runs of fewer steps print no progress lines off a terminal.
     long: bool,
+    /// The column written as an integer (the Newton iteration count).
+    count_column: Option<usize>,
 }
 
 impl CsvObserver {
@@ -42,6 +44,8 @@ impl CsvObserver {
         };
         let mut trajectory = open("trajectory.csv")?;
         let header = Sample::columns(driven, controlled);
+        // the Newton iteration count is written as an integer
+        let count_column = header.iter().position(|c| *c == "newton_iterations");
         trajectory.write_record(&header)?;
         let mut shapes = open("shapes.csv")?;
         shapes.write_record(["time_s", "point", "s_m", "x_m", "y_m", "z_m"])?;
@@ -66,6 +70,7 @@ impl CsvObserver {
             progress,
             tenths: Default::default(),
             long: total_steps >= 50_000,
+            count_column,
         })
     }
 
@@ -88,9 +93,6 @@ impl CsvObserver {
     }
 }
 
-/// The column of the Newton iteration count (written as an integer).
-const NEWTON_COLUMN: usize = 11;
-
 fn num(v: f64) -> String {
     format!("{v:.12e}")
 }
@@ -102,7 +104,7 @@ impl Observer for CsvObserver {
             .into_iter()
             .enumerate()
             .map(|(i, v)| {
-                if i == NEWTON_COLUMN {
+                if Some(i) == self.count_column {
                     format!("{v}")
                 } else {
                     num(v)

@@ -159,23 +159,6 @@ fn scenario_with(obj: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>) -> PyR
     Scenario::load_with(&path, &changes).map_err(bad)
 }
 
-/// A scenario from a path or a dict, as it is.
-fn scenario_of(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
-    if obj.cast::<PyDict>().is_ok() {
-        return scenario_with(obj, None);
-    }
-    let path: PathBuf = obj.extract().map_err(|_| {
-        bad(format!(
-            "scenario: expected a path to a TOML file or a dict, got a {}",
-            obj.get_type()
-                .name()
-                .map(|n| n.to_string())
-                .unwrap_or_default()
-        ))
-    })?;
-    Scenario::load(&path).map_err(bad)
-}
-
 fn array<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, v)
 }
@@ -757,7 +740,7 @@ fn identify(
             let name: String = item(e, "name", &what)?
                 .extract()
                 .map_err(|_| bad(format!("{what}.name: expected a string")))?;
-            let scenario = scenario_of(&item(e, "scenario", &what)?)
+            let scenario = scenario_with(&item(e, "scenario", &what)?, None)
                 .map_err(|err| bad(format!("experiment `{name}`: {err}")))?;
             let data = data_of(&item(e, "data", &what)?, &name)?;
             let role: String = match e.get_item("role")? {

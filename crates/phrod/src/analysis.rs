@@ -3,7 +3,7 @@
 //! command line and the Python package both call these; each checks its sizes before it
 //! allocates and its results for non-finite numbers before it returns them.
 
-use crate::ph::{frequency_response, log_frequencies, modal_analysis, PortHamiltonian, Response};
+use crate::ph::{frequency_response, log_frequencies, modal_analysis, Response};
 use crate::rod::statics::dead_load_input;
 use crate::rod::{reconstruct, rod_modes, BasePose, RodMode, Shape, StaticLoads};
 use crate::scenario::{preload_state, Plant, Scenario};
@@ -188,7 +188,6 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
     }
     let coupled_modes =
         modal_analysis(&sys, &x0, &u0, false).map_err(|e| AnalysisError::Failed(e.to_string()))?;
-    debug_assert_eq!(sys.state_dim(), x0.len());
     Ok(Bode {
         frequencies_hz: freqs,
         tip,
@@ -250,11 +249,7 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let dt = scenario.dt;
     let mut hz: Vec<f64> = if scenario.cells <= MAX_MODAL_CELLS {
         let plant = scenario.plant();
-        let x0 = vec![0.0; plant.state_dim()];
-        let x0 = match &plant {
-            Plant::Rod(g) => g.rest_state(),
-            Plant::Scanner(_) => x0,
-        };
+        let x0 = plant.rest_state();
         let u0 = plant.zero_input();
         modal_analysis(&plant, &x0, &u0, false)
             .map(|m| m.iter().map(|m| m.frequency_hz).collect())

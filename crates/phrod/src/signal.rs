@@ -381,12 +381,7 @@ pub fn read_table(
     };
     let (mut ts, mut vs) = (Vec::new(), Vec::new());
     for rec in reader.records() {
-        // the physical line (blank lines counted), from the reader's position
-        let byte = match &rec {
-            Ok(r) => r.position().map(|p| p.byte()),
-            Err(e) => e.position().map(|p| p.byte()),
-        };
-        let line = byte.map_or(0, |b| physical_line(text, b as usize));
+        let line = record_line(text, &rec);
         let rec = rec.map_err(|e| err(line, csv_message(&e)))?;
         let parse = |i: usize, name: &str| -> Result<f64, SignalError> {
             let s = rec
@@ -437,9 +432,19 @@ pub(crate) fn csv_message(e: &csv::Error) -> String {
     }
 }
 
+/// The physical line (1-based, blank lines counted) of a record the CSV reader returned, or of
+/// the record its error is about; 0 when the reader gives no position.
+pub(crate) fn record_line(text: &str, rec: &Result<csv::StringRecord, csv::Error>) -> usize {
+    let byte = match rec {
+        Ok(r) => r.position().map(|p| p.byte()),
+        Err(e) => e.position().map(|p| p.byte()),
+    };
+    byte.map_or(0, |b| physical_line(text, b as usize))
+}
+
 /// The 1-based line of the record that starts at or after `byte`, past the blank lines the
 /// CSV reader skips.
-pub(crate) fn physical_line(text: &str, byte: usize) -> usize {
+fn physical_line(text: &str, byte: usize) -> usize {
     let bytes = text.as_bytes();
     let mut at = byte.min(bytes.len());
     while at < bytes.len() && (bytes[at] == b'\n' || bytes[at] == b'\r') {

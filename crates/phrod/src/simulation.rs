@@ -29,7 +29,7 @@
 //! scenario's loads and disturbances.
 
 use crate::actuator::PiezoTube;
-use crate::control::{ClosedLoop, ClosedLoopRecord, ControllerKind, Law};
+use crate::control::{closed_loop_energy, ClosedLoop, ClosedLoopRecord, ControllerKind, Law};
 use crate::integrate::{ImplicitMidpoint, MidpointSettings, StepError};
 use crate::ph::{equilibrium, EnergyLedger, PortHamiltonian};
 use crate::rod::reconstruct::tip_position;
@@ -473,7 +473,8 @@ impl Simulation {
         };
         let t1 = (self.now.steps + 1) as f64 * dt;
         let energy = &report.energy;
-        let bad = if !energy.after.is_finite() || x.iter().any(|v| !v.is_finite()) {
+        // H = x^T Q x / 2 with Q > 0: a finite energy means a finite state
+        let bad = if !energy.after.is_finite() {
             Some("state")
         } else if !energy.dissipated.is_finite() || energy.supplied.iter().any(|s| !s.is_finite()) {
             Some("energy ledger")
@@ -600,27 +601,36 @@ impl Simulation {
     /// |p - p^*|^2$ (paper eq. 42; p is the tip, or the tube for the matched law), J.
     pub fn closed_loop_energy(&self, reference: [f64; 2], tip: [f64; 3]) -> f64 {
         let x = &self.now.x;
-        let q = self.plant.hessian_diagonal();
-        let (k_tilde, on_piezo) = match self.scenario.control.as_ref().map(|c| c.controller) {
-            Some(ControllerKind::IdaPbc { k_tilde, law, .. }) => (k_tilde, law == Law::Piezo),
-            Some(ControllerKind::Pd { k_tilde, .. }) => (k_tilde, false),
-            _ => (0.0, false),
-        };
-        let (piezo_energy, kinetic) = match self.plant {
-            Plant::Scanner(_) => (
-                (0..4).map(|i| 0.5 * q[i] * x[i] * x[i]).sum::<f64>(),
-                0.5 * (q[1] * x[1] * x[1] + q[3] * x[3] * x[3]),
-            ),
-            Plant::Rod(_) => (0.0, 0.0),
-        };
-        let p = if on_piezo {
-            self.piezo().map_or([0.0; 2], |m| [m[0], m[1]])
-        } else {
-            [tip[0], tip[1]]
-        };
-        self.plant.energy(x) - piezo_energy
-            + kinetic
-            + 0.5 * k_tilde * ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2))
+        let k_tilde = self.now.control.as_ref().map_or(0.0, |l| l.k_tilde());
+        let on_piezo = matches!(
+            self.scenario.control.as_ref().map(|c| c.controller),
+            Some(ControllerKind::IdaPbc {
+                law: Law::Piezo,
+                ..
+            })
+        );
+        match &self.plant {
+            Plant::Scanner(s) => {
+                let tube = s.piezo();
+                let q = self.plant.hessian_diagonal();
+                let piezo_energy: f64 = (0..4).map(|i| 0.5 * q[i] * x[i] * x[i]).sum();
+                let p = if on_piezo {
+                    let (px, py) = tube.position(x);
+                    [px, py]
+                } else {
+                    [tip[0], tip[1]]
+                };
+                closed_loop_energy(
+                    self.plant.energy(x) - piezo_energy,
+                    [x[1], x[3]],
+                    tube.mass,
+                    k_tilde,
+                    p,
+                    reference,
+                )
+            }
+            Plant::Rod(_) => self.plant.energy(x),
+        }
     }
 }
 
@@ -663,7 +673,7 @@ fn initial_state(
             preload_state(scenario, grid).map_err(|e| SimulationError::Preload(e.to_string()))
         }
         Plant::Scanner(_) => {
-            let rest = vec![0.0; plant.state_dim()];
+            let rest = plant.rest_state();
             let volts = scenario.drive.as_ref().and_then(|d| d.settle_voltage);
             let loads = match &scenario.initial {
                 Preload::Rest => StaticLoads::default(),

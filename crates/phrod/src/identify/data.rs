@@ -1,7 +1,7 @@
 //! Measured data: a CSV with `time_s` and one or more signals named `tip_x`, `tip_y`,
 //! `piezo_x`, `piezo_y` with a length unit suffix (`_m`, `_mm`, `_um`), e.g. `tip_x_um`.
 
-use crate::signal::{csv_message, physical_line};
+use crate::signal::{csv_message, record_line};
 
 /// A measured quantity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -174,12 +174,7 @@ pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
         })
         .collect();
     for rec in reader.records() {
-        // the physical line (blank lines counted), from the reader's position
-        let byte = match &rec {
-            Ok(r) => r.position().map(|p| p.byte()),
-            Err(e) => e.position().map(|p| p.byte()),
-        };
-        let line = byte.map_or(0, |b| physical_line(text, b as usize));
+        let line = record_line(text, &rec);
         let rec = rec.map_err(|e| err(line, csv_message(&e)))?;
         let parse = |i: usize| -> Result<f64, DataError> {
             let s = rec

@@ -63,6 +63,13 @@ impl Plant {
             }
         }
     }
+    /// The state at rest (undeformed, the tube centred).
+    pub fn rest_state(&self) -> Vec<f64> {
+        match self {
+            Plant::Rod(g) => g.rest_state(),
+            Plant::Scanner(s) => s.rest_state(),
+        }
+    }
     /// A zero input vector.
     pub fn zero_input(&self) -> Vec<f64> {
         vec![0.0; self.input_dim()]
