@@ -341,3 +341,124 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         warnings,
     }
 }
+
+/// The modes in brief: what `phrod modes --json` prints and a sweep's `modes` task collects
+/// its metrics from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ModesSummary {
+    /// Natural frequencies, Hz, ascending.
+    pub frequencies_hz: Vec<f64>,
+    /// Damping ratios, 1.
+    pub damping_ratios: Vec<f64>,
+    /// Dominant deformation of each mode.
+    pub kinds: Vec<crate::rod::ModeKind>,
+    /// The Euler-Bernoulli first bending frequency of the uniform rod, Hz (a reference).
+    pub euler_bernoulli_first_hz: f64,
+}
+
+impl ModesSummary {
+    /// The first `count` of `modes`.
+    pub fn new(scenario: &Scenario, modes: &[RodMode], count: usize) -> Self {
+        let modes = &modes[..count.min(modes.len())];
+        ModesSummary {
+            frequencies_hz: modes.iter().map(|m| m.frequency_hz).collect(),
+            damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
+            kinds: modes.iter().map(|m| m.kind).collect(),
+            euler_bernoulli_first_hz: scenario.rod.first_bending_frequency_hz(),
+        }
+    }
+}
+
+/// The static equilibrium in brief (`phrod statics --json`, a sweep's `statics` task).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StaticsSummary {
+    /// Tip position, global frame, m.
+    pub tip_position_m: [f64; 3],
+    /// Tip position less that of the straight rod, m.
+    pub tip_displacement_m: [f64; 3],
+    /// Tip frame (rows of the rotation matrix).
+    pub tip_rotation: [[f64; 3]; 3],
+    /// Angle of the tip rotation, rad.
+    pub tip_rotation_angle_rad: f64,
+    /// Tip force, N.
+    pub tip_force_n: [f64; 3],
+    /// Tip moment, N m.
+    pub tip_moment_nm: [f64; 3],
+    /// Gravity, m/s^2.
+    pub gravity_m_s2: [f64; 3],
+}
+
+impl StaticsSummary {
+    /// The brief of `statics` for `scenario`'s rod.
+    pub fn new(scenario: &Scenario, statics: &Statics) -> Self {
+        let p = statics.shape.tip_position();
+        let r = statics.shape.tip_frame();
+        StaticsSummary {
+            tip_position_m: [p.x, p.y, p.z],
+            tip_displacement_m: [p.x, p.y, p.z - scenario.rod.length],
+            tip_rotation: [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]),
+            tip_rotation_angle_rad: ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos(),
+            tip_force_n: statics.loads.tip_force,
+            tip_moment_nm: statics.loads.tip_moment,
+            gravity_m_s2: statics.loads.gravity,
+        }
+    }
+}
+
+/// The frequency response in brief (`bode.json`, a sweep's `bode` task). Per voltage axis
+/// (x, y) where arrays have two entries.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BodeSummary {
+    /// The first coupled modes of fiber and tube, Hz.
+    pub coupled_modes_hz: Vec<f64>,
+    /// Their damping ratios.
+    pub coupled_damping_ratios: Vec<f64>,
+    /// Static tube displacement per commanded volt, m/V.
+    pub piezo_static_gain_m_per_v: f64,
+    /// The tube's own natural frequency, Hz.
+    pub piezo_natural_frequency_hz: f64,
+    /// The tube's damping ratio.
+    pub piezo_damping_ratio: f64,
+    /// Frequency of the largest tip response in the band, Hz.
+    pub tip_peak_hz: [f64; 2],
+    /// The largest tip displacement per volt in the band, m/V.
+    pub tip_peak_m_per_v: [f64; 2],
+    /// Tip over tube displacement at that frequency: the fiber's mechanical gain, 1.
+    pub tip_gain_at_peak: [f64; 2],
+    /// Tip displacement per volt at the band's lowest frequency, m/V.
+    pub tip_low_frequency_m_per_v: [f64; 2],
+}
+
+impl BodeSummary {
+    /// The brief of `bode`; `None` if the scenario has no piezo drive.
+    pub fn new(scenario: &Scenario, bode: &Bode) -> Option<Self> {
+        let Plant::Scanner(sys) = scenario.plant() else {
+            return None;
+        };
+        let modes = &bode.coupled_modes[..bode.coupled_modes.len().min(8)];
+        let peak = |a: usize| {
+            bode.tip[a]
+                .iter()
+                .enumerate()
+                .max_by(|x, y| x.1.magnitude.total_cmp(&y.1.magnitude))
+                .map_or((0.0, 0.0, 0.0), |(i, r)| {
+                    let p = bode.piezo[a][i].magnitude;
+                    let ratio = if p > 0.0 { r.magnitude / p } else { 0.0 };
+                    (r.frequency_hz, r.magnitude, ratio)
+                })
+        };
+        let (px, py) = (peak(0), peak(1));
+        Some(BodeSummary {
+            coupled_modes_hz: modes.iter().map(|m| m.frequency_hz).collect(),
+            coupled_damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
+            piezo_static_gain_m_per_v: bode.amplifier_gain * sys.piezo().static_gain(),
+            piezo_natural_frequency_hz: sys.piezo().natural_frequency_hz(),
+            piezo_damping_ratio: sys.piezo().damping_ratio(),
+            tip_peak_hz: [px.0, py.0],
+            tip_peak_m_per_v: [px.1, py.1],
+            tip_gain_at_peak: [px.2, py.2],
+            tip_low_frequency_m_per_v: [0, 1]
+                .map(|a| bode.tip[a].first().map_or(0.0, |r| r.magnitude)),
+        })
+    }
+}

@@ -18,3 +18,4 @@ pub mod rod;
 pub mod scenario;
 pub mod signal;
 pub mod simulation;
+pub mod sweep;

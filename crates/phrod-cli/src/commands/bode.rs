@@ -3,7 +3,7 @@
 use crate::output::write_json;
 use crate::plot::{self, Plot, Series};
 use anyhow::{bail, Context, Result};
-use phrod::scenario::{Plant, Scenario};
+use phrod::scenario::Scenario;
 use std::io::Write;
 use std::path::Path;
 
@@ -80,18 +80,9 @@ pub fn run(scenario: &Scenario, out: &Path, from: f64, to: f64, points: usize) -
         },
         &out.join("bode_phase"),
     )?;
-    let modes = &bode.coupled_modes;
-    let Plant::Scanner(sys) = scenario.plant() else {
+    let Some(summary) = phrod::analysis::BodeSummary::new(scenario, &bode) else {
         bail!("the scenario has no [piezo] table");
     };
-    let gain = bode.amplifier_gain;
-    let summary = serde_json::json!({
-        "coupled_modes_hz": modes.iter().take(8).map(|m| m.frequency_hz).collect::<Vec<_>>(),
-        "coupled_damping_ratios": modes.iter().take(8).map(|m| m.damping_ratio).collect::<Vec<_>>(),
-        "piezo_static_gain_m_per_v": gain * sys.piezo().static_gain(),
-        "piezo_natural_frequency_hz": sys.piezo().natural_frequency_hz(),
-        "piezo_damping_ratio": sys.piezo().damping_ratio(),
-    });
     write_json(&out.join("bode.json"), &summary)?;
     crate::ui::status(&format!(
         "{}: frequency response from {from} Hz to {to} Hz written to {}",

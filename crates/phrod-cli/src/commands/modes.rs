@@ -19,12 +19,7 @@ pub fn run(
     let modes = phrod::analysis::modes(scenario, preloaded)?;
     let modes: Vec<_> = modes.into_iter().take(count).collect();
     if json {
-        let v = serde_json::json!({
-            "frequencies_hz": modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
-            "damping_ratios": modes.iter().map(|m| m.damping_ratio).collect::<Vec<_>>(),
-            "kinds": modes.iter().map(|m| m.kind).collect::<Vec<_>>(),
-            "euler_bernoulli_first_hz": scenario.rod.first_bending_frequency_hz(),
-        });
+        let v = phrod::analysis::ModesSummary::new(scenario, &modes, count);
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!(

@@ -274,8 +274,21 @@ impl Scenario {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "run".into());
         let dir = path.parent().unwrap_or_else(|| Path::new("."));
-        let text = overrides::apply(&text, changes)?;
-        Self::from_toml_in(&text, &stem, dir).map_err(|e| match e {
+        Self::from_toml_with(&text, changes, "--set", &stem, dir)
+    }
+
+    /// Scenario text with `changes` applied, validated as one file; an error in a changed key
+    /// is named by `label` and the key (`--set rod.length_m: ...`) rather than by a line of the
+    /// rewritten text.
+    pub fn from_toml_with(
+        text: &str,
+        changes: &[overrides::Override],
+        label: &str,
+        default_name: &str,
+        dir: &Path,
+    ) -> Result<Self, ScenarioError> {
+        let text = overrides::apply(text, changes)?;
+        Self::from_toml_in(&text, default_name, dir).map_err(|e| match e {
             // the line numbers of a rewritten text are no use: name the override instead
             ScenarioError::Parse(msg) if !changes.is_empty() => {
                 let culprit = changes
@@ -287,11 +300,11 @@ impl Scenario {
                     msg.find(&key).map(|i| msg[i + key.len()..].to_string())
                 });
                 match (culprit, rest) {
-                    (Some(p), Some(rest)) => ScenarioError::Parse(format!("--set {p}: {rest}")),
+                    (Some(p), Some(rest)) => ScenarioError::Parse(format!("{label} {p}: {rest}")),
                     _ => {
                         let all: Vec<String> = changes.iter().map(|c| c.path.join(".")).collect();
                         let what = msg.split_once(": ").map_or(msg.as_str(), |(_, r)| r);
-                        ScenarioError::Parse(format!("with --set {}: {what}", all.join(", ")))
+                        ScenarioError::Parse(format!("with {label} {}: {what}", all.join(", ")))
                     }
                 }
             }

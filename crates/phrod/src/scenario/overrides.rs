@@ -59,9 +59,18 @@ pub fn apply(text: &str, overrides: &[Override]) -> Result<String, ScenarioError
     }
     let mut table: toml::Table =
         toml::from_str(text).map_err(|e| ScenarioError::Parse(super::toml_message(text, &e)))?;
+    apply_to_table(&mut table, overrides)?;
+    toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))
+}
+
+/// Apply `overrides` in order to a parsed scenario (tables created as needed).
+pub fn apply_to_table(
+    table: &mut toml::Table,
+    overrides: &[Override],
+) -> Result<(), ScenarioError> {
     for o in overrides {
         let (last, parents) = o.path.split_last().expect("a path has a key");
-        let mut at = &mut table;
+        let mut at = &mut *table;
         for (i, key) in parents.iter().enumerate() {
             let entry = at
                 .entry(key.clone())
@@ -72,12 +81,22 @@ pub fn apply(text: &str, overrides: &[Override]) -> Result<String, ScenarioError
                     return Err(ScenarioError::Field {
                         field: o.path[..=i].join("."),
                         value: "a value".into(),
-                        reason: "is not a table: --set cannot reach below it",
+                        reason: "is not a table: an override cannot reach below it",
                     })
                 }
             };
         }
         at.insert(last.clone(), o.value.clone());
     }
-    toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))
+    Ok(())
+}
+
+/// The value at a dotted `path` of a parsed scenario, if it is there.
+pub fn get<'a>(table: &'a toml::Table, path: &[String]) -> Option<&'a toml::Value> {
+    let (last, parents) = path.split_last()?;
+    let mut at = table;
+    for key in parents {
+        at = at.get(key)?.as_table()?;
+    }
+    at.get(last)
 }
