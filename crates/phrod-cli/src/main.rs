@@ -1,6 +1,7 @@
 //! `phrod`: the command-line front end. TOML scenarios in; CSV, JSON and plots out.
 
 mod commands;
+mod heatmap;
 mod interrupt;
 mod output;
 mod plot;
@@ -148,6 +149,36 @@ enum Command {
         #[arg(long, default_value = "um")]
         unit: String,
     },
+    /// Run a parameter sweep or Monte Carlo study (see docs/sweep.md); `sweep merge` joins
+    /// the folders of shards.
+    #[command(
+        args_conflicts_with_subcommands = true,
+        subcommand_negates_reqs = true,
+        after_help = "Examples:\n  phrod sweep examples/sweep/fig14_ktilde.toml --out out/sweep/fig14\n  phrod sweep SPEC --out out/s/shard-2 --shard 2/3\n  phrod sweep merge out/s/shard-1 out/s/shard-2 out/s/shard-3 --out out/s/all"
+    )]
+    Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
+        /// The sweep file (TOML).
+        #[arg(required = true)]
+        spec: Option<PathBuf>,
+        /// Output folder; a rerun into the same folder skips the points already done.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run shard K of N (points with index % N == K - 1). Without a value: the Slurm
+        /// job-array task (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_MIN, SLURM_ARRAY_TASK_COUNT).
+        #[arg(long, value_name = "K/N", num_args = 0..=1, default_missing_value = "slurm")]
+        shard: Option<String>,
+        /// Write every point's full outputs (trajectory.csv, summary.json) under points/.
+        #[arg(long)]
+        save_points: bool,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Measure microseconds per step, Newton iterations per step and real-time factors.
     #[command(after_help = "Example:\n  phrod bench --json")]
     Bench {
@@ -157,6 +188,22 @@ enum Command {
         /// Fewer steps (a quick look, noisier).
         #[arg(long)]
         quick: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Join the folders of shards (or separate runs of one sweep) into one.
+    Merge {
+        /// The folders to join.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
     },
 }
 
@@ -204,6 +251,24 @@ fn main() -> ExitCode {
         } => commands::identify::synthesize(&scenario, &out, &signals, noise, seed, &unit),
         Command::Reproduce { out } => commands::reproduce::run(&out),
         Command::Bench { json, quick } => commands::bench::run(json, quick),
+        Command::Sweep {
+            action:
+                Some(SweepAction::Merge {
+                    dirs,
+                    out,
+                    no_plots,
+                }),
+            ..
+        } => commands::sweep::merge(&dirs, &out, !no_plots),
+        Command::Sweep {
+            action: None,
+            spec,
+            out,
+            threads,
+            shard,
+            save_points,
+            no_plots,
+        } => sweep(spec, out, threads, shard, save_points, no_plots),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -215,6 +280,34 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// `phrod sweep SPEC`.
+fn sweep(
+    spec: Option<PathBuf>,
+    out: PathBuf,
+    threads: Option<usize>,
+    shard: Option<String>,
+    save_points: bool,
+    no_plots: bool,
+) -> anyhow::Result<()> {
+    use commands::sweep::Shard;
+    let spec = spec.ok_or_else(|| anyhow::anyhow!("sweep: name the sweep file"))?;
+    let shard = match shard.as_deref() {
+        None => None,
+        Some("slurm") => Some(Shard::from_slurm(|k| std::env::var(k).ok())?),
+        Some(text) => Some(Shard::parse(text)?),
+    };
+    commands::sweep::run(
+        &spec,
+        &commands::sweep::Options {
+            out,
+            threads,
+            shard,
+            save_points,
+            plots: !no_plots,
+        },
+    )
 }
 
 /// A scenario file with the `--set` overrides applied.

@@ -36,6 +36,7 @@ impl CsvObserver {
         total_steps: usize,
         driven: bool,
         controlled: bool,
+        progress: bool,
     ) -> Result<Self> {
         let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>> {
             let path = dir.join(name);
@@ -49,7 +50,7 @@ impl CsvObserver {
         trajectory.write_record(&header)?;
         let mut shapes = open("shapes.csv")?;
         shapes.write_record(["time_s", "point", "s_m", "x_m", "y_m", "z_m"])?;
-        let progress = if crate::ui::interactive() {
+        let progress = if progress && crate::ui::interactive() {
             indicatif::ProgressBar::new(total_steps as u64)
         } else {
             indicatif::ProgressBar::hidden()

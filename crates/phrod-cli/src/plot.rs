@@ -10,7 +10,8 @@ use std::sync::Once;
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
-fn register_font() {
+/// Register the bundled font (once).
+pub fn register_font() {
     REGISTER.call_once(|| {
         // the bundled font is valid; a failure here would only lose text
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);

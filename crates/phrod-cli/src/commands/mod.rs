@@ -7,3 +7,4 @@ pub mod modes;
 pub mod reproduce;
 pub mod run;
 pub mod statics;
+pub mod sweep;

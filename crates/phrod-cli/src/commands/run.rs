@@ -9,7 +9,7 @@ use std::path::Path;
 /// Run `scenario_path`, writing into `out`.
 pub fn run(scenario: &Scenario, out: &Path, plots: bool) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let summary = simulate(scenario, out, plots)?.summary;
+    let summary = simulate(scenario, out, plots, true)?.summary;
     crate::ui::status(&format!(
         "{}: {} steps, {:.3} s simulated in {:.3} s ({:.1} us/step, {:.2} Newton iterations/step), largest energy balance error {:.2e} J ({:.2e} of the largest energy of the run, {:.2e} J); outputs in {}",
         summary.name,
@@ -64,8 +64,9 @@ pub const PLOTS: [&str; 10] = [
 ];
 
 /// Simulate and write trajectory.csv, shapes.csv, summary.json and the plots, after removing
-/// the files of an earlier run in `out`.
-pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutput> {
+/// the files of an earlier run in `out`. `alone`: a run of its own shows its progress and
+/// warnings (a point of a sweep does not; its warnings stay in its summary.json).
+pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, alone: bool) -> Result<RunOutput> {
     crate::output::clean(out, &FILES, &PLOTS)?;
     let grid = scenario.grid();
     let rest =
@@ -82,8 +83,10 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutpu
             scenario.record_every
         ));
     }
-    for w in &warnings {
-        crate::ui::warn(w);
+    if alone {
+        for w in &warnings {
+            crate::ui::warn(w);
+        }
     }
     let mut obs = CsvObserver::create(
         out,
@@ -91,6 +94,7 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool) -> Result<RunOutpu
         scenario.steps(),
         scenario.drive.is_some(),
         scenario.control.is_some(),
+        alone,
     )?;
     let mut summary = run_scenario(scenario, &mut obs)?;
     summary.step_accuracy = Some(accuracy);

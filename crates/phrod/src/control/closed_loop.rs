@@ -91,6 +91,9 @@ pub struct ClosedLoopSettings {
     pub reference: Reference,
     /// Disturbances.
     pub disturbances: Vec<Disturbance>,
+    /// The tube the law and the estimator are designed on, when it differs from the plant's
+    /// (a model error, for robustness studies); `None`: the plant's tube.
+    pub model: Option<PiezoTube>,
 }
 
 /// What the loop did at one sample, for recording.
@@ -130,7 +133,8 @@ impl ClosedLoop {
         if substeps == 0 || (ratio - substeps as f64).abs() > 1e-9 * ratio {
             return Err(ControlError::PeriodNotAMultiple { period, dt });
         }
-        let controller = Controller::new(settings.controller, tube, settings.estimator, period);
+        let model = settings.model.as_ref().unwrap_or(tube);
+        let controller = Controller::new(settings.controller, model, settings.estimator, period);
         let rng = StdRng::seed_from_u64(settings.noise.seed);
         Ok(Self {
             controller,

@@ -442,9 +442,9 @@ impl Scenario {
                 None
             }
             Some(c) => {
-                if drive.is_none() {
+                let Some(d) = &drive else {
                     return Err(field_err("control", "a value", "needs a [piezo] table"));
-                }
+                };
                 if raw.voltage.is_some() {
                     return Err(field_err(
                         "voltage",
@@ -454,6 +454,7 @@ impl Scenario {
                 }
                 Some(section::control(
                     c,
+                    &d.tube,
                     raw.reference.as_ref(),
                     &raw.disturbance,
                     base_dir,

@@ -127,6 +127,8 @@ pub struct RawControl {
     pub noise_tip_m: Option<f64>,
     pub seed: Option<u64>,
     pub delay_samples: Option<i64>,
+    /// The tube the law and the estimator are designed on (default: the plant's).
+    pub model: Option<RawPiezo>,
 }
 
 /// `[reference]`.

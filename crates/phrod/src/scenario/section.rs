@@ -96,8 +96,52 @@ pub(super) fn signal_or_zero(
 
 /// `[piezo]`: the tube (preset, then every key given), the amplifier gain and the saturation.
 pub(super) fn piezo(p: &schema::RawPiezo) -> Result<(PiezoTube, f64, f64), ScenarioError> {
+    let tube = tube(PiezoTube::paper(), p)?;
+    let amplifier_gain = p.amplifier_gain.unwrap_or(1.0);
+    if !amplifier_gain.is_finite() {
+        return Err(field_err(
+            "piezo.amplifier_gain",
+            amplifier_gain,
+            "must be finite",
+        ));
+    }
+    let saturation_v = positive("piezo.saturation_v", p.saturation_v.unwrap_or(f64::MAX))?;
+    Ok((tube, amplifier_gain, saturation_v))
+}
+
+/// `[control.model]`: the tube the controller believes in, from the plant's tube (or the
+/// preset, if one is named) and every key given over it.
+pub(super) fn control_model(
+    plant: &PiezoTube,
+    p: &schema::RawPiezo,
+) -> Result<PiezoTube, ScenarioError> {
+    for (key, given) in [
+        ("amplifier_gain", p.amplifier_gain.is_some()),
+        ("saturation_v", p.saturation_v.is_some()),
+    ] {
+        if given {
+            return Err(field_err(
+                &format!("control.model.{key}"),
+                "a value",
+                "belongs to [piezo] (the drive), not to the controller's model of the tube",
+            ));
+        }
+    }
+    let start = match p.preset {
+        Some(schema::PiezoPreset::Paper) => PiezoTube::paper(),
+        None => plant.clone(),
+    };
+    tube(start, p).map_err(|e| match e {
+        ScenarioError::Piezo(e) => ScenarioError::Parse(format!("[control.model]: {e}")),
+        other => other,
+    })
+}
+
+/// `start` with every tube key of `p` over it, validated.
+fn tube(start: PiezoTube, p: &schema::RawPiezo) -> Result<PiezoTube, ScenarioError> {
     let mut tube = match p.preset {
-        None | Some(schema::PiezoPreset::Paper) => PiezoTube::paper(),
+        None => start,
+        Some(schema::PiezoPreset::Paper) => PiezoTube::paper(),
     };
     if let Some(v) = p.mass_kg {
         tube.mass = v;
@@ -121,21 +165,13 @@ pub(super) fn piezo(p: &schema::RawPiezo) -> Result<(PiezoTube, f64, f64), Scena
         tube.damping_xy = v;
     }
     tube.validate()?;
-    let amplifier_gain = p.amplifier_gain.unwrap_or(1.0);
-    if !amplifier_gain.is_finite() {
-        return Err(field_err(
-            "piezo.amplifier_gain",
-            amplifier_gain,
-            "must be finite",
-        ));
-    }
-    let saturation_v = positive("piezo.saturation_v", p.saturation_v.unwrap_or(f64::MAX))?;
-    Ok((tube, amplifier_gain, saturation_v))
+    Ok(tube)
 }
 
 /// Validate `[control]`, `[reference]` and `[[disturbance]]`.
 pub(super) fn control(
     c: &schema::RawControl,
+    plant: &PiezoTube,
     reference: Option<&schema::RawReference>,
     disturbances: &[schema::RawDisturbance],
     base_dir: &Path,
@@ -289,5 +325,10 @@ pub(super) fn control(
         delay_samples,
         reference,
         disturbances: list,
+        model: c
+            .model
+            .as_ref()
+            .map(|m| control_model(plant, m))
+            .transpose()?,
     })
 }

@@ -4,7 +4,7 @@
 //! order, the same bytes however the points were computed) and `timing.csv`.
 
 use super::{PointStatus, Record, Sweep, SweepError};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::io::{BufRead, Seek, Write};
 use std::path::{Path, PathBuf};
@@ -171,7 +171,7 @@ pub fn read_store(path: &Path) -> Result<Vec<Record>, SweepError> {
 }
 
 /// Statistics of one metric over the points that completed (numbers only).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MetricStats {
     /// The metric's path.
     pub metric: String,

@@ -50,7 +50,7 @@ fn run_named(
     edit(&mut scenario);
     std::fs::create_dir_all(dir)?;
     let t = Instant::now();
-    let out = simulate(&scenario, dir, true)?;
+    let out = simulate(&scenario, dir, true, true)?;
     match &out.summary.status {
         RunStatus::Failed(e) => anyhow::bail!("{name} failed: {e}"),
         RunStatus::Interrupted => anyhow::bail!(

@@ -1,0 +1,184 @@
+//! Heat maps of a value over a grid of two parameters (PNG and SVG), with a color bar; cells
+//! without a value are drawn gray.
+
+use crate::plot::tick_label;
+use anyhow::{Context, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// A value on a grid of two parameters.
+pub struct HeatMap {
+    /// Title.
+    pub title: String,
+    /// Name (and unit) of the horizontal parameter.
+    pub x_label: String,
+    /// Name (and unit) of the vertical parameter.
+    pub y_label: String,
+    /// Name (and unit) of the value.
+    pub z_label: String,
+    /// Values of the horizontal parameter (one per column).
+    pub xs: Vec<f64>,
+    /// Values of the vertical parameter (one per row).
+    pub ys: Vec<f64>,
+    /// `z[j][i]`: the value at (xs[i], ys[j]), if any.
+    pub z: Vec<Vec<Option<f64>>>,
+}
+
+/// The viridis-like color of `t` in [0, 1] (dark blue through green to yellow), linear between
+/// five anchors.
+fn color(t: f64) -> RGBColor {
+    const ANCHORS: [(u8, u8, u8); 5] = [
+        (68, 1, 84),
+        (59, 82, 139),
+        (33, 145, 140),
+        (94, 201, 98),
+        (253, 231, 37),
+    ];
+    let t = t.clamp(0.0, 1.0) * (ANCHORS.len() - 1) as f64;
+    let i = (t.floor() as usize).min(ANCHORS.len() - 2);
+    let f = t - i as f64;
+    let mix = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (ANCHORS[i], ANCHORS[i + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// A parameter value in at most four significant digits (trailing zeros dropped).
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    if !(1e-3..1e6).contains(&a) {
+        return format!("{v:.3e}");
+    }
+    let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("{e:?}")
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, map: &HeatMap) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let (main, bar) = root.split_horizontally(820);
+    let values: Vec<f64> = map.z.iter().flatten().flatten().copied().collect();
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        (lo, hi)
+    } else if lo.is_finite() {
+        (
+            lo - 0.5 * lo.abs().max(1e-300),
+            hi + 0.5 * hi.abs().max(1e-300),
+        )
+    } else {
+        (0.0, 1.0)
+    };
+    let (nx, ny) = (map.xs.len() as i32, map.ys.len() as i32);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(&map.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(90)
+        .build_cartesian_2d((0..nx).into_segmented(), (0..ny).into_segmented())
+        .map_err(err)?;
+    // a label at the center of every cell, or of every k-th when there are many
+    let label = |vals: &[f64], v: &SegmentValue<i32>| match v {
+        SegmentValue::CenterOf(i) if *i >= 0 => {
+            let i = *i as usize;
+            let every = vals.len().div_ceil(12).max(1);
+            match vals.get(i) {
+                Some(x) if i.is_multiple_of(every) => short(*x),
+                _ => String::new(),
+            }
+        }
+        _ => String::new(),
+    };
+    let xl = |v: &SegmentValue<i32>| label(&map.xs, v);
+    let yl = |v: &SegmentValue<i32>| label(&map.ys, v);
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&map.x_label)
+        .y_desc(&map.y_label)
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 16))
+        .x_labels(map.xs.len())
+        .y_labels(map.ys.len())
+        .x_label_formatter(&xl)
+        .y_label_formatter(&yl)
+        .draw()
+        .map_err(err)?;
+    for (j, row) in map.z.iter().enumerate() {
+        for (i, v) in row.iter().enumerate() {
+            let fill = match v {
+                Some(v) => color((v - lo) / (hi - lo)).filled(),
+                None => RGBColor(200, 200, 200).filled(),
+            };
+            let (i, j) = (i as i32, j as i32);
+            let cell = [
+                (SegmentValue::Exact(i), SegmentValue::Exact(j)),
+                (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1)),
+            ];
+            chart
+                .draw_series(std::iter::once(Rectangle::new(cell, fill)))
+                .map_err(err)?;
+        }
+    }
+    let mut scale = ChartBuilder::on(&bar)
+        .margin_top(46)
+        .margin_bottom(57)
+        .margin_right(12)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(err)?;
+    let span = hi - lo;
+    scale
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(&map.z_label)
+        .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 14))
+        .y_label_formatter(&|v| tick_label(*v, span))
+        .draw()
+        .map_err(err)?;
+    let steps = 100;
+    scale
+        .draw_series((0..steps).map(|k| {
+            let a = lo + span * k as f64 / steps as f64;
+            let b = lo + span * (k + 1) as f64 / steps as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                color(k as f64 / (steps - 1) as f64).filled(),
+            )
+        }))
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Write `map` to `stem.png` and `stem.svg`.
+pub fn write(map: &HeatMap, stem: &Path) -> Result<()> {
+    crate::plot::register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw(
+        BitMapBackend::new(&png, (960, 600)).into_drawing_area(),
+        map,
+    )
+    .with_context(|| format!("writing {}", png.display()))?;
+    draw(SVGBackend::new(&svg, (960, 600)).into_drawing_area(), map)
+        .with_context(|| format!("writing {}", svg.display()))?;
+    Ok(())
+}
