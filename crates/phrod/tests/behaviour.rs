@@ -254,3 +254,75 @@ fn youngs_modulus_and_piezo_mass_are_identified() {
         );
     }
 }
+
+/// IDA-PBC replaces the tube's spring K by K~ through the controller's model K_m: with the
+/// plant's K = K_m + dK the static loop K p = K_m p + K~ (p* - p) (the matched law, on the
+/// tube's position p) holds the tube at p = K~ p* / (dK + K~), and with dK < -K~ the loop has
+/// a negative stiffness and diverges. (The tube settles within 0.3 s; the fiber, damped at
+/// zeta = 0.005, still rings about it.)
+#[test]
+fn the_controllers_own_tube_model_sets_the_static_error_and_the_stability() {
+    let run = |factor: f64| {
+        let s = scenario(&format!(
+            r#"
+[piezo]
+preset = "paper"
+stiffness_n_per_m = [{k}, {k}]
+[time]
+duration_s = 0.3
+dt_s = 1e-4
+[control]
+law = "idapbc_matched"
+k_tilde = 5.0
+b_tilde_n_s_per_m = 1.0
+[control.model]
+preset = "paper"
+[reference]
+x = {{ kind = "step", at_s = 0.0, after = 5e-6 }}
+[output]
+record_every = 10
+"#,
+            k = 27571.3 * factor
+        ));
+        let mut rec = Recorder::default();
+        let summary = run_scenario(&s, &mut rec).unwrap();
+        (summary, rec)
+    };
+    let (stiff, rec) = run(1.01);
+    assert_eq!(stiff.status, RunStatus::Completed);
+    let expected = 5.0 * 5e-6 / (0.01 * 27571.3 + 5.0);
+    let piezo = rec.samples.last().unwrap().piezo.unwrap()[0];
+    assert!(
+        (piezo / expected - 1.0).abs() < 1e-3,
+        "tube at {piezo:e} m, expected {expected:e} m"
+    );
+    assert!(stiff.control.unwrap().diverging.is_none());
+    // the same error the other way: a negative net stiffness
+    let (soft, _) = run(0.99);
+    let diverged = matches!(soft.status, RunStatus::Failed(_))
+        || soft.control.as_ref().is_some_and(|c| c.diverging.is_some());
+    assert!(diverged, "{:?}", soft.status);
+    // without [control.model] the controller knows the plant: the tip reaches the reference
+    let s = scenario(
+        r#"
+[piezo]
+preset = "paper"
+stiffness_n_per_m = [27846.0, 27846.0]
+[time]
+duration_s = 3.0
+dt_s = 1e-4
+[control]
+law = "idapbc"
+k_tilde = 5.0
+b_tilde_n_s_per_m = 1.0
+[reference]
+x = { kind = "step", at_s = 0.0, after = 5e-6 }
+[output]
+record_every = 100
+"#,
+    );
+    let mut rec = Recorder::default();
+    run_scenario(&s, &mut rec).unwrap();
+    let tip = rec.samples.last().unwrap().tip[0];
+    assert!((tip / 5e-6 - 1.0).abs() < 0.01, "{tip:e}");
+}

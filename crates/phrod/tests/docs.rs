@@ -88,6 +88,13 @@ fn every_example_reads() {
         if text.contains("[[experiment]]") {
             phrod::identify::IdentifyConfig::load(p)
                 .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        } else if text.contains("[sweep]") {
+            let s = phrod::sweep::Sweep::load(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            // every point's scenario is valid
+            for i in 0..s.len() {
+                s.scenario(i)
+                    .unwrap_or_else(|e| panic!("{} point {i}: {e}", p.display()));
+            }
         } else {
             phrod::scenario::Scenario::load(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             scenarios += 1;
@@ -117,4 +124,37 @@ fn no_file_points_to_a_document_the_repository_does_not_hold() {
         }
     }
     assert!(found.is_empty(), "{found:#?}");
+}
+
+#[test]
+fn every_sweep_key_is_documented() {
+    let docs = std::fs::read_to_string(root().join("docs/sweep.md")).unwrap();
+    let spec = std::fs::read_to_string(root().join("crates/phrod/src/sweep/spec.rs")).unwrap();
+    let mut keys = Vec::new();
+    for block in spec.split("#[serde(deny_unknown_fields)]").skip(1) {
+        let body = &block[..block.find("\n}\n").unwrap()];
+        for l in body.lines() {
+            if let Some((name, _)) = l.trim().split_once(':') {
+                if !name.is_empty() && name.chars().all(|c| c.is_ascii_lowercase() || c == '_') {
+                    keys.push(name.to_string());
+                }
+            }
+        }
+    }
+    assert!(keys.len() > 20, "{keys:?}");
+    let missing: Vec<&String> = keys
+        .iter()
+        .filter(|k| {
+            ![
+                format!("`{k}`"),
+                format!(".{k}`"),
+                format!("{k} ="),
+                format!("[{k}]"),
+                format!(".{k}]"),
+            ]
+            .iter()
+            .any(|n| docs.contains(n.as_str()))
+        })
+        .collect();
+    assert!(missing.is_empty(), "undocumented sweep keys: {missing:?}");
 }

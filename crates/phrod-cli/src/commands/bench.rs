@@ -298,8 +298,9 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         cases.push(repeated(runs, || scaling_case(n, 1e-4, steps))?);
     }
     let kernels = kernels()?;
+    let sweeps = sweep_scaling(if quick { 50 } else { 200 })?;
     if json {
-        let all = serde_json::json!({ "cases": cases, "kernels": kernels });
+        let all = serde_json::json!({ "cases": cases, "kernels": kernels, "sweep": sweeps });
         println!("{}", serde_json::to_string_pretty(&all)?);
     } else {
         println!(
@@ -357,6 +358,91 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         for k in &kernels {
             println!("{:<40} {:>12.3}", k.operation, k.microseconds);
         }
+        println!(
+            "\nsweep of {} short runs ({} steps each): {:.3} s on 1 thread, {:.3} s on 2 ({:.2} x); per-point overhead beyond the time loop {:.2} ms ({:.2} ms outside the point's own evaluation)",
+            sweeps.points,
+            sweeps.steps_per_point,
+            sweeps.wall_1_thread_s,
+            sweeps.wall_2_threads_s,
+            sweeps.speedup_2_threads,
+            1e3 * sweeps.overhead_per_point_s,
+            1e3 * sweeps.bookkeeping_per_point_s
+        );
     }
     Ok(())
+}
+
+/// What the sweep benchmark measured.
+#[derive(serde::Serialize)]
+struct SweepBench {
+    points: usize,
+    steps_per_point: usize,
+    wall_1_thread_s: f64,
+    wall_2_threads_s: f64,
+    speedup_2_threads: f64,
+    /// Wall time per point beyond the run's time loop and preload, on one thread: building the
+    /// point's scenario, setting up the simulation, the summary, the record store, scheduling.
+    overhead_per_point_s: f64,
+    /// Of that, the part outside the point's own evaluation (store, progress, scheduling).
+    bookkeeping_per_point_s: f64,
+}
+
+/// `points` short fiber runs as a sweep through the command's own code path, on 1 and on 2
+/// threads.
+fn sweep_scaling(points: usize) -> Result<SweepBench> {
+    let dir = std::env::temp_dir().join(format!("phrod-bench-sweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir)?;
+    let steps = 2000;
+    std::fs::write(
+        dir.join("base.toml"),
+        format!("{FIBER}\n[discretization]\ncells = 10\n[time]\nduration_s = 0.2\ndt_s = 1e-4\n"),
+    )?;
+    std::fs::write(
+        dir.join("spec.toml"),
+        format!(
+            "[sweep]\nbase = \"base.toml\"\nmetrics = [\"wall_seconds\", \"preload_wall_seconds\"]\n[[axis]]\nkey = \"rod.length_m\"\nlinspace = {{ from = 0.028, to = 0.032, count = {points} }}\n"
+        ),
+    )?;
+    let was_quiet = crate::ui::quiet();
+    crate::ui::set_quiet(true);
+    let timed = |threads: usize| -> Result<(f64, Vec<phrod::sweep::Record>)> {
+        let out = dir.join(format!("t{threads}"));
+        let start = Instant::now();
+        crate::commands::sweep::run(
+            &dir.join("spec.toml"),
+            &crate::commands::sweep::Options {
+                out: out.clone(),
+                threads: Some(threads),
+                shard: None,
+                save_points: false,
+                plots: false,
+            },
+        )?;
+        let wall = start.elapsed().as_secs_f64();
+        Ok((
+            wall,
+            phrod::sweep::results::read_store(&out.join("points.jsonl"))?,
+        ))
+    };
+    let one = timed(1);
+    let two = timed(2);
+    crate::ui::set_quiet(was_quiet);
+    let _ = std::fs::remove_dir_all(&dir);
+    let ((t1, records), (t2, _)) = (one?, two?);
+    let n = records.len().max(1) as f64;
+    let loop_s: f64 = records
+        .iter()
+        .map(|r| r.metrics.iter().filter_map(|m| m.as_f64()).sum::<f64>())
+        .sum();
+    let evaluated: f64 = records.iter().map(|r| r.wall_s).sum();
+    Ok(SweepBench {
+        points,
+        steps_per_point: steps,
+        wall_1_thread_s: t1,
+        wall_2_threads_s: t2,
+        speedup_2_threads: t1 / t2,
+        overhead_per_point_s: (t1 - loop_s) / n,
+        bookkeeping_per_point_s: (t1 - evaluated) / n,
+    })
 }

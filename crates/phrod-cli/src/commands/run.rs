@@ -97,6 +97,15 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, alone: bool) -> Re
         alone,
     )?;
     let mut summary = run_scenario(scenario, &mut obs)?;
+    if let Some(d) = summary.control.as_ref().and_then(|c| c.diverging.as_ref()) {
+        if summary.status == RunStatus::Completed {
+            let w = format!("the run completed but the loop diverges ({d})");
+            if alone {
+                crate::ui::warn(&w);
+            }
+            warnings.push(w);
+        }
+    }
     summary.step_accuracy = Some(accuracy);
     summary.warnings = warnings;
     obs.finish()?;

@@ -31,6 +31,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from ._phrod import PhrodError, Simulation, State
+from ._phrod import Sweep as _Sweep
 from ._phrod import bode as _bode
 from ._phrod import identify as _identify
 from ._phrod import modes as _modes
@@ -44,6 +45,8 @@ __all__ = [
     "Simulation",
     "State",
     "StepWarning",
+    "Sweep",
+    "sweep_point",
     "bode",
     "identify",
     "modes",
@@ -207,3 +210,98 @@ def identify(
         fd_step,
     )
     return json.loads(report)
+
+
+class Sweep:
+    """A sweep file (see docs/sweep.md): its points and the evaluation of one of them.
+
+    ``phrod sweep`` runs every point on the threads of one machine or the shards of a job
+    array; this class lets any Python scheduler (Dask, Ray, a process pool) do the same:
+    map :func:`sweep_point` over ``range(len(sweep))`` and join the records with
+    :meth:`results_csv`, which writes the bytes ``phrod sweep`` would.
+
+        >>> s = phrod.Sweep("examples/sweep/length_f1.toml")
+        >>> len(s), s.parameter_columns, s.metric_columns
+        >>> rec = s.evaluate(0)        # {"index", "status", "error", "metrics", "wall_s", ...}
+    """
+
+    def __init__(self, path: Union[str, "PathLike[str]"]):
+        self.path = str(path)
+        self._inner = _Sweep(self.path)
+
+    def __len__(self) -> int:
+        return len(self._inner)
+
+    def __reduce__(self):
+        # a Sweep travels to other processes as its path
+        return (Sweep, (self.path,))
+
+    @property
+    def name(self) -> str:
+        return self._inner.name
+
+    @property
+    def fingerprint(self) -> str:
+        """Hash of the sweep file and its base scenario."""
+        return self._inner.fingerprint
+
+    @property
+    def parameter_columns(self) -> List[str]:
+        return list(self._inner.parameter_columns)
+
+    @property
+    def metric_columns(self) -> List[str]:
+        return list(self._inner.metric_columns)
+
+    def parameters(self, index: int) -> Dict[str, Any]:
+        """The parameter values of point ``index`` by column name (numbers, or lists)."""
+        texts = self._inner.parameter_texts(index)
+        return {c: _from_cell(t) for c, t in zip(self.parameter_columns, texts)}
+
+    def evaluate(self, index: int) -> Dict[str, Any]:
+        """Run point ``index``: a record with index, status ("ok", "failed", "invalid"),
+        error, metrics (a dict by column name), wall_s and parameters."""
+        record = json.loads(self._inner.evaluate_json(index))
+        record["metrics"] = dict(zip(self.metric_columns, record["metrics"]))
+        record["parameters"] = self.parameters(index)
+        return record
+
+    def results_csv(self, records: Sequence[Mapping[str, Any]]) -> str:
+        """The text of ``results.csv`` for ``records`` (from :meth:`evaluate`, any order)."""
+        plain = []
+        for r in records:
+            metrics = r["metrics"]
+            if isinstance(metrics, Mapping):
+                metrics = [metrics[c] for c in self.metric_columns]
+            plain.append(
+                json.dumps(
+                    {
+                        "index": r["index"],
+                        "status": r["status"],
+                        "error": r.get("error"),
+                        "metrics": list(metrics),
+                        "wall_s": r.get("wall_s", 0.0),
+                    }
+                )
+            )
+        return self._inner.results_csv(plain)
+
+
+def _from_cell(text: str) -> Any:
+    try:
+        return json.loads(text)
+    except ValueError:
+        return text
+
+
+_SWEEPS: Dict[str, Sweep] = {}
+
+
+def sweep_point(spec: Union[str, "PathLike[str]"], index: int) -> Dict[str, Any]:
+    """Evaluate point ``index`` of the sweep file ``spec`` (the file read once per process):
+    a plain function to map over a cluster, e.g. ``client.map(sweep_point, [spec] * n,
+    range(n))`` with Dask."""
+    key = str(spec)
+    if key not in _SWEEPS:
+        _SWEEPS[key] = Sweep(key)
+    return _SWEEPS[key].evaluate(index)

@@ -363,6 +363,7 @@ pub fn run_scenario(
             estimator: c.estimator,
             rate_hz: c.rate_hz,
             axes: [0, 1].map(|a| axis_metrics(&history, a, saturation)),
+            diverging: commands.instability(),
         }
     });
     let stats = sim.solver_stats();
@@ -599,4 +600,8 @@ pub struct ControlSummary {
     pub rate_hz: f64,
     /// Metrics per axis (x, y).
     pub axes: [AxisMetrics; 2],
+    /// If the commanded voltage grew exponentially over the run's last samples: the
+    /// diagnosis (growth rate, frequency). The loop is then unstable even if the run
+    /// completed, and the metrics above describe a transient, not a settled response.
+    pub diverging: Option<String>,
 }

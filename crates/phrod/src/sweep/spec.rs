@@ -320,33 +320,20 @@ fn range(name: &str, r: &RawRange, log: bool) -> Result<Vec<f64>, SweepError> {
             ));
         }
     }
+    let n = r.count;
+    // start + i step (the ends exactly as given), in the logarithm for a logspace
     let (a, b) = if log {
         (r.from.ln(), r.to.ln())
     } else {
         (r.from, r.to)
     };
-    let n = r.count;
+    let step = if n > 1 { (b - a) / (n - 1) as f64 } else { 0.0 };
     Ok((0..n)
-        .map(|i| {
-            let t = if n == 1 {
-                0.0
-            } else {
-                i as f64 / (n - 1) as f64
-            };
-            // the ends exactly as given
-            let v = if i == 0 {
-                a
-            } else if i + 1 == n {
-                b
-            } else {
-                a + (b - a) * t
-            };
-            match (log, i == 0, i + 1 == n) {
-                (true, true, _) => r.from,
-                (true, _, true) => r.to,
-                (true, _, _) => v.exp(),
-                _ => v,
-            }
+        .map(|i| match (i, log) {
+            (0, _) => r.from,
+            (i, _) if i + 1 == n => r.to,
+            (i, true) => (a + i as f64 * step).exp(),
+            (i, false) => a + i as f64 * step,
         })
         .collect())
 }
