@@ -378,3 +378,53 @@ fn bad_sweep_files_are_one_clear_error() {
         assert_eq!(err.trim().lines().count(), 1, "{err}");
     }
 }
+
+/// Ctrl-C stops a sweep between points (the running ones end at their next step and are not
+/// recorded): exit 130, whole lines in points.jsonl, a results.csv of the points done; a rerun
+/// finishes the rest and equals an uninterrupted sweep.
+#[test]
+fn ctrl_c_stops_a_sweep_and_a_rerun_finishes_it() {
+    let spec = r#"
+[sweep]
+base = "base.toml"
+set = ["time.duration_s = 0.3"]
+metrics = ["tip.max_displacement_m", "control.axes[0].rms_error_m"]
+[[axis]]
+key = "control.k_tilde"
+linspace = { from = 1000.0, to = 3000.0, count = 60 }
+"#;
+    let dir = setup("sigint", spec, BASE);
+    let store = dir.join("cut/points.jsonl");
+    let child = phrod()
+        .arg("sweep")
+        .arg(dir.join("spec.toml"))
+        .arg("--out")
+        .arg(dir.join("cut"))
+        .args(["--no-plots", "--threads", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&store).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(start.elapsed().as_secs() < 60, "the sweep did not start");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("run the same command again"), "{err}");
+    let done = std::fs::read_to_string(&store).unwrap();
+    assert!(done.ends_with('\n'));
+    let n = done.lines().count();
+    assert!((3..60).contains(&n), "{n} points done");
+    assert_eq!(results(&dir, "cut").lines().count(), 1 + n);
+    ok(&sweep(&dir, "cut", &["--threads", "2"]));
+    ok(&sweep(&dir, "whole", &["--threads", "2"]));
+    assert_eq!(results(&dir, "cut"), results(&dir, "whole"));
+}
