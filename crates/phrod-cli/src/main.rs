@@ -1,6 +1,7 @@
 //! `phrod`: the command-line front end. TOML scenarios in; CSV, JSON and plots out.
 
 mod commands;
+mod export;
 mod heatmap;
 mod interrupt;
 mod output;
@@ -112,6 +113,24 @@ enum Command {
         points: usize,
         /// Override a scenario key by its dotted path, as if it stood in the file (repeatable):
         /// `--set rod.length_m=0.04 --set control.k_tilde=3000`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// The plant linearized for control design: pH matrices J, R, Q, G and the input-output
+    /// form A, B, C, D with named states, inputs and outputs (.npz, .mat, .json).
+    #[command(
+        after_help = "Example:\n  phrod linearize examples/paper/fig05_release_60V.toml --out out/linear"
+    )]
+    Linearize {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/linear")]
+        out: PathBuf,
+        /// Linearize about the static equilibrium of [initial] (a rod alone) instead of rest.
+        #[arg(long)]
+        preloaded: bool,
+        /// Override a scenario key by its dotted path, as if it stood in the file (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
@@ -240,6 +259,12 @@ fn main() -> ExitCode {
             points,
             set,
         } => load(&scenario, &set).and_then(|s| commands::bode::run(&s, &out, from, to, points)),
+        Command::Linearize {
+            scenario,
+            out,
+            preloaded,
+            set,
+        } => load(&scenario, &set).and_then(|s| commands::linearize::run(&s, &out, preloaded)),
         Command::Identify { config, out } => commands::identify::run(&config, &out).map(|_| ()),
         Command::Synthesize {
             scenario,

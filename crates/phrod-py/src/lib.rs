@@ -817,6 +817,64 @@ fn identify(
     })
 }
 
+/// The plant linearized about rest (or the preload): dict of numpy arrays J, R, Q, G, A, B,
+/// C, D, the names and units of states, pH inputs, inputs and outputs, and the structure
+/// check.
+#[pyfunction]
+#[pyo3(signature = (scenario, preloaded=false, set=None))]
+fn linearize<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    preloaded: bool,
+    set: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let s = scenario_with(scenario, set)?;
+        let lin = py
+            .detach(|| phrod::linear::linearize(&s, preloaded))
+            .map_err(bad)?;
+        let check = lin.check().map_err(bad)?;
+        let d = PyDict::new(py);
+        for (name, m) in [
+            ("J", &lin.j),
+            ("R", &lin.r),
+            ("G", &lin.g),
+            ("A", &lin.a),
+            ("B", &lin.b),
+            ("C", &lin.c),
+            ("D", &lin.d),
+        ] {
+            let flat: Vec<f64> = (0..m.nrows())
+                .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+                .collect();
+            let cols = m.ncols();
+            d.set_item(
+                name,
+                PyArray1::from_vec(py, flat).reshape([m.nrows(), cols])?,
+            )?;
+        }
+        d.set_item("Q", array(py, &lin.q))?;
+        d.set_item("about", lin.about)?;
+        for (key, signals) in [
+            ("states", &lin.states),
+            ("ph_inputs", &lin.ph_inputs),
+            ("inputs", &lin.inputs),
+            ("outputs", &lin.outputs),
+        ] {
+            let names: Vec<&str> = signals.iter().map(|x| x.name.as_str()).collect();
+            let units: Vec<&str> = signals.iter().map(|x| x.unit.as_str()).collect();
+            d.set_item(format!("{}_names", key.trim_end_matches('s')), names)?;
+            d.set_item(format!("{}_units", key.trim_end_matches('s')), units)?;
+        }
+        let c = PyDict::new(py);
+        c.set_item("skew_error", check.skew_error)?;
+        c.set_item("r_min_over_max_eigenvalue", check.r_min_over_max_eigenvalue)?;
+        c.set_item("q_min", check.q_min)?;
+        d.set_item("structure", c)?;
+        Ok(d)
+    })
+}
+
 // ---------------------------------------------------------------- sweeps
 
 /// A sweep file: its points, their parameters, and the evaluation of one point (what each
@@ -923,5 +981,6 @@ fn _phrod(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(statics, m)?)?;
     m.add_function(wrap_pyfunction!(bode, m)?)?;
     m.add_function(wrap_pyfunction!(identify, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize, m)?)?;
     Ok(())
 }

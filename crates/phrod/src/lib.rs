@@ -12,6 +12,7 @@ pub mod analysis;
 pub mod control;
 pub mod identify;
 pub mod integrate;
+pub mod linear;
 pub mod math;
 pub mod ph;
 pub mod rod;

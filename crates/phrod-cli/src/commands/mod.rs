@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod bode;
 pub mod identify;
+pub mod linearize;
 pub mod modes;
 pub mod reproduce;
 pub mod run;

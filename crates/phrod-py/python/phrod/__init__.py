@@ -34,6 +34,7 @@ from ._phrod import PhrodError, Simulation, State
 from ._phrod import Sweep as _Sweep
 from ._phrod import bode as _bode
 from ._phrod import identify as _identify
+from ._phrod import linearize as _linearize
 from ._phrod import modes as _modes
 from ._phrod import run as _run
 from ._phrod import statics as _statics
@@ -49,6 +50,7 @@ __all__ = [
     "sweep_point",
     "bode",
     "identify",
+    "linearize",
     "modes",
     "run",
     "statics",
@@ -210,6 +212,18 @@ def identify(
         fd_step,
     )
     return json.loads(report)
+
+
+def linearize(
+    scenario: ScenarioLike, preloaded: bool = False, set: Optional[Mapping[str, Any]] = None
+) -> Dict[str, Any]:
+    """The plant linearized about rest (or, ``preloaded``, a rod's static equilibrium):
+    ``J, R, Q, G`` of ``dx/dt = (J - R) Q x + G u``, ``y = G^T Q x`` (Q the diagonal, a
+    vector) and ``A, B, C, D`` from the commanded voltages (or the tip force of a rod alone)
+    to the tip and tube positions, with ``state_names``/``state_units``, ``ph_input_*``,
+    ``input_*``, ``output_*`` and the ``structure`` check (skew error of J, smallest over
+    largest eigenvalue of R)."""
+    return _linearize(_plain(scenario), preloaded, _plain_set(set))
 
 
 class Sweep:

@@ -106,29 +106,15 @@ impl FiberScanner {
     /// states: $c_j = \partial p_{tip}/\partial x_j$ (exact, by dual numbers through the
     /// reconstruction; the base moves with the tube).
     pub fn tip_output_row(&self, x: &[f64], axis: usize) -> Vec<f64> {
-        use crate::math::{Dual, V3};
-        use crate::rod::reconstruct::{march, tip_strains, BasePose};
-        let n = x.len();
-        let mut row = vec![0.0; n];
-        let mut xd: Vec<Dual> = x.iter().map(|&v| Dual::new(v, 0.0)).collect();
-        for j in 0..n {
-            xd[j].eps = 1.0;
-            let (px, py) = self.piezo().to_electrode(xd[0], xd[2]);
-            let mut tip = Dual::default();
-            let rest = tip_strains(self.rod(), V3::<Dual>::zero(), V3::zero());
-            march(
-                self.rod(),
-                &xd[PIEZO_STATES..],
-                rest,
-                &BasePose::default(),
-                |i, p, _| {
-                    if i == self.rod().cells() + 1 {
-                        tip = p.0[axis];
-                    }
-                },
-            );
-            row[j] = (tip + if axis == 0 { px } else { py }).eps;
-            xd[j].eps = 0.0;
+        // the fiber's own deflection, then the base's motion with the tube
+        let mut row = vec![0.0; PIEZO_STATES];
+        row.extend(crate::rod::reconstruct::tip_position_row(
+            self.rod(),
+            &x[PIEZO_STATES..],
+            axis,
+        ));
+        for (r, p) in row.iter_mut().zip(self.piezo_output_row(axis)) {
+            *r += p;
         }
         row
     }

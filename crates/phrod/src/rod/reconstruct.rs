@@ -50,6 +50,28 @@ impl Shape {
     }
 }
 
+/// The tip position along global `axis` (0: x, 1: y, 2: z) linearized at the rod state `x`,
+/// fixed clamp, as a row over the states: $c_j = \partial p_{tip}/\partial x_j$, exact by
+/// dual numbers through the reconstruction.
+pub fn tip_position_row(grid: &RodGrid, x: &[f64], axis: usize) -> Vec<f64> {
+    use crate::math::Dual;
+    let mut xd: Vec<Dual> = x.iter().map(|&v| Dual::new(v, 0.0)).collect();
+    let rest = tip_strains(grid, V3::<Dual>::zero(), V3::zero());
+    (0..x.len())
+        .map(|j| {
+            xd[j].eps = 1.0;
+            let mut tip = Dual::default();
+            march(grid, &xd, rest, &BasePose::default(), |i, p, _| {
+                if i == grid.cells() + 1 {
+                    tip = p.0[axis];
+                }
+            });
+            xd[j].eps = 0.0;
+            tip.eps
+        })
+        .collect()
+}
+
 /// Strains at the tip from the tip loads in the local frame:
 /// $v_{n+1} = v^* + K_{se}^{-1} N_{tip}$, $u_{n+1} = u^* + K_{bt}^{-1} M_{tip}$.
 pub fn tip_strains<T: Real>(grid: &RodGrid, tip_force: V3<T>, tip_moment: V3<T>) -> (V3<T>, V3<T>) {

@@ -1,0 +1,73 @@
+"""The linearized plant as other tools read it: `phrod linearize`'s .npz and .mat reloaded
+with numpy and scipy, J skew, R positive semi-definite, Q positive, and the Bode plot of
+(A, B, C, D) equal to `phrod.bode`."""
+
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+import phrod
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+SCENARIO = {
+    "rod": {"preset": "paper_fiber", "damping": {"first_mode_damping_ratio": 0.01}},
+    "discretization": {"cells": 8},
+    "piezo": {"preset": "paper", "amplifier_gain": 20.0},
+}
+
+
+def bode_of(A, B, C, f):
+    n = A.shape[0]
+    return np.array(
+        [np.abs(C @ np.linalg.solve(2j * np.pi * fk * np.eye(n) - A, B)) for fk in f]
+    )
+
+
+def check_structure(J, R, Q):
+    s = np.sqrt(Q)
+    Js, Rs = s[:, None] * J * s[None, :], s[:, None] * R * s[None, :]
+    assert np.abs(Js + Js.T).max() <= 1e-14 * np.abs(Js).max()
+    w = np.linalg.eigvalsh(0.5 * (Rs + Rs.T))
+    assert w.min() >= -1e-12 * w.max() and w.max() > 0
+    assert Q.min() > 0
+
+
+def test_linearize_from_python_matches_bode():
+    lin = phrod.linearize(SCENARIO)
+    n = len(lin["state_names"])
+    assert lin["A"].shape == (n, n) and lin["B"].shape == (n, 2) and lin["C"].shape == (4, n)
+    assert lin["output_names"] == ["tip_x", "tip_y", "tube_x", "tube_y"]
+    assert lin["state_units"][:2] == ["m", "kg m/s"]
+    check_structure(lin["J"], lin["R"], lin["Q"])
+    np.testing.assert_allclose((lin["J"] - lin["R"]) * lin["Q"][None, :], lin["A"], atol=1e-12 * np.abs(lin["A"]).max())
+    b = phrod.bode(SCENARIO, f_from=10.0, f_to=3000.0, points=9)
+    g = bode_of(lin["A"], lin["B"], lin["C"], b["frequency_hz"])
+    np.testing.assert_allclose(g[:, 0, 0], b["tip_x_magnitude_m_per_v"], rtol=1e-8)
+    np.testing.assert_allclose(g[:, 2, 0], b["piezo_x_magnitude_m_per_v"], rtol=1e-8)
+    np.testing.assert_allclose(g[:, 1, 1], b["tip_y_magnitude_m_per_v"], rtol=1e-8)
+
+
+def test_the_command_lines_npz_and_mat_reload(tmp_path):
+    binary = ROOT / "target" / "release" / "phrod"
+    if not binary.exists():
+        pytest.skip("the phrod binary is not built (cargo build --release)")
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(
+        '[rod]\npreset = "paper_fiber"\n[rod.damping]\nfirst_mode_damping_ratio = 0.01\n'
+        '[discretization]\ncells = 8\n[piezo]\npreset = "paper"\namplifier_gain = 20.0\n'
+    )
+    subprocess.run([str(binary), "linearize", str(scenario), "--out", str(tmp_path / "o"), "-q"], check=True)
+    z = np.load(tmp_path / "o" / "linearization.npz")
+    Q = z["Q"][:, 0]
+    check_structure(z["J"], z["R"], Q)
+    assert list(z["output_names"]) == ["tip_x", "tip_y", "tube_x", "tube_y"]
+    scipy_io = pytest.importorskip("scipy.io")
+    m = scipy_io.loadmat(tmp_path / "o" / "linearization.mat")
+    for key in "JRQGABCD":
+        np.testing.assert_array_equal(m[key], z[key])
+    assert [s.strip() for s in m["state_names"]][:5] == ["tube_p1", "tube_m1", "tube_p2", "tube_m2", "v1_1"]
+    assert [s.strip() for s in m["input_names"]] == ["commanded_voltage_x", "commanded_voltage_y"]
+    py = phrod.linearize(SCENARIO)
+    np.testing.assert_array_equal(py["A"], z["A"])
