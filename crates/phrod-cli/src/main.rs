@@ -134,6 +134,24 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// The sampled control loop linearized: closed-loop eigenvalues, gain and phase margins,
+    /// sensitivity peak, the K~ where the loop loses stability, and the eigenvalues against K~.
+    #[command(
+        after_help = "Example:\n  phrod margins examples/paper/fig14_ktilde_2000.toml --out out/margins"
+    )]
+    Margins {
+        /// A scenario with [piezo] and [control].
+        scenario: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Also write margins.json and the locus plots into this folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario key by its dotted path, as if it stood in the file (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Fit damping and actuator parameters to measured data (Levenberg-Marquardt).
     #[command(
         after_help = "Example:\n  phrod identify examples/identify/fiber_damping.toml --out out/identify"
@@ -265,6 +283,12 @@ fn main() -> ExitCode {
             preloaded,
             set,
         } => load(&scenario, &set).and_then(|s| commands::linearize::run(&s, &out, preloaded)),
+        Command::Margins {
+            scenario,
+            json,
+            out,
+            set,
+        } => load(&scenario, &set).and_then(|s| commands::margins::run(&s, json, out.as_deref())),
         Command::Identify { config, out } => commands::identify::run(&config, &out).map(|_| ()),
         Command::Synthesize {
             scenario,

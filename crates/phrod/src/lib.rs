@@ -13,6 +13,7 @@ pub mod control;
 pub mod identify;
 pub mod integrate;
 pub mod linear;
+pub mod margins;
 pub mod math;
 pub mod ph;
 pub mod rod;

@@ -4,6 +4,7 @@ pub mod bench;
 pub mod bode;
 pub mod identify;
 pub mod linearize;
+pub mod margins;
 pub mod modes;
 pub mod reproduce;
 pub mod run;

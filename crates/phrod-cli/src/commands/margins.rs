@@ -1,0 +1,147 @@
+//! `phrod margins`: the sampled loop linearized — closed-loop eigenvalues, gain and phase
+//! margins, sensitivity peak, the K~ where the loop loses stability and the eigenvalues
+//! against K~.
+
+use crate::output::write_json;
+use crate::plot::{self, Plot, Series};
+use anyhow::{Context, Result};
+use phrod::margins::SampledLoop;
+use phrod::scenario::Scenario;
+use std::path::Path;
+
+/// Print the margins (or `json`), and with `out` write margins.json and the locus plots.
+pub fn run(scenario: &Scenario, json: bool, out: Option<&Path>) -> Result<()> {
+    let lin = SampledLoop::new(scenario)?;
+    let k = lin.k_tilde();
+    let report = lin.report(k)?;
+    // the locus: K~ over two decades either side of the scenario's (or 1 N/m for 0)
+    let center = if k > 0.0 { k } else { 1.0 };
+    let ks: Vec<f64> = (0..41)
+        .map(|i| center * 10f64.powf(-2.0 + 4.0 * i as f64 / 40.0))
+        .collect();
+    let locus = lin.locus(&ks)?;
+    let radii: Vec<(f64, f64)> = locus
+        .iter()
+        .map(|(k, v)| (*k, v.first().map_or(0.0, |z| z.norm())))
+        .collect();
+    // the first change of stability along the locus, refined
+    let limit = match radii.windows(2).find(|w| (w[0].1 < 1.0) != (w[1].1 < 1.0)) {
+        Some(w) => lin.stability_limit(w[0].0, w[1].0)?,
+        None => None,
+    };
+    let summary = serde_json::json!({
+        "scenario": scenario.name,
+        "loop": report,
+        "stability_limit_k_tilde_n_per_m": limit,
+        "locus": radii.iter().map(|(k, r)| serde_json::json!({"k_tilde_n_per_m": k, "spectral_radius": r})).collect::<Vec<_>>(),
+        "convention": "loop broken at each axis' commanded voltage with the other axis open, L = -K P; K~ in N/m",
+    });
+    if json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!(
+            "{}: sampled loop at {} Hz, K~ = {k} N/m: spectral radius {:.6} ({})",
+            scenario.name,
+            1.0 / report.period_s,
+            report.spectral_radius,
+            if report.stable { "stable" } else { "unstable" }
+        );
+        for (a, m) in report.axes.iter().enumerate() {
+            let opt = |v: Option<f64>, unit: &str| {
+                v.map_or("none".to_string(), |x| format!("{x:.4} {unit}"))
+            };
+            println!(
+                "  axis {}: gain margin {} at {}, phase margin {} at {}, sensitivity peak {:.3} at {:.3} Hz",
+                ["x", "y"][a],
+                opt(m.gain_margin_db, "dB"),
+                opt(m.gain_margin_hz, "Hz"),
+                opt(m.phase_margin_deg, "deg"),
+                opt(m.phase_margin_hz, "Hz"),
+                m.sensitivity_peak,
+                m.sensitivity_peak_hz
+            );
+        }
+        match limit {
+            Some(l) => println!(
+                "  the loop changes stability at K~ = {l:.6} N/m ({:.1} mN/m)",
+                1e3 * l
+            ),
+            None => println!(
+                "  no change of stability for K~ from {:.3e} to {:.3e} N/m",
+                ks[0],
+                ks[ks.len() - 1]
+            ),
+        }
+    }
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        crate::output::clean(dir, &["margins.json"], &["spectral_radius", "eigenvalues"])?;
+        write_json(&dir.join("margins.json"), &summary)?;
+        let mut series = vec![
+            Series {
+                markers: true,
+                ..Series::line("spectral radius", radii.clone())
+            },
+            Series::line(
+                "stability limit (1)",
+                vec![(ks[0], 1.0), (ks[ks.len() - 1], 1.0)],
+            ),
+        ];
+        if k > 0.0 {
+            series.push(Series::line(
+                "scenario's K~",
+                vec![
+                    (k, radii.iter().map(|r| r.1).fold(f64::INFINITY, f64::min)),
+                    (k, radii.iter().map(|r| r.1).fold(0.0, f64::max)),
+                ],
+            ));
+        }
+        plot::write(
+            &Plot {
+                title: format!(
+                    "{}: largest closed-loop eigenvalue modulus against K~",
+                    scenario.name
+                ),
+                x_label: "K~ (N/m)".into(),
+                y_label: "spectral radius (1)".into(),
+                series,
+                equal_axes: false,
+                log: (true, false),
+            },
+            &dir.join("spectral_radius"),
+        )?;
+        let circle: Vec<(f64, f64)> = (0..=360)
+            .map(|d| {
+                let t = (d as f64).to_radians();
+                (t.cos(), t.sin())
+            })
+            .collect();
+        let mut pts = Vec::new();
+        for (_, vals) in &locus {
+            pts.extend(vals.iter().take(12).map(|z| (z.re, z.im)));
+        }
+        plot::write(
+            &Plot {
+                title: format!(
+                    "{}: dominant closed-loop eigenvalues, K~ from {:.2e} to {:.2e} N/m",
+                    scenario.name,
+                    ks[0],
+                    ks[ks.len() - 1]
+                ),
+                x_label: "Re z".into(),
+                y_label: "Im z".into(),
+                series: vec![
+                    Series::line("unit circle", circle),
+                    Series {
+                        markers: true,
+                        ..Series::line("eigenvalues", pts)
+                    },
+                ],
+                equal_axes: true,
+                log: (false, false),
+            },
+            &dir.join("eigenvalues"),
+        )?;
+    }
+    Ok(())
+}

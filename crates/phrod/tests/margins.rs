@@ -1,0 +1,100 @@
+//! The linearized sampled loop against the nonlinear simulation it models: the K~ where the
+//! closed-loop eigenvalues leave the unit circle separates runs that settle from runs that
+//! diverge; the margins of a stable loop are positive and vanish at the limit.
+
+use phrod::margins::SampledLoop;
+use phrod::scenario::{run_scenario, Recorder, RunStatus, Scenario};
+
+const LOOP: &str = r#"
+[rod]
+preset = "paper_fiber"
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[discretization]
+cells = 10
+[piezo]
+preset = "paper"
+[time]
+duration_s = 2.0
+dt_s = 1e-4
+[control]
+law = "idapbc"
+k_tilde = 2.0
+b_tilde_n_s_per_m = 1.0
+rate_hz = 10000
+velocity_estimator = "filtered_difference"
+estimator_cutoff_hz = 500
+[reference]
+x = { kind = "step", at_s = 0.0, after = 5e-6 }
+[output]
+record_every = 10
+"#;
+
+fn scenario(k: f64) -> Scenario {
+    Scenario::from_toml(
+        &LOOP.replace("k_tilde = 2.0", &format!("k_tilde = {k}")),
+        "t",
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_predicted_stability_limit_separates_settling_from_diverging_runs() {
+    let lin = SampledLoop::new(&scenario(2.0)).unwrap();
+    let limit = lin
+        .stability_limit(1.0, 100.0)
+        .unwrap()
+        .expect("a limit in 1..100 N/m");
+    println!("predicted limit K~ = {limit} N/m");
+    let report = lin.report(2.0).unwrap();
+    assert!(report.stable && report.spectral_radius < 1.0, "{report:?}");
+    // broken at the voltage, the loop cancels the tube's spring with its model: at 0 Hz
+    // L = -(1 - K~/K) exactly (the fiber carries no static force), a gain margin of
+    // -20 log10(1 - K~/K) dB: an error of K~/K in the force factor destabilizes the loop
+    let m = &report.axes[0];
+    let expected = -20.0 * (1.0 - 2.0 / 27571.3f64).log10();
+    let gm = m.gain_margin_db.expect("a gain margin");
+    assert_eq!(m.gain_margin_hz, Some(0.0));
+    assert!(
+        (gm / expected - 1.0).abs() < 1e-6,
+        "{gm} dB, expected {expected} dB"
+    );
+    let at = lin.report(0.98 * limit).unwrap();
+    assert!(at.stable);
+    assert!(!lin.report(1.02 * limit).unwrap().stable);
+    // the nonlinear run's oscillation (the fiber's first mode, about 85 Hz, which the tip
+    // feedback destabilizes) grows or decays at the rate of the predicted eigenvalue
+    for factor in [0.7, 1.4] {
+        let k = factor * limit;
+        let vals = lin.eigenvalues(k).unwrap();
+        let mode = vals
+            .iter()
+            .find(|v| v.im.atan2(v.re).abs() > 0.01)
+            .expect("an oscillatory eigenvalue");
+        let predicted = mode.norm().ln() / 1e-4;
+        let s = scenario(k).clone();
+        let mut rec = Recorder::default();
+        let summary = run_scenario(&s, &mut rec).unwrap();
+        assert_eq!(summary.status, RunStatus::Completed);
+        // RMS of the sample-to-sample change of the tip (the oscillation, not the slow
+        // approach) over two half seconds
+        let rms = |from: f64, to: f64| {
+            let w: Vec<f64> = rec
+                .samples
+                .windows(2)
+                .filter(|p| p[0].time >= from && p[1].time <= to)
+                .map(|p| p[1].tip[0] - p[0].tip[0])
+                .collect();
+            (w.iter().map(|d| d * d).sum::<f64>() / w.len() as f64).sqrt()
+        };
+        let measured = (rms(1.5, 2.0) / rms(1.0, 1.5)).ln() / 0.5;
+        println!(
+            "K~ = {k:.3} N/m: growth rate predicted {predicted:.4} 1/s, measured {measured:.4} 1/s"
+        );
+        assert_eq!(predicted > 0.0, measured > 0.0, "K~ = {k}");
+        assert!(
+            (measured - predicted).abs() < 0.2 * predicted.abs(),
+            "K~ = {k}: predicted {predicted}, measured {measured}"
+        );
+    }
+}
