@@ -65,6 +65,10 @@ enum Command {
         /// Also write the mode shapes as CSV to this file.
         #[arg(long)]
         shapes: Option<PathBuf>,
+        /// Also give the frequency each mode has under the implicit midpoint rule at this
+        /// time step, s.
+        #[arg(long)]
+        dt: Option<f64>,
         /// Override a scenario key by its dotted path, as if it stood in the file (repeatable):
         /// `--set rod.length_m=0.04 --set control.k_tilde=3000`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -261,9 +265,10 @@ fn main() -> ExitCode {
             count,
             preloaded,
             shapes,
+            dt,
             set,
         } => load(&scenario, &set)
-            .and_then(|s| commands::modes::run(&s, json, count, preloaded, shapes.as_deref())),
+            .and_then(|s| commands::modes::run(&s, json, count, preloaded, shapes.as_deref(), dt)),
         Command::Statics {
             scenario,
             json,

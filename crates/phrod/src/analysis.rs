@@ -247,25 +247,7 @@ pub const MAX_BIAS_PERCENT: f64 = 0.5;
 /// The lowest two modes are checked always, higher ones when a drive reaches them.
 pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let dt = scenario.dt;
-    let mut hz: Vec<f64> = if scenario.cells <= MAX_MODAL_CELLS {
-        let plant = scenario.plant();
-        let x0 = plant.rest_state();
-        let u0 = plant.zero_input();
-        modal_analysis(&plant, &x0, &u0, false)
-            .map(|m| m.iter().map(|m| m.frequency_hz).collect())
-            .unwrap_or_default()
-    } else {
-        Vec::new()
-    };
-    if hz.is_empty() {
-        let f1 = scenario.rod.first_bending_frequency_hz();
-        hz = [1.0, 6.267, 17.547, 34.386]
-            .iter()
-            .flat_map(|r| [f1 * r, f1 * r])
-            .collect();
-    }
-    hz.retain(|f| f.is_finite() && *f > 0.0);
-    hz.truncate(6);
+    let hz = mode_frequencies(scenario);
     let modes: Vec<ModeWarp> = hz
         .iter()
         .map(|&f| {
@@ -279,28 +261,14 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
             }
         })
         .collect();
-    let mut drives = Vec::new();
-    let mut add = |input: &str, signal: &crate::signal::Signal| {
-        for f in signal.frequencies_hz() {
-            if f > 0.0 {
-                drives.push(DriveRate {
-                    input: input.to_string(),
-                    hz: f,
-                    steps_per_period: 1.0 / (f * dt),
-                });
-            }
-        }
-    };
-    if let Some(d) = &scenario.drive {
-        add("voltage.x", &d.voltage[0]);
-        add("voltage.y", &d.voltage[1]);
-    }
-    if let Some(c) = &scenario.control {
-        if let crate::control::Reference::Axes([x, y]) = &c.reference {
-            add("reference.x", x);
-            add("reference.y", y);
-        }
-    }
+    let drives: Vec<DriveRate> = drive_frequencies(scenario)
+        .into_iter()
+        .map(|(input, hz)| DriveRate {
+            input,
+            hz,
+            steps_per_period: 1.0 / (hz * dt),
+        })
+        .collect();
     let mut warnings = Vec::new();
     for d in &drives {
         if d.steps_per_period < MIN_STEPS_PER_PERIOD {
@@ -342,6 +310,131 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     }
 }
 
+/// The first six frequencies of the system at rest, Hz: from a modal analysis, or beyond
+/// [`MAX_MODAL_CELLS`] the Euler-Bernoulli cantilever's (each twice, one per lateral axis).
+fn mode_frequencies(scenario: &Scenario) -> Vec<f64> {
+    let mut hz: Vec<f64> = if scenario.cells <= MAX_MODAL_CELLS {
+        let plant = scenario.plant();
+        let x0 = plant.rest_state();
+        let u0 = plant.zero_input();
+        modal_analysis(&plant, &x0, &u0, false)
+            .map(|m| m.iter().map(|m| m.frequency_hz).collect())
+            .unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    if hz.is_empty() {
+        let f1 = scenario.rod.first_bending_frequency_hz();
+        hz = [1.0, 6.267, 17.547, 34.386]
+            .iter()
+            .flat_map(|r| [f1 * r, f1 * r])
+            .collect();
+    }
+    hz.retain(|f| f.is_finite() && *f > 0.0);
+    hz.truncate(6);
+    hz
+}
+
+/// The sine frequencies of the scenario's voltages and references: (input, Hz).
+fn drive_frequencies(scenario: &Scenario) -> Vec<(String, f64)> {
+    let mut drives = Vec::new();
+    let mut add = |input: &str, signal: &crate::signal::Signal| {
+        for f in signal.frequencies_hz() {
+            if f > 0.0 {
+                drives.push((input.to_string(), f));
+            }
+        }
+    };
+    if let Some(d) = &scenario.drive {
+        add("voltage.x", &d.voltage[0]);
+        add("voltage.y", &d.voltage[1]);
+    }
+    if let Some(c) = &scenario.control {
+        if let crate::control::Reference::Axes([x, y]) = &c.reference {
+            add("reference.x", x);
+            add("reference.y", y);
+        }
+    }
+    drives
+}
+
+/// The relative slow-down of a mode under the implicit midpoint rule at omega dt = `x`:
+/// $1 - \omega_d/\omega = 1 - (2/x)\arctan(x/2) \approx x^2/12$.
+pub fn midpoint_frequency_bias(x: f64) -> f64 {
+    if x < 1e-4 {
+        x * x / 12.0
+    } else {
+        1.0 - (2.0 / x) * (x / 2.0).atan()
+    }
+}
+
+/// A time step chosen from the modes and the drives (`time.dt_s = "auto"`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AutoStep {
+    /// The chosen step, s.
+    pub dt_s: f64,
+    /// The bias allowed, relative.
+    pub max_frequency_bias: f64,
+    /// How many of the lowest modes were held to it.
+    pub modes: usize,
+    /// What set the step: `mode 2` or a drive (`voltage.x`, `reference.y`).
+    pub limiting: String,
+    /// Its frequency, Hz.
+    pub limiting_hz: f64,
+    /// The bias the midpoint rule gives it at the chosen step, relative (<= the allowed).
+    pub predicted_bias: f64,
+}
+
+/// The largest step at which the `modes` lowest modes at rest and every sine drive keep a
+/// frequency bias of at most `max_bias` (the midpoint warp, [`midpoint_frequency_bias`]),
+/// made a whole divisor of the control period if the scenario has a controller, of the run's
+/// duration if not.
+pub fn auto_step(
+    scenario: &Scenario,
+    max_bias: f64,
+    modes: usize,
+) -> Result<AutoStep, AnalysisError> {
+    let mut candidates: Vec<(String, f64)> = mode_frequencies(scenario)
+        .into_iter()
+        .take(modes)
+        .enumerate()
+        .map(|(i, f)| (format!("mode {}", i + 1), f))
+        .collect();
+    candidates.extend(drive_frequencies(scenario));
+    let (limiting, hz) = candidates
+        .into_iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or_else(|| {
+            AnalysisError::Failed("no mode or drive frequency to choose the step from".into())
+        })?;
+    // x = omega dt with bias(x) = max_bias, by bisection (the bias grows with x)
+    let (mut lo, mut hi) = (0.0f64, 3.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if midpoint_frequency_bias(mid) <= max_bias {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let w = 2.0 * std::f64::consts::PI * hz;
+    let mut dt = (lo / w).min(scenario.duration);
+    // a whole number of steps per control period, or else over the run
+    let span = scenario
+        .control
+        .as_ref()
+        .map_or(scenario.duration, |c| 1.0 / c.rate_hz);
+    dt = span / (span / dt).ceil();
+    Ok(AutoStep {
+        dt_s: dt,
+        max_frequency_bias: max_bias,
+        modes,
+        limiting,
+        limiting_hz: hz,
+        predicted_bias: midpoint_frequency_bias(w * dt),
+    })
+}
+
 /// The modes in brief: what `phrod modes --json` prints and a sweep's `modes` task collects
 /// its metrics from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -354,6 +447,13 @@ pub struct ModesSummary {
     pub kinds: Vec<crate::rod::ModeKind>,
     /// The Euler-Bernoulli first bending frequency of the uniform rod, Hz (a reference).
     pub euler_bernoulli_first_hz: f64,
+    /// With a time step: the step, s, and the frequency each mode has under the implicit
+    /// midpoint rule at it, $(2/\Delta t)\arctan(\omega\Delta t/2)$, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt_s: Option<f64>,
+    /// See `dt_s`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub midpoint_hz: Option<Vec<f64>>,
 }
 
 impl ModesSummary {
@@ -365,7 +465,22 @@ impl ModesSummary {
             damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
             kinds: modes.iter().map(|m| m.kind).collect(),
             euler_bernoulli_first_hz: scenario.rod.first_bending_frequency_hz(),
+            dt_s: None,
+            midpoint_hz: None,
         }
+    }
+
+    /// With the discrete frequencies at time step `dt`.
+    pub fn at_step(mut self, dt: f64) -> Self {
+        let tau = 2.0 * std::f64::consts::PI;
+        self.midpoint_hz = Some(
+            self.frequencies_hz
+                .iter()
+                .map(|f| (2.0 / dt) * (tau * f * dt / 2.0).atan() / tau)
+                .collect(),
+        );
+        self.dt_s = Some(dt);
+        self
     }
 }
 

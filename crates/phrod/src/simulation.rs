@@ -811,6 +811,7 @@ impl SimulationBuilder {
             cells: self.cells,
             duration: self.dt,
             dt: self.dt,
+            dt_auto: None,
             initial: self.initial,
             loads: self.loads,
             solver: self.solver,

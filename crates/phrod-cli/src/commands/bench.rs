@@ -66,6 +66,8 @@ struct Case {
     median_microseconds_per_step: f64,
     runs: usize,
     newton_iterations_per_step: f64,
+    /// Residual evaluations per step (the predictor's and one per iteration).
+    residual_evaluations_per_step: f64,
     factorizations: u64,
     /// Of the fastest run.
     real_time_factor: f64,
@@ -122,6 +124,8 @@ fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
         median_microseconds_per_step: summary.microseconds_per_step,
         runs: 1,
         newton_iterations_per_step: summary.newton_iterations as f64 / summary.steps.max(1) as f64,
+        residual_evaluations_per_step: summary.residual_evaluations as f64
+            / summary.steps.max(1) as f64,
         factorizations: summary.factorizations,
         real_time_factor: summary.real_time_factor,
     })
@@ -156,6 +160,7 @@ fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
         median_microseconds_per_step: 1e6 * wall / steps as f64,
         runs: 1,
         newton_iterations_per_step: stats.newton_iterations as f64 / steps as f64,
+        residual_evaluations_per_step: stats.residual_evaluations as f64 / steps as f64,
         factorizations: stats.factorizations,
         real_time_factor: dt * steps as f64 / wall,
     })
@@ -304,20 +309,21 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&all)?);
     } else {
         println!(
-            "{:<32} {:>6} {:>8} {:>8} {:>10} {:>10} {:>10} {:>8} {:>12}",
+            "{:<32} {:>6} {:>8} {:>8} {:>10} {:>10} {:>10} {:>10} {:>8} {:>12}",
             "case",
             "cells",
             "dt_s",
             "steps",
             "us/step",
             "median",
-            "iter/step",
+            "solves/st",
+            "resid./st",
             "factor.",
             "real-time x"
         );
         for c in &cases {
             println!(
-                "{:<32} {:>6} {:>8.0e} {:>8} {:>10.2} {:>10.2} {:>10.2} {:>8} {:>12.1}",
+                "{:<32} {:>6} {:>8.0e} {:>8} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>8} {:>12.1}",
                 c.case,
                 c.cells,
                 c.dt_s,
@@ -325,6 +331,7 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 c.microseconds_per_step,
                 c.median_microseconds_per_step,
                 c.newton_iterations_per_step,
+                c.residual_evaluations_per_step,
                 c.factorizations,
                 c.real_time_factor
             );

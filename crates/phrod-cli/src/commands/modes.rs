@@ -12,14 +12,23 @@ pub fn run(
     count: usize,
     preloaded: bool,
     shapes: Option<&Path>,
+    dt: Option<f64>,
 ) -> Result<()> {
+    if let Some(dt) = dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            anyhow::bail!("--dt {dt}: expected a time step in seconds, a finite number > 0");
+        }
+    }
     if count == 0 {
         anyhow::bail!("--count 0: expected the number of modes to report, at least 1");
     }
     let modes = phrod::analysis::modes(scenario, preloaded)?;
     let modes: Vec<_> = modes.into_iter().take(count).collect();
     if json {
-        let v = phrod::analysis::ModesSummary::new(scenario, &modes, count);
+        let mut v = phrod::analysis::ModesSummary::new(scenario, &modes, count);
+        if let Some(dt) = dt {
+            v = v.at_step(dt);
+        }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!(
@@ -28,18 +37,42 @@ pub fn run(
             scenario.cells,
             if preloaded { "preloaded" } else { "rest" }
         );
-        println!(
-            "{:>4} {:>14} {:>12}  kind",
-            "mode", "frequency_hz", "damping"
-        );
+        let discrete =
+            dt.map(|dt| phrod::analysis::ModesSummary::new(scenario, &modes, count).at_step(dt));
+        match &discrete {
+            Some(d) => println!(
+                "{:>4} {:>14} {:>12} {:>14} {:>10}  kind   (implicit midpoint at dt = {:e} s)",
+                "mode",
+                "frequency_hz",
+                "damping",
+                "midpoint_hz",
+                "bias_%",
+                d.dt_s.unwrap_or(0.0)
+            ),
+            None => println!(
+                "{:>4} {:>14} {:>12}  kind",
+                "mode", "frequency_hz", "damping"
+            ),
+        }
         for (i, m) in modes.iter().enumerate() {
-            println!(
-                "{:>4} {:>14.6} {:>12.3e}  {:?}",
-                i + 1,
-                m.frequency_hz,
-                m.damping_ratio,
-                m.kind
-            );
+            match discrete.as_ref().and_then(|d| d.midpoint_hz.as_ref()) {
+                Some(md) => println!(
+                    "{:>4} {:>14.6} {:>12.3e} {:>14.6} {:>+10.4}  {:?}",
+                    i + 1,
+                    m.frequency_hz,
+                    m.damping_ratio,
+                    md[i],
+                    100.0 * (md[i] / m.frequency_hz - 1.0),
+                    m.kind
+                ),
+                None => println!(
+                    "{:>4} {:>14.6} {:>12.3e}  {:?}",
+                    i + 1,
+                    m.frequency_hz,
+                    m.damping_ratio,
+                    m.kind
+                ),
+            }
         }
     }
     if let Some(p) = shapes {

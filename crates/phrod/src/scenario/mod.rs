@@ -111,6 +111,8 @@ pub struct Scenario {
     pub duration: f64,
     /// Time step, s.
     pub dt: f64,
+    /// How `dt` was chosen when `time.dt_s = "auto"`.
+    pub dt_auto: Option<crate::analysis::AutoStep>,
     /// Initial state.
     pub initial: Preload,
     /// Loads during the run (global frame, dead loads evaluated at the start of each step).
@@ -347,7 +349,47 @@ impl Scenario {
         }
         RodGrid::new(rod.clone(), cells)?;
         let duration = positive("time.duration_s", raw.time.duration_s.unwrap_or(0.1))?;
-        let dt = positive("time.dt_s", raw.time.dt_s.unwrap_or(1e-4))?;
+        // "auto": a provisional step here, the chosen one once the plant is known (below)
+        let auto = match &raw.time.dt_s {
+            Some(schema::DtSpec::Word(w)) if w == "auto" => true,
+            Some(schema::DtSpec::Word(w)) => {
+                return Err(field_err(
+                    "time.dt_s",
+                    quoted(w),
+                    "must be a number > 0 (s) or \"auto\"",
+                ))
+            }
+            _ => false,
+        };
+        let dt = match raw.time.dt_s {
+            Some(schema::DtSpec::Seconds(v)) => positive("time.dt_s", v)?,
+            _ => 1e-4f64.min(duration),
+        };
+        let max_bias = match raw.time.max_frequency_bias {
+            Some(b) if !(b.is_finite() && b > 0.0 && b < 0.1) => {
+                return Err(field_err(
+                    "time.max_frequency_bias",
+                    b,
+                    "must lie in (0, 0.1): the relative frequency error allowed, e.g. 1e-3",
+                ))
+            }
+            Some(_) if !auto => {
+                return Err(field_err(
+                    "time.max_frequency_bias",
+                    "a value",
+                    "applies only with time.dt_s = \"auto\"",
+                ))
+            }
+            b => b.unwrap_or(1e-3),
+        };
+        let auto_modes = count("time.auto_modes", raw.time.auto_modes, 2, 1)?;
+        if raw.time.auto_modes.is_some() && !auto {
+            return Err(field_err(
+                "time.auto_modes",
+                auto_modes,
+                "applies only with time.dt_s = \"auto\"",
+            ));
+        }
         if dt > duration {
             return Err(field_err(
                 "time.dt_s",
@@ -489,13 +531,14 @@ impl Scenario {
             statics.increments,
             1,
         )?;
-        let scenario = Scenario {
+        let mut scenario = Scenario {
             name: raw.name.unwrap_or_else(|| default_name.to_string()),
             description: raw.description.unwrap_or_default(),
             rod,
             cells,
             duration,
             dt,
+            dt_auto: None,
             initial,
             loads,
             solver,
@@ -505,6 +548,12 @@ impl Scenario {
             drive,
             control,
         };
+        if auto {
+            let chosen = crate::analysis::auto_step(&scenario, max_bias, auto_modes)
+                .map_err(|e| ScenarioError::Parse(format!("time.dt_s = \"auto\": {e}")))?;
+            scenario.dt = chosen.dt_s;
+            scenario.dt_auto = Some(chosen);
+        }
         scenario.check()?;
         Ok(scenario)
     }

@@ -205,6 +205,9 @@ pub struct RunSummary {
     pub cells: usize,
     /// Time step, s.
     pub dt_s: f64,
+    /// How the step was chosen when `time.dt_s = "auto"`: the limiting mode or drive and
+    /// its predicted frequency bias.
+    pub dt_auto: Option<crate::analysis::AutoStep>,
     /// Steps taken.
     pub steps: u64,
     /// Simulated time, s.
@@ -213,8 +216,10 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Wall-clock time of the preload (statics), s.
     pub preload_wall_seconds: f64,
-    /// Total Newton iterations.
+    /// Total Newton iterations (linear solves).
     pub newton_iterations: u64,
+    /// Residual evaluations (one per iteration and one for the predictor of each step).
+    pub residual_evaluations: u64,
     /// Jacobian evaluations and factorizations.
     pub factorizations: u64,
     /// Of these, the factorizations by the pivoted banded LU (the block-tridiagonal LU
@@ -375,11 +380,13 @@ pub fn run_scenario(
         status,
         cells: scenario.cells,
         dt_s: scenario.dt,
+        dt_auto: scenario.dt_auto.clone(),
         steps: stats.steps,
         simulated_seconds: simulated,
         wall_seconds: wall,
         preload_wall_seconds: sim.preload_wall_seconds(),
         newton_iterations: stats.newton_iterations,
+        residual_evaluations: stats.residual_evaluations,
         factorizations: stats.factorizations,
         banded_factorizations: stats.banded_factorizations,
         microseconds_per_step: if done > 0 {

@@ -243,7 +243,18 @@ pub struct RawDiscretization {
 #[allow(missing_docs)]
 pub struct RawTime {
     pub duration_s: Option<f64>,
-    pub dt_s: Option<f64>,
+    pub dt_s: Option<DtSpec>,
+    pub max_frequency_bias: Option<f64>,
+    pub auto_modes: Option<i64>,
+}
+
+/// `time.dt_s`: seconds, or "auto".
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+#[allow(missing_docs)]
+pub enum DtSpec {
+    Seconds(f64),
+    Word(String),
 }
 
 /// `[initial]` and `[loads]`.
