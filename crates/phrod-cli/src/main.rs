@@ -156,6 +156,24 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Animate a run's centerline (two side views, exaggerated) and tip path as a GIF.
+    #[command(
+        after_help = "Example:\n  phrod run examples/lissajous_scan.toml --out out/scan --set output.shape_snapshots=150\n  phrod animate out/scan"
+    )]
+    Animate {
+        /// A folder written by `phrod run` (shapes.csv, trajectory.csv).
+        run_dir: PathBuf,
+        /// The GIF to write (default: RUN_DIR/animation.gif).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Lateral exaggeration of the side views (default: the largest deflection shows as a
+        /// tenth of the length).
+        #[arg(long)]
+        exaggeration: Option<f64>,
+        /// Milliseconds per frame.
+        #[arg(long, default_value_t = 60)]
+        delay_ms: u32,
+    },
     /// Fit damping and actuator parameters to measured data (Levenberg-Marquardt).
     #[command(
         after_help = "Example:\n  phrod identify examples/identify/fiber_damping.toml --out out/identify"
@@ -294,6 +312,15 @@ fn main() -> ExitCode {
             out,
             set,
         } => load(&scenario, &set).and_then(|s| commands::margins::run(&s, json, out.as_deref())),
+        Command::Animate {
+            run_dir,
+            out,
+            exaggeration,
+            delay_ms,
+        } => {
+            let out = out.unwrap_or_else(|| run_dir.join("animation.gif"));
+            commands::animate::run(&run_dir, &out, exaggeration, delay_ms)
+        }
         Command::Identify { config, out } => commands::identify::run(&config, &out).map(|_| ()),
         Command::Synthesize {
             scenario,

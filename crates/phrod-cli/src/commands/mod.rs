@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod animate;
 pub mod bench;
 pub mod bode;
 pub mod identify;
