@@ -304,8 +304,9 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
     }
     let kernels = kernels()?;
     let sweeps = sweep_scaling(if quick { 50 } else { 200 })?;
+    let precision = work_precision(quick)?;
     if json {
-        let all = serde_json::json!({ "cases": cases, "kernels": kernels, "sweep": sweeps });
+        let all = serde_json::json!({ "cases": cases, "kernels": kernels, "sweep": sweeps, "work_precision": precision });
         println!("{}", serde_json::to_string_pretty(&all)?);
     } else {
         println!(
@@ -364,6 +365,19 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         println!("\n{:<40} {:>12}", "kernel (fastest of 20 batches)", "us");
         for k in &kernels {
             println!("{:<40} {:>12.3}", k.operation, k.microseconds);
+        }
+        println!(
+            "\nwork against precision: the undamped fiber released from 10 um, 0.1 s, against the Euler-Bernoulli modal solution (implicit midpoint)"
+        );
+        println!(
+            "{:>6} {:>9} {:>10} {:>12} {:>14}",
+            "cells", "dt_s", "fit_%", "f1_error_%", "wall_s/sim_s"
+        );
+        for p in &precision {
+            println!(
+                "{:>6} {:>9.1e} {:>10.4} {:>+12.4} {:>14.4}",
+                p.cells, p.dt_s, p.fit_percent, p.f1_error_percent, p.wall_per_simulated_second
+            );
         }
         println!(
             "\nsweep of {} short runs ({} steps each): {:.3} s on 1 thread, {:.3} s on 2 ({:.2} x); per-point overhead beyond the time loop {:.2} ms ({:.2} ms outside the point's own evaluation)",
@@ -452,4 +466,63 @@ fn sweep_scaling(points: usize) -> Result<SweepBench> {
         overhead_per_point_s: (t1 - loop_s) / n,
         bookkeeping_per_point_s: (t1 - evaluated) / n,
     })
+}
+
+/// One point of the work-precision table.
+#[derive(serde::Serialize)]
+struct WorkPoint {
+    cells: usize,
+    dt_s: f64,
+    /// Fit of the tip's x displacement to the Euler-Bernoulli release over 0.1 s, percent.
+    fit_percent: f64,
+    /// The first bending frequency the run has (discrete model, midpoint warp) against
+    /// Euler-Bernoulli's, percent.
+    f1_error_percent: f64,
+    /// Wall seconds of the time loop per simulated second.
+    wall_per_simulated_second: f64,
+}
+
+/// The undamped fiber released from a 10 um tip deflection over 0.1 s at n cells and step
+/// dt, against the Euler-Bernoulli modal solution (10 modes).
+fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
+    let cells: &[usize] = if quick { &[10, 40] } else { &[10, 20, 40, 80] };
+    let steps: &[f64] = if quick {
+        &[1e-4, 2.5e-5]
+    } else {
+        &[2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5]
+    };
+    let base = concat!(
+        "[rod]\npreset = \"paper_fiber\"\n[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n",
+        "[output]\nrecord_every = 1\nshape_snapshots = 0\n"
+    );
+    let mut out = Vec::new();
+    for &n in cells {
+        for &dt in steps {
+            let s = scenario("work-precision", base, n, dt, 0.1)?;
+            let mut rec = Recorder::default();
+            let summary = run_scenario(&s, &mut rec)?;
+            let rod = &s.rod;
+            let times: Vec<f64> = rec.samples.iter().map(|p| p.time).collect();
+            let y: Vec<f64> = rec.samples.iter().map(|p| p.tip[0]).collect();
+            // the static tip force that holds 10 um: P = 3 EI delta / L^3
+            let ei = rod.youngs_modulus * rod.second_moments[0].min(rod.second_moments[1]);
+            let force = 3.0 * ei * 10e-6 / rod.length.powi(3);
+            let reference = phrod::rod::reference::cantilever_release_tip(rod, force, 10, &times);
+            let f1 = phrod::analysis::modes(&s, false)?
+                .first()
+                .map_or(f64::NAN, |m| m.frequency_hz);
+            let w = 2.0 * std::f64::consts::PI * f1;
+            let warped = f1 * (1.0 - phrod::analysis::midpoint_frequency_bias(w * dt));
+            let f1_eb =
+                phrod::rod::reference::cantilever_omega(rod, 0) / (2.0 * std::f64::consts::PI);
+            out.push(WorkPoint {
+                cells: n,
+                dt_s: dt,
+                fit_percent: phrod::rod::reference::fit_percent(&y, &reference),
+                f1_error_percent: 100.0 * (warped / f1_eb - 1.0),
+                wall_per_simulated_second: summary.wall_seconds / summary.simulated_seconds,
+            });
+        }
+    }
+    Ok(out)
 }
