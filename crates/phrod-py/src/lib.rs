@@ -875,6 +875,45 @@ fn linearize<'py>(
     })
 }
 
+/// The sampled loop linearized at K~ = `k_tilde` N/m (default: the scenario's): the report
+/// of `phrod margins` (eigenvalues, margins per axis) as a dict, and with `limit_range`
+/// (lo, hi) in N/m the K~ where the loop changes stability in it.
+#[pyfunction]
+#[pyo3(signature = (scenario, k_tilde=None, limit_range=None, set=None))]
+fn margins<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    k_tilde: Option<f64>,
+    limit_range: Option<(f64, f64)>,
+    set: Option<&Bound<'py, PyDict>>,
+) -> PyResult<String> {
+    guarded(|| {
+        let s = scenario_with(scenario, set)?;
+        py.detach(|| -> Result<String, String> {
+            let lin = phrod::margins::SampledLoop::new(&s).map_err(|e| e.to_string())?;
+            let k = k_tilde.unwrap_or_else(|| lin.k_tilde());
+            let report = lin.report(k).map_err(|e| e.to_string())?;
+            let limit = match limit_range {
+                Some((lo, hi)) => {
+                    if !(lo.is_finite() && lo > 0.0 && hi.is_finite() && hi > lo) {
+                        return Err(format!(
+                            "limit_range = ({lo}, {hi}): expected 0 < lo < hi, in N/m"
+                        ));
+                    }
+                    lin.stability_limit(lo, hi).map_err(|e| e.to_string())?
+                }
+                None => None,
+            };
+            serde_json::to_string(&serde_json::json!({
+                "loop": report,
+                "stability_limit_k_tilde_n_per_m": limit,
+            }))
+            .map_err(|e| e.to_string())
+        })
+        .map_err(bad)
+    })
+}
+
 // ---------------------------------------------------------------- sweeps
 
 /// A sweep file: its points, their parameters, and the evaluation of one point (what each
@@ -982,5 +1021,6 @@ fn _phrod(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bode, m)?)?;
     m.add_function(wrap_pyfunction!(identify, m)?)?;
     m.add_function(wrap_pyfunction!(linearize, m)?)?;
+    m.add_function(wrap_pyfunction!(margins, m)?)?;
     Ok(())
 }

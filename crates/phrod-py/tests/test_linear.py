@@ -71,3 +71,21 @@ def test_the_command_lines_npz_and_mat_reload(tmp_path):
     assert [s.strip() for s in m["input_names"]] == ["commanded_voltage_x", "commanded_voltage_y"]
     py = phrod.linearize(SCENARIO)
     np.testing.assert_array_equal(py["A"], z["A"])
+
+
+def test_margins_from_python():
+    loop = dict(SCENARIO)
+    loop["piezo"] = {"preset": "paper"}
+    loop["time"] = {"dt_s": 1e-4, "duration_s": 0.1}
+    loop["control"] = {"law": "idapbc", "k_tilde": 2.0, "b_tilde_n_s_per_m": 1.0, "rate_hz": 10000}
+    m = phrod.margins(loop, limit_range=(1.0, 100.0))
+    assert m["loop"]["stable"] is True
+    gm = m["loop"]["axes"][0]["gain_margin_db"]
+    # the margin is 8.7 K~/K dB: 1e-4 of it is 7e-9 of the loop gain itself
+    assert abs(gm / (-20 * np.log10(1 - 2.0 / 27571.3)) - 1) < 1e-4
+    limit = m["stability_limit_k_tilde_n_per_m"]
+    assert 5.0 < limit < 50.0
+    assert phrod.margins(loop, k_tilde=0.9 * limit)["loop"]["stable"] is True
+    assert phrod.margins(loop, k_tilde=1.1 * limit)["loop"]["stable"] is False
+    with pytest.raises(phrod.PhrodError, match="control"):
+        phrod.margins(SCENARIO)

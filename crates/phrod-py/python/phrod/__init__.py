@@ -35,6 +35,7 @@ from ._phrod import Sweep as _Sweep
 from ._phrod import bode as _bode
 from ._phrod import identify as _identify
 from ._phrod import linearize as _linearize
+from ._phrod import margins as _margins
 from ._phrod import modes as _modes
 from ._phrod import run as _run
 from ._phrod import statics as _statics
@@ -51,6 +52,7 @@ __all__ = [
     "bode",
     "identify",
     "linearize",
+    "margins",
     "modes",
     "run",
     "statics",
@@ -224,6 +226,20 @@ def linearize(
     ``input_*``, ``output_*`` and the ``structure`` check (skew error of J, smallest over
     largest eigenvalue of R)."""
     return _linearize(_plain(scenario), preloaded, _plain_set(set))
+
+
+def margins(
+    scenario: ScenarioLike,
+    k_tilde: Optional[float] = None,
+    limit_range: Optional[Sequence[float]] = None,
+    set: Optional[Mapping[str, Any]] = None,
+) -> Dict[str, Any]:
+    """The sampled control loop linearized (see docs/linear.md) at K~ = ``k_tilde`` N/m (the
+    scenario's by default): ``loop`` with ``spectral_radius``, ``stable``,
+    ``dominant_eigenvalues`` and per axis the gain and phase margins and the sensitivity peak,
+    and with ``limit_range = (lo, hi)`` (N/m) ``stability_limit_k_tilde_n_per_m``."""
+    rng = None if limit_range is None else (float(limit_range[0]), float(limit_range[1]))
+    return json.loads(_margins(_plain(scenario), k_tilde, rng, _plain_set(set)))
 
 
 class Sweep:

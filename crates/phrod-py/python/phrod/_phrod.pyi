@@ -147,3 +147,10 @@ class Sweep:
 def linearize(
     scenario: Any, preloaded: bool = ..., set: Optional[Dict[str, Any]] = ...
 ) -> Dict[str, Any]: ...
+
+def margins(
+    scenario: Any,
+    k_tilde: Optional[float] = ...,
+    limit_range: Optional[Tuple[float, float]] = ...,
+    set: Optional[Dict[str, Any]] = ...,
+) -> str: ...
