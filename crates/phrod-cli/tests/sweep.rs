@@ -428,3 +428,35 @@ linspace = { from = 1000.0, to = 3000.0, count = 60 }
     ok(&sweep(&dir, "whole", &["--threads", "2"]));
     assert_eq!(results(&dir, "cut"), results(&dir, "whole"));
 }
+
+#[test]
+fn save_points_writes_each_points_outputs_and_merge_names_a_missing_folder() {
+    let spec = r#"
+[sweep]
+base = "base.toml"
+metrics = ["steps"]
+[[axis]]
+key = "control.k_tilde"
+values = [1000.0, 2000.0]
+"#;
+    let dir = setup("save", spec, BASE);
+    ok(&sweep(&dir, "s", &["--save-points"]));
+    for i in 0..2 {
+        let p = dir.join(format!("s/points/{i:06}"));
+        assert!(p.join("trajectory.csv").is_file() && p.join("summary.json").is_file());
+    }
+    assert_eq!(results(&dir, "s"), {
+        ok(&sweep(&dir, "plain", &[]));
+        results(&dir, "plain")
+    });
+    let o = phrod()
+        .args(["sweep", "merge"])
+        .arg(dir.join("s"))
+        .arg(dir.join("nowhere"))
+        .arg("--out")
+        .arg(dir.join("m"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("nowhere"), "{err}");
+}

@@ -50,6 +50,13 @@ fn config_files() -> Vec<(PathBuf, String)> {
         .collect()
 }
 
+fn sweep_files() -> Vec<(PathBuf, String)> {
+    files("toml")
+        .into_iter()
+        .filter(|(_, t)| t.contains("[sweep]"))
+        .collect()
+}
+
 fn cases() -> u32 {
     std::env::var("PHROD_FUZZ_CASES")
         .ok()
@@ -222,6 +229,35 @@ proptest! {
                 c.settings.check().unwrap();
             }
             Err(e) => readable(&e),
+        }
+    }
+
+    #[test]
+    fn mutated_sweep_files_never_panic(file in 0usize..16, kind in 0usize..5, line in 0usize..80, value in 0usize..64, point in 0usize..100_000) {
+        let all = sweep_files();
+        let (path, text) = &all[file % all.len()];
+        let text = mutate(text, kind, line, value);
+        let dir = path.parent().unwrap();
+        // the base scenario as the file names it (if the mutation left a readable name)
+        let base = phrod::sweep::spec::Spec::from_toml(&text, "fuzz.toml")
+            .ok()
+            .and_then(|s| std::fs::read_to_string(dir.join(&s.base)).ok())
+            .unwrap_or_default();
+        match phrod::sweep::Sweep::from_texts(&text, "fuzz.toml", &base, dir) {
+            Err(e) => readable(&e.to_string()),
+            Ok(s) => {
+                assert!(!s.is_empty());
+                for i in [0, point % s.len(), s.len() - 1] {
+                    match s.scenario(i) {
+                        Ok(sc) => sc.check().expect("a point's scenario that reads is valid"),
+                        Err(e) => readable(&e),
+                    }
+                    assert_eq!(
+                        s.parameters(i).map(|p| p.len()).unwrap_or(s.parameter_columns().len()),
+                        s.parameter_columns().len()
+                    );
+                }
+            }
         }
     }
 }
