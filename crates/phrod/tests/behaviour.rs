@@ -326,3 +326,55 @@ record_every = 100
     let tip = rec.samples.last().unwrap().tip[0];
     assert!((tip / 5e-6 - 1.0).abs() < 0.01, "{tip:e}");
 }
+
+/// The matched IDA-PBC replaces the tube's spring and damper by K~ and b~: the tube tracks a
+/// sine reference with G = K~ / (K~ - M w^2 + i c w), and the tip follows the tube (5 Hz is
+/// far below the fiber's 85 Hz: 0.35 % more). The damping c is b~ plus K T / 2: the law
+/// cancels the spring K p with the position held from the last sample, T/2 late on average,
+/// which acts as a damper K T / 2 (1.38 N s/m at 10 kHz, more than b~ here). The periodic
+/// metrics of summary.json give it.
+#[test]
+fn periodic_metrics_give_the_closed_loops_frequency_response() {
+    let s = scenario(
+        r#"
+[piezo]
+preset = "paper"
+[time]
+duration_s = 1.5
+dt_s = 1e-4
+[control]
+law = "idapbc_matched"
+k_tilde = 20.0
+b_tilde_n_s_per_m = 0.5
+velocity_estimator = "true"
+[reference]
+x = { kind = "sine", amplitude = 5e-6, frequency_hz = 5.0 }
+[output]
+record_every = 100
+"#,
+    );
+    let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
+    let control = summary.control.unwrap();
+    let p = control.periodic[0]
+        .as_ref()
+        .expect("periodic metrics for a sine reference");
+    assert!(control.periodic[1].is_none());
+    let f = &p.frequencies[0];
+    let w = 2.0 * std::f64::consts::PI * 5.0;
+    let (k, b, m) = (20.0, 0.5 + 27571.3 * 1e-4 / 2.0, 1e-3);
+    let (re, im) = (k - m * w * w, b * w);
+    let gain = k / re.hypot(im);
+    let phase = -im.atan2(re).to_degrees();
+    let fiber = 1.0 / (1.0 - (5.0f64 / 84.67).powi(2));
+    let ratio = 1.0 + f.amplitude_error_percent / 100.0;
+    assert!(
+        (ratio / (gain * fiber) - 1.0).abs() < 0.01,
+        "{f:?}: expected gain {}",
+        gain * fiber
+    );
+    assert!(
+        (f.phase_error_deg - phase).abs() < 1.0,
+        "{f:?}: expected phase {phase}"
+    );
+    assert!(p.rms_error_m > 0.0);
+}

@@ -120,3 +120,163 @@ mod tests {
         assert!((rms - 0.5f64.sqrt()).abs() < 1e-15 && max == 1.0);
     }
 }
+
+/// How one frequency of a periodic reference is tracked in steady state.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FrequencyTracking {
+    /// The reference frequency, Hz.
+    pub frequency_hz: f64,
+    /// Amplitude of the reference's component at it, m.
+    pub reference_amplitude_m: f64,
+    /// Amplitude of the tip's component at it, m.
+    pub tip_amplitude_m: f64,
+    /// (tip - reference) / reference amplitude, percent.
+    pub amplitude_error_percent: f64,
+    /// Phase of the tip's component less the reference's, degrees in (-180, 180] (negative:
+    /// the tip lags).
+    pub phase_error_deg: f64,
+}
+
+/// Steady-state tracking of a periodic reference: per frequency, and the RMS error over the
+/// window of the fit.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PeriodicTracking {
+    /// Start and end of the window, s: the last whole periods of the lowest frequency (up
+    /// to three).
+    pub window_s: [f64; 2],
+    /// Per reference frequency.
+    pub frequencies: Vec<FrequencyTracking>,
+    /// RMS of reference - tip over the window, m.
+    pub rms_error_m: f64,
+}
+
+/// The least-squares fit $c_0 + \sum_f (a_f \cos 2\pi f t + b_f \sin 2\pi f t)$ of `y` at
+/// times `t`: the complex amplitude $a_f - i b_f$ of each frequency (normal equations).
+fn harmonic_fit(t: &[f64], y: &[f64], freqs: &[f64]) -> Option<Vec<(f64, f64)>> {
+    let m = 1 + 2 * freqs.len();
+    let row = |tk: f64| -> Vec<f64> {
+        let mut r = vec![1.0];
+        for f in freqs {
+            let w = 2.0 * std::f64::consts::PI * f * tk;
+            r.push(w.cos());
+            r.push(w.sin());
+        }
+        r
+    };
+    let mut ata = nalgebra::DMatrix::<f64>::zeros(m, m);
+    let mut aty = nalgebra::DVector::<f64>::zeros(m);
+    for (tk, yk) in t.iter().zip(y) {
+        let r = row(*tk);
+        for i in 0..m {
+            aty[i] += r[i] * yk;
+            for j in 0..m {
+                ata[(i, j)] += r[i] * r[j];
+            }
+        }
+    }
+    let c = ata.lu().solve(&aty)?;
+    Some(
+        (0..freqs.len())
+            .map(|k| (c[1 + 2 * k], c[2 + 2 * k]))
+            .collect(),
+    )
+}
+
+/// Periodic-tracking metrics of tip `y` against reference `r` sampled at `t`, for the
+/// reference frequencies `freqs` (Hz): the fit over the last whole periods of the lowest
+/// frequency (up to three), None if the record holds less than one period or the fit is
+/// singular (frequencies too close for the window).
+pub fn periodic_tracking(
+    t: &[f64],
+    y: &[f64],
+    r: &[f64],
+    freqs: &[f64],
+) -> Option<PeriodicTracking> {
+    let mut freqs: Vec<f64> = freqs.iter().copied().filter(|f| *f > 0.0).collect();
+    freqs.sort_by(f64::total_cmp);
+    freqs.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
+    let (first, last) = (*t.first()?, *t.last()?);
+    let period = 1.0 / freqs.first()?;
+    let periods = ((last - first) / period).floor().min(3.0);
+    if periods < 1.0 {
+        return None;
+    }
+    let start = last - periods * period;
+    let from = t.iter().position(|tk| *tk >= start - 1e-12)?;
+    let (tw, yw, rw) = (&t[from..], &y[from..], &r[from..]);
+    if tw.len() < 1 + 2 * freqs.len() {
+        return None;
+    }
+    let fy = harmonic_fit(tw, yw, &freqs)?;
+    let fr = harmonic_fit(tw, rw, &freqs)?;
+    let frequencies = freqs
+        .iter()
+        .zip(fy.iter().zip(&fr))
+        .map(|(f, ((ya, yb), (ra, rb)))| {
+            let (amp_y, amp_r) = (ya.hypot(*yb), ra.hypot(*rb));
+            // phase of a cos + b sin = A cos(wt - phi): phi = atan2(b, a); the tip's phase
+            // less the reference's is -(phi_y - phi_r)
+            let mut d = -(yb.atan2(*ya) - rb.atan2(*ra)).to_degrees();
+            while d > 180.0 {
+                d -= 360.0;
+            }
+            while d <= -180.0 {
+                d += 360.0;
+            }
+            FrequencyTracking {
+                frequency_hz: *f,
+                reference_amplitude_m: amp_r,
+                tip_amplitude_m: amp_y,
+                amplitude_error_percent: if amp_r > 0.0 {
+                    100.0 * (amp_y / amp_r - 1.0)
+                } else {
+                    0.0
+                },
+                phase_error_deg: d,
+            }
+        })
+        .collect();
+    let rms =
+        (yw.iter().zip(rw).map(|(a, b)| (b - a).powi(2)).sum::<f64>() / yw.len() as f64).sqrt();
+    Some(PeriodicTracking {
+        window_s: [start, last],
+        frequencies,
+        rms_error_m: rms,
+    })
+}
+
+#[cfg(test)]
+mod periodic_tests {
+    use super::*;
+
+    /// A tip that follows a two-tone reference at 0.9 and 1.05 of its amplitudes, 20 and 5
+    /// degrees late, with an offset: the fit recovers them to round-off.
+    #[test]
+    fn the_fit_recovers_known_amplitudes_and_phases() {
+        let tau = 2.0 * std::f64::consts::PI;
+        let t: Vec<f64> = (0..20_000).map(|k| k as f64 * 1e-4).collect();
+        let r: Vec<f64> = t
+            .iter()
+            .map(|t| 3e-6 * (tau * 2.0 * t).sin() + 1e-6 * (tau * 7.0 * t).cos())
+            .collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|t| {
+                0.2e-6
+                    + 0.9 * 3e-6 * (tau * 2.0 * t - 20f64.to_radians()).sin()
+                    + 1.05 * 1e-6 * (tau * 7.0 * t - 5f64.to_radians()).cos()
+            })
+            .collect();
+        let p = periodic_tracking(&t, &y, &r, &[7.0, 2.0, 2.0]).unwrap();
+        assert_eq!(p.frequencies.len(), 2);
+        let (a, b) = (&p.frequencies[0], &p.frequencies[1]);
+        assert_eq!(a.frequency_hz, 2.0);
+        assert!((a.amplitude_error_percent + 10.0).abs() < 1e-6, "{a:?}");
+        assert!((a.phase_error_deg + 20.0).abs() < 1e-6, "{a:?}");
+        assert!((b.amplitude_error_percent - 5.0).abs() < 1e-6, "{b:?}");
+        assert!((b.phase_error_deg + 5.0).abs() < 1e-6, "{b:?}");
+        assert!((p.window_s[1] - p.window_s[0] - 1.5).abs() < 1e-9);
+        // less than a period: nothing
+        assert!(periodic_tracking(&t[..1000], &y[..1000], &r[..1000], &[2.0]).is_none());
+    }
+}

@@ -13,5 +13,8 @@ pub use closed_loop::{
 };
 pub use controller::{closed_loop_energy, Controller, ControllerKind, Law};
 pub use estimator::{EstimatorKind, VelocityEstimator};
-pub use metrics::{step_metrics, tracking_metrics, AxisMetrics};
+pub use metrics::{
+    periodic_tracking, step_metrics, tracking_metrics, AxisMetrics, FrequencyTracking,
+    PeriodicTracking,
+};
 pub use reference::{spiral_points, Reference};

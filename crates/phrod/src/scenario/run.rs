@@ -368,6 +368,19 @@ pub fn run_scenario(
             estimator: c.estimator,
             rate_hz: c.rate_hz,
             axes: [0, 1].map(|a| axis_metrics(&history, a, saturation)),
+            periodic: [0, 1].map(|a| {
+                let freqs = match &c.reference {
+                    crate::control::Reference::Axes(axes) => axes[a].frequencies_hz(),
+                    _ => Vec::new(),
+                };
+                if freqs.is_empty() {
+                    return None;
+                }
+                let t: Vec<f64> = history.iter().map(|h| h.0).collect();
+                let y: Vec<f64> = history.iter().map(|h| h.1[a]).collect();
+                let r: Vec<f64> = history.iter().map(|h| h.2[a]).collect();
+                crate::control::periodic_tracking(&t, &y, &r, &freqs)
+            }),
             diverging: commands.instability(),
         }
     });
@@ -607,6 +620,9 @@ pub struct ControlSummary {
     pub rate_hz: f64,
     /// Metrics per axis (x, y).
     pub axes: [AxisMetrics; 2],
+    /// For a periodic reference (sines on x or y): per axis, the steady-state tracking over
+    /// the last whole periods of its lowest frequency.
+    pub periodic: [Option<crate::control::PeriodicTracking>; 2],
     /// If the commanded voltage grew exponentially over the run's last samples: the
     /// diagnosis (growth rate, frequency). The loop is then unstable even if the run
     /// completed, and the metrics above describe a transient, not a settled response.
