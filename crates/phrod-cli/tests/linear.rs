@@ -65,7 +65,7 @@ fn margins_report_the_stability_limit() {
     assert_eq!(v["loop"]["stable"], true);
     let limit = v["stability_limit_k_tilde_n_per_m"].as_f64().unwrap();
     assert!((5.0..15.0).contains(&limit), "{limit}");
-    assert_eq!(v["locus"].as_array().unwrap().len(), 41);
+    assert_eq!(v["locus"].as_array().unwrap().len(), 25);
 }
 
 #[test]

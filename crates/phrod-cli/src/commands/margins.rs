@@ -9,15 +9,21 @@ use phrod::margins::SampledLoop;
 use phrod::scenario::Scenario;
 use std::path::Path;
 
+/// K~ values of the locus (six per decade over four decades).
+const LOCUS_POINTS: usize = 25;
+
 /// Print the margins (or `json`), and with `out` write margins.json and the locus plots.
 pub fn run(scenario: &Scenario, json: bool, out: Option<&Path>) -> Result<()> {
+    // the eigenvalue problems are a few hundred wide: faer's threads only wait on each other
+    // (1.34 s of wall against 0.86 s of CPU at 20 cells); one thread is faster
+    faer::set_global_parallelism(faer::Par::Seq);
     let lin = SampledLoop::new(scenario)?;
     let k = lin.k_tilde();
     let report = lin.report(k)?;
     // the locus: K~ over two decades either side of the scenario's (or 1 N/m for 0)
     let center = if k > 0.0 { k } else { 1.0 };
-    let ks: Vec<f64> = (0..41)
-        .map(|i| center * 10f64.powf(-2.0 + 4.0 * i as f64 / 40.0))
+    let ks: Vec<f64> = (0..LOCUS_POINTS)
+        .map(|i| center * 10f64.powf(-2.0 + 4.0 * i as f64 / (LOCUS_POINTS - 1) as f64))
         .collect();
     let locus = lin.locus(&ks)?;
     let radii: Vec<(f64, f64)> = locus
