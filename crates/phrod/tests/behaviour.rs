@@ -378,3 +378,41 @@ record_every = 100
     );
     assert!(p.rms_error_m > 0.0);
 }
+
+/// A sine-driven linear tube draws an ellipse against the voltage: its hysteresis is
+/// 100 sin(phi) % with phi = atan2(b w, K - M w^2) the tube's phase lag (the fiber's reaction,
+/// 3e-3 of the tube's mass, changes it by less than the tolerance at 300 Hz, between the
+/// fiber's modes).
+#[test]
+fn a_sine_driven_tube_reports_the_loop_of_its_phase_lag() {
+    let s = scenario(
+        r#"
+[piezo]
+preset = "paper"
+[voltage]
+x = { kind = "sine", amplitude = 10.0, frequency_hz = 300.0 }
+[time]
+duration_s = 0.06
+dt_s = 1e-5
+[output]
+record_every = 100
+"#,
+    );
+    let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
+    assert_eq!(summary.piezo_loops.len(), 1);
+    let l = &summary.piezo_loops[0];
+    assert_eq!(l.axis, "x");
+    let w = 2.0 * std::f64::consts::PI * 300.0;
+    let (k, b, m) = (27571.3, 0.2821, 1e-3);
+    let phi = (b * w).atan2(k - m * w * w);
+    let gain = 0.7557 / 200.0 / (k - m * w * w).hypot(b * w);
+    assert!(
+        (l.hysteresis_percent / (100.0 * phi.sin()) - 1.0).abs() < 0.03,
+        "{l:?}: expected {} %",
+        100.0 * phi.sin()
+    );
+    assert!(
+        (l.output_range_m / (2.0 * 10.0 * gain) - 1.0).abs() < 0.01,
+        "{l:?}"
+    );
+}

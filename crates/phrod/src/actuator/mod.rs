@@ -1,5 +1,6 @@
 //! Actuators: the piezo tube (paper Section III, eq. 29-33) and the fiber scanner it drives.
 
+pub mod hysteresis_loop;
 mod piezo;
 mod scanner;
 

@@ -239,6 +239,9 @@ pub struct RunSummary {
     pub rest_tip_position_m: [f64; 3],
     /// Controller metrics, in a controlled run.
     pub control: Option<ControlSummary>,
+    /// For each voltage axis driven by a sine (open loop): the loop of tube position against
+    /// applied voltage over the last full period of its lowest frequency.
+    pub piezo_loops: Vec<crate::actuator::hysteresis_loop::PiezoLoop>,
     /// The time-step check ([`crate::analysis::step_accuracy`]), when the caller made it.
     pub step_accuracy: Option<crate::analysis::StepAccuracy>,
     /// What makes the result unreliable, one sentence each.
@@ -323,6 +326,27 @@ pub fn run_scenario(
         }
         flow
     };
+    // open-loop sine drives: the tube's loop over the last period, at every step
+    let mut loops: Vec<crate::actuator::hysteresis_loop::LoopRecorder> = match &scenario.drive {
+        Some(d) if scenario.control.is_none() => (0..2)
+            .filter_map(|a| {
+                let f = d.voltage[a]
+                    .frequencies_hz()
+                    .into_iter()
+                    .fold(f64::INFINITY, f64::min);
+                (f.is_finite() && f > 0.0)
+                    .then(|| crate::actuator::hysteresis_loop::LoopRecorder::new(a, f))
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
+    let applied_at = |t: f64| -> [f64; 2] {
+        scenario.drive.as_ref().map_or([0.0; 2], |d| {
+            [0, 1].map(|a| {
+                (d.amplifier_gain * d.voltage[a].value(t)).clamp(-d.saturation_v, d.saturation_v)
+            })
+        })
+    };
     let loop_start = Instant::now();
     let mut commands = CommandHistory::default();
     let mut status = RunStatus::Completed;
@@ -346,6 +370,14 @@ pub fn run_scenario(
         }
         if let Some(r) = sim.control_record() {
             commands.add(sim.time(), r.commanded);
+        }
+        if !loops.is_empty() {
+            if let Some(p) = sim.piezo() {
+                let t = sim.time();
+                for l in &mut loops {
+                    l.add(t, applied_at(t), [p[0], p[1]]);
+                }
+            }
         }
         let done = sim.steps() as usize;
         let record = done.is_multiple_of(scenario.record_every) || done == steps;
@@ -432,6 +464,7 @@ pub fn run_scenario(
         },
         rest_tip_position_m: rest_tip,
         control,
+        piezo_loops: loops.iter().filter_map(|l| l.measure()).collect(),
         step_accuracy: None,
         warnings: Vec::new(),
     })
