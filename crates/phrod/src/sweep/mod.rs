@@ -153,9 +153,14 @@ pub struct Record {
 pub struct Sweep {
     /// The validated sweep file.
     pub spec: Spec,
+    spec_text: String,
+    spec_table: toml::Table,
+    base_text: String,
     base_table: toml::Table,
     base_name: String,
     base_dir: PathBuf,
+    /// The base scenario's file, when the sweep was loaded from one.
+    base_path: Option<PathBuf>,
     fingerprint: String,
     /// Per draw, the Latin-hypercube stratum of every sample.
     strata: Vec<Vec<u32>>,
@@ -203,7 +208,9 @@ impl Sweep {
         let name = base_path
             .file_stem()
             .map_or_else(|| "point".into(), |s| s.to_string_lossy().into_owned());
-        Self::new(spec, &text, &base, &name, base_dir)
+        let mut sweep = Self::new(spec, &text, &base, &name, base_dir)?;
+        sweep.base_path = Some(base_path);
+        Ok(sweep)
     }
 
     /// A sweep from the texts of its file and its base scenario; files named in the base
@@ -233,7 +240,8 @@ impl Sweep {
             .map_err(|e| base_err(crate::scenario::toml_message(base_text, &e)))?;
         overrides::apply_to_table(&mut base_table, &spec.set)
             .map_err(|e| base_err(e.to_string()))?;
-        // the fingerprint: the parsed sweep file and base (comments and layout do not count)
+        // the fingerprint: the parsed sweep file and base (comments and layout do not count);
+        // the text parsed as a spec above, so it parses as a table
         let spec_table: toml::Table = toml::from_str(spec_text).unwrap_or_default();
         let canon = format!(
             "{}\n--\n{}",
@@ -263,9 +271,13 @@ impl Sweep {
         };
         let sweep = Sweep {
             spec,
+            spec_text: spec_text.to_string(),
+            spec_table,
+            base_text: base_text.to_string(),
             base_table,
             base_name: base_name.to_string(),
             base_dir: base_dir.to_path_buf(),
+            base_path: None,
             fingerprint,
             strata,
         };
@@ -297,6 +309,31 @@ impl Sweep {
     /// their fingerprints agree.
     pub fn fingerprint(&self) -> &str {
         &self.fingerprint
+    }
+
+    /// The sweep file's text, as read.
+    pub fn spec_text(&self) -> &str {
+        &self.spec_text
+    }
+
+    /// The sweep file parsed as a table (for records of the run, e.g. `sweep.json`).
+    pub fn spec_table(&self) -> &toml::Table {
+        &self.spec_table
+    }
+
+    /// The base scenario's text, as read (before `sweep.set`).
+    pub fn base_text(&self) -> &str {
+        &self.base_text
+    }
+
+    /// The base scenario's file, when the sweep was read with [`Sweep::load`].
+    pub fn base_path(&self) -> Option<&Path> {
+        self.base_path.as_deref()
+    }
+
+    /// The folder files named in the base scenario are read from.
+    pub fn base_dir(&self) -> &Path {
+        &self.base_dir
     }
 
     /// The number of points.

@@ -125,14 +125,29 @@ impl Store {
 
     /// Append one record (a whole line, flushed).
     pub fn append(&mut self, record: &Record) -> Result<(), SweepError> {
-        let mut line = serde_json::to_string(record)
-            .map_err(|e| SweepError::Results(format!("{}: {e}", self.path.display())))?;
-        line.push('\n');
+        let line = line(record, &self.path)?;
         self.file
             .write_all(line.as_bytes())
             .and_then(|_| self.file.flush())
             .map_err(|e| SweepError::Results(format!("{}: {e}", self.path.display())))
     }
+}
+
+/// A record as one line of the store.
+fn line(record: &Record, path: &Path) -> Result<String, SweepError> {
+    let mut line = serde_json::to_string(record)
+        .map_err(|e| SweepError::Results(format!("{}: {e}", path.display())))?;
+    line.push('\n');
+    Ok(line)
+}
+
+/// Write a store holding exactly `records` (replacing any file at `path`).
+pub fn write_store(path: &Path, records: &[Record]) -> Result<(), SweepError> {
+    let mut text = String::new();
+    for r in records {
+        text.push_str(&line(r, path)?);
+    }
+    std::fs::write(path, text).map_err(|e| SweepError::Results(format!("{}: {e}", path.display())))
 }
 
 /// The records of a store and the length of its whole lines.

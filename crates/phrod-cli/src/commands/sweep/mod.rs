@@ -128,17 +128,10 @@ const STORE: &str = "points.jsonl";
 /// Run the points of `spec_path` not yet in `opts.out`.
 pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
     let sweep = Sweep::load(spec_path)?;
-    let spec_text = std::fs::read_to_string(spec_path)?;
-    let base_path = spec_path
-        .parent()
-        .unwrap_or(Path::new("."))
-        .join(&sweep.spec.base);
-    let base_text = std::fs::read_to_string(&base_path)?;
     let out = &opts.out;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     check_folder(out, &sweep)?;
-    std::fs::write(out.join(SPEC_COPY), &spec_text)?;
-    std::fs::write(out.join(BASE_COPY), &base_text)?;
+    write_copies(out, &sweep)?;
     let (mut store, mut records) = Store::open(&out.join(STORE))?;
     let done: std::collections::HashSet<usize> = records.iter().map(|r| r.index).collect();
     let todo: Vec<usize> = (0..sweep.len())
@@ -169,15 +162,14 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
     let start = Instant::now();
     let outcome = execute(&sweep, &todo, threads, opts, &mut store, &mut records);
     let wall = start.elapsed().as_secs_f64();
-    let base_dir = base_path.parent().unwrap_or(Path::new("."));
     let summary = finish(
         &sweep,
         out,
         &records,
         Provenance {
             spec_file: spec_path,
-            base_scenario: &base_path,
-            base_dir,
+            base_scenario: sweep.base_path().unwrap_or(Path::new(&sweep.spec.base)),
+            base_dir: sweep.base_dir(),
             shard: opts.shard,
             threads,
             wall,
@@ -203,6 +195,18 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
         summary.invalid,
         out.join("results.csv").display()
     ));
+    Ok(())
+}
+
+/// The copies of the sweep file and its base scenario that make a folder self-contained.
+fn write_copies(out: &Path, sweep: &Sweep) -> Result<()> {
+    for (name, text) in [
+        (SPEC_COPY, sweep.spec_text()),
+        (BASE_COPY, sweep.base_text()),
+    ] {
+        std::fs::write(out.join(name), text)
+            .with_context(|| format!("writing {}", out.join(name).display()))?;
+    }
     Ok(())
 }
 
@@ -410,8 +414,6 @@ fn finish(
     results::write_timing(records, &mut timing)?;
     write_atomic("timing.csv", &timing)?;
     let count = |s: PointStatus| records.iter().filter(|r| r.status == s).count();
-    let spec_table: toml::Table =
-        toml::from_str(&std::fs::read_to_string(out.join(SPEC_COPY))?).unwrap_or_default();
     let info = Info {
         name: sweep.spec.name.clone(),
         phrod_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -432,7 +434,7 @@ fn finish(
         parameters: sweep.parameter_columns(),
         metrics: sweep.metric_columns(),
         metric_stats: results::stats(sweep, records),
-        spec: serde_json::to_value(&spec_table)?,
+        spec: serde_json::to_value(sweep.spec_table())?,
     };
     write_json(&out.join("sweep.json"), &info)?;
     if plots {
@@ -447,7 +449,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<()> {
     if dirs.is_empty() {
         bail!("sweep merge: name the folders to merge");
     }
-    let mut sweep: Option<(Sweep, Info, String, String)> = None;
+    let mut sweep: Option<(Sweep, Info)> = None;
     let mut by_index: BTreeMap<usize, Record> = BTreeMap::new();
     for dir in dirs {
         let info_path = dir.join("sweep.json");
@@ -456,19 +458,22 @@ pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<()> {
                 .with_context(|| format!("reading {}", info_path.display()))?,
         )
         .with_context(|| format!("reading {}", info_path.display()))?;
-        let spec_text = std::fs::read_to_string(dir.join(SPEC_COPY))
-            .with_context(|| format!("reading {}", dir.join(SPEC_COPY).display()))?;
-        let base_text = std::fs::read_to_string(dir.join(BASE_COPY))
-            .with_context(|| format!("reading {}", dir.join(BASE_COPY).display()))?;
         match &sweep {
             None => {
+                // the first folder's copies define the sweep; the others must match its
+                // fingerprint
+                let read = |name: &str| {
+                    std::fs::read_to_string(dir.join(name))
+                        .with_context(|| format!("reading {}", dir.join(name).display()))
+                };
+                let (spec_text, base_text) = (read(SPEC_COPY)?, read(BASE_COPY)?);
                 let s = Sweep::from_texts(
                     &spec_text,
                     &dir.join(SPEC_COPY).display().to_string(),
                     &base_text,
                     Path::new(&info.base_dir),
                 )?;
-                sweep = Some((s, info, spec_text, base_text));
+                sweep = Some((s, info));
             }
             Some((s, first, ..)) if s.fingerprint() != info.fingerprint => bail!(
                 "{} ran another sweep than {} (fingerprint {} against {}): only shards of one sweep file and base scenario merge",
@@ -494,20 +499,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<()> {
             by_index.insert(r.index, r);
         }
     }
-    let (sweep, first, spec_text, base_text) = sweep.expect("at least one folder");
+    let (sweep, first) = sweep.expect("at least one folder");
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     check_folder(out, &sweep)?;
-    std::fs::write(out.join(SPEC_COPY), &spec_text)?;
-    std::fs::write(out.join(BASE_COPY), &base_text)?;
+    write_copies(out, &sweep)?;
     let records: Vec<Record> = by_index.into_values().collect();
     // the merged store replaces any earlier one, so that the folder can be resumed
-    let store = out.join(STORE);
-    let mut text = String::new();
-    for r in &records {
-        text.push_str(&serde_json::to_string(r)?);
-        text.push('\n');
-    }
-    std::fs::write(&store, text).with_context(|| format!("writing {}", store.display()))?;
+    results::write_store(&out.join(STORE), &records)?;
     let wall = records.iter().map(|r| r.wall_s).sum();
     let info = finish(
         &sweep,
