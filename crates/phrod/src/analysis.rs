@@ -251,12 +251,11 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let modes: Vec<ModeWarp> = hz
         .iter()
         .map(|&f| {
-            let w = 2.0 * std::f64::consts::PI * f;
-            let wd = (2.0 / dt) * (w * dt / 2.0).atan();
+            let fd = midpoint_hz(f, dt);
             ModeWarp {
                 hz: f,
-                discrete_hz: wd / (2.0 * std::f64::consts::PI),
-                bias_percent: 100.0 * (wd - w) / w,
+                discrete_hz: fd,
+                bias_percent: 100.0 * (fd - f) / f,
                 steps_per_period: 1.0 / (f * dt),
             }
         })
@@ -356,6 +355,17 @@ fn drive_frequencies(scenario: &Scenario) -> Vec<(String, f64)> {
         }
     }
     drives
+}
+
+/// The frequency, Hz, that the implicit midpoint rule gives a linear undamped mode of
+/// frequency `hz` at step `dt`: $\omega_d = (2/\Delta t)\arctan(\omega\Delta t/2)$.
+pub fn midpoint_hz(hz: f64, dt: f64) -> f64 {
+    let half = std::f64::consts::PI * hz * dt;
+    if half == 0.0 {
+        hz
+    } else {
+        hz * half.atan() / half
+    }
 }
 
 /// The relative slow-down of a mode under the implicit midpoint rule at omega dt = `x`:
@@ -472,11 +482,10 @@ impl ModesSummary {
 
     /// With the discrete frequencies at time step `dt`.
     pub fn at_step(mut self, dt: f64) -> Self {
-        let tau = 2.0 * std::f64::consts::PI;
         self.midpoint_hz = Some(
             self.frequencies_hz
                 .iter()
-                .map(|f| (2.0 / dt) * (tau * f * dt / 2.0).atan() / tau)
+                .map(|f| midpoint_hz(*f, dt))
                 .collect(),
         );
         self.dt_s = Some(dt);

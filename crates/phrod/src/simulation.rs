@@ -525,7 +525,7 @@ impl Simulation {
             }
         }
         if let Some(drive) = &self.scenario.drive {
-            let amplify = |v: [f64; 2]| amplified(drive, v);
+            let amplify = |v: [f64; 2]| drive.amplify(v);
             let mut on_piezo = o.piezo_force.unwrap_or([0.0; 2]);
             if let Some(l) = self.now.control.as_mut() {
                 if o.voltage.is_none() {
@@ -632,10 +632,6 @@ impl Simulation {
             Plant::Rod(_) => self.plant.energy(x),
         }
     }
-}
-
-fn amplified(drive: &Drive, v: [f64; 2]) -> [f64; 2] {
-    v.map(|c| (drive.amplifier_gain * c).clamp(-drive.saturation_v, drive.saturation_v))
 }
 
 fn input_err(name: &str, values: &[f64], reason: &'static str) -> SimulationError {

@@ -497,6 +497,11 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
     );
     let mut out = Vec::new();
     for &n in cells {
+        // the discrete model's first frequency does not depend on the step
+        let f1 =
+            phrod::analysis::modes(&scenario("work-precision", base, n, steps[0], 0.1)?, false)?
+                .first()
+                .map_or(f64::NAN, |m| m.frequency_hz);
         for &dt in steps {
             let s = scenario("work-precision", base, n, dt, 0.1)?;
             let mut rec = Recorder::default();
@@ -504,17 +509,12 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
             let rod = &s.rod;
             let times: Vec<f64> = rec.samples.iter().map(|p| p.time).collect();
             let y: Vec<f64> = rec.samples.iter().map(|p| p.tip[0]).collect();
-            // the static tip force that holds 10 um: P = 3 EI delta / L^3
+            // the Euler-Bernoulli tip force that holds 10 um: P = 3 EI delta / L^3
             let ei = rod.youngs_modulus * rod.second_moments[0].min(rod.second_moments[1]);
             let force = 3.0 * ei * 10e-6 / rod.length.powi(3);
             let reference = phrod::rod::reference::cantilever_release_tip(rod, force, 10, &times);
-            let f1 = phrod::analysis::modes(&s, false)?
-                .first()
-                .map_or(f64::NAN, |m| m.frequency_hz);
-            let w = 2.0 * std::f64::consts::PI * f1;
-            let warped = f1 * (1.0 - phrod::analysis::midpoint_frequency_bias(w * dt));
-            let f1_eb =
-                phrod::rod::reference::cantilever_omega(rod, 0) / (2.0 * std::f64::consts::PI);
+            let warped = phrod::analysis::midpoint_hz(f1, dt);
+            let f1_eb = rod.first_bending_frequency_hz();
             out.push(WorkPoint {
                 cells: n,
                 dt_s: dt,

@@ -76,11 +76,14 @@ pub struct Drive {
 }
 
 impl Drive {
-    /// The applied voltages at time t: gain times command, clipped to the saturation.
+    /// The applied voltages at time t of the scheduled commands.
     pub fn applied(&self, t: f64) -> [f64; 2] {
-        self.voltage.each_ref().map(|s| {
-            (self.amplifier_gain * s.value(t)).clamp(-self.saturation_v, self.saturation_v)
-        })
+        self.amplify(self.voltage.each_ref().map(|s| s.value(t)))
+    }
+    /// The applied voltages for `commanded` ones: gain times command, clipped to the
+    /// saturation.
+    pub fn amplify(&self, commanded: [f64; 2]) -> [f64; 2] {
+        commanded.map(|c| (self.amplifier_gain * c).clamp(-self.saturation_v, self.saturation_v))
     }
 }
 

@@ -340,13 +340,6 @@ pub fn run_scenario(
             .collect(),
         _ => Vec::new(),
     };
-    let applied_at = |t: f64| -> [f64; 2] {
-        scenario.drive.as_ref().map_or([0.0; 2], |d| {
-            [0, 1].map(|a| {
-                (d.amplifier_gain * d.voltage[a].value(t)).clamp(-d.saturation_v, d.saturation_v)
-            })
-        })
-    };
     let loop_start = Instant::now();
     let mut commands = CommandHistory::default();
     let mut status = RunStatus::Completed;
@@ -371,11 +364,13 @@ pub fn run_scenario(
         if let Some(r) = sim.control_record() {
             commands.add(sim.time(), r.commanded);
         }
-        if !loops.is_empty() {
+        // (loops are recorded only for open-loop sine drives: no work in other runs)
+        if let (Some(d), false) = (&scenario.drive, loops.is_empty()) {
             if let Some(p) = sim.piezo() {
                 let t = sim.time();
+                let volts = d.applied(t);
                 for l in &mut loops {
-                    l.add(t, applied_at(t), [p[0], p[1]]);
+                    l.add(t, volts, [p[0], p[1]]);
                 }
             }
         }
@@ -395,11 +390,12 @@ pub fn run_scenario(
             .drive
             .as_ref()
             .map_or(f64::INFINITY, |d| d.saturation_v);
+        let series = [0, 1].map(|a| AxisSeries::new(&history, a));
         ControlSummary {
             law: c.controller,
             estimator: c.estimator,
             rate_hz: c.rate_hz,
-            axes: [0, 1].map(|a| axis_metrics(&history, a, saturation)),
+            axes: [0, 1].map(|a| axis_metrics(&series[a], &history, a, saturation)),
             periodic: [0, 1].map(|a| {
                 let freqs = match &c.reference {
                     crate::control::Reference::Axes(axes) => axes[a].frequencies_hz(),
@@ -408,10 +404,8 @@ pub fn run_scenario(
                 if freqs.is_empty() {
                     return None;
                 }
-                let t: Vec<f64> = history.iter().map(|h| h.0).collect();
-                let y: Vec<f64> = history.iter().map(|h| h.1[a]).collect();
-                let r: Vec<f64> = history.iter().map(|h| h.2[a]).collect();
-                crate::control::periodic_tracking(&t, &y, &r, &freqs)
+                let AxisSeries { t, y, r } = &series[a];
+                crate::control::periodic_tracking(t, y, r, &freqs)
             }),
             diverging: commands.instability(),
         }
@@ -606,18 +600,38 @@ impl TipTrack {
 /// A recorded control sample: time, tip (x, y), reference (x, y), applied volts (x, y).
 type ControlSample = (f64, [f64; 2], [f64; 2], [f64; 2]);
 
-/// Metrics of one axis from the recorded control samples.
-fn axis_metrics(history: &[ControlSample], a: usize, saturation: f64) -> AxisMetrics {
-    let t: Vec<f64> = history.iter().map(|h| h.0).collect();
-    let y: Vec<f64> = history.iter().map(|h| h.1[a]).collect();
-    let r: Vec<f64> = history.iter().map(|h| h.2[a]).collect();
-    let (rms, max) = tracking_metrics(&y, &r);
+/// One axis of the recorded control samples: times, tip positions and references.
+struct AxisSeries {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl AxisSeries {
+    fn new(history: &[ControlSample], a: usize) -> Self {
+        AxisSeries {
+            t: history.iter().map(|h| h.0).collect(),
+            y: history.iter().map(|h| h.1[a]).collect(),
+            r: history.iter().map(|h| h.2[a]).collect(),
+        }
+    }
+}
+
+/// Step and tracking metrics of one axis.
+fn axis_metrics(
+    series: &AxisSeries,
+    history: &[ControlSample],
+    a: usize,
+    saturation: f64,
+) -> AxisMetrics {
+    let AxisSeries { t, y, r } = series;
+    let (rms, max) = tracking_metrics(y, r);
     // the last jump of the reference, if it is piecewise constant there
     let last_change = (1..r.len()).rev().find(|&i| r[i] != r[i - 1]);
     let constant_after = last_change.is_some_and(|i| r[i..].iter().all(|v| *v == r[i]));
     let (rise, settling, overshoot) = match last_change {
-        Some(i) if constant_after => step_metrics(&t, &y, t[i - 1], y[i - 1], r[i]),
-        None if !r.is_empty() && r[0] != 0.0 => step_metrics(&t, &y, 0.0, y[0], r[0]),
+        Some(i) if constant_after => step_metrics(t, y, t[i - 1], y[i - 1], r[i]),
+        None if !r.is_empty() && r[0] != 0.0 => step_metrics(t, y, 0.0, y[0], r[0]),
         _ => (None, None, 0.0),
     };
     let tail = (y.len() / 20).max(1);
