@@ -14,8 +14,6 @@
 //! tip force and the tip position for a rod alone.
 
 use crate::analysis::AnalysisError;
-use crate::math::banded::banded_jacobian;
-use crate::math::Dual;
 use crate::ph::PortHamiltonian;
 use crate::rod::grid::{input, STATES_PER_NODE};
 use crate::rod::RodGrid;
@@ -107,11 +105,7 @@ fn rod_loads(grid: &RodGrid) -> Vec<Signal> {
 /// A = df/dx and G = df/du at (x, u), dense.
 fn jacobians<S: PortHamiltonian>(sys: &S, x: &[f64], u: &[f64]) -> (Mat<f64>, Mat<f64>) {
     let n = x.len();
-    let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
-    let mut yd = vec![Dual::default(); u.len()];
-    let band = banded_jacobian(x, sys.half_bandwidth(), |xd, out| {
-        sys.flow(xd, &ud, out, &mut yd);
-    });
+    let band = crate::ph::state_jacobian(sys, x, u);
     let bw = sys.half_bandwidth();
     let a = Mat::from_fn(n, n, |i, j| {
         if i.abs_diff(j) <= bw {
@@ -120,19 +114,10 @@ fn jacobians<S: PortHamiltonian>(sys: &S, x: &[f64], u: &[f64]) -> (Mat<f64>, Ma
             0.0
         }
     });
-    let xd: Vec<Dual> = x.iter().map(|&v| Dual::new(v, 0.0)).collect();
-    let mut g = Mat::zeros(n, u.len());
-    let mut ud = ud;
-    let mut out = vec![Dual::default(); n];
-    for k in 0..u.len() {
-        ud[k].eps = 1.0;
-        sys.flow(&xd, &ud, &mut out, &mut yd);
-        for (i, o) in out.iter().enumerate() {
-            g[(i, k)] = o.eps;
-        }
-        ud[k].eps = 0.0;
-    }
-    (a, g)
+    let columns: Vec<Vec<f64>> = (0..u.len())
+        .map(|k| crate::ph::input_column(sys, x, u, k))
+        .collect();
+    (a, Mat::from_fn(n, u.len(), |i, k| columns[k][i]))
 }
 
 /// The pH split of A: (J, R) with J - R = A Q^-1.

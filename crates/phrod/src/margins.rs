@@ -394,10 +394,9 @@ impl SampledLoop {
         let n = p.ad.nrows();
         let nc = c.ac.nrows();
         // B_d D_c C_m and B_d C_c, B_c C_m
-        let dcm = mul(&c.dc, &p.cm);
-        let bdc = mul(&p.bd, &dcm);
-        let bcc = mul(&p.bd, &c.cc);
-        let bcm = mul(&c.bc, &p.cm);
+        let bdc = &p.bd * (&c.dc * &p.cm);
+        let bcc = &p.bd * &c.cc;
+        let bcm = &c.bc * &p.cm;
         let acl = Mat::from_fn(n + nc, n + nc, |i, j| match (i < n, j < n) {
             (true, true) => p.ad[(i, j)] + bdc[(i, j)],
             (true, false) => bcc[(i, j - n)],
@@ -545,8 +544,4 @@ impl SampledLoop {
         }
         Ok(Some((a * b).sqrt()))
     }
-}
-
-fn mul(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
-    a * b
 }

@@ -8,18 +8,13 @@
 //! when that declines, the pivoted [`BandedLu`] is used, and a solve is
 //! $x = S^{-1}\tilde M^{-1} S b$.
 
-use crate::math::banded::banded_jacobian;
-use crate::math::{BandedLu, BandedMatrix, BlockTridiagonalLu, Dual, SingularPivot};
+use crate::math::{BandedLu, BandedMatrix, BlockTridiagonalLu, SingularPivot};
 use crate::ph::PortHamiltonian;
 
 /// The unfactored Newton matrix $I - \tfrac{\Delta t}{2}\,\partial f/\partial x$ of `sys` at
 /// the midpoint `xm` with inputs `u`: the Jacobian exactly, by coloured dual-number evaluation.
 pub fn newton_matrix<S: PortHamiltonian>(sys: &S, xm: &[f64], u: &[f64], dt: f64) -> BandedMatrix {
-    let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
-    let mut yd = vec![Dual::default(); u.len()];
-    let mut m = banded_jacobian(xm, sys.half_bandwidth(), |x, out| {
-        sys.flow(x, &ud, out, &mut yd);
-    });
+    let mut m = crate::ph::state_jacobian(sys, xm, u);
     m.scale_add_identity(1.0, -0.5 * dt);
     m
 }

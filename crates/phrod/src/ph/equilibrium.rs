@@ -2,8 +2,6 @@
 //! with the exact banded Jacobian.
 
 use super::PortHamiltonian;
-use crate::math::banded::banded_jacobian;
-use crate::math::Dual;
 
 /// Newton did not find an equilibrium.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -34,8 +32,6 @@ pub fn equilibrium<S: PortHamiltonian>(
     let mut x = x0.to_vec();
     let mut f = vec![0.0; x.len()];
     let mut y = vec![0.0; u.len()];
-    let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
-    let mut yd = vec![Dual::default(); u.len()];
     let mut first = None;
     for it in 0..50 {
         sys.flow(&x, u, &mut f, &mut y);
@@ -51,9 +47,7 @@ pub fn equilibrium<S: PortHamiltonian>(
                 residual: res,
             });
         }
-        let jac = banded_jacobian(&x, sys.half_bandwidth(), |xd, out| {
-            sys.flow(xd, &ud, out, &mut yd);
-        });
+        let jac = super::state_jacobian(sys, &x, u);
         let lu = jac
             .factor()
             .map_err(|e| EquilibriumError::Singular { pivot: e.index })?;

@@ -7,8 +7,7 @@
 //! with real and imaginary parts interleaved so that the band stays narrow.
 
 use super::PortHamiltonian;
-use crate::math::banded::{banded_jacobian, BandedMatrix, SingularPivot};
-use crate::math::Dual;
+use crate::math::banded::{BandedMatrix, SingularPivot};
 
 /// The response of one output at one frequency.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -33,18 +32,8 @@ pub fn frequency_response<S: PortHamiltonian>(
 ) -> Result<Vec<Vec<Response>>, SingularPivot> {
     let n = x.len();
     let bw = sys.half_bandwidth();
-    let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
-    let mut yd = vec![Dual::default(); u.len()];
-    let a = banded_jacobian(x, bw, |xd, out| {
-        sys.flow(xd, &ud, out, &mut yd);
-    });
-    // b = df/du_input
-    let xd: Vec<Dual> = x.iter().map(|&v| Dual::new(v, 0.0)).collect();
-    let mut ud2 = ud.clone();
-    ud2[input].eps = 1.0;
-    let mut out = vec![Dual::default(); n];
-    sys.flow(&xd, &ud2, &mut out, &mut yd);
-    let b: Vec<f64> = out.iter().map(|d| d.eps).collect();
+    let a = super::state_jacobian(sys, x, u);
+    let b = super::input_column(sys, x, u, input);
     let mut result = vec![Vec::with_capacity(frequencies_hz.len()); c_rows.len()];
     for &f in frequencies_hz {
         let w = 2.0 * std::f64::consts::PI * f;

@@ -69,3 +69,31 @@ pub trait PortHamiltonian {
             .sum()
     }
 }
+
+/// The Jacobian $\partial f/\partial x$ of `sys` at (x, u), exact (coloured dual-number
+/// evaluation), in the system's band.
+pub fn state_jacobian<S: PortHamiltonian>(
+    sys: &S,
+    x: &[f64],
+    u: &[f64],
+) -> crate::math::banded::BandedMatrix {
+    use crate::math::Dual;
+    let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
+    let mut yd = vec![Dual::default(); u.len()];
+    crate::math::banded::banded_jacobian(x, sys.half_bandwidth(), |xd, out| {
+        sys.flow(xd, &ud, out, &mut yd);
+    })
+}
+
+/// The column $\partial f/\partial u_k$ of `sys` at (x, u), exact (one dual-number
+/// evaluation).
+pub fn input_column<S: PortHamiltonian>(sys: &S, x: &[f64], u: &[f64], k: usize) -> Vec<f64> {
+    use crate::math::Dual;
+    let xd: Vec<Dual> = x.iter().map(|&v| Dual::new(v, 0.0)).collect();
+    let mut ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
+    ud[k].eps = 1.0;
+    let mut out = vec![Dual::default(); x.len()];
+    let mut yd = vec![Dual::default(); u.len()];
+    sys.flow(&xd, &ud, &mut out, &mut yd);
+    out.iter().map(|d| d.eps).collect()
+}

@@ -7,8 +7,6 @@
 //! $\omega = |\lambda|$ and damping ratios $\zeta = -\mathrm{Re}\,\lambda / |\lambda|$.
 
 use super::PortHamiltonian;
-use crate::math::banded::banded_jacobian;
-use crate::math::Dual;
 use faer::Mat;
 
 /// One oscillatory mode.
@@ -38,11 +36,7 @@ pub enum ModalError {
 
 /// The Jacobian of the vector field at (x, u) in energy coordinates.
 pub fn linearize_energy_coordinates<S: PortHamiltonian>(sys: &S, x: &[f64], u: &[f64]) -> Mat<f64> {
-    let ud: Vec<Dual> = u.iter().map(|&v| Dual::new(v, 0.0)).collect();
-    let mut yd = vec![Dual::default(); u.len()];
-    let jac = banded_jacobian(x, sys.half_bandwidth(), |xd, out| {
-        sys.flow(xd, &ud, out, &mut yd);
-    });
+    let jac = super::state_jacobian(sys, x, u);
     let s: Vec<f64> = sys.hessian_diagonal().iter().map(|q| q.sqrt()).collect();
     let n = x.len();
     Mat::from_fn(n, n, |i, j| s[i] * jac.get(i, j) / s[j])

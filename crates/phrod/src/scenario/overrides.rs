@@ -52,6 +52,9 @@ impl std::str::FromStr for Override {
     }
 }
 
+/// The reason of the error for an override whose path passes through a value.
+pub const NOT_A_TABLE: &str = "is not a table: an override cannot reach below it";
+
 /// The scenario text with `overrides` applied in order (tables created as needed).
 pub fn apply(text: &str, overrides: &[Override]) -> Result<String, ScenarioError> {
     if overrides.is_empty() {
@@ -81,7 +84,7 @@ pub fn apply_to_table(
                     return Err(ScenarioError::Field {
                         field: o.path[..=i].join("."),
                         value: "a value".into(),
-                        reason: "is not a table: an override cannot reach below it",
+                        reason: NOT_A_TABLE,
                     })
                 }
             };
