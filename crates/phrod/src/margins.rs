@@ -182,7 +182,10 @@ impl LinearController {
         // filtered tube velocity, previous tip position, filtered tip velocity
         let nd = 4 * d;
         let ne = if filter.is_some() { 8 } else { 0 };
-        let nc = nd + ne;
+        // the output regulator's oscillators (w, v) per axis and frequency, after the filters
+        let im = settings.internal_model.as_ref();
+        let oscillators = im.map_or([0, 0], |m| [0, 1].map(|a| m.frequencies_hz[a].len()));
+        let nc = nd + ne + 2 * (oscillators[0] + oscillators[1]);
         let mut ac = Mat::zeros(nc, nc);
         let mut bc = Mat::zeros(nc, MEASUREMENTS);
         let mut cc = Mat::zeros(2, nc);
@@ -272,6 +275,33 @@ impl LinearController {
                     add(-k_tilde, oc, om);
                     add(axis.stiffness, &pc, &pm);
                     add(axis.damping - b_tilde, &qc, &qm);
+                    // internal model on e = -p (see internal_model.rs): u = w + e,
+                    // (w, v)+ = (c u + s v - e, -s u + c v), F += k u
+                    if let Some(m) = im {
+                        let k = m.stiffness_n_per_m;
+                        let first = nd + ne + 2 * if a == 0 { 0 } else { oscillators[0] };
+                        for (i, f) in m.frequencies_hz[a].iter().enumerate() {
+                            let angle = 2.0 * std::f64::consts::PI * f * period;
+                            let (c, sn) = (angle.cos(), angle.sin());
+                            let (w, v) = (first + 2 * i, first + 2 * i + 1);
+                            ac[(w, w)] += c;
+                            ac[(w, v)] += sn;
+                            ac[(v, w)] -= sn;
+                            ac[(v, v)] += c;
+                            for j in 0..nc {
+                                ac[(w, j)] -= (c - 1.0) * oc[j];
+                                ac[(v, j)] += sn * oc[j];
+                            }
+                            for j in 0..MEASUREMENTS {
+                                bc[(w, j)] -= (c - 1.0) * om[j];
+                                bc[(v, j)] += sn * om[j];
+                            }
+                            let mut unit = vec![0.0; nc];
+                            unit[w] = 1.0;
+                            add(k, &unit, &[0.0; MEASUREMENTS]);
+                            add(-k, oc, om);
+                        }
+                    }
                 }
                 ControllerKind::Pd { b_tilde, .. } => {
                     add(-k_tilde, &zc, &zm);

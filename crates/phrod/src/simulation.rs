@@ -581,7 +581,13 @@ impl Simulation {
     pub fn sample(&self) -> Sample {
         let tip = self.tip_position();
         let ledger = &self.now.ledger;
-        let record = self.control_record();
+        // the reference at the sample's own time (the last control sample's would lag the
+        // tip by up to one control period: 1.8 degrees at 50 Hz and 10 kHz)
+        let reference = self
+            .scenario
+            .control
+            .as_ref()
+            .map(|c| c.reference.at(self.now.time));
         Sample {
             time: self.now.time,
             tip,
@@ -592,13 +598,14 @@ impl Simulation {
             newton_iterations: self.now.last.iterations,
             piezo: self.piezo(),
             voltage: self.scenario.drive.as_ref().map(|_| self.now.applied),
-            reference: record.map(|r| r.reference),
-            closed_loop_energy: record.map(|r| self.closed_loop_energy(r.reference, tip)),
+            reference,
+            closed_loop_energy: reference.map(|r| self.closed_loop_energy(r, tip)),
         }
     }
 
     /// The closed-loop energy $H_{cl} = H_{rod} + \tfrac12 m |\dot p|^2 + \tfrac12 \tilde K
-    /// |p - p^*|^2$ (paper eq. 42; p is the tip, or the tube for the matched law), J.
+    /// |p - p^*|^2$ (paper eq. 42; p is the tip, or the tube for the matched law), plus the
+    /// output regulator's internal-model energy, J.
     pub fn closed_loop_energy(&self, reference: [f64; 2], tip: [f64; 3]) -> f64 {
         let x = &self.now.x;
         let k_tilde = self.now.control.as_ref().map_or(0.0, |l| l.k_tilde());
@@ -620,6 +627,9 @@ impl Simulation {
                 } else {
                     [tip[0], tip[1]]
                 };
+                let regulator = self.now.control.as_ref().map_or(0.0, |l| {
+                    l.internal_model_energy([reference[0] - p[0], reference[1] - p[1]])
+                });
                 closed_loop_energy(
                     self.plant.energy(x) - piezo_energy,
                     [x[1], x[3]],
@@ -627,7 +637,7 @@ impl Simulation {
                     k_tilde,
                     p,
                     reference,
-                )
+                ) + regulator
             }
             Plant::Rod(_) => self.plant.energy(x),
         }

@@ -94,6 +94,8 @@ pub struct ClosedLoopSettings {
     /// The tube the law and the estimator are designed on, when it differs from the plant's
     /// (a model error, for robustness studies); `None`: the plant's tube.
     pub model: Option<PiezoTube>,
+    /// The output regulator's internal model (with an IDA-PBC law), if any.
+    pub internal_model: Option<super::InternalModel>,
 }
 
 /// What the loop did at one sample, for recording.
@@ -134,7 +136,11 @@ impl ClosedLoop {
             return Err(ControlError::PeriodNotAMultiple { period, dt });
         }
         let model = settings.model.as_ref().unwrap_or(tube);
-        let controller = Controller::new(settings.controller, model, settings.estimator, period);
+        let mut controller =
+            Controller::new(settings.controller, model, settings.estimator, period);
+        if let Some(m) = &settings.internal_model {
+            controller = controller.with_internal_model(m, period);
+        }
         let rng = StdRng::seed_from_u64(settings.noise.seed);
         Ok(Self {
             controller,
@@ -224,6 +230,11 @@ impl ClosedLoop {
             target[1] += f[1];
         }
         (p, q)
+    }
+
+    /// The internal model's energy for the errors `e` = p* - p (m), J (0 without one).
+    pub fn internal_model_energy(&self, e: [f64; 2]) -> f64 {
+        self.controller.internal_model_energy(e)
     }
 
     /// The shaped stiffness K~ of the law (0 for feedforward), N/m.

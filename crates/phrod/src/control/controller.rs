@@ -9,8 +9,11 @@
 //!   only when the fiber is straight; the mismatch is the force $\tilde K (p_{pzt} - p)$.
 //! - PD on the tip error: $F = \tilde K (p^* - p) - \tilde b\,\dot p$.
 //! - Static feedforward: $V = K p^* / k_f$.
+//! - Output regulation: IDA-PBC plus the internal model's force (`internal_model.rs`) on the
+//!   same error $p^* - p$.
 
 use super::estimator::{EstimatorKind, VelocityEstimator};
+use super::internal_model::{InternalModel, InternalModelState};
 use crate::actuator::PiezoTube;
 
 /// Which position the IDA-PBC's shaped spring acts on.
@@ -70,6 +73,7 @@ pub struct Controller {
     tip_velocity: [VelocityEstimator; 2],
     /// Last velocity estimates (piezo x, y), m/s.
     pub last_piezo_velocity: [f64; 2],
+    internal_model: Option<InternalModelState>,
 }
 
 impl Controller {
@@ -101,7 +105,20 @@ impl Controller {
                 VelocityEstimator::new(tip_kind, period, model(&tube.axis2)),
             ],
             last_piezo_velocity: [0.0; 2],
+            internal_model: None,
         }
+    }
+
+    /// With the output regulator's internal model `model` (its force adds to the law's, on the
+    /// same error), sampled every `period` s.
+    pub fn with_internal_model(mut self, model: &InternalModel, period: f64) -> Self {
+        self.internal_model = Some(InternalModelState::new(model, period));
+        self
+    }
+
+    /// The internal model's energy for the errors `e` = p* - p (m), J (0 without one).
+    pub fn internal_model_energy(&self, e: [f64; 2]) -> f64 {
+        self.internal_model.as_ref().map_or(0.0, |m| m.energy(e))
     }
 
     /// Start from rest at the given measured positions.
@@ -109,6 +126,9 @@ impl Controller {
         for a in 0..2 {
             self.piezo_velocity[a].reset(piezo[a]);
             self.tip_velocity[a].reset(tip[a]);
+        }
+        if let Some(m) = &mut self.internal_model {
+            m.reset();
         }
     }
 
@@ -140,7 +160,11 @@ impl Controller {
                         Law::Tip => tip[a],
                         Law::Piezo => piezo[a],
                     };
-                    k_tilde * (reference[a] - p) + k * piezo[a] + (b - b_tilde) * q
+                    let regulation = self
+                        .internal_model
+                        .as_mut()
+                        .map_or(0.0, |m| m.update(a, reference[a] - p));
+                    k_tilde * (reference[a] - p) + k * piezo[a] + (b - b_tilde) * q + regulation
                 }
                 ControllerKind::Pd { k_tilde, b_tilde } => {
                     k_tilde * (reference[a] - tip[a]) - b_tilde * dtip

@@ -4,6 +4,7 @@
 mod closed_loop;
 mod controller;
 mod estimator;
+mod internal_model;
 mod metrics;
 mod reference;
 
@@ -13,6 +14,7 @@ pub use closed_loop::{
 };
 pub use controller::{closed_loop_energy, Controller, ControllerKind, Law};
 pub use estimator::{EstimatorKind, VelocityEstimator};
+pub use internal_model::InternalModel;
 pub use metrics::{
     periodic_tracking, step_metrics, tracking_metrics, AxisMetrics, FrequencyTracking,
     PeriodicTracking,

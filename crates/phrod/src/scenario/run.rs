@@ -32,7 +32,7 @@ pub struct Sample {
     pub piezo: Option<[f64; 4]>,
     /// Applied voltages over the last step (x, y), V, when the clamp is driven.
     pub voltage: Option<[f64; 2]>,
-    /// Tip reference of the last control sample (x, y), m, in a controlled run.
+    /// Tip reference at the sample's time (x, y), m, in a controlled run.
     pub reference: Option<[f64; 2]>,
     /// Closed-loop energy H_cl of paper eq. 42, J, in a controlled run.
     pub closed_loop_energy: Option<f64>,
@@ -393,6 +393,7 @@ pub fn run_scenario(
         let series = [0, 1].map(|a| AxisSeries::new(&history, a));
         ControlSummary {
             law: c.controller,
+            internal_model: c.internal_model.clone(),
             estimator: c.estimator,
             rate_hz: c.rate_hz,
             axes: [0, 1].map(|a| axis_metrics(&series[a], &history, a, saturation)),
@@ -661,6 +662,9 @@ fn axis_metrics(
 pub struct ControlSummary {
     /// Law and gains (SI).
     pub law: crate::control::ControllerKind,
+    /// The output regulator's internal model (frequencies per axis, stiffness), if the law
+    /// has one (`output_regulation`).
+    pub internal_model: Option<crate::control::InternalModel>,
     /// Velocity estimator.
     pub estimator: crate::control::EstimatorKind,
     /// Control rate, Hz.

@@ -36,6 +36,8 @@ pub enum PiezoPreset {
 pub enum LawChoice {
     Idapbc,
     IdapbcMatched,
+    OutputRegulation,
+    OutputRegulationMatched,
     Pd,
     Feedforward,
 }
@@ -127,6 +129,10 @@ pub struct RawControl {
     pub noise_tip_m: Option<f64>,
     pub seed: Option<u64>,
     pub delay_samples: Option<i64>,
+    /// The output regulator's frequencies, Hz (default: the reference's).
+    pub regulator_frequencies_hz: Option<Vec<f64>>,
+    /// The stiffness of each internal-model oscillator, in `k_tilde_unit`.
+    pub regulator_stiffness: Option<f64>,
     /// The tube the law and the estimator are designed on (default: the plant's).
     pub model: Option<RawPiezo>,
 }

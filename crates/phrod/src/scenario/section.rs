@@ -168,6 +168,84 @@ fn tube(start: PiezoTube, p: &schema::RawPiezo) -> Result<PiezoTube, ScenarioErr
     Ok(tube)
 }
 
+/// The output regulator's internal model: `control.regulator_frequencies_hz` on both axes, or
+/// each axis' reference frequencies; every frequency below the Nyquist frequency of the loop.
+fn internal_model(
+    c: &schema::RawControl,
+    reference: &crate::control::Reference,
+    rate_hz: f64,
+    unit: f64,
+) -> Result<crate::control::InternalModel, ScenarioError> {
+    let frequencies_hz = match &c.regulator_frequencies_hz {
+        Some(list) => {
+            if list.is_empty() {
+                return Err(field_err(
+                    "control.regulator_frequencies_hz",
+                    "[]",
+                    "must list at least one frequency",
+                ));
+            }
+            for (i, f) in list.iter().enumerate() {
+                let field = format!("control.regulator_frequencies_hz[{i}]");
+                positive(&field, *f)?;
+                if *f >= 0.5 * rate_hz {
+                    return Err(field_err(
+                        &field,
+                        f,
+                        "must be below the loop's Nyquist frequency control.rate_hz / 2",
+                    ));
+                }
+            }
+            let mut list = list.clone();
+            list.sort_by(f64::total_cmp);
+            list.dedup();
+            [list.clone(), list]
+        }
+        None => {
+            let axes = match reference {
+                crate::control::Reference::Axes(axes) => [0, 1].map(|a| {
+                    let mut f: Vec<f64> = axes[a]
+                        .frequencies_hz()
+                        .into_iter()
+                        .filter(|f| *f > 0.0)
+                        .collect();
+                    f.sort_by(f64::total_cmp);
+                    f.dedup();
+                    f
+                }),
+                _ => [Vec::new(), Vec::new()],
+            };
+            if axes.iter().all(|f| f.is_empty()) {
+                return Err(field_err(
+                    "control.regulator_frequencies_hz",
+                    "none",
+                    "must be given when the reference has no sines (set points, spirals, ramps)",
+                ));
+            }
+            if let Some(f) = axes.iter().flatten().find(|f| **f >= 0.5 * rate_hz) {
+                return Err(field_err(
+                    "reference",
+                    format!("a sine of {f} Hz"),
+                    "must be below the loop's Nyquist frequency control.rate_hz / 2 to be regulated",
+                ));
+            }
+            axes
+        }
+    };
+    let k = c
+        .regulator_stiffness
+        .unwrap_or(DEFAULT_REGULATOR_STIFFNESS / unit);
+    let stiffness_n_per_m = positive("control.regulator_stiffness", k)? * unit;
+    Ok(crate::control::InternalModel {
+        frequencies_hz,
+        stiffness_n_per_m,
+    })
+}
+
+/// The default stiffness of each internal-model oscillator, N/m (docs/model.md, Output
+/// regulation).
+const DEFAULT_REGULATOR_STIFFNESS: f64 = 1.0;
+
 /// Validate `[control]`, `[reference]` and `[[disturbance]]`.
 pub(super) fn control(
     c: &schema::RawControl,
@@ -203,10 +281,15 @@ pub(super) fn control(
             b_tilde,
             law: Law::Tip,
         },
-        LawChoice::IdapbcMatched => ControllerKind::IdaPbc {
+        LawChoice::IdapbcMatched | LawChoice::OutputRegulationMatched => ControllerKind::IdaPbc {
             k_tilde,
             b_tilde,
             law: Law::Piezo,
+        },
+        LawChoice::OutputRegulation => ControllerKind::IdaPbc {
+            k_tilde,
+            b_tilde,
+            law: Law::Tip,
         },
         LawChoice::Pd => ControllerKind::Pd { k_tilde, b_tilde },
         LawChoice::Feedforward => ControllerKind::Feedforward,
@@ -317,7 +400,32 @@ pub(super) fn control(
             duration,
         });
     }
+    let regulated = matches!(
+        c.law,
+        Some(LawChoice::OutputRegulation | LawChoice::OutputRegulationMatched)
+    );
+    let internal_model = if regulated {
+        Some(internal_model(c, &reference, rate_hz, unit)?)
+    } else {
+        for (key, given) in [
+            (
+                "regulator_frequencies_hz",
+                c.regulator_frequencies_hz.is_some(),
+            ),
+            ("regulator_stiffness", c.regulator_stiffness.is_some()),
+        ] {
+            if given {
+                return Err(field_err(
+                    &format!("control.{key}"),
+                    "a value",
+                    "needs law = \"output_regulation\" or \"output_regulation_matched\"",
+                ));
+            }
+        }
+        None
+    };
     Ok(ClosedLoopSettings {
+        internal_model,
         controller,
         estimator,
         rate_hz,
