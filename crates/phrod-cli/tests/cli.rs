@@ -583,7 +583,7 @@ fn reproduce_keeps_every_claims_verdict() {
             );
         }
     }
-    assert!(claims >= 22, "{claims} claims");
+    assert!(claims >= 26, "{claims} claims");
 }
 
 /// `phrod synthesize` writes a data CSV that `phrod identify` reads: the header in the unit

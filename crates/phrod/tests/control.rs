@@ -92,18 +92,10 @@ fn run(s: &Scenario) -> (phrod::scenario::RunSummary, Vec<Sample>) {
     (summary, keep.samples)
 }
 
-/// With the true velocity and a fast rate (100 kHz), H_cl of the matched law does not increase
-/// after a set-point change: dH_cl/dt = -b~ q^2 - D_rod <= 0. The tolerance is the ZOH error of
-/// the shaped spring over one sample, K |dp| T, relative to H_cl.
-#[test]
-fn closed_loop_energy_of_the_matched_law_does_not_increase() {
-    let s = scenario(
-        "law = \"idapbc_matched\"\nk_tilde = 2.0\nb_tilde_n_s_per_m = 1.0\nrate_hz = 100000\nvelocity_estimator = \"true\"",
-        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
-        0.5,
-        1e-5,
-    );
-    let (_, samples) = run(&s);
+/// H_cl at every sample of a completed run, and its largest increase between samples relative
+/// to H_cl(0).
+fn closed_loop_energies(s: &Scenario) -> (Vec<f64>, f64) {
+    let (_, samples) = run(s);
     let h: Vec<f64> = samples
         .iter()
         .map(|s| s.closed_loop_energy.unwrap())
@@ -117,8 +109,48 @@ fn closed_loop_energy_of_the_matched_law_does_not_increase() {
         h[0],
         h[h.len() - 1]
     );
+    (h, worst)
+}
+
+/// With the true velocity and a fast rate (100 kHz), H_cl of the matched law does not increase
+/// after a set-point change: dH_cl/dt = -b~ q^2 - D_rod <= 0. The tolerance is the ZOH error of
+/// the shaped spring over one sample, K |dp| T, relative to H_cl.
+#[test]
+fn closed_loop_energy_of_the_matched_law_does_not_increase() {
+    let s = scenario(
+        "law = \"idapbc_matched\"\nk_tilde = 2.0\nb_tilde_n_s_per_m = 1.0\nrate_hz = 100000\nvelocity_estimator = \"true\"",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }",
+        0.5,
+        1e-5,
+    );
+    let (h, worst) = closed_loop_energies(&s);
     assert!(worst < 1e-6, "H_cl increased by {worst:e} of H_cl(0)");
     assert!(h[h.len() - 1] < 0.2 * h[0]);
+}
+
+/// The output regulator with the matched law (its internal model collocated with its force on
+/// the tube): H_cl, IDA-PBC's energy plus the oscillators' k/2 ((w + e)^2 + v^2), does not
+/// increase while the reference holds still (docs/model.md, Output regulation). A step excites
+/// two oscillators per axis; same tolerance as above.
+#[test]
+fn closed_loop_energy_with_the_internal_model_does_not_increase() {
+    let s = scenario(
+        "law = \"output_regulation_matched\"\nk_tilde = 2.0\nb_tilde_n_s_per_m = 1.0\nregulator_stiffness = 3.0\nregulator_frequencies_hz = [20.0, 50.0]\nrate_hz = 100000\nvelocity_estimator = \"true\"",
+        "x = { kind = \"step\", at_s = 0.0, after = 5e-6 }\ny = { kind = \"step\", at_s = 0.0, after = -3e-6 }",
+        0.5,
+        1e-5,
+    );
+    let (h, worst) = closed_loop_energies(&s);
+    assert!(worst < 1e-6, "H_cl increased by {worst:e} of H_cl(0)");
+    assert!(h[h.len() - 1] < 0.5 * h[0]);
+    // at t = 0 H_cl holds K~/2 e^2 and k/2 e^2 per oscillator and axis
+    let e2 = 5e-6f64.powi(2) + 3e-6f64.powi(2);
+    let expected = 0.5 * (2.0 + 2.0 * 3.0) * e2;
+    assert!(
+        (h[0] / expected - 1.0).abs() < 1e-3,
+        "{} vs {expected}",
+        h[0]
+    );
 }
 
 /// The paper's law (tip feedback) reaches the set point: no steady-state error in exact

@@ -1,6 +1,7 @@
 //! `phrod bench`: the cost of a time step on the reference cases, measured on full runs.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use phrod::control::Controller;
 use phrod::integrate::{newton_matrix, ImplicitMidpoint, NewtonMatrix};
 use phrod::ph::PortHamiltonian;
 use phrod::rod::grid::{X1, X3};
@@ -95,6 +96,13 @@ fn scenario(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Res
 
 /// The paper's Fig. 13 scenario as shipped (recording included), for the spiral case.
 const FIG13: &str = include_str!("../../../../examples/paper/fig13_spiral.toml");
+
+/// The output regulator's 50 Hz circle, for the regulator's cost against IDA-PBC's.
+const CIRCLE: &str = include_str!("../../../../examples/regulation/circle_50hz.toml");
+const CIRCLE_IDAPBC: &str = "2 s circle 50 Hz, IDA-PBC";
+const CIRCLE_REGULATOR: &str = "2 s circle 50 Hz, regulator";
+const CONTROL_IDAPBC: &str = "control sample, IDA-PBC";
+const CONTROL_REGULATOR: &str = "control sample, regulator (1 osc./axis)";
 
 /// A full scenario run (preload by statics, then the time loop).
 fn case(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<Case> {
@@ -241,6 +249,37 @@ fn kernels() -> Result<Vec<Kernel>> {
         operation: operation.into(),
         microseconds,
     };
+    // one control sample of each law (the tip reconstruction, common to both, excluded)
+    let circle = Scenario::from_toml(CIRCLE, "circle")?;
+    let settings = circle
+        .control
+        .as_ref()
+        .context("the circle is controlled")?;
+    let tube = phrod::actuator::PiezoTube::paper();
+    let period = 1.0 / settings.rate_hz;
+    let controller = |with_model: bool| {
+        let c = Controller::new(settings.controller, &tube, settings.estimator, period);
+        match (&settings.internal_model, with_model) {
+            (Some(m), true) => c.with_internal_model(m, period),
+            _ => c,
+        }
+    };
+    let sample_cost = |mut c: Controller| {
+        let mut k = 0u32;
+        fastest_mean_us(|| {
+            k = k.wrapping_add(1);
+            let p = 1e-6 * (k as f64 * 0.01).sin();
+            std::hint::black_box(c.update(
+                [p, 0.0],
+                [p, 0.0],
+                [0.0; 2],
+                [0.0; 2],
+                ([0.0; 2], [0.0; 2]),
+            ));
+        })
+    };
+    let idapbc_sample = sample_cost(controller(false));
+    let regulator_sample = sample_cost(controller(true));
     Ok(vec![
         kernel("scanner flow evaluation, n = 20", flow),
         kernel("block-tridiagonal LU solve, n = 20", block_solve),
@@ -249,6 +288,8 @@ fn kernels() -> Result<Vec<Kernel>> {
         kernel("Newton matrix (35 dual evaluations)", jacobian),
         kernel("block-tridiagonal LU factorization", block_factor),
         kernel("pivoted banded LU factorization", banded_factor),
+        kernel(CONTROL_IDAPBC, idapbc_sample),
+        kernel(CONTROL_REGULATOR, regulator_sample),
     ])
 }
 
@@ -287,6 +328,15 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         repeated(runs, || {
             file_case("45 s spiral, IDA-PBC at 10 kHz (Fig. 13)", FIG13, 45.0 * k)
         })?,
+        repeated(runs, || {
+            let mut s = Scenario::from_toml(CIRCLE, "circle")?;
+            s.duration = 2.0 * k;
+            if let Some(c) = s.control.as_mut() {
+                c.internal_model = None;
+            }
+            scenario_case(CIRCLE_IDAPBC, s)
+        })?,
+        repeated(runs, || file_case(CIRCLE_REGULATOR, CIRCLE, 2.0 * k))?,
         repeated(runs, || {
             case(
                 "fiber, dt 1e-5, loose tolerance",
@@ -335,6 +385,25 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 c.residual_evaluations_per_step,
                 c.factorizations,
                 c.real_time_factor
+            );
+        }
+        let named = |n: &str| cases.iter().find(|c| c.case == n);
+        let kernel = |n: &str| kernels.iter().find(|k| k.operation == n);
+        if let (Some(a), Some(b), Some(ka), Some(kb)) = (
+            named(CIRCLE_IDAPBC),
+            named(CIRCLE_REGULATOR),
+            kernel(CONTROL_IDAPBC),
+            kernel(CONTROL_REGULATOR),
+        ) {
+            // the whole runs differ also by their motion (20 um against IDA-PBC's 0.1 um):
+            // the controller's own share is the kernels' difference per step
+            println!(
+                "output regulator on the 50 Hz circle: {:+.1} % per step over IDA-PBC's run ({:.2} against {:.2} Newton solves per step); the regulator's own cost {:+.3} us per control sample, {:+.2} % of IDA-PBC's step",
+                100.0 * (b.microseconds_per_step / a.microseconds_per_step - 1.0),
+                b.newton_iterations_per_step,
+                a.newton_iterations_per_step,
+                kb.microseconds - ka.microseconds,
+                100.0 * (kb.microseconds - ka.microseconds) / a.microseconds_per_step
             );
         }
         let scaling: Vec<&Case> = cases

@@ -175,6 +175,7 @@ fn internal_model(
     reference: &crate::control::Reference,
     rate_hz: f64,
     unit: f64,
+    k_tilde: f64,
 ) -> Result<crate::control::InternalModel, ScenarioError> {
     let frequencies_hz = match &c.regulator_frequencies_hz {
         Some(list) => {
@@ -232,19 +233,19 @@ fn internal_model(
             axes
         }
     };
-    let k = c
-        .regulator_stiffness
-        .unwrap_or(DEFAULT_REGULATOR_STIFFNESS / unit);
-    let stiffness_n_per_m = positive("control.regulator_stiffness", k)? * unit;
+    // default: the shaped stiffness K~ (docs/model.md, Output regulation)
+    let stiffness_n_per_m = match c.regulator_stiffness {
+        Some(k) => positive("control.regulator_stiffness", k)? * unit,
+        None => positive(
+            "control.regulator_stiffness (default: control.k_tilde)",
+            k_tilde,
+        )?,
+    };
     Ok(crate::control::InternalModel {
         frequencies_hz,
         stiffness_n_per_m,
     })
 }
-
-/// The default stiffness of each internal-model oscillator, N/m (docs/model.md, Output
-/// regulation).
-const DEFAULT_REGULATOR_STIFFNESS: f64 = 1.0;
 
 /// Validate `[control]`, `[reference]` and `[[disturbance]]`.
 pub(super) fn control(
@@ -405,7 +406,7 @@ pub(super) fn control(
         Some(LawChoice::OutputRegulation | LawChoice::OutputRegulationMatched)
     );
     let internal_model = if regulated {
-        Some(internal_model(c, &reference, rate_hz, unit)?)
+        Some(internal_model(c, &reference, rate_hz, unit, k_tilde)?)
     } else {
         for (key, given) in [
             (

@@ -1,7 +1,8 @@
 //! `phrod reproduce`: run every paper scenario implemented so far, compare with independent
 //! references, and write one folder per figure plus a self-contained `report.html`. One module
 //! per group of figures: `rod` (Fig. 3, the fiber release), `scanner` (Figs. 5, 8, 9, the
-//! Lissajous scan), `control` (Figs. 12-17), `identification`; each reads its parameters from
+//! Lissajous scan), `control` (Figs. 12-17), `identification`, `regulation` (output regulation,
+//! beyond the paper); each reads its parameters from
 //! the shipped scenario files it embeds.
 
 use super::run::{simulate, RunOutput};
@@ -15,6 +16,7 @@ use std::time::Instant;
 
 mod control;
 mod identification;
+mod regulation;
 mod rod;
 mod scanner;
 
@@ -139,6 +141,7 @@ pub fn run(out: &Path) -> Result<()> {
     figures.extend(control::control_figures(out)?);
     figures.push(identification::identification(out)?);
     figures.push(scanner::lissajous(out)?);
+    figures.push(regulation::regulation(out)?);
     report(out, &figures, start.elapsed().as_secs_f64())?;
     say(&format!("report: {}", out.join("report.html").display()));
     Ok(())

@@ -1,0 +1,207 @@
+//! Output regulation (docs/model.md, Output regulation): the internal-model regulator on the
+//! full nonlinear fiber against its linearized sampled loop, the steady-state errors of the examples against IDA-PBC's, and the scenario checks.
+
+use phrod::margins::SampledLoop;
+use phrod::scenario::{
+    overrides::Override, run_scenario, Recorder, RunStatus, RunSummary, Sample, Scenario,
+};
+
+const CIRCLE: &str = include_str!("../../../examples/regulation/circle_50hz.toml");
+const LISSAJOUS: &str = include_str!("../../../examples/regulation/lissajous.toml");
+const SPIRAL: &str = include_str!("../../../examples/regulation/spiral.toml");
+const MODEL_ERROR: &str = include_str!("../../../examples/regulation/circle_50hz_model_error.toml");
+
+/// `text` with `--set`-style overrides `key=value`.
+fn with_overrides(text: &str, set: &[(&str, &str)]) -> Result<Scenario, String> {
+    let changes: Vec<Override> = set
+        .iter()
+        .map(|(k, v)| format!("{k}={v}").parse().unwrap())
+        .collect();
+    Scenario::from_toml_with(text, &changes, "--set", "t", std::path::Path::new("."))
+        .map_err(|e| e.to_string())
+}
+
+/// An example at 10 cells (the fiber's f1 within 0.3 % of 20 cells), with overrides.
+fn scenario(text: &str, set: &[(&str, &str)]) -> Scenario {
+    let mut all = vec![("discretization.cells", "10")];
+    all.extend_from_slice(set);
+    with_overrides(text, &all).unwrap()
+}
+
+fn run(s: &Scenario) -> (RunSummary, Vec<Sample>) {
+    let mut keep = Recorder::default();
+    let summary = run_scenario(s, &mut keep).unwrap();
+    assert_eq!(summary.status, RunStatus::Completed);
+    (summary, keep.samples)
+}
+
+/// The same scenario under plain IDA-PBC (the internal model removed).
+fn without_regulator(s: &Scenario) -> Scenario {
+    let mut s = s.clone();
+    if let Some(c) = s.control.as_mut() {
+        c.internal_model = None;
+    }
+    s
+}
+
+/// Worst amplitude (%) and phase (degrees) error over both axes and every frequency.
+fn worst_errors(summary: &RunSummary) -> (f64, f64) {
+    let c = summary.control.as_ref().unwrap();
+    let mut worst = (0.0f64, 0.0f64);
+    for p in c.periodic.iter().flatten() {
+        for f in &p.frequencies {
+            worst.0 = worst.0.max(f.amplitude_error_percent.abs());
+            worst.1 = worst.1.max(f.phase_error_deg.abs());
+        }
+    }
+    worst
+}
+
+/// On the linearized sampled loop the regulator's closed loop is asymptotically stable, and
+/// its internal model appears as a pair of eigenvalues at each reference frequency, inside the
+/// unit circle: the regulation error at that frequency decays at their rate. The nonlinear run
+/// at 1 um (geometrically linear) shows that rate: the RMS error over each 0.1 s window decays
+/// as exp(sigma t) with the predicted sigma (a fit over 1 to 4 s, within 5 %).
+#[test]
+fn the_error_decays_at_the_rate_of_the_internal_models_eigenvalues() {
+    let s = scenario(
+        CIRCLE,
+        &[
+            ("control.regulator_stiffness", "2000.0"),
+            ("reference.x.amplitude", "1e-6"),
+            ("reference.y.amplitude", "1e-6"),
+            ("time.duration_s", "4.0"),
+        ],
+    );
+    let lin = SampledLoop::new(&s).unwrap();
+    let report = lin.report(lin.k_tilde()).unwrap();
+    assert!(report.stable, "{report:?}");
+    let period = report.period_s;
+    // continuous-equivalent rates ln|z| / T of the eigenvalues at 50 Hz
+    let vals = lin.eigenvalues(lin.k_tilde()).unwrap();
+    let at_50: Vec<f64> = vals
+        .iter()
+        .filter(|z| z.norm() > 0.0)
+        .filter(|z| ((z.im.atan2(z.re) / period / (2.0 * std::f64::consts::PI)) - 50.0).abs() < 0.5)
+        .map(|z| z.norm().ln() / period)
+        .collect();
+    assert_eq!(at_50.len(), 2, "one pair per axis at +50 Hz: {at_50:?}");
+    let sigma = at_50[0];
+    assert!(
+        sigma < 0.0 && (at_50[1] / sigma - 1.0).abs() < 1e-6,
+        "{at_50:?}"
+    );
+    let (_, samples) = run(&s);
+    // RMS of the x error over 0.1 s windows, log, least-squares slope over 1..4 s
+    let mut points = Vec::new();
+    for w in 10..40 {
+        let (t0, t1) = (0.1 * w as f64, 0.1 * (w + 1) as f64);
+        let e: Vec<f64> = samples
+            .iter()
+            .filter(|p| p.time >= t0 && p.time < t1)
+            .map(|p| p.reference.unwrap()[0] - p.tip[0])
+            .collect();
+        let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+        points.push((0.5 * (t0 + t1), rms.ln()));
+    }
+    let n = points.len() as f64;
+    let (mt, my) = (
+        points.iter().map(|p| p.0).sum::<f64>() / n,
+        points.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let slope = points.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum::<f64>()
+        / points.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
+    println!("predicted decay {sigma:.4} 1/s, measured {slope:.4} 1/s");
+    assert!((slope / sigma - 1.0).abs() < 0.05, "{slope} vs {sigma}");
+}
+
+/// The three examples with the sampled loop (10 kHz, filtered-difference velocity): the
+/// steady-state amplitude error at every reference frequency below 1 % and the phase error
+/// below 1 degree; IDA-PBC with the same gains misses the amplitude by more than 50 %.
+#[test]
+fn the_examples_are_regulated_where_idapbc_is_not() {
+    for (name, text) in [
+        ("lissajous", LISSAJOUS),
+        ("circle", CIRCLE),
+        ("spiral", SPIRAL),
+    ] {
+        let s = scenario(text, &[]);
+        let (summary, _) = run(&s);
+        let (amplitude, phase) = worst_errors(&summary);
+        let (plain, _) = run(&without_regulator(&s));
+        let (ida_amplitude, ida_phase) = worst_errors(&plain);
+        println!(
+            "{name}: regulator {amplitude:.3} %, {phase:.3} deg; IDA-PBC {ida_amplitude:.1} %, {ida_phase:.1} deg"
+        );
+        assert!(amplitude < 1.0 && phase < 1.0, "{name}");
+        assert!(ida_amplitude > 50.0, "{name}");
+        assert!(summary.energy.balance_max_rel_error < 1e-9, "{name}");
+    }
+}
+
+/// The regulator designed on a tube whose K and k_f are 5 % high: the steady-state error stays
+/// below 3 % (the internal-model principle needs only stability).
+#[test]
+fn the_regulator_is_robust_to_a_five_percent_model_error() {
+    let (summary, _) = run(&scenario(MODEL_ERROR, &[]));
+    let (amplitude, phase) = worst_errors(&summary);
+    println!("model error: {amplitude:.3} %, {phase:.3} deg");
+    assert!(amplitude < 3.0 && phase < 3.0);
+}
+
+/// Bad regulator settings are refused with the field named.
+#[test]
+fn regulator_settings_are_checked() {
+    let with = |set: &[(&str, &str)]| with_overrides(CIRCLE, set).err();
+    let cases: [(&[(&str, &str)], &str); 6] = [
+        (
+            &[("control.regulator_frequencies_hz", "[]")],
+            "control.regulator_frequencies_hz",
+        ),
+        (
+            &[("control.regulator_frequencies_hz", "[50.0, -1.0]")],
+            "control.regulator_frequencies_hz[1]",
+        ),
+        (
+            &[("control.regulator_frequencies_hz", "[6000.0]")],
+            "Nyquist",
+        ),
+        (
+            &[("control.regulator_stiffness", "-1.0")],
+            "control.regulator_stiffness",
+        ),
+        (
+            &[("control.law", "\"idapbc\"")],
+            "needs law = \"output_regulation\"",
+        ),
+        (&[("reference.x.frequency_hz", "7000.0")], "Nyquist"),
+    ];
+    for (set, expected) in cases {
+        let e = with(set).unwrap_or_else(|| panic!("{set:?} accepted"));
+        assert!(e.contains(expected), "{set:?}: {e}");
+    }
+    // set points have no frequencies: they must be given
+    let e = Scenario::from_toml(
+        &CIRCLE
+            .replace(
+                "[reference]\nx = {",
+                "[reference]\nset_points = [[0.0, 1e-6, 0.0]]\n#x = {",
+            )
+            .replace("\ny = {", "\n#y = {"),
+        "t",
+    )
+    .expect_err("a regulator without frequencies")
+    .to_string();
+    assert!(e.contains("control.regulator_frequencies_hz"), "{e}");
+    // the default stiffness is K~
+    let s = scenario(CIRCLE, &[]);
+    let text = CIRCLE.replace("regulator_stiffness = 3000.0", "#");
+    let d = Scenario::from_toml(&text, "t").unwrap();
+    let im = d.control.unwrap().internal_model.unwrap();
+    assert_eq!(im.stiffness_n_per_m, 2.0);
+    assert_eq!(im.frequencies_hz, [vec![50.0], vec![50.0]]);
+    assert_eq!(
+        s.control.unwrap().internal_model.unwrap().stiffness_n_per_m,
+        3.0
+    );
+}
