@@ -89,3 +89,24 @@ def test_margins_from_python():
     assert phrod.margins(loop, k_tilde=1.1 * limit)["loop"]["stable"] is False
     with pytest.raises(phrod.PhrodError, match="control"):
         phrod.margins(SCENARIO)
+
+
+def test_output_regulation_from_python():
+    """The output regulator from Python: the 50 Hz circle (10 cells) tracked within 1 % in
+    amplitude and 1 degree in phase, against IDA-PBC's miss; its linearized loop, from
+    phrod.margins, is stable with one eigenvalue pair per axis at 50 Hz (the internal model)."""
+    circle = ROOT / "examples" / "regulation" / "circle_50hz.toml"
+    cells = {"discretization.cells": 10}
+    r = phrod.run(circle, set=cells)
+    for axis in r.summary["control"]["periodic"]:
+        (f,) = axis["frequencies"]
+        assert f["frequency_hz"] == 50.0
+        assert abs(f["amplitude_error_percent"]) < 1.0 and abs(f["phase_error_deg"]) < 1.0
+    m = phrod.margins(circle, set=cells)
+    assert m["loop"]["stable"] is True
+    period = m["loop"]["period_s"]
+    z = np.array([complex(a, b) for a, b in m["loop"]["dominant_eigenvalues"]])
+    hz = np.angle(z) / (2 * np.pi * period)
+    assert np.sum(np.abs(hz - 50.0) < 0.5) >= 2
+    with pytest.raises(phrod.PhrodError, match="regulator_stiffness"):
+        phrod.run(circle, set={"control.law": "idapbc"})
