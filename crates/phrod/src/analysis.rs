@@ -157,22 +157,32 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
         .check()
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
     modal_size(scenario.cells)?;
-    let Plant::Scanner(sys) = scenario.plant() else {
-        return Err(AnalysisError::Setting {
-            field: "piezo",
-            value: "none".into(),
-            reason: "a frequency response needs the piezo drive: add a [piezo] table",
-        });
+    let plant = scenario.plant();
+    let x0 = plant.rest_state();
+    let u0 = plant.zero_input();
+    // (tip, tube) output rows per axis over the plant's states
+    let rows: [Vec<Vec<f64>>; 2] = match &plant {
+        Plant::Scanner(sys) => {
+            [0, 1].map(|a| vec![sys.tip_output_row(&x0, a), sys.piezo_output_row(a)])
+        }
+        Plant::Reduced(r) => {
+            let o = r.output_rows();
+            [0, 1].map(|a| vec![o[a].to_vec(), o[2 + a].to_vec()])
+        }
+        Plant::Rod(_) => {
+            return Err(AnalysisError::Setting {
+                field: "piezo",
+                value: "none".into(),
+                reason: "a frequency response needs the piezo drive: add a [piezo] table",
+            })
+        }
     };
-    let x0 = sys.rest_state();
-    let u0 = sys.zero_input();
     let freqs = log_frequencies(from, to, points);
     let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
     let mut tip: [Vec<Response>; 2] = Default::default();
     let mut piezo: [Vec<Response>; 2] = Default::default();
     for axis in 0..2 {
-        let c = vec![sys.tip_output_row(&x0, axis), sys.piezo_output_row(axis)];
-        let mut g = frequency_response(&sys, &x0, &u0, axis, &c, &freqs)
+        let mut g = frequency_response(&plant, &x0, &u0, axis, &rows[axis], &freqs)
             .map_err(|e| AnalysisError::Failed(format!("frequency response: {e}")))?;
         for r in g.iter_mut().flatten() {
             r.magnitude *= gain;
@@ -186,8 +196,8 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
         piezo[axis] = g.pop().unwrap_or_default();
         tip[axis] = g.pop().unwrap_or_default();
     }
-    let coupled_modes =
-        modal_analysis(&sys, &x0, &u0, false).map_err(|e| AnalysisError::Failed(e.to_string()))?;
+    let coupled_modes = modal_analysis(&plant, &x0, &u0, false)
+        .map_err(|e| AnalysisError::Failed(e.to_string()))?;
     Ok(Bode {
         frequencies_hz: freqs,
         tip,
@@ -556,9 +566,8 @@ pub struct BodeSummary {
 impl BodeSummary {
     /// The brief of `bode`; `None` if the scenario has no piezo drive.
     pub fn new(scenario: &Scenario, bode: &Bode) -> Option<Self> {
-        let Plant::Scanner(sys) = scenario.plant() else {
-            return None;
-        };
+        let plant = scenario.plant();
+        let tube = plant.tube()?;
         let modes = &bode.coupled_modes[..bode.coupled_modes.len().min(8)];
         let peak = |a: usize| {
             bode.tip[a]
@@ -575,9 +584,9 @@ impl BodeSummary {
         Some(BodeSummary {
             coupled_modes_hz: modes.iter().map(|m| m.frequency_hz).collect(),
             coupled_damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
-            piezo_static_gain_m_per_v: bode.amplifier_gain * sys.piezo().static_gain(),
-            piezo_natural_frequency_hz: sys.piezo().natural_frequency_hz(),
-            piezo_damping_ratio: sys.piezo().damping_ratio(),
+            piezo_static_gain_m_per_v: bode.amplifier_gain * tube.static_gain(),
+            piezo_natural_frequency_hz: tube.natural_frequency_hz(),
+            piezo_damping_ratio: tube.damping_ratio(),
             tip_peak_hz: [px.0, py.0],
             tip_peak_m_per_v: [px.1, py.1],
             tip_gain_at_peak: [px.2, py.2],

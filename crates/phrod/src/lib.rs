@@ -16,6 +16,7 @@ pub mod linear;
 pub mod margins;
 pub mod math;
 pub mod ph;
+pub mod reduced;
 pub mod rod;
 pub mod scenario;
 pub mod signal;

@@ -102,6 +102,24 @@ fn rod_loads(grid: &RodGrid) -> Vec<Signal> {
     s
 }
 
+/// The input-output form's inputs on a scanner.
+fn voltage_inputs() -> Vec<Signal> {
+    vec![
+        signal("commanded_voltage_x", "V"),
+        signal("commanded_voltage_y", "V"),
+    ]
+}
+
+/// The input-output form's outputs on a scanner.
+fn scanner_outputs() -> Vec<Signal> {
+    vec![
+        signal("tip_x", "m"),
+        signal("tip_y", "m"),
+        signal("tube_x", "m"),
+        signal("tube_y", "m"),
+    ]
+}
+
 /// A = df/dx and G = df/du at (x, u), dense.
 fn jacobians<S: PortHamiltonian>(sys: &S, x: &[f64], u: &[f64]) -> (Mat<f64>, Mat<f64>) {
     let n = x.len();
@@ -192,6 +210,37 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
                 1.0,
             )
         }
+        Plant::Reduced(sys) => {
+            if rod_x.is_some() {
+                return Err(AnalysisError::Setting {
+                    field: "preloaded",
+                    value: "true".into(),
+                    reason:
+                        "a reduced model is linear about rest: it has no preloaded operating point",
+                });
+            }
+            let x = sys.rest_state();
+            let u = sys.full().zero_input();
+            for k in 1..=sys.state_dim() {
+                states.push(signal(format!("z{k}"), "sqrt(J)"));
+            }
+            ph_inputs.push(signal("voltage_x", "V"));
+            ph_inputs.push(signal("voltage_y", "V"));
+            ph_inputs.extend(rod_loads(sys.full().rod()));
+            let (a, g) = jacobians(sys.as_ref(), &x, &u);
+            let c_rows = sys.output_rows().map(|r| r.to_vec()).to_vec();
+            let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
+            (
+                a,
+                g,
+                vec![1.0; x.len()],
+                vec![0, 1],
+                c_rows,
+                voltage_inputs(),
+                scanner_outputs(),
+                gain,
+            )
+        }
         Plant::Scanner(sys) => {
             if rod_x.is_some() {
                 return Err(AnalysisError::Setting {
@@ -229,16 +278,8 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
                 q,
                 vec![0, 1],
                 c_rows,
-                vec![
-                    signal("commanded_voltage_x", "V"),
-                    signal("commanded_voltage_y", "V"),
-                ],
-                vec![
-                    signal("tip_x", "m"),
-                    signal("tip_y", "m"),
-                    signal("tube_x", "m"),
-                    signal("tube_y", "m"),
-                ],
+                voltage_inputs(),
+                scanner_outputs(),
                 gain,
             )
         }

@@ -33,8 +33,7 @@ use crate::control::{closed_loop_energy, ClosedLoop, ClosedLoopRecord, Controlle
 use crate::integrate::{ImplicitMidpoint, MidpointSettings, StepError};
 use crate::ph::{equilibrium, EnergyLedger, PortHamiltonian};
 use crate::rod::reconstruct::tip_position;
-use crate::rod::statics::dead_load_input;
-use crate::rod::{reconstruct, BasePose, Rod, Shape, StaticLoads};
+use crate::rod::{BasePose, Rod, Shape, StaticLoads};
 use crate::scenario::{preload_state, Drive, Plant, Preload, Sample, Scenario, ScenarioError};
 use crate::signal::Signal;
 use std::time::Instant;
@@ -179,6 +178,8 @@ pub struct Simulation {
     rod_u: Vec<f64>,
     /// The state at the start of the step being taken.
     before: Vec<f64>,
+    /// The reduced model's midpoint step, solved once for dt.
+    linear_step: Option<crate::reduced::LinearStep>,
 }
 
 impl Simulation {
@@ -198,12 +199,12 @@ impl Simulation {
             .as_ref()
             .and_then(|d| d.settle_voltage)
             .unwrap_or([0.0; 2]);
-        let control = match (&scenario.control, &plant) {
-            (Some(settings), Plant::Scanner(s)) => {
-                let mut l = ClosedLoop::new(settings.clone(), s.piezo(), scenario.dt)?;
-                let tip = tip_position(grid, plant.rod_state(&x), &plant.base(&x));
+        let control = match (&scenario.control, plant.tube()) {
+            (Some(settings), Some(tube)) => {
+                let mut l = ClosedLoop::new(settings.clone(), tube, scenario.dt)?;
+                let tip = plant.tip(&x);
                 let p = plant.piezo_motion(&x).unwrap_or([0.0; 4]);
-                l.reset([p[0], p[1]], [tip.x, tip.y]);
+                l.reset([p[0], p[1]], [tip[0], tip[1]]);
                 l.record = ClosedLoopRecord {
                     reference: settings.reference.at(0.0),
                     commanded: [0.0; 2],
@@ -214,7 +215,15 @@ impl Simulation {
         };
         let u = plant.zero_input();
         let rod_u = grid.zero_input();
+        let linear_step = match &plant {
+            Plant::Reduced(r) => Some(
+                crate::reduced::LinearStep::new(r, scenario.dt)
+                    .map_err(|e| SimulationError::Preload(e.to_string()))?,
+            ),
+            _ => None,
+        };
         Ok(Self {
+            linear_step,
             now: Checkpoint {
                 steps: 0,
                 time: 0.0,
@@ -272,7 +281,16 @@ impl Simulation {
     }
     /// The solver's cost counters.
     pub fn solver_stats(&self) -> crate::integrate::SolverStats {
-        self.now.solver.stats()
+        match &self.linear_step {
+            // one solved product per step, one factorization for the run
+            Some(_) => crate::integrate::SolverStats {
+                steps: self.now.steps,
+                newton_iterations: self.now.steps,
+                factorizations: 1,
+                ..Default::default()
+            },
+            None => self.now.solver.stats(),
+        }
     }
     /// Wall time spent in the preload (statics or settling), s.
     pub fn preload_wall_seconds(&self) -> f64 {
@@ -302,13 +320,7 @@ impl Simulation {
 
     /// Tip position, global frame, m.
     pub fn tip_position(&self) -> [f64; 3] {
-        let x = &self.now.x;
-        let p = tip_position(
-            self.plant.rod(),
-            self.plant.rod_state(x),
-            &self.plant.base(x),
-        );
-        [p.x, p.y, p.z]
+        self.plant.tip(&self.now.x)
     }
     /// Tip displacement from the rest position, global frame, m.
     pub fn tip_displacement(&self) -> [f64; 3] {
@@ -333,14 +345,7 @@ impl Simulation {
     }
     /// The centerline and frames at the current state.
     pub fn shape(&self) -> Shape {
-        let x = &self.now.x;
-        reconstruct(
-            self.plant.rod(),
-            self.plant.rod_state(x),
-            [0.0; 3],
-            [0.0; 3],
-            &self.plant.base(x),
-        )
+        self.plant.shape(&self.now.x)
     }
 
     /// Set the commanded voltage (x, y), V, for the following steps (replaces the schedule).
@@ -462,7 +467,10 @@ impl Simulation {
         let mut x = std::mem::take(&mut self.now.x);
         self.before.clear();
         self.before.extend_from_slice(&x);
-        let result = self.now.solver.step(&self.plant, t, &mut x, &self.u, dt);
+        let result = match (&self.plant, self.linear_step.as_mut()) {
+            (Plant::Reduced(r), Some(step)) => Ok(step.step(r, &mut x, &self.u)),
+            _ => self.now.solver.step(&self.plant, t, &mut x, &self.u, dt),
+        };
         let report = match result {
             Ok(r) => r,
             Err(e) => {
@@ -537,8 +545,8 @@ impl Simulation {
                         t,
                         [m[0], m[1]],
                         || {
-                            let tip = tip_position(plant.rod(), plant.rod_state(x), &plant.base(x));
-                            [tip.x, tip.y]
+                            let tip = plant.tip(x);
+                            [tip[0], tip[1]]
                         },
                         ([m[2], m[3]], self.now.tip_velocity_local),
                         amplify,
@@ -562,17 +570,12 @@ impl Simulation {
             self.u[1] = self.now.applied[1] + on_piezo[1] / kf[1];
         }
         let offset = self.plant.rod_ports_offset();
-        let grid = self.plant.rod();
         let rod_inputs = &mut self.u[offset..];
         if loads == StaticLoads::default() {
             rod_inputs.fill(0.0);
         } else {
-            dead_load_input(
-                grid,
-                self.plant.rod_state(&self.now.x),
-                &loads,
-                &mut self.rod_u,
-            );
+            self.plant
+                .rod_load_input(&self.now.x, &loads, &mut self.rod_u);
             rod_inputs.copy_from_slice(&self.rod_u[crate::rod::grid::input::TIP_FORCE..]);
         }
     }
@@ -616,13 +619,13 @@ impl Simulation {
                 ..
             })
         );
-        match &self.plant {
-            Plant::Scanner(s) => {
+        match (self.plant.scanner(), self.plant.tube_state(x)) {
+            (Some(s), Some(t)) => {
                 let tube = s.piezo();
-                let q = self.plant.hessian_diagonal();
-                let piezo_energy: f64 = (0..4).map(|i| 0.5 * q[i] * x[i] * x[i]).sum();
+                let q = s.hessian_diagonal();
+                let piezo_energy: f64 = (0..4).map(|i| 0.5 * q[i] * t[i] * t[i]).sum();
                 let p = if on_piezo {
-                    let (px, py) = tube.position(x);
+                    let (px, py) = tube.position(&t);
                     [px, py]
                 } else {
                     [tip[0], tip[1]]
@@ -632,14 +635,14 @@ impl Simulation {
                 });
                 closed_loop_energy(
                     self.plant.energy(x) - piezo_energy,
-                    [x[1], x[3]],
+                    [t[1], t[3]],
                     tube.mass,
                     k_tilde,
                     p,
                     reference,
                 ) + regulator
             }
-            Plant::Rod(_) => self.plant.energy(x),
+            _ => self.plant.energy(x),
         }
     }
 }
@@ -678,7 +681,7 @@ fn initial_state(
         Plant::Rod(grid) => {
             preload_state(scenario, grid).map_err(|e| SimulationError::Preload(e.to_string()))
         }
-        Plant::Scanner(_) => {
+        Plant::Scanner(_) | Plant::Reduced(_) => {
             let rest = plant.rest_state();
             let volts = scenario.drive.as_ref().and_then(|d| d.settle_voltage);
             let loads = match &scenario.initial {
@@ -704,7 +707,7 @@ fn initial_state(
             let mut x = rest.clone();
             for _ in 0..30 {
                 if loads != StaticLoads::default() {
-                    dead_load_input(grid, plant.rod_state(&x), &loads, &mut rod_u);
+                    plant.rod_load_input(&x, &loads, &mut rod_u);
                     u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
                 }
                 let next = equilibrium(plant, &rest, &u).map_err(|e| {
@@ -826,6 +829,7 @@ impl SimulationBuilder {
             shape_snapshots: 0,
             drive,
             control: None,
+            model: crate::scenario::ModelKind::Full,
         };
         scenario.check()?;
         Ok(scenario)

@@ -33,6 +33,8 @@ pub trait Real:
     fn sin(self) -> Self;
     /// Cosine.
     fn cos(self) -> Self;
+    /// Exactly zero, value and derivative (a term it multiplies can be skipped).
+    fn is_zero(self) -> bool;
     /// Multiply by a plain number.
     #[inline]
     fn scale(self, s: f64) -> Self {
@@ -71,6 +73,10 @@ impl Real for f64 {
     #[inline]
     fn cst(v: f64) -> Self {
         v
+    }
+    #[inline]
+    fn is_zero(self) -> bool {
+        self == 0.0
     }
     #[inline]
     fn re(self) -> f64 {
@@ -172,6 +178,10 @@ impl Real for Dual {
     #[inline]
     fn cst(v: f64) -> Self {
         Dual::new(v, 0.0)
+    }
+    #[inline]
+    fn is_zero(self) -> bool {
+        self.re == 0.0 && self.eps == 0.0
     }
     #[inline]
     fn re(self) -> f64 {

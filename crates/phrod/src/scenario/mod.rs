@@ -132,6 +132,22 @@ pub struct Scenario {
     pub drive: Option<Drive>,
     /// The tip controller, if the voltages are set by feedback.
     pub control: Option<crate::control::ClosedLoopSettings>,
+    /// The model of the scanner: full nonlinear, or reduced (`[model]`).
+    pub model: ModelKind,
+}
+
+/// Which model of the scanner a scenario simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ModelKind {
+    /// The discretized nonlinear Cosserat rod on the tube.
+    #[default]
+    Full,
+    /// The structure-preserving reduced linear model (`crate::reduced`).
+    Reduced {
+        /// Modes per lateral plane.
+        modes_per_plane: usize,
+    },
 }
 
 /// Most cells a scenario may have (the per-step cost grows linearly: about 0.4 us per cell).
@@ -332,6 +348,55 @@ impl Scenario {
         let raw: RawScenario = toml::from_str(text)
             .map_err(|e: toml::de::Error| ScenarioError::Parse(toml_message(text, &e)))?;
         Self::from_raw(raw, default_name, base_dir)
+    }
+
+    /// `[model]`: the full model, or the reduced one (needs `[piezo]`, at most
+    /// [`crate::analysis::MAX_MODAL_CELLS`] cells, and modes that the grid has), built once here so
+    /// that a bad setting is an error of this field.
+    fn model_kind(
+        raw: Option<&schema::RawModel>,
+        scenario: &Scenario,
+    ) -> Result<ModelKind, ScenarioError> {
+        let Some(raw) = raw else {
+            return Ok(ModelKind::Full);
+        };
+        match raw.kind.unwrap_or(schema::ModelChoice::Full) {
+            schema::ModelChoice::Full => {
+                if raw.modes.is_some() {
+                    return Err(field_err(
+                        "model.modes",
+                        "a value",
+                        "needs model.kind = \"reduced\"",
+                    ));
+                }
+                Ok(ModelKind::Full)
+            }
+            schema::ModelChoice::Reduced => {
+                let Some(d) = &scenario.drive else {
+                    return Err(field_err(
+                        "model.kind",
+                        quoted("reduced"),
+                        "needs a [piezo] table (the reduced model is of the fiber on its tube)",
+                    ));
+                };
+                if scenario.cells > crate::analysis::MAX_MODAL_CELLS {
+                    return Err(field_err("discretization.cells", scenario.cells, "must be at most 150 for model.kind = \"reduced\" (it is built from dense matrices)"));
+                }
+                let modes = count("model.modes", raw.modes, 3, 1)?;
+                let full = FiberScanner::new(scenario.grid(), d.tube.clone())?;
+                crate::reduced::ReducedScanner::new(full, modes).map_err(|e| match e {
+                crate::reduced::ReducedError::TooManyModes { available, .. } => field_err(
+                    "model.modes",
+                    modes,
+                    if available == 0 { "needs at least 2 cells" } else { "must not exceed discretization.cells / 2 (the bending modes per plane the grid resolves)" },
+                ),
+                other => ScenarioError::Parse(other.to_string()),
+            })?;
+                Ok(ModelKind::Reduced {
+                    modes_per_plane: modes,
+                })
+            }
+        }
     }
 
     /// Validate a parsed scenario.
@@ -550,7 +615,9 @@ impl Scenario {
             shape_snapshots: count("output.shape_snapshots", raw.output.shape_snapshots, 11, 0)?,
             drive,
             control,
+            model: ModelKind::Full,
         };
+        scenario.model = Self::model_kind(raw.model.as_ref(), &scenario)?;
         if auto {
             let chosen = crate::analysis::auto_step(&scenario, max_bias, auto_modes)
                 .map_err(|e| ScenarioError::Parse(format!("time.dt_s = \"auto\": {e}")))?;
@@ -561,13 +628,21 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// The simulated system: the rod, or the rod on the piezo tube.
+    /// The simulated system: the rod, the rod on the piezo tube, or its reduced model.
     pub fn plant(&self) -> Plant {
         match &self.drive {
             None => Plant::Rod(self.grid()),
-            Some(d) => Plant::Scanner(
-                FiberScanner::new(self.grid(), d.tube.clone()).expect("validated on construction"),
-            ),
+            Some(d) => {
+                let full = FiberScanner::new(self.grid(), d.tube.clone())
+                    .expect("validated on construction");
+                match self.model {
+                    ModelKind::Full => Plant::Scanner(full),
+                    ModelKind::Reduced { modes_per_plane } => Plant::Reduced(Box::new(
+                        crate::reduced::ReducedScanner::new(full, modes_per_plane)
+                            .expect("built once on construction"),
+                    )),
+                }
+            }
         }
     }
 

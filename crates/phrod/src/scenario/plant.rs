@@ -1,10 +1,13 @@
-//! The system a scenario simulates: the rod alone (clamp fixed) or the piezo-driven fiber.
+//! The system a scenario simulates: the rod alone (clamp fixed), the piezo-driven fiber, or
+//! the fiber's reduced model.
 
-use crate::actuator::FiberScanner;
+use crate::actuator::{FiberScanner, PiezoTube};
 use crate::math::Real;
 use crate::ph::{Port, PortHamiltonian};
-use crate::rod::reconstruct::BasePose;
-use crate::rod::RodGrid;
+use crate::reduced::ReducedScanner;
+use crate::rod::reconstruct::{reconstruct, tip_position, BasePose};
+use crate::rod::statics::dead_load_input;
+use crate::rod::{RodGrid, Shape, StaticLoads};
 
 /// The simulated system.
 // one plant per run: the size of the variants does not matter
@@ -15,6 +18,8 @@ pub enum Plant {
     Rod(RodGrid),
     /// The fiber on the piezo tube.
     Scanner(FiberScanner),
+    /// The structure-preserving reduced model of the fiber on its tube.
+    Reduced(Box<ReducedScanner>),
 }
 
 impl Plant {
@@ -23,33 +28,92 @@ impl Plant {
         match self {
             Plant::Rod(g) => g,
             Plant::Scanner(s) => s.rod(),
+            Plant::Reduced(r) => r.full().rod(),
         }
     }
-    /// The rod part of a state.
-    pub fn rod_state<'a>(&self, x: &'a [f64]) -> &'a [f64] {
+    /// The full scanner (the reduced model's full model), if the rod is on a tube.
+    pub fn scanner(&self) -> Option<&FiberScanner> {
         match self {
-            Plant::Rod(_) => x,
-            Plant::Scanner(s) => s.rod_state(x),
+            Plant::Rod(_) => None,
+            Plant::Scanner(s) => Some(s),
+            Plant::Reduced(r) => Some(r.full()),
+        }
+    }
+    /// The piezo tube, if any.
+    pub fn tube(&self) -> Option<&PiezoTube> {
+        self.scanner().map(|s| s.piezo())
+    }
+    /// The full model's state of `x`: itself, or the reduced model's lifted state.
+    fn full_state<'a>(&self, x: &'a [f64]) -> std::borrow::Cow<'a, [f64]> {
+        match self {
+            Plant::Reduced(r) => std::borrow::Cow::Owned(r.lift(x)),
+            _ => std::borrow::Cow::Borrowed(x),
+        }
+    }
+    /// The rod part of a full model's state.
+    fn rod_part<'a>(&self, full: &'a [f64]) -> &'a [f64] {
+        match self.scanner() {
+            None => full,
+            Some(s) => s.rod_state(full),
         }
     }
     /// Where the rod's own ports (tip force, tip moment, distributed) start in the input vector.
     pub fn rod_ports_offset(&self) -> usize {
         match self {
             Plant::Rod(_) => crate::rod::grid::input::TIP_FORCE,
-            Plant::Scanner(_) => 2,
+            Plant::Scanner(_) | Plant::Reduced(_) => 2,
         }
     }
-    /// The clamp pose (the tube tip for the scanner).
-    pub fn base(&self, x: &[f64]) -> BasePose {
-        match self {
-            Plant::Rod(_) => BasePose::default(),
-            Plant::Scanner(s) => {
-                let (px, py) = s.piezo().position(x);
+    /// The clamp pose of a full model's state (the tube tip on the scanner).
+    fn base(&self, full: &[f64]) -> BasePose {
+        match self.tube() {
+            None => BasePose::default(),
+            Some(tube) => {
+                let (px, py) = tube.position(full);
                 BasePose {
                     position: [px, py, 0.0],
                     ..Default::default()
                 }
             }
+        }
+    }
+    /// Tip position, global frame, m (the reduced model's: linear in its state).
+    pub fn tip(&self, x: &[f64]) -> [f64; 3] {
+        if let Plant::Reduced(r) = self {
+            let d = r.tip_displacement(x);
+            let rest = r.rest_tip();
+            return [rest[0] + d[0], rest[1] + d[1], rest[2]];
+        }
+        let p = tip_position(self.rod(), self.rod_part(x), &self.base(x));
+        [p.x, p.y, p.z]
+    }
+    /// The centerline and frames (the reduced model's: of its lifted state).
+    pub fn shape(&self, x: &[f64]) -> Shape {
+        let full = self.full_state(x);
+        reconstruct(
+            self.rod(),
+            self.rod_part(&full),
+            [0.0; 3],
+            [0.0; 3],
+            &self.base(&full),
+        )
+    }
+    /// The rod's load inputs (tip force and moment, distributed) of dead `loads` at state `x`,
+    /// into `rod_u` (a rod input vector). The reduced model, linear about rest, takes them in
+    /// the rest configuration.
+    pub fn rod_load_input(&self, x: &[f64], loads: &StaticLoads, rod_u: &mut [f64]) {
+        let rod = self.rod();
+        match self {
+            Plant::Reduced(r) => dead_load_input(rod, r.rod_rest_state(), loads, rod_u),
+            _ => dead_load_input(rod, self.rod_part(x), loads, rod_u),
+        }
+    }
+    /// The tube's states (p1, m1, p2, m2), if there is a tube (the reduced model's: lifted).
+    pub fn tube_state(&self, x: &[f64]) -> Option<[f64; 4]> {
+        match self {
+            Plant::Rod(_) => None,
+            Plant::Scanner(_) => Some([x[0], x[1], x[2], x[3]]),
+            Plant::Reduced(r) => Some(r.tube_state(x)),
         }
     }
     /// Piezo position and velocity (x, y, vx, vy) if there is a piezo.
@@ -61,6 +125,7 @@ impl Plant {
                 let (vx, vy) = s.piezo().velocity(x);
                 Some([px, py, vx, vy])
             }
+            Plant::Reduced(r) => Some(r.piezo_motion(x)),
         }
     }
     /// The state at rest (undeformed, the tube centred).
@@ -68,6 +133,7 @@ impl Plant {
         match self {
             Plant::Rod(g) => g.rest_state(),
             Plant::Scanner(s) => s.rest_state(),
+            Plant::Reduced(r) => r.rest_state(),
         }
     }
     /// A zero input vector.
@@ -81,36 +147,42 @@ impl PortHamiltonian for Plant {
         match self {
             Plant::Rod(g) => g.state_dim(),
             Plant::Scanner(s) => s.state_dim(),
+            Plant::Reduced(r) => r.state_dim(),
         }
     }
     fn input_dim(&self) -> usize {
         match self {
             Plant::Rod(g) => g.input_dim(),
             Plant::Scanner(s) => s.input_dim(),
+            Plant::Reduced(r) => r.input_dim(),
         }
     }
     fn half_bandwidth(&self) -> usize {
         match self {
             Plant::Rod(g) => g.half_bandwidth(),
             Plant::Scanner(s) => s.half_bandwidth(),
+            Plant::Reduced(r) => r.half_bandwidth(),
         }
     }
     fn hessian_diagonal(&self) -> &[f64] {
         match self {
             Plant::Rod(g) => g.hessian_diagonal(),
             Plant::Scanner(s) => s.hessian_diagonal(),
+            Plant::Reduced(r) => r.hessian_diagonal(),
         }
     }
     fn ports(&self) -> Vec<Port> {
         match self {
             Plant::Rod(g) => g.ports(),
             Plant::Scanner(s) => s.ports(),
+            Plant::Reduced(r) => r.ports(),
         }
     }
     fn flow<T: Real>(&self, x: &[T], u: &[T], xdot: &mut [T], y: &mut [T]) -> T {
         match self {
             Plant::Rod(g) => g.flow(x, u, xdot, y),
             Plant::Scanner(s) => s.flow(x, u, xdot, y),
+            Plant::Reduced(r) => r.flow(x, u, xdot, y),
         }
     }
 }

@@ -101,6 +101,8 @@ pub struct RawScenario {
     pub output: RawOutput,
     /// The piezo tube driving the clamp (absent: the clamp is fixed).
     pub piezo: Option<RawPiezo>,
+    /// Which model of the scanner to simulate (default: the full nonlinear one).
+    pub model: Option<RawModel>,
     /// Commanded voltages per axis (needs `[piezo]`).
     pub voltage: Option<RawVoltage>,
     /// A sampled-data tip controller (needs `[piezo]`, excludes `[voltage]`).
@@ -110,6 +112,25 @@ pub struct RawScenario {
     /// Disturbances acting during a controlled run.
     #[serde(default)]
     pub disturbance: Vec<RawDisturbance>,
+}
+
+/// `model.kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum ModelChoice {
+    Full,
+    Reduced,
+}
+
+/// `[model]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawModel {
+    pub kind: Option<ModelChoice>,
+    /// Modes per lateral plane of the reduced model.
+    pub modes: Option<i64>,
 }
 
 /// `[control]`.
