@@ -476,9 +476,9 @@ impl LinearStep {
         // step, which the ledger would accumulate; the residual of the midpoint equation
         // rho = z1 - z0 - dt (A z_m + G u) and z1 -= (I - dt/2 A)^-1 rho leave only round-off
         let mut zm: Vec<f64> = z.iter().zip(&self.z0).map(|(a, b)| 0.5 * (a + b)).collect();
-        for i in 0..r {
+        for (i, rho) in self.residual.iter_mut().enumerate() {
             let a = &model.a[i * r..(i + 1) * r];
-            self.residual[i] = z[i] - self.z0[i] - self.dt * dot(a, &zm);
+            *rho = z[i] - self.z0[i] - self.dt * dot(a, &zm);
         }
         for &k in &self.active {
             let g = &model.gt[k * r..(k + 1) * r];
