@@ -110,3 +110,21 @@ def test_output_regulation_from_python():
     assert np.sum(np.abs(hz - 50.0) < 0.5) >= 2
     with pytest.raises(phrod.PhrodError, match="regulator_stiffness"):
         phrod.run(circle, set={"control.law": "idapbc"})
+
+
+def test_reduced_model_from_python():
+    """[model] kind = "reduced" from Python: 0.5 s of the paper's spiral on 3 modes per plane
+    follows the full nonlinear model's tip to 1e-5 of its motion, and the summary names the
+    model."""
+    spiral = ROOT / "examples" / "paper" / "fig13_spiral.toml"
+    short = {"time.duration_s": 0.5, "output.record_every": 10}
+    full = phrod.run(spiral, set=short)
+    red = phrod.run(spiral, set={**short, "model.kind": "reduced", "model.modes": 3})
+    assert red.summary["model"] == {"kind": "reduced", "modes_per_plane": 3}
+    assert full.summary["model"] == {"kind": "full"}
+    a = np.stack([full.trajectory["tip_x_m"], full.trajectory["tip_y_m"]], axis=1)
+    b = np.stack([red.trajectory["tip_x_m"], red.trajectory["tip_y_m"]], axis=1)
+    motion = np.sqrt(np.mean(np.sum((a - a[0]) ** 2, axis=1)))
+    assert np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1))) < 1e-5 * motion
+    with pytest.raises(phrod.PhrodError, match="model.modes"):
+        phrod.run(spiral, set={"model.kind": "reduced", "model.modes": 0})

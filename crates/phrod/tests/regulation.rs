@@ -1,31 +1,21 @@
 //! Output regulation (docs/model.md, Output regulation): the internal-model regulator on the
 //! full nonlinear fiber against its linearized sampled loop, the steady-state errors of the examples against IDA-PBC's, and the scenario checks.
 
+mod common;
+
 use phrod::margins::SampledLoop;
-use phrod::scenario::{
-    overrides::Override, run_scenario, Recorder, RunStatus, RunSummary, Sample, Scenario,
-};
+use phrod::scenario::{run_scenario, Recorder, RunStatus, RunSummary, Sample, Scenario};
 
 const CIRCLE: &str = include_str!("../../../examples/regulation/circle_50hz.toml");
 const LISSAJOUS: &str = include_str!("../../../examples/regulation/lissajous.toml");
 const SPIRAL: &str = include_str!("../../../examples/regulation/spiral.toml");
 const MODEL_ERROR: &str = include_str!("../../../examples/regulation/circle_50hz_model_error.toml");
 
-/// `text` with `--set`-style overrides `key=value`.
-fn with_overrides(text: &str, set: &[(&str, &str)]) -> Result<Scenario, String> {
-    let changes: Vec<Override> = set
-        .iter()
-        .map(|(k, v)| format!("{k}={v}").parse().unwrap())
-        .collect();
-    Scenario::from_toml_with(text, &changes, "--set", "t", std::path::Path::new("."))
-        .map_err(|e| e.to_string())
-}
-
 /// An example at 10 cells (the fiber's f1 within 0.3 % of 20 cells), with overrides.
 fn scenario(text: &str, set: &[(&str, &str)]) -> Scenario {
     let mut all = vec![("discretization.cells", "10")];
     all.extend_from_slice(set);
-    with_overrides(text, &all).unwrap()
+    common::with_overrides(text, &all).unwrap()
 }
 
 fn run(s: &Scenario) -> (RunSummary, Vec<Sample>) {
@@ -152,7 +142,7 @@ fn the_regulator_is_robust_to_a_five_percent_model_error() {
 /// Bad regulator settings are refused with the field named.
 #[test]
 fn regulator_settings_are_checked() {
-    let with = |set: &[(&str, &str)]| with_overrides(CIRCLE, set).err();
+    let with = |set: &[(&str, &str)]| common::with_overrides(CIRCLE, set).err();
     let cases: [(&[(&str, &str)], &str); 6] = [
         (
             &[("control.regulator_frequencies_hz", "[]")],

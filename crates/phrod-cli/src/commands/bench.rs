@@ -99,6 +99,8 @@ const FIG13: &str = include_str!("../../../../examples/paper/fig13_spiral.toml")
 
 /// The output regulator's 50 Hz circle, for the regulator's cost against IDA-PBC's.
 const CIRCLE: &str = include_str!("../../../../examples/regulation/circle_50hz.toml");
+const SPIRAL_FULL: &str = "45 s spiral, IDA-PBC at 10 kHz (Fig. 13)";
+const SPIRAL_REDUCED: &str = "  the same, reduced model, 3 modes/plane";
 const CIRCLE_IDAPBC: &str = "2 s circle 50 Hz, IDA-PBC";
 const CIRCLE_REGULATOR: &str = "2 s circle 50 Hz, regulator";
 const CONTROL_IDAPBC: &str = "control sample, IDA-PBC";
@@ -325,8 +327,12 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             5.0 * k,
             )
         })?,
+        repeated(runs, || file_case(SPIRAL_FULL, FIG13, 45.0 * k))?,
         repeated(runs, || {
-            file_case("45 s spiral, IDA-PBC at 10 kHz (Fig. 13)", FIG13, 45.0 * k)
+            let mut s = Scenario::from_toml(FIG13, SPIRAL_REDUCED)?;
+            s.duration = s.duration.min(45.0 * k);
+            s.model = phrod::scenario::ModelKind::Reduced { modes_per_plane: 3 };
+            scenario_case(SPIRAL_REDUCED, s)
         })?,
         repeated(runs, || {
             let mut s = Scenario::from_toml(CIRCLE, "circle")?;
@@ -388,6 +394,13 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             );
         }
         let named = |n: &str| cases.iter().find(|c| c.case == n);
+        if let (Some(a), Some(b)) = (named(SPIRAL_FULL), named(SPIRAL_REDUCED)) {
+            println!(
+                "reduced model (3 modes per plane, {} states) on the Fig. 13 spiral: {:.1} x faster per step than the full model",
+                4 + 4 * 3,
+                a.microseconds_per_step / b.microseconds_per_step
+            );
+        }
         let kernel = |n: &str| kernels.iter().find(|k| k.operation == n);
         if let (Some(a), Some(b), Some(ka), Some(kb)) = (
             named(CIRCLE_IDAPBC),

@@ -201,6 +201,8 @@ pub struct RunSummary {
     pub name: String,
     /// How the run ended.
     pub status: RunStatus,
+    /// The model simulated (`full`, or `reduced` with its modes per plane).
+    pub model: crate::scenario::ModelKind,
     /// Cells.
     pub cells: usize,
     /// Time step, s.
@@ -418,6 +420,7 @@ pub fn run_scenario(
     Ok(RunSummary {
         name: scenario.name.clone(),
         status,
+        model: scenario.model,
         cells: scenario.cells,
         dt_s: scenario.dt,
         dt_auto: scenario.dt_auto.clone(),

@@ -4,10 +4,31 @@ use phrod::rod::{RodBuilder, RodGrid};
 
 /// The Table II fiber (L = 30 mm, r = 126 um, E = 9 GPa, rho = 1930 kg/m^3, nu = 0.17) with
 /// Kelvin-Voigt damping from zeta1 = 0.005, discretized with `cells` cells.
+#[allow(dead_code)] // not every test binary uses every fixture
 pub fn damped_fiber(cells: usize) -> RodGrid {
     let rod = RodBuilder::paper_fiber()
         .first_mode_damping_ratio(0.005)
         .build()
         .unwrap();
     RodGrid::new(rod, cells).unwrap()
+}
+
+/// Scenario `text` with `--set`-style overrides `(key, value)`; the error as text.
+#[allow(dead_code)] // not every test binary uses every fixture
+pub fn with_overrides(
+    text: &str,
+    set: &[(&str, &str)],
+) -> Result<phrod::scenario::Scenario, String> {
+    let changes: Vec<phrod::scenario::overrides::Override> = set
+        .iter()
+        .map(|(k, v)| format!("{k}={v}").parse().unwrap())
+        .collect();
+    phrod::scenario::Scenario::from_toml_with(
+        text,
+        &changes,
+        "--set",
+        "t",
+        std::path::Path::new("."),
+    )
+    .map_err(|e| e.to_string())
 }
