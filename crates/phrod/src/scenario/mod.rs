@@ -637,9 +637,13 @@ impl Scenario {
                     .expect("validated on construction");
                 match self.model {
                     ModelKind::Full => Plant::Scanner(full),
+                    // (the modes that the grid has, should a program have lowered the cells)
                     ModelKind::Reduced { modes_per_plane } => Plant::Reduced(Box::new(
-                        crate::reduced::ReducedScanner::new(full, modes_per_plane)
-                            .expect("built once on construction"),
+                        crate::reduced::ReducedScanner::new(
+                            full,
+                            modes_per_plane.min(self.cells / 2).max(1),
+                        )
+                        .expect("built once on construction"),
                     )),
                 }
             }
@@ -666,6 +670,15 @@ impl Scenario {
                 self.cells,
                 "must lie in 1..=1000",
             ));
+        }
+        if let ModelKind::Reduced { .. } = self.model {
+            if self.cells > crate::analysis::MAX_MODAL_CELLS || self.drive.is_none() {
+                return Err(field_err(
+                    "model.kind",
+                    quoted("reduced"),
+                    "needs a [piezo] table and at most 150 cells (it is built from dense matrices)",
+                ));
+            }
         }
         positive("time.duration_s", self.duration)?;
         positive("time.dt_s", self.dt)?;

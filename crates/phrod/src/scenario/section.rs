@@ -247,6 +247,9 @@ fn internal_model(
     })
 }
 
+/// The most points a spiral reference may have.
+const MAX_SPIRAL_POINTS: i64 = 1_000_000;
+
 /// Validate `[control]`, `[reference]` and `[[disturbance]]`.
 pub(super) fn control(
     c: &schema::RawControl,
@@ -361,11 +364,11 @@ pub(super) fn control(
         }
         Reference::SetPoints(rows)
     } else if let Some(sp) = &r.spiral {
-        if sp.points < 2 {
+        if !(2..=MAX_SPIRAL_POINTS).contains(&sp.points) {
             return Err(field_err(
                 "reference.spiral.points",
                 sp.points,
-                "must be >= 2",
+                "must lie in 2..=1000000",
             ));
         }
         let [radius, angle, hold] = finite3(
