@@ -184,3 +184,65 @@ fn reduced_settings_are_checked() {
     assert!(err(SCANNER, &[("model.modes", "3")]).contains("needs model.kind"));
     assert!(err(SCANNER, &[("model.kind", "\"tiny\"")]).contains("model.kind"));
 }
+
+/// `identify` runs on the reduced model: the tube's stiffness, damping and force factor fitted
+/// from a synthetic 200 V step (1 % noise) simulated on the full model, from guesses off by a
+/// factor of 3, land within 1 % of the truth.
+#[test]
+fn identify_runs_on_the_reduced_model() {
+    use phrod::identify::{identify, synthesize, Experiment, FitParameter, FitSettings};
+    use phrod::identify::{ParameterKind, Quantity};
+    let step = r#"
+[rod]
+preset = "paper_fiber"
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[discretization]
+cells = 6
+[time]
+duration_s = 0.02
+dt_s = 1e-5
+[piezo]
+preset = "paper"
+[voltage]
+x = { kind = "step", at_s = 0.001, after = 200.0 }
+"#;
+    let truth = with(step, &[]);
+    let data = synthesize(&truth, &[Quantity::PiezoX], 0.01, 2).unwrap();
+    let model = reduced(step, 2, &[]);
+    let tube = truth.drive.as_ref().unwrap().tube.clone();
+    let kinds = [
+        (
+            ParameterKind::PiezoStiffness,
+            tube.axis1.stiffness,
+            1.0 / 3.0,
+        ),
+        (ParameterKind::PiezoDamping, tube.axis1.damping, 3.0),
+        (
+            ParameterKind::PiezoForceFactor,
+            tube.axis1.force_factor,
+            3.0,
+        ),
+    ];
+    let params: Vec<FitParameter> = kinds
+        .iter()
+        .map(|&(kind, value, factor)| FitParameter {
+            kind,
+            initial: value * factor,
+            lower: value * 1e-3,
+            upper: value * 1e3,
+            log: kind.is_damping(),
+        })
+        .collect();
+    let exp = Experiment {
+        name: "step".into(),
+        scenario: model,
+        data,
+        identification: true,
+    };
+    let report = identify(&[exp], &params, &FitSettings::default()).unwrap();
+    for (p, (_, truth, _)) in report.parameters.iter().zip(kinds) {
+        println!("{}: {:.5e} (truth {truth:.5e})", p.name, p.value);
+        assert!((p.value / truth - 1.0).abs() < 1e-2, "{}", p.name);
+    }
+}
