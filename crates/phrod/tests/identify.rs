@@ -1,6 +1,8 @@
 //! Identification from synthetic data: measurements simulated with known parameters plus 1 %
 //! Gaussian noise (seeded) are fitted back from initial guesses off by a factor of 3.
 
+mod common;
+
 use phrod::identify::{
     identify, synthesize, DataSet, Experiment, FitParameter, FitSettings, ParameterKind, Quantity,
 };
@@ -20,21 +22,7 @@ dt_s = 5e-5
 tip_displacement_m = [10e-6, 5e-6, 0.0]
 "#;
 
-const PIEZO: &str = r#"
-[rod]
-preset = "paper_fiber"
-[rod.damping]
-first_mode_damping_ratio = 0.005
-[discretization]
-cells = 6
-[time]
-duration_s = 0.02
-dt_s = 1e-5
-[piezo]
-preset = "paper"
-[voltage]
-x = { kind = "step", at_s = 0.001, after = 200.0 }
-"#;
+const PIEZO: &str = common::PIEZO_STEP;
 
 /// Simulated measurements with Gaussian noise of 1 % of each signal's spread.
 fn synthetic(s: &Scenario, quantities: &[Quantity], seed: u64) -> DataSet {

@@ -192,21 +192,7 @@ fn reduced_settings_are_checked() {
 fn identify_runs_on_the_reduced_model() {
     use phrod::identify::{identify, synthesize, Experiment, FitParameter, FitSettings};
     use phrod::identify::{ParameterKind, Quantity};
-    let step = r#"
-[rod]
-preset = "paper_fiber"
-[rod.damping]
-first_mode_damping_ratio = 0.005
-[discretization]
-cells = 6
-[time]
-duration_s = 0.02
-dt_s = 1e-5
-[piezo]
-preset = "paper"
-[voltage]
-x = { kind = "step", at_s = 0.001, after = 200.0 }
-"#;
+    let step = common::PIEZO_STEP;
     let truth = with(step, &[]);
     let data = synthesize(&truth, &[Quantity::PiezoX], 0.01, 2).unwrap();
     let model = reduced(step, 2, &[]);

@@ -32,3 +32,21 @@ pub fn with_overrides(
     )
     .map_err(|e| e.to_string())
 }
+
+/// The paper's tube under a 200 V step on x (the Fig. 8 experiment), 6 cells, 20 ms at 1e-5 s.
+#[allow(dead_code)] // not every test binary uses every fixture
+pub const PIEZO_STEP: &str = r#"
+[rod]
+preset = "paper_fiber"
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[discretization]
+cells = 6
+[time]
+duration_s = 0.02
+dt_s = 1e-5
+[piezo]
+preset = "paper"
+[voltage]
+x = { kind = "step", at_s = 0.001, after = 200.0 }
+"#;
