@@ -397,6 +397,7 @@ pub struct LinearStep {
     port_of: Vec<usize>,
     ports: usize,
     z0: Vec<f64>,
+    zm: Vec<f64>,
     active: Vec<usize>,
 }
 
@@ -439,6 +440,7 @@ impl LinearStep {
                 .collect(),
             ports: model.ports().len(),
             z0: Vec::with_capacity(r),
+            zm: Vec::with_capacity(r),
             active: Vec::with_capacity(m),
         })
     }
@@ -448,24 +450,29 @@ impl LinearStep {
         self.dt
     }
 
-    /// Advance `z` by one step with the inputs `u` held; the energy flows of the step and the
-    /// midpoint outputs of the inputs that are not zero and of the tip force (the other
-    /// entries are zero: their power is zero).
+    /// Advance `z` by one step with the inputs `u` held (`rod_loaded`: whether any of the
+    /// rod's load inputs, after the voltages, may be non-zero): the energy flows of the step and
+    /// the tip port's midpoint output (the tip's velocity along x and y, m/s).
     pub fn step(
         &mut self,
         model: &ReducedScanner,
         z: &mut [f64],
         u: &[f64],
-    ) -> crate::integrate::StepReport {
+        rod_loaded: bool,
+    ) -> (crate::ph::StepEnergy, [f64; 2]) {
         let r = z.len();
         self.z0.clear();
         self.z0.extend_from_slice(z);
         for (i, zi) in z.iter_mut().enumerate() {
             *zi = dot(&self.p[i * r..(i + 1) * r], &self.z0);
         }
+        // the inputs that are on: the voltages, and the rod's loads if any
         self.active.clear();
         self.active
-            .extend((0..u.len()).filter(|&k| u[k] != 0.0 || (2..5).contains(&k)));
+            .extend((0..2.min(u.len())).filter(|&k| u[k] != 0.0));
+        if rod_loaded {
+            self.active.extend((2..u.len()).filter(|&k| u[k] != 0.0));
+        }
         for &k in &self.active {
             let g = &self.gamma_t[k * r..(k + 1) * r];
             for (zi, gi) in z.iter_mut().zip(g) {
@@ -475,10 +482,13 @@ impl LinearStep {
         // one refinement: the product with the precomputed P carries the same rounding every
         // step, which the ledger would accumulate; the residual of the midpoint equation
         // rho = z1 - z0 - dt (A z_m + G u) and z1 -= (I - dt/2 A)^-1 rho leave only round-off
-        let mut zm: Vec<f64> = z.iter().zip(&self.z0).map(|(a, b)| 0.5 * (a + b)).collect();
+        self.zm.clear();
+        self.zm
+            .extend(z.iter().zip(&self.z0).map(|(a, b)| 0.5 * (a + b)));
+        let zm = &mut self.zm;
         for (i, rho) in self.residual.iter_mut().enumerate() {
             let a = &model.a[i * r..(i + 1) * r];
-            *rho = z[i] - self.z0[i] - self.dt * dot(a, &zm);
+            *rho = z[i] - self.z0[i] - self.dt * dot(a, zm);
         }
         for &k in &self.active {
             let g = &model.gt[k * r..(k + 1) * r];
@@ -490,16 +500,16 @@ impl LinearStep {
             z[i] -= dot(&self.inverse[i * r..(i + 1) * r], &self.residual);
             zm[i] = 0.5 * (z[i] + self.z0[i]);
         }
-        let mut outputs_mid = vec![0.0; u.len()];
         let mut supplied = vec![0.0; self.ports];
         for &k in &self.active {
-            let y = dot(&model.gt[k * r..(k + 1) * r], &zm);
-            outputs_mid[k] = y;
+            let y = dot(&model.gt[k * r..(k + 1) * r], zm);
             supplied[self.port_of[k]] += self.dt * y * u[k];
         }
+        // the scanner's inputs: voltages, then the rod's tip force (x, y, z)
+        let tip = [2, 3].map(|k| dot(&model.gt[k * r..(k + 1) * r], zm));
         let mut dissipation = 0.0;
         for i in 0..r {
-            dissipation += zm[i] * dot(&model.r[i * r..(i + 1) * r], &zm);
+            dissipation += zm[i] * dot(&model.r[i * r..(i + 1) * r], zm);
         }
         let energy = crate::ph::StepEnergy {
             before: 0.5 * self.z0.iter().map(|v| v * v).sum::<f64>(),
@@ -507,12 +517,6 @@ impl LinearStep {
             dissipated: self.dt * dissipation,
             supplied,
         };
-        crate::integrate::StepReport {
-            iterations: 1,
-            refreshed_jacobian: false,
-            residual: 0.0,
-            energy,
-            outputs_mid,
-        }
+        (energy, tip)
     }
 }

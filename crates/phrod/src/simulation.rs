@@ -180,6 +180,8 @@ pub struct Simulation {
     before: Vec<f64>,
     /// The reduced model's midpoint step, solved once for dt.
     linear_step: Option<crate::reduced::LinearStep>,
+    /// Whether the step's input has rod loads (tip force or moment, distributed).
+    rod_loaded: bool,
 }
 
 impl Simulation {
@@ -224,6 +226,7 @@ impl Simulation {
         };
         Ok(Self {
             linear_step,
+            rod_loaded: false,
             now: Checkpoint {
                 steps: 0,
                 time: 0.0,
@@ -467,11 +470,31 @@ impl Simulation {
         let mut x = std::mem::take(&mut self.now.x);
         self.before.clear();
         self.before.extend_from_slice(&x);
+        // (energy flows, tip port output at the midpoint, iterations, residual, refreshed)
         let result = match (&self.plant, self.linear_step.as_mut()) {
-            (Plant::Reduced(r), Some(step)) => Ok(step.step(r, &mut x, &self.u)),
-            _ => self.now.solver.step(&self.plant, t, &mut x, &self.u, dt),
+            (Plant::Reduced(r), Some(step)) => {
+                let loaded = self.rod_loaded;
+                let (energy, tip) = step.step(r, &mut x, &self.u, loaded);
+                Ok((energy, tip, 1, 0.0, false))
+            }
+            _ => {
+                let offset = self.plant.rod_ports_offset();
+                self.now
+                    .solver
+                    .step(&self.plant, t, &mut x, &self.u, dt)
+                    .map(|r| {
+                        let tip = [r.outputs_mid[offset], r.outputs_mid[offset + 1]];
+                        (
+                            r.energy,
+                            tip,
+                            r.iterations,
+                            r.residual,
+                            r.refreshed_jacobian,
+                        )
+                    })
+            }
         };
-        let report = match result {
+        let (energy, tip_velocity_local, iterations, residual, refreshed_jacobian) = match result {
             Ok(r) => r,
             Err(e) => {
                 x.copy_from_slice(&self.before);
@@ -480,7 +503,7 @@ impl Simulation {
             }
         };
         let t1 = (self.now.steps + 1) as f64 * dt;
-        let energy = &report.energy;
+        let energy = &energy;
         // H = x^T Q x / 2 with Q > 0: a finite energy means a finite state
         let bad = if !energy.after.is_finite() {
             Some("state")
@@ -496,14 +519,13 @@ impl Simulation {
         }
         self.now.x = x;
         self.now.ledger.record(energy);
-        let offset = self.plant.rod_ports_offset();
-        self.now.tip_velocity_local = [report.outputs_mid[offset], report.outputs_mid[offset + 1]];
+        self.now.tip_velocity_local = tip_velocity_local;
         self.now.steps += 1;
         self.now.time = t1;
         self.now.last = StepStats {
-            iterations: report.iterations,
-            residual: report.residual,
-            refreshed_jacobian: report.refreshed_jacobian,
+            iterations,
+            residual,
+            refreshed_jacobian,
             balance_residual_j: energy.residual(),
         };
         Ok(self.now.last)
@@ -571,7 +593,8 @@ impl Simulation {
         }
         let offset = self.plant.rod_ports_offset();
         let rod_inputs = &mut self.u[offset..];
-        if loads == StaticLoads::default() {
+        self.rod_loaded = loads != StaticLoads::default();
+        if !self.rod_loaded {
             rod_inputs.fill(0.0);
         } else {
             self.plant

@@ -87,7 +87,7 @@ fn the_solved_step_is_the_midpoint_step() {
     let dt = 1e-4;
     let mut a = z0.clone();
     let mut step = LinearStep::new(&m, dt).unwrap();
-    let report = step.step(&m, &mut a, &u);
+    let (energy, _) = step.step(&m, &mut a, &u, false);
     let mut b = z0.clone();
     let mut newton = ImplicitMidpoint::default();
     newton.step(&m, 0.0, &mut b, &u, dt).unwrap();
@@ -101,7 +101,7 @@ fn the_solved_step_is_the_midpoint_step() {
     println!("solved against Newton: {:.2e} of |z|", diff / scale);
     assert!(diff < 1e-9 * scale);
     // the step's own balance at round-off
-    let e = &report.energy;
+    let e = &energy;
     assert!(e.residual().abs() < 1e-13 * e.after.max(e.before), "{e:?}");
 }
 

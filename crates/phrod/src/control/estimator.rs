@@ -41,12 +41,20 @@ pub struct VelocityEstimator {
     p_hat: f64,
     v_hat: f64,
     model: (f64, f64, f64, f64),
+    /// The filter's pole e^{-2 pi f_c T} (filtered difference).
+    pole: f64,
 }
 
 impl VelocityEstimator {
     /// An estimator sampled every `period` s, for a tube of mass, stiffness, damping and force
     /// factor `model` (used by the observer only).
     pub fn new(kind: EstimatorKind, period: f64, model: (f64, f64, f64, f64)) -> Self {
+        let pole = match kind {
+            EstimatorKind::FilteredDifference { cutoff_hz } => {
+                (-2.0 * std::f64::consts::PI * cutoff_hz * period).exp()
+            }
+            _ => 0.0,
+        };
         Self {
             kind,
             period,
@@ -55,6 +63,7 @@ impl VelocityEstimator {
             p_hat: 0.0,
             v_hat: 0.0,
             model,
+            pole,
         }
     }
 
@@ -72,13 +81,13 @@ impl VelocityEstimator {
         let t = self.period;
         match self.kind {
             EstimatorKind::True => true_velocity,
-            EstimatorKind::FilteredDifference { cutoff_hz } => {
+            EstimatorKind::FilteredDifference { .. } => {
                 let d = match self.last_position {
                     Some(p) => (measured - p) / t,
                     None => 0.0,
                 };
                 self.last_position = Some(measured);
-                let a = (-2.0 * std::f64::consts::PI * cutoff_hz * t).exp();
+                let a = self.pole;
                 self.filtered = a * self.filtered + (1.0 - a) * d;
                 self.filtered
             }
