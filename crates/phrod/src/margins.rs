@@ -15,7 +15,7 @@
 //! voltage with the other axis open: $L_a(z) = -K_{aa}(z) P_{aa}(z)$.
 
 use crate::analysis::AnalysisError;
-use crate::control::{ControllerKind, EstimatorKind, Law};
+use crate::control::{observer_update_matrix, ControllerKind, EstimatorKind, Law};
 use crate::linear::{linearize, Linearization};
 use crate::scenario::Scenario;
 use faer::linalg::solvers::Solve;
@@ -165,24 +165,39 @@ impl LinearController {
         let model = settings.model.as_ref().unwrap_or(&drive.tube);
         let period = 1.0 / settings.rate_hz;
         let d = settings.delay_samples;
-        let filter = match settings.estimator {
-            EstimatorKind::FilteredDifference { cutoff_hz } => {
-                Some((-2.0 * std::f64::consts::PI * cutoff_hz * period).exp())
-            }
+        // the tip's estimator: a filtered difference (also under the observer, at the
+        // observer's bandwidth, as the controller runs it) or the true velocity
+        let pole = |cutoff_hz: f64| (-2.0 * std::f64::consts::PI * cutoff_hz * period).exp();
+        let tip_filter = match settings.estimator {
+            EstimatorKind::FilteredDifference { cutoff_hz } => Some(pole(cutoff_hz)),
+            EstimatorKind::Observer { bandwidth_hz } => Some(pole(bandwidth_hz)),
             EstimatorKind::True => None,
-            EstimatorKind::Observer { .. } => {
-                return Err(AnalysisError::Setting {
-                    field: "control.velocity_estimator",
-                    value: "\"observer\"".into(),
-                    reason: "margins are computed for the filtered_difference and true estimators",
-                })
-            }
         };
-        // state layout: delay line (d x 4 positions), then per axis: previous tube position,
-        // filtered tube velocity, previous tip position, filtered tip velocity
+        let amplifier = drive.amplifier_gain;
+        // the tube's observer per axis, as the linear map it is
+        let observers = [&model.axis1, &model.axis2].map(|axis| {
+            observer_update_matrix(
+                settings.estimator,
+                period,
+                (model.mass, axis.stiffness, axis.damping, axis.force_factor),
+            )
+        });
+        let observer = observers[0].is_some();
+        // state layout: delay line (d x 4 positions), then per axis: the tube's estimator
+        // (filtered difference: previous position, filtered velocity; observer: p^, v^,
+        // previous position, applied voltage of the last period), the tip's (previous
+        // position, filtered velocity), then the output regulator's oscillators (w, v)
         let nd = 4 * d;
-        let ne = if filter.is_some() { 8 } else { 0 };
-        // the output regulator's oscillators (w, v) per axis and frequency, after the filters
+        let tube_n = if observer {
+            4
+        } else if tip_filter.is_some() {
+            2
+        } else {
+            0
+        };
+        let tip_n = if tip_filter.is_some() { 2 } else { 0 };
+        let per_axis = tube_n + tip_n;
+        let ne = 2 * per_axis;
         let im = settings.internal_model.as_ref();
         let oscillators = im.map_or([0, 0], |m| [0, 1].map(|a| m.frequencies_hz[a].len()));
         let nc = nd + ne + 2 * (oscillators[0] + oscillators[1]);
@@ -209,50 +224,81 @@ impl LinearController {
                 }
             }
         }
+        // a state's next value: the row (c over the states, m over the measurements) added
+        let mut set_next = |row: usize, c: &[f64], m: &[f64]| {
+            for j in 0..nc {
+                ac[(row, j)] += c[j];
+            }
+            for j in 0..MEASUREMENTS {
+                bc[(row, j)] += m[j];
+            }
+        };
         for a in 0..2 {
             let axis = if a == 0 { &model.axis1 } else { &model.axis2 };
             // the plant's B takes the commanded voltage (amplifier gain included)
             let gain = 1.0 / axis.force_factor;
             let (pc, pm) = delayed(a);
             let (zc, zm) = delayed(2 + a);
-            // velocity estimate of position (pc, pm) with filter states at `base`:
-            // v = f a + (1 - a)/T (p - s); s+ = p; f+ = v
-            let velocity =
-                |pc: &[f64], pm: &[f64], base: usize, truth: usize| -> (Vec<f64>, Vec<f64>) {
-                    match filter {
-                        None => {
-                            let mut m = vec![0.0; MEASUREMENTS];
-                            m[truth] = 1.0;
-                            (vec![0.0; nc], m)
-                        }
-                        Some(al) => {
-                            let k = (1.0 - al) / period;
-                            let mut c: Vec<f64> = pc.iter().map(|x| k * x).collect();
-                            let m: Vec<f64> = pm.iter().map(|x| k * x).collect();
-                            c[base] -= k;
-                            c[base + 1] += al;
-                            (c, m)
-                        }
+            let unit = |k: usize| {
+                let mut c = vec![0.0; nc];
+                c[k] = 1.0;
+                c
+            };
+            // filtered difference of position (xc, xm) with states (previous, filtered) at
+            // `base`: v = f al + (1 - al)/T (p - s); s+ = p; f+ = v
+            let filtered = |xc: &[f64], xm: &[f64], base: usize, al: f64| {
+                let k = (1.0 - al) / period;
+                let mut c: Vec<f64> = xc.iter().map(|x| k * x).collect();
+                let m: Vec<f64> = xm.iter().map(|x| k * x).collect();
+                c[base] -= k;
+                c[base + 1] += al;
+                (c, m)
+            };
+            let truth = |o: usize| {
+                let mut m = vec![0.0; MEASUREMENTS];
+                m[o] = 1.0;
+                (vec![0.0; nc], m)
+            };
+            let tube_base = nd + per_axis * a;
+            let tip_base = tube_base + tube_n;
+            let (qc, qm) = match (observers[a], tip_filter) {
+                // v^+ = M[1] . (p^, v^, previous, measured, V)
+                (Some(o), _) => {
+                    let mut c: Vec<f64> = pc.iter().map(|x| o[1][3] * x).collect();
+                    let m: Vec<f64> = pm.iter().map(|x| o[1][3] * x).collect();
+                    for (k, at) in [(0, 0), (1, 1), (2, 2), (4, 3)] {
+                        c[tube_base + at] += o[1][k];
                     }
-                };
-            let tube_base = nd + 4 * a;
-            let tip_base = nd + 4 * a + 2;
-            let (qc, qm) = velocity(&pc, &pm, tube_base, 4 + a);
-            let (tc, tm) = velocity(&zc, &zm, tip_base, 6 + a);
-            if filter.is_some() {
-                for (base, (xc, xm), (vc, vm)) in [
-                    (tube_base, (&pc, &pm), (&qc, &qm)),
-                    (tip_base, (&zc, &zm), (&tc, &tm)),
-                ] {
-                    for j in 0..nc {
-                        ac[(base, j)] += xc[j];
-                        ac[(base + 1, j)] += vc[j];
-                    }
-                    for j in 0..MEASUREMENTS {
-                        bc[(base, j)] += xm[j];
-                        bc[(base + 1, j)] += vm[j];
-                    }
+                    (c, m)
                 }
+                (None, Some(al)) => filtered(&pc, &pm, tube_base, al),
+                (None, None) => truth(4 + a),
+            };
+            let (tc, tm) = match tip_filter {
+                Some(al) => filtered(&zc, &zm, tip_base, al),
+                None => truth(6 + a),
+            };
+            match observers[a] {
+                Some(o) => {
+                    let mut c: Vec<f64> = pc.iter().map(|x| o[0][3] * x).collect();
+                    let m: Vec<f64> = pm.iter().map(|x| o[0][3] * x).collect();
+                    for (k, at) in [(0, 0), (1, 1), (2, 2), (4, 3)] {
+                        c[tube_base + at] += o[0][k];
+                    }
+                    set_next(tube_base, &c, &m);
+                    set_next(tube_base + 1, &qc, &qm);
+                    set_next(tube_base + 2, &pc, &pm);
+                    // (the applied voltage's row is the output's, set below)
+                }
+                None if tube_n > 0 => {
+                    set_next(tube_base, &pc, &pm);
+                    set_next(tube_base + 1, &qc, &qm);
+                }
+                None => {}
+            }
+            if tip_n > 0 {
+                set_next(tip_base, &zc, &zm);
+                set_next(tip_base + 1, &tc, &tm);
             }
             // F as a combination of the delayed positions and the estimates
             let mut fc = vec![0.0; nc];
@@ -284,21 +330,19 @@ impl LinearController {
                             let angle = 2.0 * std::f64::consts::PI * f * period;
                             let (c, sn) = (angle.cos(), angle.sin());
                             let (w, v) = (first + 2 * i, first + 2 * i + 1);
-                            ac[(w, w)] += c;
-                            ac[(w, v)] += sn;
-                            ac[(v, w)] -= sn;
-                            ac[(v, v)] += c;
-                            for j in 0..nc {
-                                ac[(w, j)] -= (c - 1.0) * oc[j];
-                                ac[(v, j)] += sn * oc[j];
-                            }
-                            for j in 0..MEASUREMENTS {
-                                bc[(w, j)] -= (c - 1.0) * om[j];
-                                bc[(v, j)] += sn * om[j];
-                            }
-                            let mut unit = vec![0.0; nc];
-                            unit[w] = 1.0;
-                            add(k, &unit, &[0.0; MEASUREMENTS]);
+                            let row = |cw: f64, cv: f64, ce: f64| {
+                                let mut rc: Vec<f64> = oc.iter().map(|x| -ce * x).collect();
+                                let rm: Vec<f64> = om.iter().map(|x| -ce * x).collect();
+                                rc[w] += cw;
+                                rc[v] += cv;
+                                (rc, rm)
+                            };
+                            // e = -p: w+ = c w + s v + (c - 1) e, v+ = -s w + c v - s e
+                            let (wc, wm) = row(c, sn, c - 1.0);
+                            let (vc, vm) = row(-sn, c, -sn);
+                            set_next(w, &wc, &wm);
+                            set_next(v, &vc, &vm);
+                            add(k, &unit(w), &[0.0; MEASUREMENTS]);
                             add(-k, oc, om);
                         }
                     }
@@ -314,6 +358,12 @@ impl LinearController {
             }
             for j in 0..MEASUREMENTS {
                 dc[(a, j)] = gain * fm[j];
+            }
+            // the observer's voltage of the last period: the applied (amplified) output
+            if observer {
+                let vc: Vec<f64> = fc.iter().map(|x| amplifier * gain * x).collect();
+                let vm: Vec<f64> = fm.iter().map(|x| amplifier * gain * x).collect();
+                set_next(tube_base + 3, &vc, &vm);
             }
         }
         Ok(LinearController { ac, bc, cc, dc })

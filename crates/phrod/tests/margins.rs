@@ -62,8 +62,13 @@ fn the_predicted_stability_limit_separates_settling_from_diverging_runs() {
     let at = lin.report(0.98 * limit).unwrap();
     assert!(at.stable);
     assert!(!lin.report(1.02 * limit).unwrap().stable);
-    // the nonlinear run's oscillation (the fiber's first mode, about 85 Hz, which the tip
-    // feedback destabilizes) grows or decays at the rate of the predicted eigenvalue
+    growth_rates_match(&lin, limit, scenario);
+}
+
+/// The nonlinear run's oscillation (the fiber's first mode, about 85 Hz, which the tip
+/// feedback destabilizes) grows or decays at the rate of the predicted eigenvalue, at 0.7 and
+/// 1.4 times the predicted limit (within 20 %).
+fn growth_rates_match(lin: &SampledLoop, limit: f64, scenario: impl Fn(f64) -> Scenario) {
     for factor in [0.7, 1.4] {
         let k = factor * limit;
         let vals = lin.eigenvalues(k).unwrap();
@@ -72,7 +77,7 @@ fn the_predicted_stability_limit_separates_settling_from_diverging_runs() {
             .find(|v| v.im.atan2(v.re).abs() > 0.01)
             .expect("an oscillatory eigenvalue");
         let predicted = mode.norm().ln() / 1e-4;
-        let s = scenario(k).clone();
+        let s = scenario(k);
         let mut rec = Recorder::default();
         let summary = run_scenario(&s, &mut rec).unwrap();
         assert_eq!(summary.status, RunStatus::Completed);
@@ -97,4 +102,30 @@ fn the_predicted_stability_limit_separates_settling_from_diverging_runs() {
             "K~ = {k}: predicted {predicted}, measured {measured}"
         );
     }
+}
+
+/// The loop with the model-based observer of the tube's velocity (its update taken as the
+/// linear map the controller runs) is predicted as well: the limit it moves to, and the growth
+/// rates on both sides of it.
+#[test]
+fn the_observer_loop_is_predicted_too() {
+    let text = LOOP.replace(
+        "velocity_estimator = \"filtered_difference\"\nestimator_cutoff_hz = 500",
+        "velocity_estimator = \"observer\"\nobserver_bandwidth_hz = 500",
+    );
+    assert!(text.contains("observer"));
+    let make = |k: f64| {
+        Scenario::from_toml(
+            &text.replace("k_tilde = 2.0", &format!("k_tilde = {k}")),
+            "t",
+        )
+        .unwrap()
+    };
+    let lin = SampledLoop::new(&make(2.0)).unwrap();
+    let limit = lin
+        .stability_limit(1.0, 100.0)
+        .unwrap()
+        .expect("a limit in 1..100 N/m");
+    println!("observer: predicted limit K~ = {limit} N/m");
+    growth_rates_match(&lin, limit, make);
 }

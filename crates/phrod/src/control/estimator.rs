@@ -125,6 +125,30 @@ impl VelocityEstimator {
     }
 }
 
+/// The observer's update as the linear map it is: the coefficients of $(\hat p^+, \hat v^+)$
+/// over $(\hat p, \hat v, p_{k-1}, p_k, V)$ (estimate, previous and new measurement, applied
+/// voltage), found by running [`VelocityEstimator::update`] on unit inputs, so that an
+/// analysis of the loop uses exactly what the loop runs. `None` for the other kinds.
+pub fn observer_update_matrix(
+    kind: EstimatorKind,
+    period: f64,
+    model: (f64, f64, f64, f64),
+) -> Option<[[f64; 5]; 2]> {
+    if !matches!(kind, EstimatorKind::Observer { .. }) {
+        return None;
+    }
+    let columns: [(f64, f64); 5] = std::array::from_fn(|i| {
+        let unit = |j: usize| if i == j { 1.0 } else { 0.0 };
+        let mut e = VelocityEstimator::new(kind, period, model);
+        e.p_hat = unit(0);
+        e.v_hat = unit(1);
+        e.last_position = Some(unit(2));
+        e.update(unit(3), unit(4), 0.0);
+        (e.p_hat, e.v_hat)
+    });
+    Some([columns.map(|c| c.0), columns.map(|c| c.1)])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
