@@ -130,6 +130,101 @@ pub struct Bode {
     pub amplifier_gain: f64,
 }
 
+/// The (tip, tube) position rows of each voltage axis over the plant's states at `x0`.
+fn output_rows(plant: &Plant, x0: &[f64]) -> Result<[Vec<Vec<f64>>; 2], AnalysisError> {
+    match plant {
+        Plant::Scanner(sys) => {
+            Ok([0, 1].map(|a| vec![sys.tip_output_row(x0, a), sys.piezo_output_row(a)]))
+        }
+        Plant::Reduced(r) => {
+            let o = r.output_rows();
+            Ok([0, 1].map(|a| vec![o[a].to_vec(), o[2 + a].to_vec()]))
+        }
+        Plant::Rod(_) => Err(AnalysisError::Setting {
+            field: "piezo",
+            value: "none".into(),
+            reason: "a frequency response needs the piezo drive: add a [piezo] table",
+        }),
+    }
+}
+
+/// The aligned output phases of the output regulator's oscillators (docs/model.md, Output
+/// regulation): $\phi = -\pi/2 - \arg G(i\omega)$ at each oscillator's frequency, with $G$ the
+/// regulated position (tip, or tube for the matched law) per commanded force with IDA-PBC's
+/// loop closed, linearized at rest in continuous time with the true velocity,
+/// $G = \rho P_y / (1 + \rho \tilde K P_y - \rho (K + (b - \tilde b) s) P_p)$ ($P_y$, $P_p$:
+/// regulated and tube position per force on the tube, $\rho$ the plant's over the model's force
+/// factor), times the lag $e^{-i\omega T (1/2 + d)}$ of the hold and the measurement delay.
+pub fn regulator_phases(scenario: &Scenario) -> Result<[Vec<f64>; 2], AnalysisError> {
+    use faer::c64;
+    let setting = |reason: &'static str| AnalysisError::Setting {
+        field: "control",
+        value: "none".into(),
+        reason,
+    };
+    let c = scenario
+        .control
+        .as_ref()
+        .ok_or(setting("aligned phases need a [control] table"))?;
+    let im = c
+        .internal_model
+        .as_ref()
+        .ok_or(setting("aligned phases need law = \"output_regulation\""))?;
+    let crate::control::ControllerKind::IdaPbc {
+        k_tilde,
+        b_tilde,
+        law,
+    } = c.controller
+    else {
+        return Err(setting("aligned phases need an IDA-PBC law"));
+    };
+    let drive = scenario
+        .drive
+        .as_ref()
+        .ok_or(setting("aligned phases need a [piezo] table"))?;
+    let model = c.model.as_ref().unwrap_or(&drive.tube);
+    let plant = scenario.plant();
+    let x0 = plant.rest_state();
+    let u0 = plant.zero_input();
+    let rows = output_rows(&plant, &x0)?;
+    let period = 1.0 / c.rate_hz;
+    let mut phases: [Vec<f64>; 2] = Default::default();
+    for a in 0..2 {
+        let freqs = &im.frequencies_hz[a];
+        if freqs.is_empty() {
+            continue;
+        }
+        let (plant_axis, model_axis) = if a == 0 {
+            (&drive.tube.axis1, &model.axis1)
+        } else {
+            (&drive.tube.axis2, &model.axis2)
+        };
+        let responses = frequency_response(&plant, &x0, &u0, a, &rows[a], freqs)
+            .map_err(|e| AnalysisError::Failed(format!("frequency response: {e}")))?;
+        let per_force = |r: &Response| {
+            let (s, c) = r.phase_deg.to_radians().sin_cos();
+            c64::new(c, s) * (r.magnitude / plant_axis.force_factor)
+        };
+        let rho = plant_axis.force_factor / model_axis.force_factor;
+        for (i, f) in freqs.iter().enumerate() {
+            let w = 2.0 * std::f64::consts::PI * f;
+            let (tip, tube) = (per_force(&responses[0][i]), per_force(&responses[1][i]));
+            let regulated = if law == crate::control::Law::Tip {
+                tip
+            } else {
+                tube
+            };
+            let spring = c64::new(model_axis.stiffness, w * (model_axis.damping - b_tilde));
+            let one = c64::new(1.0, 0.0);
+            let g = regulated * rho / (one + regulated * (rho * k_tilde) - spring * tube * rho);
+            let lag = -w * period * (0.5 + c.delay_samples as f64);
+            let arg = g.im.atan2(g.re) + lag;
+            phases[a].push(-std::f64::consts::FRAC_PI_2 - arg);
+        }
+    }
+    Ok(phases)
+}
+
 /// The frequency response from `from` to `to` Hz at `points` log-spaced frequencies.
 pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bode, AnalysisError> {
     if !(from.is_finite() && from > 0.0) {
@@ -160,23 +255,7 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
     let plant = scenario.plant();
     let x0 = plant.rest_state();
     let u0 = plant.zero_input();
-    // (tip, tube) output rows per axis over the plant's states
-    let rows: [Vec<Vec<f64>>; 2] = match &plant {
-        Plant::Scanner(sys) => {
-            [0, 1].map(|a| vec![sys.tip_output_row(&x0, a), sys.piezo_output_row(a)])
-        }
-        Plant::Reduced(r) => {
-            let o = r.output_rows();
-            [0, 1].map(|a| vec![o[a].to_vec(), o[2 + a].to_vec()])
-        }
-        Plant::Rod(_) => {
-            return Err(AnalysisError::Setting {
-                field: "piezo",
-                value: "none".into(),
-                reason: "a frequency response needs the piezo drive: add a [piezo] table",
-            })
-        }
-    };
+    let rows = output_rows(&plant, &x0)?;
     let freqs = log_frequencies(from, to, points);
     let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
     let mut tip: [Vec<Response>; 2] = Default::default();

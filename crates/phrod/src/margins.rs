@@ -322,7 +322,7 @@ impl LinearController {
                     add(axis.stiffness, &pc, &pm);
                     add(axis.damping - b_tilde, &qc, &qm);
                     // internal model on e = -p (see internal_model.rs): u = w + e,
-                    // (w, v)+ = (c u + s v - e, -s u + c v), F += k u
+                    // (w, v)+ = (c u + s v - e, -s u + c v), F += k (cos phi u + sin phi v)
                     if let Some(m) = im {
                         let k = m.stiffness_n_per_m;
                         let first = nd + ne + 2 * if a == 0 { 0 } else { oscillators[0] };
@@ -342,8 +342,11 @@ impl LinearController {
                             let (vc, vm) = row(-sn, c, -sn);
                             set_next(w, &wc, &wm);
                             set_next(v, &vc, &vm);
-                            add(k, &unit(w), &[0.0; MEASUREMENTS]);
-                            add(-k, oc, om);
+                            let phi = m.phases_rad[a].get(i).copied().unwrap_or(0.0);
+                            let (co, so) = (phi.cos(), phi.sin());
+                            add(k * co, &unit(w), &[0.0; MEASUREMENTS]);
+                            add(-k * co, oc, om);
+                            add(k * so, &unit(v), &[0.0; MEASUREMENTS]);
                         }
                     }
                 }

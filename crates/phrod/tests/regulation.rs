@@ -195,3 +195,42 @@ fn regulator_settings_are_checked() {
         3.0
     );
 }
+
+/// Above the fiber's first resonance (84.7 Hz) the tip inverts: the passive internal model
+/// then pushes its pair to the right (the linearized loop is unstable at 120 Hz), and the
+/// phase-aligned form, phi = -pi/2 - arg G from the linearized loop, pulls it left: stable,
+/// and a 10 um circle at 120 Hz is tracked within 1 % in 4 s on the nonlinear fiber.
+#[test]
+fn the_aligned_regulator_tracks_above_the_fibers_resonance() {
+    let at_120 = [
+        ("reference.x.frequency_hz", "120.0"),
+        ("reference.y.frequency_hz", "120.0"),
+        ("reference.x.amplitude", "10e-6"),
+        ("reference.y.amplitude", "10e-6"),
+        ("time.duration_s", "4.0"),
+    ];
+    let passive = scenario(CIRCLE, &at_120);
+    let lin = SampledLoop::new(&passive).unwrap();
+    assert!(!lin.report(lin.k_tilde()).unwrap().stable);
+    let mut set = at_120.to_vec();
+    set.push(("control.regulator_phase", "\"aligned\""));
+    let aligned = scenario(CIRCLE, &set);
+    let im = aligned
+        .control
+        .as_ref()
+        .unwrap()
+        .internal_model
+        .clone()
+        .unwrap();
+    assert!(im.phases_rad[0][0].abs() > 1.0, "{im:?}");
+    let lin = SampledLoop::new(&aligned).unwrap();
+    assert!(lin.report(lin.k_tilde()).unwrap().stable);
+    let (summary, _) = run(&aligned);
+    let (amplitude, phase) = worst_errors(&summary);
+    println!(
+        "aligned at 120 Hz: {amplitude:.3} %, {phase:.3} deg (phi = {:.3} rad)",
+        im.phases_rad[0][0]
+    );
+    assert!(amplitude < 1.0 && phase < 1.0);
+    assert!(summary.control.unwrap().diverging.is_none());
+}

@@ -12,6 +12,15 @@
 //! $F \dot e$, which is minus the power $F \dot p$ it gives the plant (a power-preserving
 //! interconnection, exact when $p$ is collocated with the force: the tube).
 //!
+//! Phase-aligned form: $F = k(\cos\phi\,(w + e) + \sin\phi\, v)$, i.e.
+//! $F = k\,\frac{s^2\cos\phi - \omega s \sin\phi}{s^2 + \omega^2} E$, still infinite at
+//! $\omega$. To first order the pair at $i\omega$ moves by
+//! $\delta = -i\,\tfrac{k\omega}{2} e^{i\phi} G(i\omega)$ ($G$: the regulated position per
+//! force with the rest of the loop closed); $\phi = -\pi/2 - \arg G$ points it straight left
+//! whatever the plant's phase (above the fiber's resonance, where the passive form
+//! destabilizes). It is not passive for $\phi \ne 0$: $H$ is then the oscillators' energy, not
+//! a Lyapunov function, and stability is the linearized loop's (`phrod margins`).
+//!
 //! Sampled at the period $T$ with the error held ($e_k$ over the period), the update is exact:
 //! $(w_{k+1} + e_k, v_{k+1}) = R(\omega T)(w_k + e_k, v_k)$, a rotation, so the discrete model
 //! has its poles at $e^{\pm i \omega T}$ exactly and keeps the internal-model principle for the
@@ -24,6 +33,21 @@ pub struct InternalModel {
     pub frequencies_hz: [Vec<f64>; 2],
     /// Stiffness k of each oscillator, N/m.
     pub stiffness_n_per_m: f64,
+    /// How the output phases are chosen.
+    pub phase: RegulatorPhase,
+    /// Output phase phi of each oscillator, rad (0: the passive form; see the module doc).
+    pub phases_rad: [Vec<f64>; 2],
+}
+
+/// How the internal model's output phases are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RegulatorPhase {
+    /// phi = 0: the passive, power-preserving form.
+    Passive,
+    /// phi = -pi/2 - arg G(i w) from the linearized loop (not passive; works above the fiber's
+    /// resonance).
+    Aligned,
 }
 
 /// The running oscillators of one axis: (frequency rad/s, w, v) each.
@@ -31,6 +55,8 @@ pub struct InternalModel {
 pub(crate) struct InternalModelState {
     stiffness: f64,
     rotation: [Vec<(f64, f64)>; 2],
+    /// (cos phi, sin phi) of each oscillator's output.
+    output: [Vec<(f64, f64)>; 2],
     states: [Vec<[f64; 2]>; 2],
 }
 
@@ -47,9 +73,18 @@ impl InternalModelState {
                 .collect()
         });
         let states = [0, 1].map(|a| vec![[0.0; 2]; model.frequencies_hz[a].len()]);
+        let output = [0, 1].map(|a| {
+            (0..model.frequencies_hz[a].len())
+                .map(|i| {
+                    let phi = model.phases_rad[a].get(i).copied().unwrap_or(0.0);
+                    (phi.cos(), phi.sin())
+                })
+                .collect()
+        });
         Self {
             stiffness: model.stiffness_n_per_m,
             rotation,
+            output,
             states,
         }
     }
@@ -65,9 +100,13 @@ impl InternalModelState {
     /// with `e` held. N.
     pub(crate) fn update(&mut self, a: usize, e: f64) -> f64 {
         let mut force = 0.0;
-        for (s, (c, sn)) in self.states[a].iter_mut().zip(&self.rotation[a]) {
+        for ((s, (c, sn)), (co, so)) in self.states[a]
+            .iter_mut()
+            .zip(&self.rotation[a])
+            .zip(&self.output[a])
+        {
             let (u, v) = (s[0] + e, s[1]);
-            force += self.stiffness * u;
+            force += self.stiffness * (co * u + so * v);
             s[0] = c * u + sn * v - e;
             s[1] = -sn * u + c * v;
         }
@@ -99,6 +138,8 @@ mod tests {
         let model = InternalModel {
             frequencies_hz: [vec![50.0], vec![]],
             stiffness_n_per_m: 2.0,
+            phase: RegulatorPhase::Passive,
+            phases_rad: [vec![0.0], vec![]],
         };
         let period = 1e-4;
         let mut im = InternalModelState::new(&model, period);
@@ -132,6 +173,8 @@ mod tests {
         let model = InternalModel {
             frequencies_hz: [vec![3.0, 7.5], vec![2.0]],
             stiffness_n_per_m: 5.0,
+            phase: RegulatorPhase::Aligned,
+            phases_rad: [vec![0.0, 0.3], vec![-1.0]],
         };
         let mut im = InternalModelState::new(&model, 1e-3);
         for k in 0..500 {

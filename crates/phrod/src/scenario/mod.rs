@@ -618,6 +618,23 @@ impl Scenario {
             model: ModelKind::Full,
         };
         scenario.model = Self::model_kind(raw.model.as_ref(), &scenario)?;
+        let aligned = scenario
+            .control
+            .as_ref()
+            .and_then(|c| c.internal_model.as_ref())
+            .is_some_and(|m| m.phase == crate::control::RegulatorPhase::Aligned);
+        if aligned {
+            let phases = crate::analysis::regulator_phases(&scenario).map_err(|e| {
+                ScenarioError::Parse(format!("control.regulator_phase = \"aligned\": {e}"))
+            })?;
+            if let Some(m) = scenario
+                .control
+                .as_mut()
+                .and_then(|c| c.internal_model.as_mut())
+            {
+                m.phases_rad = phases;
+            }
+        }
         if auto {
             let chosen = crate::analysis::auto_step(&scenario, max_bias, auto_modes)
                 .map_err(|e| ScenarioError::Parse(format!("time.dt_s = \"auto\": {e}")))?;

@@ -42,6 +42,15 @@ pub enum LawChoice {
     Feedforward,
 }
 
+/// `control.regulator_phase`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum PhaseChoice {
+    Passive,
+    Aligned,
+}
+
 /// `control.k_tilde_unit`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[allow(missing_docs)]
@@ -154,6 +163,8 @@ pub struct RawControl {
     pub regulator_frequencies_hz: Option<Vec<f64>>,
     /// The stiffness of each internal-model oscillator, in `k_tilde_unit`.
     pub regulator_stiffness: Option<f64>,
+    /// How the internal model's output phases are chosen.
+    pub regulator_phase: Option<PhaseChoice>,
     /// The tube the law and the estimator are designed on (default: the plant's).
     pub model: Option<RawPiezo>,
 }

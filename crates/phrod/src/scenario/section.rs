@@ -241,9 +241,17 @@ fn internal_model(
             k_tilde,
         )?,
     };
+    let phase = match c.regulator_phase {
+        None | Some(schema::PhaseChoice::Passive) => crate::control::RegulatorPhase::Passive,
+        Some(schema::PhaseChoice::Aligned) => crate::control::RegulatorPhase::Aligned,
+    };
+    // (aligned phases come from the plant's linearization, once the scenario is built)
+    let phases_rad = [0, 1].map(|a| vec![0.0; frequencies_hz[a].len()]);
     Ok(crate::control::InternalModel {
         frequencies_hz,
         stiffness_n_per_m,
+        phase,
+        phases_rad,
     })
 }
 
@@ -417,6 +425,7 @@ pub(super) fn control(
                 c.regulator_frequencies_hz.is_some(),
             ),
             ("regulator_stiffness", c.regulator_stiffness.is_some()),
+            ("regulator_phase", c.regulator_phase.is_some()),
         ] {
             if given {
                 return Err(field_err(
