@@ -89,13 +89,8 @@ fn margins_and_linearize_refuse_what_they_cannot_take() {
             "150 cells",
         ),
         (
-            vec![
-                "margins",
-                "paper/fig14_ktilde_2000.toml",
-                "--set",
-                "control.velocity_estimator=observer",
-            ],
-            "filtered_difference",
+            vec!["linearize", "reduced/spiral_3_modes.toml", "--preloaded"],
+            "no preloaded operating point",
         ),
     ] {
         let mut cmd = phrod();
