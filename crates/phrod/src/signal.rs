@@ -72,6 +72,37 @@ pub enum SignalSpec {
         #[serde(default)]
         start_s: f64,
     },
+    /// A resonant scanner's amplitude-modulated drive: `amplitude env(t) sin(2 pi frequency t +
+    /// phase)` from `start_s`, the envelope repeating every frame of `ramp_s + hold_s + brake_s +
+    /// rest_s`: a linear ramp from 0 to 1 over `ramp_s` (a spiral's radius), 1 over `hold_s`,
+    /// `-brake_gain` over `brake_s` (an anti-phase burst that stops the resonance), 0 over
+    /// `rest_s` (retrace).
+    AmSine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Carrier frequency, Hz.
+        frequency_hz: f64,
+        /// Phase, rad (default 0).
+        #[serde(default)]
+        phase_rad: f64,
+        /// Start time, s (0 before it; default 0).
+        #[serde(default)]
+        start_s: f64,
+        /// Ramp-up time, s.
+        ramp_s: f64,
+        /// Hold time, s (default 0).
+        #[serde(default)]
+        hold_s: f64,
+        /// Brake time, s (default 0).
+        #[serde(default)]
+        brake_s: f64,
+        /// Brake amplitude relative to the amplitude (default 1).
+        #[serde(default = "one")]
+        brake_gain: f64,
+        /// Rest time, s (default 0).
+        #[serde(default)]
+        rest_s: f64,
+    },
     /// `from` until `start_s`, linear to `to` at `end_s`, then `to` (a ramp).
     Ramp {
         /// Start of the ramp, s.
@@ -98,6 +129,48 @@ pub enum SignalSpec {
         #[serde(default)]
         column: Option<String>,
     },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The frame of an amplitude-modulated drive: ramp, hold, brake (at `-brake_gain`), rest, s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Envelope {
+    /// Ramp-up time, s (> 0).
+    pub ramp_s: f64,
+    /// Hold time, s.
+    pub hold_s: f64,
+    /// Brake time, s.
+    pub brake_s: f64,
+    /// Brake amplitude relative to the amplitude.
+    pub brake_gain: f64,
+    /// Rest time, s.
+    pub rest_s: f64,
+}
+
+impl Envelope {
+    /// The frame's length, s.
+    pub fn frame_s(&self) -> f64 {
+        self.ramp_s + self.hold_s + self.brake_s + self.rest_s
+    }
+    /// The envelope `tau` s into the run (repeating every frame; 0 before 0).
+    pub fn at(&self, tau: f64) -> f64 {
+        if tau < 0.0 {
+            return 0.0;
+        }
+        let t = tau % self.frame_s();
+        if t < self.ramp_s {
+            t / self.ramp_s
+        } else if t < self.ramp_s + self.hold_s {
+            1.0
+        } else if t < self.ramp_s + self.hold_s + self.brake_s {
+            -self.brake_gain
+        } else {
+            0.0
+        }
+    }
 }
 
 /// A validated signal.
@@ -133,6 +206,19 @@ pub enum Signal {
         offset: f64,
         /// Start, s.
         start_s: f64,
+    },
+    /// `amplitude envelope(t - start_s) sin(2 pi frequency_hz t + phase_rad)`.
+    AmSine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Carrier frequency, Hz.
+        frequency_hz: f64,
+        /// Phase, rad.
+        phase_rad: f64,
+        /// Start, s.
+        start_s: f64,
+        /// The envelope's frame.
+        envelope: Envelope,
     },
     /// Linear from `from` at `start_s` to `to` at `end_s`, constant outside.
     Ramp {
@@ -214,6 +300,50 @@ impl Signal {
                     start_s: finite(&format!("{field}.start_s"), *start_s)?,
                 }
             }
+            SignalSpec::AmSine {
+                amplitude,
+                frequency_hz,
+                phase_rad,
+                start_s,
+                ramp_s,
+                hold_s,
+                brake_s,
+                brake_gain,
+                rest_s,
+            } => {
+                let nonneg = |name: &str, v: f64| -> Result<f64, SignalError> {
+                    let v = finite(&format!("{field}.{name}"), v)?;
+                    if v < 0.0 {
+                        return Err(SignalError::Field {
+                            field: format!("{field}.{name}"),
+                            value: v,
+                            reason: "must be >= 0",
+                        });
+                    }
+                    Ok(v)
+                };
+                let ramp = nonneg("ramp_s", *ramp_s)?;
+                if ramp == 0.0 {
+                    return Err(SignalError::Field {
+                        field: format!("{field}.ramp_s"),
+                        value: ramp,
+                        reason: "must be > 0",
+                    });
+                }
+                Signal::AmSine {
+                    amplitude: finite(&format!("{field}.amplitude"), *amplitude)?,
+                    frequency_hz: nonneg("frequency_hz", *frequency_hz)?,
+                    phase_rad: finite(&format!("{field}.phase_rad"), *phase_rad)?,
+                    start_s: finite(&format!("{field}.start_s"), *start_s)?,
+                    envelope: Envelope {
+                        ramp_s: ramp,
+                        hold_s: nonneg("hold_s", *hold_s)?,
+                        brake_s: nonneg("brake_s", *brake_s)?,
+                        brake_gain: nonneg("brake_gain", *brake_gain)?,
+                        rest_s: nonneg("rest_s", *rest_s)?,
+                    },
+                }
+            }
             SignalSpec::Ramp {
                 start_s,
                 end_s,
@@ -259,12 +389,33 @@ impl Signal {
         })
     }
 
-    /// The frequencies (Hz) of the sines in this signal, for the time-step check.
+    /// The frequencies (Hz) of the sines and carriers in this signal, for the time-step check.
     pub fn frequencies_hz(&self) -> Vec<f64> {
         match self {
-            Signal::Sine { frequency_hz, .. } => vec![frequency_hz.abs()],
+            Signal::Sine { frequency_hz, .. } | Signal::AmSine { frequency_hz, .. } => {
+                vec![frequency_hz.abs()]
+            }
             Signal::Sum(terms) => terms.iter().flat_map(|s| s.frequencies_hz()).collect(),
             _ => Vec::new(),
+        }
+    }
+
+    /// The frequencies (Hz) of a periodic sum of sines, for the periodic metrics and the
+    /// output regulator: those of its sines, and none if it holds an amplitude-modulated drive
+    /// (whose spectrum is not its carrier).
+    pub fn periodic_frequencies_hz(&self) -> Vec<f64> {
+        if self.modulated() {
+            Vec::new()
+        } else {
+            self.frequencies_hz()
+        }
+    }
+
+    fn modulated(&self) -> bool {
+        match self {
+            Signal::AmSine { .. } => true,
+            Signal::Sum(terms) => terms.iter().any(Signal::modulated),
+            _ => false,
         }
     }
 
@@ -303,6 +454,21 @@ impl Signal {
                     offset
                         + amplitude
                             * (2.0 * std::f64::consts::PI * frequency_hz * t + phase_rad).sin()
+                }
+            }
+            Signal::AmSine {
+                amplitude,
+                frequency_hz,
+                phase_rad,
+                start_s,
+                envelope,
+            } => {
+                if t < *start_s {
+                    0.0
+                } else {
+                    amplitude
+                        * envelope.at(t - start_s)
+                        * (2.0 * std::f64::consts::PI * frequency_hz * t + phase_rad).sin()
                 }
             }
             Signal::Ramp {
@@ -456,6 +622,47 @@ fn physical_line(text: &str, byte: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The amplitude-modulated drive's envelope, frame by frame: the ramp's slope, the hold,
+    /// the anti-phase brake, the rest, and the next frame; the carrier under it.
+    #[test]
+    fn the_modulated_drive_follows_its_envelope() {
+        let spec: SignalSpec = toml::from_str(
+            "kind = \"am_sine\"\namplitude = 2.0\nfrequency_hz = 100.0\nphase_rad = 0.5\nstart_s = 0.1\nramp_s = 0.2\nhold_s = 0.1\nbrake_s = 0.05\nbrake_gain = 0.5\nrest_s = 0.05",
+        )
+        .unwrap();
+        let s = Signal::from_spec(&spec, "x", Path::new(".")).unwrap();
+        let Signal::AmSine { envelope, .. } = &s else {
+            panic!("{s:?}")
+        };
+        assert!((envelope.frame_s() - 0.4).abs() < 1e-15);
+        for (tau, env) in [
+            (0.0, 0.0),
+            (0.05, 0.25),
+            (0.15, 0.75),
+            (0.25, 1.0),
+            (0.32, -0.5),
+            (0.37, 0.0),
+            (0.45, 0.25),
+        ] {
+            assert!(
+                (envelope.at(tau) - env).abs() < 1e-12,
+                "{tau}: {}",
+                envelope.at(tau)
+            );
+            let t = 0.1 + tau;
+            let carrier = (2.0 * std::f64::consts::PI * 100.0 * t + 0.5).sin();
+            assert!((s.value(t) - 2.0 * env * carrier).abs() < 1e-12, "{tau}");
+        }
+        assert_eq!(s.value(0.05), 0.0);
+        assert_eq!(s.frequencies_hz(), vec![100.0]);
+        assert!(s.periodic_frequencies_hz().is_empty());
+        let bad: SignalSpec =
+            toml::from_str("kind = \"am_sine\"\namplitude = 1.0\nfrequency_hz = 1.0\nramp_s = 0.0")
+                .unwrap();
+        let e = Signal::from_spec(&bad, "voltage.x", Path::new(".")).unwrap_err();
+        assert!(e.to_string().contains("voltage.x.ramp_s"), "{e}");
+    }
 
     #[test]
     fn signals_compose() {

@@ -333,7 +333,7 @@ pub fn run_scenario(
         Some(d) if scenario.control.is_none() => (0..2)
             .filter_map(|a| {
                 let f = d.voltage[a]
-                    .frequencies_hz()
+                    .periodic_frequencies_hz()
                     .into_iter()
                     .fold(f64::INFINITY, f64::min);
                 (f.is_finite() && f > 0.0)
@@ -401,7 +401,7 @@ pub fn run_scenario(
             axes: [0, 1].map(|a| axis_metrics(&series[a], &history, a, saturation)),
             periodic: [0, 1].map(|a| {
                 let freqs = match &c.reference {
-                    crate::control::Reference::Axes(axes) => axes[a].frequencies_hz(),
+                    crate::control::Reference::Axes(axes) => axes[a].periodic_frequencies_hz(),
                     _ => Vec::new(),
                 };
                 if freqs.is_empty() {

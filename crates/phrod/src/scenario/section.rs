@@ -206,7 +206,7 @@ fn internal_model(
             let axes = match reference {
                 crate::control::Reference::Axes(axes) => [0, 1].map(|a| {
                     let mut f: Vec<f64> = axes[a]
-                        .frequencies_hz()
+                        .periodic_frequencies_hz()
                         .into_iter()
                         .filter(|f| *f > 0.0)
                         .collect();
