@@ -640,3 +640,31 @@ fn bench_reports_every_case() {
         assert!((0.5..8.0).contains(&it), "{}: {it}", c["case"]);
     }
 }
+
+/// `phrod modes --dt` on a scanner names the coupled resonances and where the run's step puts
+/// them: the frequency to drive a resonant scan at (the spiral example's 84.65 Hz).
+#[test]
+fn modes_name_the_coupled_resonance_at_the_step() {
+    let o = phrod()
+        .args(["modes", "--count", "2", "--dt", "1e-4"])
+        .arg(example("scanning/spiral_drive.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.contains("implicit midpoint rule gives them"))
+        .unwrap_or_else(|| panic!("{text}"));
+    let first: f64 = line
+        .split(": ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    assert!((first - 84.65).abs() < 0.01, "{line}");
+    assert!(
+        text.contains("on the tube (fiber and tube coupled)"),
+        "{text}"
+    );
+}

@@ -336,7 +336,7 @@ pub const MAX_BIAS_PERCENT: f64 = 0.5;
 /// The lowest two modes are checked always, higher ones when a drive reaches them.
 pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let dt = scenario.dt;
-    let hz = mode_frequencies(scenario);
+    let hz = plant_frequencies_hz(scenario);
     let modes: Vec<ModeWarp> = hz
         .iter()
         .map(|&f| {
@@ -398,9 +398,10 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     }
 }
 
-/// The first six frequencies of the system at rest, Hz: from a modal analysis, or beyond
-/// [`MAX_MODAL_CELLS`] the Euler-Bernoulli cantilever's (each twice, one per lateral axis).
-fn mode_frequencies(scenario: &Scenario) -> Vec<f64> {
+/// The first six frequencies of the simulated system at rest (the fiber on its tube, coupled,
+/// for a scanner), Hz: from a modal analysis, or beyond [`MAX_MODAL_CELLS`] the
+/// Euler-Bernoulli cantilever's (each twice, one per lateral axis).
+pub fn plant_frequencies_hz(scenario: &Scenario) -> Vec<f64> {
     let mut hz: Vec<f64> = if scenario.cells <= MAX_MODAL_CELLS {
         let plant = scenario.plant();
         let x0 = plant.rest_state();
@@ -493,7 +494,7 @@ pub fn auto_step(
     max_bias: f64,
     modes: usize,
 ) -> Result<AutoStep, AnalysisError> {
-    let mut candidates: Vec<(String, f64)> = mode_frequencies(scenario)
+    let mut candidates: Vec<(String, f64)> = plant_frequencies_hz(scenario)
         .into_iter()
         .take(modes)
         .enumerate()

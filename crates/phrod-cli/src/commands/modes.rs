@@ -75,6 +75,34 @@ pub fn run(
             }
         }
     }
+    if !json && scenario.drive.is_some() {
+        // the resonances a drive meets: the fiber and the tube coupled, and where the run's
+        // step puts them
+        let coupled: Vec<f64> = phrod::analysis::plant_frequencies_hz(scenario)
+            .into_iter()
+            .take(count.min(4))
+            .collect();
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|f| format!("{f:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        println!(
+            "on the tube (fiber and tube coupled): {} Hz",
+            list(&coupled)
+        );
+        if let Some(dt) = dt {
+            let at: Vec<f64> = coupled
+                .iter()
+                .map(|f| phrod::analysis::midpoint_hz(*f, dt))
+                .collect();
+            println!(
+                "  as the implicit midpoint rule gives them at dt = {dt:e} s: {} Hz (drive a resonant scan there)",
+                list(&at)
+            );
+        }
+    }
     if let Some(p) = shapes {
         let mut f =
             std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
