@@ -11,12 +11,13 @@
 //!
 //! $J_r = W^T J_\xi W$ skew, $R_r = W^T R_\xi W \ge 0$, $G_r = W^T G_\xi$: a port-Hamiltonian
 //! system again, passive for every basis, whose energy is the full model's energy of the lifted
-//! state $x = Q^{-1/2} W z$ exactly. The basis: the real invariant planes of the lowest
-//! `modes_per_plane` undamped modes of each lateral plane (eigenvectors of $-J_\xi^2$, two per
-//! mode) and, for the voltages and the tip force in x and y, the static response
-//! $s = -(J_\xi - R_\xi)^{-1} G_\xi e_k$ with its rate direction $J_\xi s$ (static
-//! correction: the reduced model's static gain from these inputs is the full linear model's
-//! exactly), orthonormalized.
+//! state $x = Q^{-1/2} W z$ exactly. The basis: the rigid motion of tube and fiber along x and
+//! y, displaced (tube position, no strain) and moving (tube momentum $M v$, fiber momentum
+//! density $\rho A v$), and the real invariant planes of the lowest `modes_per_plane` undamped
+//! modes per plane of the fiber clamped on a tube held still (eigenvectors of the rod block of
+//! $J_\xi$), orthonormalized: a port-Hamiltonian Craig-Bampton basis. The static response to
+//! the voltages, a rigid displacement, lies in it, so the reduced static gain is the full linear
+//! model's exactly.
 //!
 //! The outputs are the linearized ones: tip position $p_{tip} = p_{rest} + C_{tip} Q^{-1/2} W z$,
 //! tube position and velocity. The model is linear: it is right where the fiber's geometric
@@ -62,8 +63,6 @@ pub struct ReducedScanner {
     lift: Mat<f64>,
     /// Rows over z: tip x, tip y (displacement), tube x, tube y, tube vx, tube vy.
     rows: [Vec<f64>; 6],
-    /// Undamped frequencies of the retained modes, Hz.
-    frequencies_hz: Vec<f64>,
     /// The rod's rest state and the tip's rest position (global frame), m.
     rod_rest: Vec<f64>,
     rest_tip: [f64; 3],
@@ -206,15 +205,6 @@ impl ReducedScanner {
         let w = Mat::from_fn(n, r, |i, j| basis[j][i]);
         let jr = w.transpose() * &jxi * &w;
         let rr = w.transpose() * &rxi * &w;
-        // the reduced model's own undamped frequencies (one per mode)
-        let mut frequencies_hz: Vec<f64> = jr
-            .eigenvalues()
-            .map_err(|_| ReducedError::Failed("the reduced eigenvalues did not converge"))?
-            .iter()
-            .filter(|l| l.im > 0.0)
-            .map(|l| l.im / (2.0 * std::f64::consts::PI))
-            .collect();
-        frequencies_hz.sort_by(f64::total_cmp);
         let mut a = vec![0.0; r * r];
         let mut rsym = vec![0.0; r * r];
         for i in 0..r {
@@ -275,7 +265,6 @@ impl ReducedScanner {
             ones: vec![1.0; r],
             lift,
             rows,
-            frequencies_hz,
         })
     }
 
@@ -286,10 +275,6 @@ impl ReducedScanner {
     /// Modes per lateral plane.
     pub fn modes_per_plane(&self) -> usize {
         self.modes_per_plane
-    }
-    /// Undamped frequencies of the retained modes (one per mode), Hz.
-    pub fn frequencies_hz(&self) -> &[f64] {
-        &self.frequencies_hz
     }
     /// The rod's rest state (strains at rest, at rest).
     pub fn rod_rest_state(&self) -> &[f64] {
@@ -423,6 +408,7 @@ impl LinearStep {
                 "the midpoint step matrix is not finite",
             ));
         }
+        let ports = model.ports();
         Ok(Self {
             dt,
             p,
@@ -430,24 +416,13 @@ impl LinearStep {
             inverse,
             residual: vec![0.0; r],
             port_of: (0..m)
-                .map(|k| {
-                    model
-                        .ports()
-                        .iter()
-                        .position(|p| p.range.contains(&k))
-                        .unwrap_or(0)
-                })
+                .map(|k| ports.iter().position(|p| p.range.contains(&k)).unwrap_or(0))
                 .collect(),
-            ports: model.ports().len(),
+            ports: ports.len(),
             z0: Vec::with_capacity(r),
             zm: Vec::with_capacity(r),
             active: Vec::with_capacity(m),
         })
-    }
-
-    /// The step it was solved for, s.
-    pub fn dt(&self) -> f64 {
-        self.dt
     }
 
     /// Advance `z` by one step with the inputs `u` held (`rod_loaded`: whether any of the

@@ -350,48 +350,38 @@ impl Scenario {
         Self::from_raw(raw, default_name, base_dir)
     }
 
-    /// `[model]`: the full model, or the reduced one (needs `[piezo]`, at most
-    /// [`crate::analysis::MAX_MODAL_CELLS`] cells, and modes that the grid has), built once here so
-    /// that a bad setting is an error of this field.
+    /// `[model]`: the full model, or the reduced one with its modes per plane (at most
+    /// `discretization.cells / 2`, the bending modes per plane the grid resolves); its piezo and
+    /// cell count are checked by [`Scenario::check`].
     fn model_kind(
         raw: Option<&schema::RawModel>,
-        scenario: &Scenario,
+        cells: usize,
     ) -> Result<ModelKind, ScenarioError> {
         let Some(raw) = raw else {
             return Ok(ModelKind::Full);
         };
         match raw.kind.unwrap_or(schema::ModelChoice::Full) {
-            schema::ModelChoice::Full => {
-                if raw.modes.is_some() {
+            schema::ModelChoice::Full => match raw.modes {
+                Some(_) => Err(field_err(
+                    "model.modes",
+                    "a value",
+                    "needs model.kind = \"reduced\"",
+                )),
+                None => Ok(ModelKind::Full),
+            },
+            schema::ModelChoice::Reduced => {
+                let modes = count("model.modes", raw.modes, 3, 1)?;
+                if modes > cells / 2 {
                     return Err(field_err(
                         "model.modes",
-                        "a value",
-                        "needs model.kind = \"reduced\"",
+                        modes,
+                        if cells < 2 {
+                            "needs at least 2 cells"
+                        } else {
+                            "must not exceed discretization.cells / 2 (the bending modes per plane the grid resolves)"
+                        },
                     ));
                 }
-                Ok(ModelKind::Full)
-            }
-            schema::ModelChoice::Reduced => {
-                let Some(d) = &scenario.drive else {
-                    return Err(field_err(
-                        "model.kind",
-                        quoted("reduced"),
-                        "needs a [piezo] table (the reduced model is of the fiber on its tube)",
-                    ));
-                };
-                if scenario.cells > crate::analysis::MAX_MODAL_CELLS {
-                    return Err(field_err("discretization.cells", scenario.cells, "must be at most 150 for model.kind = \"reduced\" (it is built from dense matrices)"));
-                }
-                let modes = count("model.modes", raw.modes, 3, 1)?;
-                let full = FiberScanner::new(scenario.grid(), d.tube.clone())?;
-                crate::reduced::ReducedScanner::new(full, modes).map_err(|e| match e {
-                crate::reduced::ReducedError::TooManyModes { available, .. } => field_err(
-                    "model.modes",
-                    modes,
-                    if available == 0 { "needs at least 2 cells" } else { "must not exceed discretization.cells / 2 (the bending modes per plane the grid resolves)" },
-                ),
-                other => ScenarioError::Parse(other.to_string()),
-            })?;
                 Ok(ModelKind::Reduced {
                     modes_per_plane: modes,
                 })
@@ -617,7 +607,7 @@ impl Scenario {
             control,
             model: ModelKind::Full,
         };
-        scenario.model = Self::model_kind(raw.model.as_ref(), &scenario)?;
+        scenario.model = Self::model_kind(raw.model.as_ref(), cells)?;
         let aligned = scenario
             .control
             .as_ref()
@@ -660,7 +650,7 @@ impl Scenario {
                             full,
                             modes_per_plane.min(self.cells / 2).max(1),
                         )
-                        .expect("built once on construction"),
+                        .expect("a checked scenario has the modes it asks for"),
                     )),
                 }
             }
