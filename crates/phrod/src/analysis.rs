@@ -132,20 +132,12 @@ pub struct Bode {
 
 /// The (tip, tube) position rows of each voltage axis over the plant's states at `x0`.
 fn output_rows(plant: &Plant, x0: &[f64]) -> Result<[Vec<Vec<f64>>; 2], AnalysisError> {
-    match plant {
-        Plant::Scanner(sys) => {
-            Ok([0, 1].map(|a| vec![sys.tip_output_row(x0, a), sys.piezo_output_row(a)]))
-        }
-        Plant::Reduced(r) => {
-            let o = r.output_rows();
-            Ok([0, 1].map(|a| vec![o[a].to_vec(), o[2 + a].to_vec()]))
-        }
-        Plant::Rod(_) => Err(AnalysisError::Setting {
-            field: "piezo",
-            value: "none".into(),
-            reason: "a frequency response needs the piezo drive: add a [piezo] table",
-        }),
-    }
+    let [tx, ty, px, py] = plant.position_rows(x0).ok_or(AnalysisError::Setting {
+        field: "piezo",
+        value: "none".into(),
+        reason: "a frequency response needs the piezo drive: add a [piezo] table",
+    })?;
+    Ok([vec![tx, px], vec![ty, py]])
 }
 
 /// The aligned output phases of the output regulator's oscillators (docs/model.md, Output

@@ -102,24 +102,6 @@ fn rod_loads(grid: &RodGrid) -> Vec<Signal> {
     s
 }
 
-/// The input-output form's inputs on a scanner.
-fn voltage_inputs() -> Vec<Signal> {
-    vec![
-        signal("commanded_voltage_x", "V"),
-        signal("commanded_voltage_y", "V"),
-    ]
-}
-
-/// The input-output form's outputs on a scanner.
-fn scanner_outputs() -> Vec<Signal> {
-    vec![
-        signal("tip_x", "m"),
-        signal("tip_y", "m"),
-        signal("tube_x", "m"),
-        signal("tube_y", "m"),
-    ]
-}
-
 /// A = df/dx and G = df/du at (x, u), dense.
 fn jacobians<S: PortHamiltonian>(sys: &S, x: &[f64], u: &[f64]) -> (Mat<f64>, Mat<f64>) {
     let n = x.len();
@@ -175,29 +157,30 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
     let about = if preloaded { "preload" } else { "rest" };
     let mut states = Vec::new();
     let mut ph_inputs = Vec::new();
-    let (a, g, q, b_cols, c_rows, inputs, outputs, gain) = match scenario.plant() {
+    let plant = scenario.plant();
+    let (a, g, q, b_cols, c_rows, inputs, outputs, gain) = match &plant {
         Plant::Rod(grid) => {
             let (x, u) = match &rod_x {
                 Some((x, loads)) => {
                     let mut u = grid.zero_input();
-                    crate::rod::statics::dead_load_input(&grid, x, loads, &mut u);
+                    crate::rod::statics::dead_load_input(grid, x, loads, &mut u);
                     (x.clone(), u)
                 }
                 None => (grid.rest_state(), grid.zero_input()),
             };
-            states.extend(rod_states(&grid));
+            states.extend(rod_states(grid));
             for c in 1..=3 {
                 ph_inputs.push(signal(format!("clamp_velocity_{c}"), "m/s"));
             }
             for c in 1..=3 {
                 ph_inputs.push(signal(format!("clamp_angular_velocity_{c}"), "rad/s"));
             }
-            ph_inputs.extend(rod_loads(&grid));
-            let (a, g) = jacobians(&grid, &x, &u);
+            ph_inputs.extend(rod_loads(grid));
+            let (a, g) = jacobians(grid, &x, &u);
             let q = grid.hessian_diagonal().to_vec();
             let c_rows = vec![
-                crate::rod::reconstruct::tip_position_row(&grid, &x, 0),
-                crate::rod::reconstruct::tip_position_row(&grid, &x, 1),
+                crate::rod::reconstruct::tip_position_row(grid, &x, 0),
+                crate::rod::reconstruct::tip_position_row(grid, &x, 1),
             ];
             (
                 a,
@@ -210,67 +193,47 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
                 1.0,
             )
         }
-        Plant::Reduced(sys) => {
+        plant @ (Plant::Scanner(_) | Plant::Reduced(_)) => {
             if rod_x.is_some() {
                 return Err(AnalysisError::Setting {
                     field: "preloaded",
                     value: "true".into(),
-                    reason:
-                        "a reduced model is linear about rest: it has no preloaded operating point",
+                    reason: if matches!(plant, Plant::Reduced(_)) {
+                        "a reduced model is linear about rest: it has no preloaded operating point"
+                    } else {
+                        "a scanner is linearized about rest (its preload is a settle voltage: linearize the rod alone for a preloaded fiber)"
+                    },
                 });
             }
-            let x = sys.rest_state();
-            let u = sys.full().zero_input();
-            for k in 1..=sys.state_dim() {
-                states.push(signal(format!("z{k}"), "sqrt(J)"));
+            let x = plant.rest_state();
+            let u = plant.zero_input();
+            match plant {
+                Plant::Reduced(_) => {
+                    for k in 1..=x.len() {
+                        states.push(signal(format!("z{k}"), "sqrt(J)"));
+                    }
+                }
+                _ => {
+                    for (name, unit) in [
+                        ("tube_p1", "m"),
+                        ("tube_m1", "kg m/s"),
+                        ("tube_p2", "m"),
+                        ("tube_m2", "kg m/s"),
+                    ] {
+                        states.push(signal(name, unit));
+                    }
+                    states.extend(rod_states(plant.rod()));
+                }
             }
             ph_inputs.push(signal("voltage_x", "V"));
             ph_inputs.push(signal("voltage_y", "V"));
-            ph_inputs.extend(rod_loads(sys.full().rod()));
-            let (a, g) = jacobians(sys.as_ref(), &x, &u);
-            let c_rows = sys.output_rows().map(|r| r.to_vec()).to_vec();
-            let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
-            (
-                a,
-                g,
-                vec![1.0; x.len()],
-                vec![0, 1],
-                c_rows,
-                voltage_inputs(),
-                scanner_outputs(),
-                gain,
-            )
-        }
-        Plant::Scanner(sys) => {
-            if rod_x.is_some() {
-                return Err(AnalysisError::Setting {
-                    field: "preloaded",
-                    value: "true".into(),
-                    reason: "a scanner is linearized about rest (its preload is a settle voltage: linearize the rod alone for a preloaded fiber)",
-                });
-            }
-            let x = sys.rest_state();
-            let u = sys.zero_input();
-            for (name, unit) in [
-                ("tube_p1", "m"),
-                ("tube_m1", "kg m/s"),
-                ("tube_p2", "m"),
-                ("tube_m2", "kg m/s"),
-            ] {
-                states.push(signal(name, unit));
-            }
-            states.extend(rod_states(sys.rod()));
-            ph_inputs.push(signal("voltage_x", "V"));
-            ph_inputs.push(signal("voltage_y", "V"));
-            ph_inputs.extend(rod_loads(sys.rod()));
-            let (a, g) = jacobians(&sys, &x, &u);
-            let q = sys.hessian_diagonal().to_vec();
-            let c_rows = vec![
-                sys.tip_output_row(&x, 0),
-                sys.tip_output_row(&x, 1),
-                sys.piezo_output_row(0),
-                sys.piezo_output_row(1),
-            ];
+            ph_inputs.extend(rod_loads(plant.rod()));
+            let (a, g) = jacobians(plant, &x, &u);
+            let q = plant.hessian_diagonal().to_vec();
+            let c_rows = plant
+                .position_rows(&x)
+                .expect("a scanner has tip and tube rows")
+                .to_vec();
             let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
             (
                 a,
@@ -278,8 +241,16 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
                 q,
                 vec![0, 1],
                 c_rows,
-                voltage_inputs(),
-                scanner_outputs(),
+                vec![
+                    signal("commanded_voltage_x", "V"),
+                    signal("commanded_voltage_y", "V"),
+                ],
+                vec![
+                    signal("tip_x", "m"),
+                    signal("tip_y", "m"),
+                    signal("tube_x", "m"),
+                    signal("tube_y", "m"),
+                ],
                 gain,
             )
         }

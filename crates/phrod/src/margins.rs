@@ -15,7 +15,7 @@
 //! voltage with the other axis open: $L_a(z) = -K_{aa}(z) P_{aa}(z)$.
 
 use crate::analysis::AnalysisError;
-use crate::control::{observer_update_matrix, ControllerKind, EstimatorKind, Law};
+use crate::control::{filter_pole, observer_update_matrix, ControllerKind, EstimatorKind, Law};
 use crate::linear::{linearize, Linearization};
 use crate::scenario::Scenario;
 use faer::linalg::solvers::Solve;
@@ -167,10 +167,9 @@ impl LinearController {
         let d = settings.delay_samples;
         // the tip's estimator: a filtered difference (also under the observer, at the
         // observer's bandwidth, as the controller runs it) or the true velocity
-        let pole = |cutoff_hz: f64| (-2.0 * std::f64::consts::PI * cutoff_hz * period).exp();
         let tip_filter = match settings.estimator {
-            EstimatorKind::FilteredDifference { cutoff_hz } => Some(pole(cutoff_hz)),
-            EstimatorKind::Observer { bandwidth_hz } => Some(pole(bandwidth_hz)),
+            EstimatorKind::FilteredDifference { cutoff_hz } => Some(filter_pole(cutoff_hz, period)),
+            EstimatorKind::Observer { bandwidth_hz } => Some(filter_pole(bandwidth_hz, period)),
             EstimatorKind::True => None,
         };
         let amplifier = drive.amplifier_gain;
@@ -261,16 +260,17 @@ impl LinearController {
             };
             let tube_base = nd + per_axis * a;
             let tip_base = tube_base + tube_n;
-            let (qc, qm) = match (observers[a], tip_filter) {
-                // v^+ = M[1] . (p^, v^, previous, measured, V)
-                (Some(o), _) => {
-                    let mut c: Vec<f64> = pc.iter().map(|x| o[1][3] * x).collect();
-                    let m: Vec<f64> = pm.iter().map(|x| o[1][3] * x).collect();
-                    for (k, at) in [(0, 0), (1, 1), (2, 2), (4, 3)] {
-                        c[tube_base + at] += o[1][k];
-                    }
-                    (c, m)
+            // an observer output, row . (p^, v^, previous, measured, V), over (states, measured)
+            let observed = |row: &[f64; 5]| {
+                let mut c: Vec<f64> = pc.iter().map(|x| row[3] * x).collect();
+                let m: Vec<f64> = pm.iter().map(|x| row[3] * x).collect();
+                for (k, at) in [(0, 0), (1, 1), (2, 2), (4, 3)] {
+                    c[tube_base + at] += row[k];
                 }
+                (c, m)
+            };
+            let (qc, qm) = match (observers[a], tip_filter) {
+                (Some(o), _) => observed(&o[1]),
                 (None, Some(al)) => filtered(&pc, &pm, tube_base, al),
                 (None, None) => truth(4 + a),
             };
@@ -280,11 +280,7 @@ impl LinearController {
             };
             match observers[a] {
                 Some(o) => {
-                    let mut c: Vec<f64> = pc.iter().map(|x| o[0][3] * x).collect();
-                    let m: Vec<f64> = pm.iter().map(|x| o[0][3] * x).collect();
-                    for (k, at) in [(0, 0), (1, 1), (2, 2), (4, 3)] {
-                        c[tube_base + at] += o[0][k];
-                    }
+                    let (c, m) = observed(&o[0]);
                     set_next(tube_base, &c, &m);
                     set_next(tube_base + 1, &qc, &qm);
                     set_next(tube_base + 2, &pc, &pm);

@@ -254,6 +254,18 @@ fn finite(field: &str, v: f64) -> Result<f64, SignalError> {
     }
 }
 
+fn nonnegative(field: &str, v: f64) -> Result<f64, SignalError> {
+    let v = finite(field, v)?;
+    if v < 0.0 {
+        return Err(SignalError::Field {
+            field: field.into(),
+            value: v,
+            reason: "must be >= 0",
+        });
+    }
+    Ok(v)
+}
+
 impl Signal {
     /// Zero.
     pub const ZERO: Signal = Signal::Constant(0.0);
@@ -284,14 +296,7 @@ impl Signal {
                 offset,
                 start_s,
             } => {
-                let f = finite(&format!("{field}.frequency_hz"), *frequency_hz)?;
-                if f < 0.0 {
-                    return Err(SignalError::Field {
-                        field: format!("{field}.frequency_hz"),
-                        value: f,
-                        reason: "must be >= 0",
-                    });
-                }
+                let f = nonnegative(&format!("{field}.frequency_hz"), *frequency_hz)?;
                 Signal::Sine {
                     amplitude: finite(&format!("{field}.amplitude"), *amplitude)?,
                     frequency_hz: f,
@@ -311,17 +316,7 @@ impl Signal {
                 brake_gain,
                 rest_s,
             } => {
-                let nonneg = |name: &str, v: f64| -> Result<f64, SignalError> {
-                    let v = finite(&format!("{field}.{name}"), v)?;
-                    if v < 0.0 {
-                        return Err(SignalError::Field {
-                            field: format!("{field}.{name}"),
-                            value: v,
-                            reason: "must be >= 0",
-                        });
-                    }
-                    Ok(v)
-                };
+                let nonneg = |name: &str, v: f64| nonnegative(&format!("{field}.{name}"), v);
                 let ramp = nonneg("ramp_s", *ramp_s)?;
                 if ramp == 0.0 {
                     return Err(SignalError::Field {

@@ -36,15 +36,7 @@ fn without_regulator(s: &Scenario) -> Scenario {
 
 /// Worst amplitude (%) and phase (degrees) error over both axes and every frequency.
 fn worst_errors(summary: &RunSummary) -> (f64, f64) {
-    let c = summary.control.as_ref().unwrap();
-    let mut worst = (0.0f64, 0.0f64);
-    for p in c.periodic.iter().flatten() {
-        for f in &p.frequencies {
-            worst.0 = worst.0.max(f.amplitude_error_percent.abs());
-            worst.1 = worst.1.max(f.phase_error_deg.abs());
-        }
-    }
-    worst
+    summary.control.as_ref().unwrap().worst_periodic_errors()
 }
 
 /// On the linearized sampled loop the regulator's closed loop is asymptotically stable, and
@@ -233,4 +225,73 @@ fn the_aligned_regulator_tracks_above_the_fibers_resonance() {
     );
     assert!(amplitude < 1.0 && phase < 1.0);
     assert!(summary.control.unwrap().diverging.is_none());
+}
+
+/// The limits of docs/model.md (Output regulation), on the linearized loop of the 50 Hz circle:
+/// the regulator's stiffness k is bounded by the fiber's first mode under tip feedback (stable
+/// at 3 N/m, unstable at 6 N/m); model errors of opposite signs in K and k_f leave a spring on
+/// the tube: negative (K +5 %, k_f -5 %: a real eigenvalue outside the unit circle, IDA-PBC
+/// itself unstable) or positive (K -5 %, k_f +5 %: stable, but the internal model's pair at
+/// 50 Hz decays below 0.2 1/s).
+#[test]
+fn the_regulators_documented_limits_hold_on_the_linearized_loop() {
+    let rate = |s: &Scenario| -> Vec<(f64, f64)> {
+        let lin = SampledLoop::new(s).unwrap();
+        lin.eigenvalues(lin.k_tilde())
+            .unwrap()
+            .iter()
+            .filter(|z| z.norm() > 0.0)
+            .map(|z| {
+                (
+                    z.norm().ln() / 1e-4,
+                    z.im.atan2(z.re) / (2.0 * std::f64::consts::PI * 1e-4),
+                )
+            })
+            .collect()
+    };
+    let largest = |s: &Scenario| {
+        rate(s)
+            .iter()
+            .map(|r| r.0)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let k3 = largest(&scenario(
+        CIRCLE,
+        &[("control.regulator_stiffness", "3000.0")],
+    ));
+    let k6 = largest(&scenario(
+        CIRCLE,
+        &[("control.regulator_stiffness", "6000.0")],
+    ));
+    println!("largest growth rate: k = 3 N/m {k3:.3} 1/s, k = 6 N/m {k6:.3} 1/s");
+    assert!(k3 < 0.0 && k6 > 0.0);
+    let model = |k: f64, kf: f64| {
+        let (k, kf) = (27571.3 * k, 0.7557 / 200.0 * kf);
+        scenario(
+            CIRCLE,
+            &[
+                ("control.model.stiffness_n_per_m", &format!("[{k}, {k}]")),
+                (
+                    "control.model.force_factor_n_per_v",
+                    &format!("[{kf}, {kf}]"),
+                ),
+            ],
+        )
+    };
+    let negative = rate(&model(1.05, 0.95));
+    let real_growth = negative
+        .iter()
+        .filter(|r| r.1.abs() < 1e-6)
+        .map(|r| r.0)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let stiff = rate(&model(0.95, 1.05));
+    let at_50 = stiff
+        .iter()
+        .filter(|r| (r.1 - 50.0).abs() < 0.5)
+        .map(|r| r.0)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let worst_stiff = stiff.iter().map(|r| r.0).fold(f64::NEG_INFINITY, f64::max);
+    println!("K +5 %, k_f -5 %: real eigenvalue at {real_growth:.1} 1/s; K -5 %, k_f +5 %: pair at 50 Hz {at_50:.3} 1/s");
+    assert!(real_growth > 0.0);
+    assert!(worst_stiff < 0.0 && at_50 < 0.0 && at_50 > -0.2);
 }

@@ -30,6 +30,12 @@ pub enum EstimatorKind {
     True,
 }
 
+/// The pole $a = e^{-2\pi f_c T}$ of the first-order low-pass of cutoff `cutoff_hz` sampled
+/// every `period` s.
+pub fn filter_pole(cutoff_hz: f64, period: f64) -> f64 {
+    (-2.0 * std::f64::consts::PI * cutoff_hz * period).exp()
+}
+
 /// The state of one axis' estimator.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VelocityEstimator {
@@ -50,9 +56,7 @@ impl VelocityEstimator {
     /// factor `model` (used by the observer only).
     pub fn new(kind: EstimatorKind, period: f64, model: (f64, f64, f64, f64)) -> Self {
         let pole = match kind {
-            EstimatorKind::FilteredDifference { cutoff_hz } => {
-                (-2.0 * std::f64::consts::PI * cutoff_hz * period).exp()
-            }
+            EstimatorKind::FilteredDifference { cutoff_hz } => filter_pole(cutoff_hz, period),
             _ => 0.0,
         };
         Self {

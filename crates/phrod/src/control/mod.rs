@@ -13,7 +13,7 @@ pub use closed_loop::{
     SensorNoise,
 };
 pub use controller::{closed_loop_energy, Controller, ControllerKind, Law};
-pub use estimator::{observer_update_matrix, EstimatorKind, VelocityEstimator};
+pub use estimator::{filter_pole, observer_update_matrix, EstimatorKind, VelocityEstimator};
 pub use internal_model::{InternalModel, RegulatorPhase};
 pub use metrics::{
     periodic_tracking, step_metrics, tracking_metrics, AxisMetrics, FrequencyTracking,

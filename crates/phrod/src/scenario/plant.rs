@@ -116,6 +116,20 @@ impl Plant {
             Plant::Reduced(r) => Some(r.tube_state(x)),
         }
     }
+    /// The linearized tip and tube positions at state `x` as rows over the plant's states:
+    /// tip x, tip y, tube x, tube y (a rod alone: none).
+    pub fn position_rows(&self, x: &[f64]) -> Option<[Vec<f64>; 4]> {
+        match self {
+            Plant::Rod(_) => None,
+            Plant::Scanner(s) => Some([
+                s.tip_output_row(x, 0),
+                s.tip_output_row(x, 1),
+                s.piezo_output_row(0),
+                s.piezo_output_row(1),
+            ]),
+            Plant::Reduced(r) => Some(r.output_rows().map(|row| row.to_vec())),
+        }
+    }
     /// Piezo position and velocity (x, y, vx, vy) if there is a piezo.
     pub fn piezo_motion(&self, x: &[f64]) -> Option<[f64; 4]> {
         match self {

@@ -682,3 +682,20 @@ pub struct ControlSummary {
     /// completed, and the metrics above describe a transient, not a settled response.
     pub diverging: Option<String>,
 }
+
+impl ControlSummary {
+    /// The largest |amplitude error| (%) and |phase error| (degrees) of the periodic tracking
+    /// over both axes and every reference frequency (zeros without a periodic reference).
+    pub fn worst_periodic_errors(&self) -> (f64, f64) {
+        self.periodic
+            .iter()
+            .flatten()
+            .flat_map(|p| &p.frequencies)
+            .fold((0.0f64, 0.0f64), |(a, p), f| {
+                (
+                    a.max(f.amplitude_error_percent.abs()),
+                    p.max(f.phase_error_deg.abs()),
+                )
+            })
+    }
+}

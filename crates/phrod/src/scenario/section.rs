@@ -177,6 +177,23 @@ fn internal_model(
     unit: f64,
     k_tilde: f64,
 ) -> Result<crate::control::InternalModel, ScenarioError> {
+    // each frequency below the loop's Nyquist frequency; each axis' list sorted, no repeats
+    let below_nyquist = |field: &str, value: String, f: f64| {
+        if f < 0.5 * rate_hz {
+            Ok(())
+        } else {
+            Err(field_err(
+                field,
+                value,
+                "must be below the loop's Nyquist frequency control.rate_hz / 2",
+            ))
+        }
+    };
+    let sorted = |mut f: Vec<f64>| {
+        f.sort_by(f64::total_cmp);
+        f.dedup();
+        f
+    };
     let frequencies_hz = match &c.regulator_frequencies_hz {
         Some(list) => {
             if list.is_empty() {
@@ -189,30 +206,21 @@ fn internal_model(
             for (i, f) in list.iter().enumerate() {
                 let field = format!("control.regulator_frequencies_hz[{i}]");
                 positive(&field, *f)?;
-                if *f >= 0.5 * rate_hz {
-                    return Err(field_err(
-                        &field,
-                        f,
-                        "must be below the loop's Nyquist frequency control.rate_hz / 2",
-                    ));
-                }
+                below_nyquist(&field, f.to_string(), *f)?;
             }
-            let mut list = list.clone();
-            list.sort_by(f64::total_cmp);
-            list.dedup();
+            let list = sorted(list.clone());
             [list.clone(), list]
         }
         None => {
             let axes = match reference {
                 crate::control::Reference::Axes(axes) => [0, 1].map(|a| {
-                    let mut f: Vec<f64> = axes[a]
-                        .periodic_frequencies_hz()
-                        .into_iter()
-                        .filter(|f| *f > 0.0)
-                        .collect();
-                    f.sort_by(f64::total_cmp);
-                    f.dedup();
-                    f
+                    sorted(
+                        axes[a]
+                            .periodic_frequencies_hz()
+                            .into_iter()
+                            .filter(|f| *f > 0.0)
+                            .collect(),
+                    )
                 }),
                 _ => [Vec::new(), Vec::new()],
             };
@@ -223,12 +231,8 @@ fn internal_model(
                     "must be given when the reference has no sines (set points, spirals, ramps)",
                 ));
             }
-            if let Some(f) = axes.iter().flatten().find(|f| **f >= 0.5 * rate_hz) {
-                return Err(field_err(
-                    "reference",
-                    format!("a sine of {f} Hz"),
-                    "must be below the loop's Nyquist frequency control.rate_hz / 2 to be regulated",
-                ));
+            for f in axes.iter().flatten() {
+                below_nyquist("reference", format!("a sine of {f} Hz"), *f)?;
             }
             axes
         }
@@ -288,7 +292,7 @@ pub(super) fn control(
         c.b_tilde_n_s_per_m.unwrap_or(1.0),
     )?;
     let controller = match c.law.unwrap_or(LawChoice::Idapbc) {
-        LawChoice::Idapbc => ControllerKind::IdaPbc {
+        LawChoice::Idapbc | LawChoice::OutputRegulation => ControllerKind::IdaPbc {
             k_tilde,
             b_tilde,
             law: Law::Tip,
@@ -297,11 +301,6 @@ pub(super) fn control(
             k_tilde,
             b_tilde,
             law: Law::Piezo,
-        },
-        LawChoice::OutputRegulation => ControllerKind::IdaPbc {
-            k_tilde,
-            b_tilde,
-            law: Law::Tip,
         },
         LawChoice::Pd => ControllerKind::Pd { k_tilde, b_tilde },
         LawChoice::Feedforward => ControllerKind::Feedforward,

@@ -32,16 +32,10 @@ const EXAMPLES: [(&str, &str, &str); 4] = [
 
 /// Worst amplitude (%) and phase (degrees) error over both axes and every frequency.
 fn worst(out: &RunOutput) -> (f64, f64) {
-    let mut w = (0.0f64, 0.0f64);
-    if let Some(c) = &out.summary.control {
-        for p in c.periodic.iter().flatten() {
-            for f in &p.frequencies {
-                w.0 = w.0.max(f.amplitude_error_percent.abs());
-                w.1 = w.1.max(f.phase_error_deg.abs());
-            }
-        }
-    }
-    w
+    out.summary
+        .control
+        .as_ref()
+        .map_or((0.0, 0.0), |c| c.worst_periodic_errors())
 }
 
 /// The tip path (um) over the window of the periodic fit.
