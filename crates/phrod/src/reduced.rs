@@ -171,7 +171,6 @@ impl ReducedScanner {
         // strain), and moving (tube momentum M v, fiber momentum density rho A v); with these
         // the static response to the voltages, a rigid displacement, lies in the basis exactly
         let tube = full.piezo();
-        let rho_a = full.rod().rod().mass_per_length();
         let mut basis: Vec<Vec<f64>> = Vec::new();
         for d in [(1.0, 0.0), (0.0, 1.0)] {
             let (a, b) = tube.to_principal(d.0, d.1);
@@ -183,6 +182,7 @@ impl ReducedScanner {
             moving[3] = tube.mass * b;
             for node in 0..full.rod().cells() {
                 let at = PIEZO_STATES + node * crate::rod::grid::STATES_PER_NODE + 6;
+                let rho_a = full.rod().mass_density(node + 1);
                 moving[at] = rho_a * d.0;
                 moving[at + 1] = rho_a * d.1;
             }

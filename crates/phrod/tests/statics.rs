@@ -27,7 +27,7 @@ fn slender_grid(cells: usize) -> RodGrid {
 fn pure_tip_moment_gives_a_circular_arc() {
     let grid = slender_grid(40);
     let l = grid.rod().length;
-    let ei = grid.stiffness().1[1];
+    let ei = grid.cell_stiffness(1).1[1];
     for phi in [0.5, 1.0, 2.0, 3.0] {
         let m = phi * ei / l;
         let eq = solve_statics(
@@ -58,7 +58,7 @@ fn pure_tip_moment_gives_a_circular_arc() {
 fn perpendicular_tip_force_follows_the_elastica() {
     let grid = slender_grid(40);
     let l = grid.rod().length;
-    let ei = grid.stiffness().1[1];
+    let ei = grid.cell_stiffness(1).1[1];
     let p = ei / (l * l);
     let eq = solve_statics(
         &grid,
@@ -91,7 +91,7 @@ fn elastica_converges_at_second_order() {
     for n in [10, 20, 40] {
         let grid = slender_grid(n);
         let l = grid.rod().length;
-        let p = grid.stiffness().1[1] / (l * l);
+        let p = grid.cell_stiffness(1).1[1] / (l * l);
         let eq = solve_statics(
             &grid,
             &StaticLoads {

@@ -146,7 +146,7 @@ fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
 fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
     let s = scenario("fiber scaling", FIBER_AT_REST, cells, dt, dt * steps as f64)?;
     let grid = s.grid();
-    let (kse, kbt) = grid.stiffness();
+    let (kse, kbt) = grid.cell_stiffness(1);
     let p = 3.0 * kbt[1] * 10e-6 / s.rod.length.powi(3);
     let mut x = grid.rest_state();
     for k in 1..=cells {

@@ -76,19 +76,28 @@ pub enum GridError {
 }
 
 /// The discretized rod, a [`PortHamiltonian`] system.
+///
+/// The coefficients are per node: strain node k carries the harmonic mean of the stiffness
+/// over its cell [(k-1)h, kh], velocity node j the mass and rotary inertia of its dual cell
+/// [(j-1/2)h, (j+1/2)h] (cut at the free end) divided by h, and the tip body's, if any, at
+/// the free end (docs/model.md, Segments and tip body).
 #[derive(Debug, Clone)]
 pub struct RodGrid {
     rod: Rod,
     n: usize,
     h: f64,
-    k_se: [f64; 3],
-    k_bt: [f64; 3],
-    rho_a: f64,
-    /// $1/(\rho A)$ and $1/(\rho \mathcal I)$, the inverse masses of the efforts.
-    inv_rho_a: f64,
-    inv_rho_i: [f64; 3],
-    b_se: [f64; 3],
-    b_bt: [f64; 3],
+    /// Length of the boundary cell at the free end over h: 1/2 when the free end is a strain
+    /// node (h = L/(n + 1/2)), 0 when it is velocity node n carrying a tip body (h = L/n).
+    tip_arm: f64,
+    /// Per strain node k = 1..n (index k - 1), then the free-end cell (index n).
+    k_se: Vec<[f64; 3]>,
+    k_bt: Vec<[f64; 3]>,
+    b_se: Vec<[f64; 3]>,
+    b_bt: Vec<[f64; 3]>,
+    /// Per velocity node j = 1..n (index j - 1): $1/(\rho A)$ and $1/(\rho \mathcal I)$, the
+    /// inverse masses of the efforts.
+    inv_rho_a: Vec<f64>,
+    inv_rho_i: Vec<[f64; 3]>,
     drag: f64,
     v_star: [f64; 3],
     u_star: [f64; 3],
@@ -101,32 +110,73 @@ impl RodGrid {
         if cells == 0 {
             return Err(GridError::NoCells { cells });
         }
-        let h = rod.length / (cells as f64 + 0.5);
-        let k_se = rod.k_se();
-        let k_bt = rod.k_bt();
-        let rho_a = rod.mass_per_length();
-        let rho_i = rod.inertia_per_length();
-        let mut q_diag = Vec::with_capacity(STATES_PER_NODE * cells);
-        for _ in 0..cells {
-            q_diag.extend(k_se.map(|k| h * k));
-            q_diag.extend(k_bt.map(|k| h * k));
-            q_diag.extend([h / rho_a; 3]);
-            q_diag.extend(rho_i.map(|m| h / m));
+        let n = cells;
+        let length = rod.length;
+        let (h, tip_arm) = match rod.tip_body {
+            None => (length / (n as f64 + 0.5), 0.5),
+            Some(_) => (length / n as f64, 0.0),
+        };
+        let uniform = rod.segments.is_empty();
+        let (tau_se, tau_bt) = rod.retardation_times();
+        let (mut k_se, mut k_bt, mut b_se, mut b_bt) = (vec![], vec![], vec![], vec![]);
+        for k in 1..=n + 1 {
+            let (a, b) = ((k - 1) as f64 * h, if k > n { length } else { k as f64 * h });
+            let (kse, kbt) = if b > a {
+                rod.mean_stiffness(a, b)
+            } else {
+                let l = rod.local(length);
+                (l.k_se, l.k_bt)
+            };
+            k_se.push(kse);
+            k_bt.push(kbt);
+            if uniform {
+                b_se.push(rod.damping.shear_extension);
+                b_bt.push(rod.damping.bending_torsion);
+            } else {
+                b_se.push([0, 1, 2].map(|i| tau_se[i] * kse[i]));
+                b_bt.push([0, 1, 2].map(|i| tau_bt[i] * kbt[i]));
+            }
+        }
+        let (mut inv_rho_a, mut inv_rho_i) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for j in 1..=n {
+            let (rho_a, rho_i) = if uniform && (j < n || rod.tip_body.is_none()) {
+                (rod.mass_per_length(), rod.inertia_per_length())
+            } else {
+                let lo = (j as f64 - 0.5) * h;
+                let hi = if j == n { length } else { (j as f64 + 0.5) * h };
+                let (mut m, mut ri) = rod.stretch_inertia(lo, hi);
+                if let (true, Some(body)) = (j == n, rod.tip_body) {
+                    m += body.mass;
+                    for i in 0..3 {
+                        ri[i] += body.rotary_inertia[i];
+                    }
+                }
+                (m / h, ri.map(|v| v / h))
+            };
+            inv_rho_a.push(1.0 / rho_a);
+            inv_rho_i.push(rho_i.map(|m| 1.0 / m));
+        }
+        let mut q_diag = Vec::with_capacity(STATES_PER_NODE * n);
+        for k in 0..n {
+            q_diag.extend(k_se[k].map(|v| h * v));
+            q_diag.extend(k_bt[k].map(|v| h * v));
+            q_diag.extend([h * inv_rho_a[k]; 3]);
+            q_diag.extend(inv_rho_i[k].map(|v| h * v));
         }
         Ok(Self {
-            b_se: rod.damping.shear_extension,
-            b_bt: rod.damping.bending_torsion,
             drag: rod.damping.air_drag,
             v_star: rod.rest_shear,
             u_star: rod.rest_curvature,
             rod,
-            n: cells,
+            n,
             h,
+            tip_arm,
             k_se,
             k_bt,
-            rho_a,
-            inv_rho_a: 1.0 / rho_a,
-            inv_rho_i: rho_i.map(|m| 1.0 / m),
+            b_se,
+            b_bt,
+            inv_rho_a,
+            inv_rho_i,
             q_diag,
         })
     }
@@ -138,13 +188,22 @@ impl RodGrid {
     pub fn cells(&self) -> usize {
         self.n
     }
-    /// Grid spacing h = L / (n + 1/2), m.
+    /// Grid spacing, m: h = L / (n + 1/2), or L / n with a tip body.
     pub fn spacing(&self) -> f64 {
         self.h
     }
-    /// Arc length of strain node k = 1..=n+1, m.
+    /// Length of the free end's boundary cell, m: h/2 (the free end is a strain node), or 0
+    /// with a tip body (the free end is velocity node n).
+    pub fn tip_cell_length(&self) -> f64 {
+        self.tip_arm * self.h
+    }
+    /// Arc length of strain node k = 1..=n+1, m (k = n + 1: the free end).
     pub fn strain_node_s(&self, k: usize) -> f64 {
-        (k as f64 - 0.5) * self.h
+        if k > self.n {
+            self.rod.length
+        } else {
+            (k as f64 - 0.5) * self.h
+        }
     }
     /// Arc length of velocity node j = 0..=n, m.
     pub fn velocity_node_s(&self, j: usize) -> f64 {
@@ -162,9 +221,15 @@ impl RodGrid {
     pub fn zero_input(&self) -> Vec<f64> {
         vec![0.0; self.input_dim()]
     }
-    /// Diagonal of Kse, Kbt (N, N m^2).
-    pub fn stiffness(&self) -> ([f64; 3], [f64; 3]) {
-        (self.k_se, self.k_bt)
+    /// Diagonal of Kse, Kbt (N, N m^2) of strain node k = 1..=n (k = n + 1: the free end's
+    /// cell).
+    pub fn cell_stiffness(&self, k: usize) -> ([f64; 3], [f64; 3]) {
+        (self.k_se[k - 1], self.k_bt[k - 1])
+    }
+    /// Mass per unit length of velocity node j = 1..=n, kg/m: the mass of its dual cell
+    /// (with the tip body at j = n) over h.
+    pub fn mass_density(&self, j: usize) -> f64 {
+        1.0 / self.inv_rho_a[j - 1]
     }
     /// Strain v and curvature u at strain node k = 1..=n of state `x` (k = n+1: the rest values).
     pub fn strains(&self, x: &[f64], k: usize) -> ([f64; 3], [f64; 3]) {
@@ -184,12 +249,14 @@ impl RodGrid {
     /// The co-energy (effort) vector $e = \mathcal L x$ on the interior nodes.
     pub fn efforts<T: Real>(&self, x: &[T], e: &mut [T]) {
         let node = STATES_PER_NODE;
-        for (xk, ek) in x.chunks_exact(node).zip(e.chunks_exact_mut(node)) {
+        for (k, (xk, ek)) in x.chunks_exact(node).zip(e.chunks_exact_mut(node)).enumerate() {
+            let (kse, kbt, inv_a, inv_i) =
+                (&self.k_se[k], &self.k_bt[k], self.inv_rho_a[k], &self.inv_rho_i[k]);
             for i in 0..3 {
-                ek[X1 + i] = xk[X1 + i].scale(self.k_se[i]);
-                ek[X3 + i] = xk[X3 + i].scale(self.k_bt[i]);
-                ek[X2 + i] = xk[X2 + i].scale(self.inv_rho_a);
-                ek[X4 + i] = xk[X4 + i].scale(self.inv_rho_i[i]);
+                ek[X1 + i] = xk[X1 + i].scale(kse[i]);
+                ek[X3 + i] = xk[X3 + i].scale(kbt[i]);
+                ek[X2 + i] = xk[X2 + i].scale(inv_a);
+                ek[X4 + i] = xk[X4 + i].scale(inv_i[i]);
             }
         }
     }
@@ -259,9 +326,11 @@ impl RodGrid {
             } else {
                 (V3::zero(), V3::zero())
             };
-            // A_k: strain rates
-            let q_avg = (qa + qb).scale(0.5);
-            let w_avg = (wa + wb).scale(0.5);
+            // A_k: strain rates; the free end's cell has length tip_arm h (its velocity
+            // node k is absent), so its averages weigh node k-1 by tip_arm
+            let avg = if interior { 0.5 } else { self.tip_arm };
+            let q_avg = (qa + qb).scale(avg);
+            let w_avg = (wa + wb).scale(avg);
             let rate1 = (qb - qa).scale(inv_h) + u.cross(q_avg) + v.cross(w_avg);
             let rate3 = (wb - wa).scale(inv_h) + u.cross(w_avg);
             // strain-dual vector to send back through -A_k^T
@@ -280,16 +349,16 @@ impl RodGrid {
                 }
             }
             if damp && interior {
-                let sig1 = rate1.diag(self.b_se);
-                let sig3 = rate3.diag(self.b_bt);
+                let sig1 = rate1.diag(self.b_se[k - 1]);
+                let sig3 = rate3.diag(self.b_bt[k - 1]);
                 dissipation += rate1.dot(sig1) + rate3.dot(sig3);
                 s1 = s1 + sig1;
                 s3 = s3 + sig3;
             }
             // -A_k^T (s1, s3) into the velocity rows of nodes k-1 and k
-            let us1 = u.cross(s1).scale(0.5);
-            let us3 = u.cross(s3).scale(0.5);
-            let vs1 = v.cross(s1).scale(0.5);
+            let us1 = u.cross(s1).scale(avg);
+            let us3 = u.cross(s3).scale(avg);
+            let vs1 = v.cross(s1).scale(avg);
             let to_qa = s1.scale(inv_h) + us1;
             let to_wa = s3.scale(inv_h) + us3 + vs1;
             if k == 1 {
@@ -314,10 +383,10 @@ impl RodGrid {
             let w = V3::load(zj, X4);
             let d = input::DISTRIBUTED + 6 * (j - 1);
             if skew {
-                let x4 = V3::load(xj, X4);
-                let w_coef = x4.diag(self.inv_rho_i);
-                // -rho A (w x q) and x4 x w
-                (-w_coef.cross(q).scale(self.rho_a)).add_to(oj, X2);
+                let (x2, x4) = (V3::load(xj, X2), V3::load(xj, X4));
+                let w_coef = x4.diag(self.inv_rho_i[j - 1]);
+                // -w x x2 (= -rho A w x q) and x4 x w
+                (-w_coef.cross(x2)).add_to(oj, X2);
                 x4.cross(w).add_to(oj, X4);
                 let (zd, od) = (&zb[d..d + 6], &mut outb[d..d + 6]);
                 V3::load(zd, 0).add_to(oj, X2);

@@ -4,6 +4,7 @@
 pub mod grid;
 mod model;
 pub mod modes;
+pub mod profile;
 pub mod reconstruct;
 pub mod reference;
 pub mod statics;
@@ -11,7 +12,8 @@ pub mod statics;
 pub use grid::{GridError, Part, RodGrid};
 #[cfg(test)]
 pub(crate) use model::steel;
-pub use model::{Damping, Rod, RodBuilder, RodError, BETA1_L};
+pub use model::{Damping, Rod, RodBuilder, RodError, SegmentSpec, BETA1_L};
+pub use profile::{Section, Segment, SegmentSection, TipBody};
 pub use modes::{rod_modes, ModeKind, RodMode};
 pub use reconstruct::{reconstruct, BasePose, Shape};
 pub use statics::{solve_statics, Equilibrium, StaticError, StaticLoads, StaticSettings};

@@ -1,6 +1,7 @@
 //! The rod: geometry, material, Kelvin-Voigt damping and rest strains, validated on
 //! construction (docs/model.md, Continuum rod).
 
+use super::profile::{Section, Segment, SegmentSection, TipBody};
 use serde::Serialize;
 
 /// $\beta_1 L$ of the first clamped-free Euler-Bernoulli bending mode.
@@ -43,6 +44,28 @@ pub enum RodError {
     /// A required quantity was not given.
     #[error("rod field `{field}` is required")]
     Missing {
+        /// Field name.
+        field: &'static str,
+    },
+    /// A segment is invalid.
+    #[error("segment {index} (counted from the clamp, from 1): {source}")]
+    Segment {
+        /// 1-based index of the segment.
+        index: usize,
+        /// What is wrong with it.
+        source: Box<RodError>,
+    },
+    /// The rod's length and its segments disagree.
+    #[error("rod field `length_m` is {length}, but the segments add up to {sum}: give one or make them agree")]
+    SegmentLength {
+        /// The length given.
+        length: f64,
+        /// The sum of the segments' lengths.
+        sum: f64,
+    },
+    /// Something was given that the segments replace.
+    #[error("rod field `{field}` cannot be given with segments: each segment gives its own section")]
+    SectionWithSegments {
         /// Field name.
         field: &'static str,
     },
@@ -115,6 +138,11 @@ pub struct Rod {
     pub rest_shear: [f64; 3],
     /// Rest curvature/twist u*, 1/m (straight: 0).
     pub rest_curvature: [f64; 3],
+    /// The segments from the clamp to the free end (empty: one uniform section, the one
+    /// above). With segments, the section and material above are the clamp's.
+    pub segments: Vec<Segment>,
+    /// A rigid body at the free end, if any.
+    pub tip_body: Option<TipBody>,
 }
 
 impl Rod {
@@ -144,11 +172,23 @@ impl Rod {
             self.density * (i1 + i2),
         ]
     }
-    /// First clamped-free Euler-Bernoulli bending frequency about the softer axis,
-    /// $\omega_1 = (\beta_1 L)^2 \sqrt{E I / (\rho A L^4)}$, in rad/s.
+    /// First clamped-free Euler-Bernoulli bending frequency about the softer axis, in rad/s:
+    /// $\omega_1 = (\beta_1 L)^2 \sqrt{E I / (\rho A L^4)}$ for a uniform rod; for segments
+    /// or a tip body the lowest root of the transfer-matrix frequency equation
+    /// ([`super::reference::euler_bernoulli_omegas`]).
     pub fn first_bending_omega(&self) -> f64 {
-        let ei = self.youngs_modulus * self.second_moments[0].min(self.second_moments[1]);
-        BETA1_L * BETA1_L * (ei / (self.mass_per_length() * self.length.powi(4))).sqrt()
+        if self.is_uniform() {
+            let ei = self.youngs_modulus * self.second_moments[0].min(self.second_moments[1]);
+            BETA1_L * BETA1_L * (ei / (self.mass_per_length() * self.length.powi(4))).sqrt()
+        } else {
+            (0..2)
+                .filter_map(|axis| {
+                    super::reference::euler_bernoulli_omegas(self, axis, 1)
+                        .first()
+                        .copied()
+                })
+                .fold(f64::INFINITY, f64::min)
+        }
     }
     /// The same in Hz.
     pub fn first_bending_frequency_hz(&self) -> f64 {
@@ -184,6 +224,91 @@ pub struct RodBuilder {
     first_mode_damping_ratio: Option<f64>,
     rest_shear: Option<[f64; 3]>,
     rest_curvature: Option<[f64; 3]>,
+    segments: Vec<SegmentSpec>,
+    tip_body: Option<TipBody>,
+}
+
+/// One segment as given: each material value left out is the rod's.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SegmentSpec {
+    /// Length, m.
+    pub length: Option<f64>,
+    /// Radius of a circular section, m (at the clamp side if `radius_end` is given).
+    pub radius: Option<f64>,
+    /// Radius at the free side of a linear taper, m.
+    pub radius_end: Option<f64>,
+    /// A general section instead of a radius: area (m^2), second moments (m^4), torsion
+    /// constant (m^4).
+    pub section: Option<(f64, [f64; 2], f64)>,
+    /// Young's modulus, Pa.
+    pub youngs_modulus: Option<f64>,
+    /// Shear modulus, Pa (default: the segment's E with the rod's ratio G/E).
+    pub shear_modulus: Option<f64>,
+    /// Density, kg/m^3.
+    pub density: Option<f64>,
+}
+
+impl SegmentSpec {
+    /// A uniform circular segment.
+    pub fn circle(length: f64, radius: f64) -> Self {
+        SegmentSpec {
+            length: Some(length),
+            radius: Some(radius),
+            ..Default::default()
+        }
+    }
+    /// A circular segment whose radius runs linearly from `start` to `end`.
+    pub fn taper(length: f64, start: f64, end: f64) -> Self {
+        SegmentSpec {
+            radius_end: Some(end),
+            ..Self::circle(length, start)
+        }
+    }
+
+    /// Validate against the rod's material (E, G, rho).
+    fn build(&self, material: (f64, f64, f64)) -> Result<Segment, RodError> {
+        let length = positive(
+            "length_m",
+            self.length.ok_or(RodError::Missing { field: "length_m" })?,
+        )?;
+        let section = match (self.radius, self.radius_end, self.section) {
+            (Some(r), None, None) => SegmentSection::Uniform(Section::circle(positive("radius_m", r)?)),
+            (Some(r0), Some(r1), None) => SegmentSection::Taper {
+                start: positive("radius_m", r0)?,
+                end: positive("radius_end_m", r1)?,
+            },
+            (None, None, Some((a, [i1, i2], j))) => SegmentSection::Uniform(Section {
+                area: positive("area_m2", a)?,
+                second_moments: [
+                    positive("second_moment_1_m4", i1)?,
+                    positive("second_moment_2_m4", i2)?,
+                ],
+                torsion_constant: positive("torsion_constant_m4", j)?,
+            }),
+            (None, Some(_), _) => return Err(RodError::Missing { field: "radius_m" }),
+            (None, None, None) => return Err(RodError::Missing { field: "radius_m" }),
+            (Some(_), _, Some(_)) => {
+                return Err(RodError::NotFinite {
+                    field: "radius_m (give either radius_m [and radius_end_m] or the section, not both)",
+                    value: f64::NAN,
+                })
+            }
+        };
+        let (e, g, rho) = material;
+        let youngs_modulus = positive("youngs_modulus_pa", self.youngs_modulus.unwrap_or(e))?;
+        let shear_modulus = positive(
+            "shear_modulus_pa",
+            self.shear_modulus.unwrap_or(youngs_modulus * g / e),
+        )?;
+        let density = positive("density_kg_m3", self.density.unwrap_or(rho))?;
+        Ok(Segment {
+            length,
+            section,
+            youngs_modulus,
+            shear_modulus,
+            density,
+        })
+    }
 }
 
 impl RodBuilder {
@@ -219,6 +344,17 @@ impl RodBuilder {
     pub fn section(mut self, area: f64, second_moments: [f64; 2], torsion_constant: f64) -> Self {
         self.section = Some((area, second_moments, torsion_constant));
         self.radius = None;
+        self
+    }
+    /// Forget the radius or section given so far (a preset's, when segments replace it).
+    pub fn clear_section(mut self) -> Self {
+        self.radius = None;
+        self.section = None;
+        self
+    }
+    /// Forget the length given so far (a preset's, when segments give it).
+    pub fn clear_length(mut self) -> Self {
+        self.length = None;
         self
     }
     /// Young's modulus, Pa.
@@ -267,9 +403,28 @@ impl RodBuilder {
         self.rest_curvature = Some(v);
         self
     }
+    /// The rod as segments from the clamp to the free end (replaces the radius or section;
+    /// the rod's E, G and density are the default material of each segment; the length, if
+    /// not given, is their sum).
+    pub fn segments(mut self, segments: Vec<SegmentSpec>) -> Self {
+        self.segments = segments;
+        self
+    }
+    /// A rigid body at the free end: mass (kg) and rotary inertia about the local x, y, z
+    /// axes through the end point (kg m^2).
+    pub fn tip_body(mut self, mass: f64, rotary_inertia: [f64; 3]) -> Self {
+        self.tip_body = Some(TipBody {
+            mass,
+            rotary_inertia,
+        });
+        self
+    }
 
     /// Validate and build.
     pub fn build(self) -> Result<Rod, RodError> {
+        if !self.segments.is_empty() {
+            return self.build_segmented();
+        }
         let length = positive(
             "length_m",
             self.length.ok_or(RodError::Missing { field: "length_m" })?,
@@ -348,7 +503,16 @@ impl RodBuilder {
             damping,
             rest_shear,
             rest_curvature,
+            segments: Vec::new(),
+            tip_body: None,
         };
+        if let Some(body) = self.tip_body {
+            non_negative("tip_mass.mass_kg", body.mass)?;
+            for v in body.rotary_inertia {
+                non_negative("tip_mass.rotary_inertia_kg_m2", v)?;
+            }
+            rod.tip_body = Some(body);
+        }
         if let Some(zeta) = self.first_mode_damping_ratio {
             let zeta = non_negative("first_mode_damping_ratio", zeta)?;
             let extra = rod.damping_from_first_mode_ratio(zeta);
@@ -357,6 +521,63 @@ impl RodBuilder {
                 damping.bending_torsion[i] += extra.bending_torsion[i];
             }
             rod.damping = damping;
+        }
+        Ok(rod)
+    }
+}
+
+impl RodBuilder {
+    /// [`RodBuilder::build`] for a rod given as segments: the material and the rest of the
+    /// rod as for a uniform rod (built on the first segment's section), then the segments.
+    fn build_segmented(mut self) -> Result<Rod, RodError> {
+        for (field, given) in [
+            ("radius_m", self.radius.is_some()),
+            ("area_m2", self.section.is_some()),
+        ] {
+            if given {
+                return Err(RodError::SectionWithSegments { field });
+            }
+        }
+        let specs = std::mem::take(&mut self.segments);
+        let length = self.length;
+        // the material and damping as for a uniform rod of a placeholder section
+        let zeta = self.first_mode_damping_ratio.take();
+        let mut rod = self.length(1.0).radius(1.0).build()?;
+        let material = (rod.youngs_modulus, rod.shear_modulus, rod.density);
+        let segments = specs
+            .iter()
+            .enumerate()
+            .map(|(i, spec)| {
+                spec.build(material).map_err(|e| RodError::Segment {
+                    index: i + 1,
+                    source: Box::new(e),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let sum: f64 = segments.iter().map(|s| s.length).sum();
+        if let Some(l) = length {
+            let l = positive("length_m", l)?;
+            if (l - sum).abs() > 1e-9 * sum {
+                return Err(RodError::SegmentLength { length: l, sum });
+            }
+        }
+        let first = &segments[0];
+        let clamp = first.section_at(0.0);
+        rod.length = sum;
+        rod.area = clamp.area;
+        rod.second_moments = clamp.second_moments;
+        rod.torsion_constant = clamp.torsion_constant;
+        rod.youngs_modulus = first.youngs_modulus;
+        rod.shear_modulus = first.shear_modulus;
+        rod.density = first.density;
+        rod.segments = segments;
+        if let Some(zeta) = zeta {
+            let zeta = non_negative("first_mode_damping_ratio", zeta)?;
+            let extra = rod.damping_from_first_mode_ratio(zeta);
+            for i in 0..3 {
+                rod.damping.shear_extension[i] += extra.shear_extension[i];
+                rod.damping.bending_torsion[i] += extra.bending_torsion[i];
+            }
         }
         Ok(rod)
     }

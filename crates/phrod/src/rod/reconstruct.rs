@@ -75,7 +75,7 @@ pub fn tip_position_row(grid: &RodGrid, x: &[f64], axis: usize) -> Vec<f64> {
 /// Strains at the tip from the tip loads in the local frame:
 /// $v_{n+1} = v^* + K_{se}^{-1} N_{tip}$, $u_{n+1} = u^* + K_{bt}^{-1} M_{tip}$.
 pub fn tip_strains<T: Real>(grid: &RodGrid, tip_force: V3<T>, tip_moment: V3<T>) -> (V3<T>, V3<T>) {
-    let (kse, kbt) = grid.stiffness();
+    let (kse, kbt) = grid.cell_stiffness(grid.cells() + 1);
     let rod = grid.rod();
     (
         V3::cst(rod.rest_shear) + tip_force.diag(kse.map(|k| 1.0 / k)),
@@ -110,10 +110,12 @@ pub fn march<T: Real>(
         phi = half.mul(&e_half);
         visit(k, p, &phi);
     }
+    // the free end's cell: h/2 long, or none with a tip body
     let (v_tip, u_tip) = tip;
-    let e_quarter = M3::exp_so3(u_tip.scale(0.25 * h));
+    let tip_len = grid.tip_cell_length();
+    let e_quarter = M3::exp_so3(u_tip.scale(0.5 * tip_len));
     let quarter = phi.mul(&e_quarter);
-    p = p + quarter.apply(v_tip).scale(0.5 * h);
+    p = p + quarter.apply(v_tip).scale(tip_len);
     phi = quarter.mul(&e_quarter);
     visit(grid.cells() + 1, p, &phi);
 }

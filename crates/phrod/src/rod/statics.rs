@@ -117,10 +117,10 @@ fn residual<T: Real>(
     let mut zb = vec![T::cst(0.0); grid.input_dim()];
     tip_force.add_to(&mut zb, input::TIP_FORCE);
     tip_moment.add_to(&mut zb, input::TIP_MOMENT);
-    let rho_a = grid.rod().mass_per_length();
     if loads.gravity != [0.0; 3] {
-        let g = V3::<T>::cst(loads.gravity.map(|v| v * rho_a * fraction));
         for (j, frame) in frames.iter().enumerate().take(n + 1).skip(1) {
+            let rho_a = grid.mass_density(j);
+            let g = V3::<T>::cst(loads.gravity.map(|v| v * rho_a * fraction));
             frame
                 .apply_transpose(g)
                 .add_to(&mut zb, input::DISTRIBUTED + 6 * (j - 1));
@@ -170,7 +170,7 @@ pub fn solve_statics(
     let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     let load_scale = norm(loads.tip_force)
         + norm(loads.tip_moment) / length
-        + norm(loads.gravity) * grid.rod().mass_per_length() * length;
+        + norm(loads.gravity) * grid.rod().stretch_inertia(0.0, length).0;
     let mut w = vec![0.0; m];
     let mut r = vec![0.0; m];
     let mut iterations = 0;
@@ -260,9 +260,9 @@ pub fn dead_load_input(grid: &RodGrid, x: &[f64], loads: &StaticLoads, u: &mut [
     let m = tip * nalgebra::Vector3::from(loads.tip_moment);
     u[input::TIP_FORCE..input::TIP_FORCE + 3].copy_from_slice(f.as_slice());
     u[input::TIP_MOMENT..input::TIP_MOMENT + 3].copy_from_slice(m.as_slice());
-    let g = nalgebra::Vector3::from(loads.gravity) * grid.rod().mass_per_length();
+    let g = nalgebra::Vector3::from(loads.gravity);
     for j in 1..=grid.cells() {
-        let local = shape.frames[j].transpose() * g;
+        let local = shape.frames[j].transpose() * g * grid.mass_density(j);
         let at = input::DISTRIBUTED + 6 * (j - 1);
         u[at..at + 3].copy_from_slice(local.as_slice());
     }
@@ -289,7 +289,7 @@ mod tests {
             &StaticSettings::default(),
         )
         .unwrap();
-        let (_, kbt) = grid.stiffness();
+        let (_, kbt) = grid.cell_stiffness(1);
         for k in 1..=10 {
             let m = kbt[1] * eq.state[grid.index(k, X3) + 1];
             let expected = p * (rod.length - grid.strain_node_s(k));

@@ -252,6 +252,36 @@ pub struct RawRod {
     pub rest_curvature_per_m: Option<[f64; 3]>,
     #[serde(default)]
     pub damping: RawDamping,
+    /// `[[rod.segment]]`: the rod as segments from the clamp to the free end.
+    #[serde(default)]
+    pub segment: Vec<RawSegment>,
+    /// `[rod.tip_mass]`: a rigid body at the free end.
+    pub tip_mass: Option<RawTipMass>,
+}
+
+/// `[[rod.segment]]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawSegment {
+    pub length_m: Option<f64>,
+    pub radius_m: Option<f64>,
+    pub radius_end_m: Option<f64>,
+    pub area_m2: Option<f64>,
+    pub second_moments_m4: Option<[f64; 2]>,
+    pub torsion_constant_m4: Option<f64>,
+    pub youngs_modulus_pa: Option<f64>,
+    pub shear_modulus_pa: Option<f64>,
+    pub density_kg_m3: Option<f64>,
+}
+
+/// `[rod.tip_mass]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawTipMass {
+    pub mass_kg: Option<f64>,
+    pub rotary_inertia_kg_m2: Option<[f64; 3]>,
 }
 
 /// `[rod.damping]`.

@@ -6,7 +6,7 @@
 use super::schema::{self, RawRod};
 use super::{count, field_err, finite3, positive, ScenarioError};
 use crate::actuator::PiezoTube;
-use crate::rod::{Damping, Rod, RodBuilder, RodError};
+use crate::rod::{Damping, Rod, RodBuilder, RodError, SegmentSpec};
 use crate::signal::Signal;
 use std::path::Path;
 
@@ -23,12 +23,48 @@ impl TryFrom<&RawRod> for Rod {
         if let Some(v) = r.length_m {
             b = b.length(v);
         }
+        if !r.segment.is_empty() {
+            let specs = r
+                .segment
+                .iter()
+                .enumerate()
+                .map(|(i, s)| segment(s, i + 1))
+                .collect::<Result<Vec<_>, _>>()?;
+            b = b.segments(specs);
+        }
+        if let Some(t) = &r.tip_mass {
+            let mass = t.mass_kg.ok_or(RodError::Missing {
+                field: "tip_mass.mass_kg",
+            })?;
+            b = b.tip_body(mass, t.rotary_inertia_kg_m2.unwrap_or([0.0; 3]));
+        }
         match (
             r.radius_m,
             r.area_m2,
             r.second_moments_m4,
             r.torsion_constant_m4,
         ) {
+            _ if !r.segment.is_empty() => {
+                for (field, given) in [
+                    ("rod.radius_m", r.radius_m.is_some()),
+                    ("rod.area_m2", r.area_m2.is_some()),
+                    ("rod.second_moments_m4", r.second_moments_m4.is_some()),
+                    ("rod.torsion_constant_m4", r.torsion_constant_m4.is_some()),
+                ] {
+                    if given {
+                        return Err(field_err(
+                            field,
+                            "a value",
+                            "cannot be given with [[rod.segment]]: each segment gives its own section",
+                        ));
+                    }
+                }
+                // a preset's section (and length) give way to the segments
+                b = b.clear_section();
+                if r.length_m.is_none() {
+                    b = b.clear_length();
+                }
+            }
             (Some(rad), None, None, None) => b = b.radius(rad),
             (None, Some(a), Some(i), Some(j)) => b = b.section(a, i, j),
             (None, None, None, None) if r.preset.is_some() => {}
@@ -80,6 +116,30 @@ impl TryFrom<&RawRod> for Rod {
         }
         Ok(b.build()?)
     }
+}
+
+/// One `[[rod.segment]]` (1-based `index`, for the messages).
+fn segment(s: &schema::RawSegment, index: usize) -> Result<SegmentSpec, ScenarioError> {
+    let section = match (s.area_m2, s.second_moments_m4, s.torsion_constant_m4) {
+        (None, None, None) => None,
+        (Some(a), Some(i), Some(j)) => Some((a, i, j)),
+        _ => {
+            return Err(field_err(
+                &format!("rod.segment[{index}].area_m2"),
+                "a partial section",
+                "must come with second_moments_m4 and torsion_constant_m4 (all three, or radius_m)",
+            ))
+        }
+    };
+    Ok(SegmentSpec {
+        length: s.length_m,
+        radius: s.radius_m,
+        radius_end: s.radius_end_m,
+        section,
+        youngs_modulus: s.youngs_modulus_pa,
+        shear_modulus: s.shear_modulus_pa,
+        density: s.density_kg_m3,
+    })
 }
 
 /// A signal of the file, or zero where it gives none (files read relative to `base_dir`).

@@ -1,0 +1,284 @@
+//! The rod along its length: segments (a uniform general section, or a circle whose radius
+//! tapers linearly; each with its own material) and a lumped tip body, and the averages over
+//! a stretch of rod that the grid takes from them (docs/model.md, Segments and tip body):
+//! stiffness as the harmonic mean $\bar K = (b - a) / \int_a^b K^{-1} ds$ (springs in
+//! series: exact for the static strain of a cell), inertia as the integral
+//! $\int_a^b \rho A\, ds$ (masses side by side).
+
+use super::model::Rod;
+use serde::Serialize;
+
+/// The geometric constants of a cross-section.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Section {
+    /// Area A, m^2.
+    pub area: f64,
+    /// Second moments of area (I1, I2) about the local x and y axes, m^4.
+    pub second_moments: [f64; 2],
+    /// Torsion constant J, m^4.
+    pub torsion_constant: f64,
+}
+
+impl Section {
+    /// A circle of radius r: A = pi r^2, I1 = I2 = pi r^4 / 4, J = pi r^4 / 2.
+    pub fn circle(r: f64) -> Self {
+        let i = std::f64::consts::PI * r.powi(4) / 4.0;
+        Section {
+            area: std::f64::consts::PI * r * r,
+            second_moments: [i, i],
+            torsion_constant: 2.0 * i,
+        }
+    }
+}
+
+/// The section along one segment.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SegmentSection {
+    /// A circle whose radius runs linearly from `start` (the clamp side) to `end`, m.
+    Taper {
+        /// Radius at the segment's clamp side, m.
+        start: f64,
+        /// Radius at the segment's free side, m.
+        end: f64,
+    },
+    /// The same general section all along.
+    Uniform(Section),
+}
+
+/// One stretch of the rod, from the clamp towards the free end.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Segment {
+    /// Length, m.
+    pub length: f64,
+    /// The section along it.
+    pub section: SegmentSection,
+    /// Young's modulus E, Pa.
+    pub youngs_modulus: f64,
+    /// Shear modulus G, Pa.
+    pub shear_modulus: f64,
+    /// Density rho, kg/m^3.
+    pub density: f64,
+}
+
+impl Segment {
+    /// The section at distance `t` from the segment's start (0 <= t <= length).
+    pub fn section_at(&self, t: f64) -> Section {
+        match self.section {
+            SegmentSection::Uniform(s) => s,
+            SegmentSection::Taper { start, end } => {
+                Section::circle(start + (end - start) * (t / self.length).clamp(0.0, 1.0))
+            }
+        }
+    }
+}
+
+/// A rigid body fixed at the free end (a lens, a ferrule), its center at the end point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TipBody {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Rotary inertia about the local x, y, z axes through the end point, kg m^2.
+    pub rotary_inertia: [f64; 3],
+}
+
+/// Stiffness and inertia per unit length at one place of the rod.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Local {
+    /// Diagonal of $K_{se}$ = (kappa G A, kappa G A, E A), N.
+    pub k_se: [f64; 3],
+    /// Diagonal of $K_{bt}$ = (E I1, E I2, G J), N m^2.
+    pub k_bt: [f64; 3],
+    /// Mass per unit length rho A, kg/m.
+    pub rho_a: f64,
+    /// Diagonal of $\rho\mathcal I$ = rho (I1, I2, I1 + I2), kg m.
+    pub rho_i: [f64; 3],
+}
+
+impl Local {
+    fn new(section: &Section, e: f64, g: f64, rho: f64, kappa: f64) -> Self {
+        let [i1, i2] = section.second_moments;
+        let ga = kappa * g * section.area;
+        Local {
+            k_se: [ga, ga, e * section.area],
+            k_bt: [e * i1, e * i2, g * section.torsion_constant],
+            rho_a: rho * section.area,
+            rho_i: [rho * i1, rho * i2, rho * (i1 + i2)],
+        }
+    }
+}
+
+/// Gauss-Legendre nodes and weights on [0, 1], four points (exact to degree 7).
+const GAUSS4: [(f64, f64); 4] = [
+    (0.069_431_844_202_973_71, 0.173_927_422_568_726_93),
+    (0.330_009_478_207_571_87, 0.326_072_577_431_273_07),
+    (0.669_990_521_792_428_1, 0.326_072_577_431_273_07),
+    (0.930_568_155_797_026_3, 0.173_927_422_568_726_93),
+];
+
+/// Sub-intervals per tapered piece, so that $\int K^{-1}$ of a radius falling by a factor of
+/// several is integrated to about 1e-10.
+const TAPER_PIECES: usize = 8;
+
+impl Rod {
+    /// True if the rod is one uniform section with no tip body.
+    pub fn is_uniform(&self) -> bool {
+        self.segments.is_empty() && self.tip_body.is_none()
+    }
+
+    /// Stiffness and inertia per unit length at arc length s.
+    pub fn local(&self, s: f64) -> Local {
+        let kappa = self.shear_coefficient;
+        let mut start = 0.0;
+        for (i, seg) in self.segments.iter().enumerate() {
+            if s <= start + seg.length || i + 1 == self.segments.len() {
+                let sec = seg.section_at(s - start);
+                return Local::new(
+                    &sec,
+                    seg.youngs_modulus,
+                    seg.shear_modulus,
+                    seg.density,
+                    kappa,
+                );
+            }
+            start += seg.length;
+        }
+        let sec = Section {
+            area: self.area,
+            second_moments: self.second_moments,
+            torsion_constant: self.torsion_constant,
+        };
+        Local::new(
+            &sec,
+            self.youngs_modulus,
+            self.shear_modulus,
+            self.density,
+            kappa,
+        )
+    }
+
+    /// $\int_a^b f(\text{local}(s))\,ds$, by 4-point Gauss on each piece between segment
+    /// boundaries (tapered pieces cut further).
+    fn integrate<const N: usize>(&self, a: f64, b: f64, f: impl Fn(&Local) -> [f64; N]) -> [f64; N] {
+        let mut total = [0.0; N];
+        if b <= a {
+            return total;
+        }
+        let mut start = 0.0;
+        let mut pieces_of = Vec::new();
+        for seg in &self.segments {
+            let end = start + seg.length;
+            if end > a && start < b {
+                pieces_of.push((
+                    start.max(a),
+                    end.min(b),
+                    matches!(seg.section, SegmentSection::Taper { .. }),
+                ));
+            }
+            start = end;
+        }
+        if pieces_of.is_empty() {
+            pieces_of.push((a, b, false));
+        }
+        for (lo, hi, taper) in pieces_of {
+            let m = if taper { TAPER_PIECES } else { 1 };
+            for p in 0..m {
+                let x0 = lo + (hi - lo) * p as f64 / m as f64;
+                let x1 = lo + (hi - lo) * (p + 1) as f64 / m as f64;
+                for (t, w) in GAUSS4 {
+                    let v = f(&self.local(x0 + t * (x1 - x0)));
+                    for i in 0..N {
+                        total[i] += w * (x1 - x0) * v[i];
+                    }
+                }
+            }
+        }
+        total
+    }
+
+    /// Harmonic means of $K_{se}$ and $K_{bt}$ over [a, b] (b > a).
+    pub fn mean_stiffness(&self, a: f64, b: f64) -> ([f64; 3], [f64; 3]) {
+        if self.segments.is_empty() {
+            return (self.k_se(), self.k_bt());
+        }
+        let c = self.integrate(a, b, |l| {
+            let mut v = [0.0; 6];
+            for i in 0..3 {
+                v[i] = 1.0 / l.k_se[i];
+                v[3 + i] = 1.0 / l.k_bt[i];
+            }
+            v
+        });
+        let len = b - a;
+        (
+            [len / c[0], len / c[1], len / c[2]],
+            [len / c[3], len / c[4], len / c[5]],
+        )
+    }
+
+    /// The mass $\int_a^b \rho A\,ds$ (kg) and rotary inertia $\int_a^b \rho\mathcal I\,ds$
+    /// (kg m^2) of the stretch [a, b].
+    pub fn stretch_inertia(&self, a: f64, b: f64) -> (f64, [f64; 3]) {
+        if self.segments.is_empty() {
+            let len = (b - a).max(0.0);
+            let ri = self.inertia_per_length();
+            return (
+                self.mass_per_length() * len,
+                [ri[0] * len, ri[1] * len, ri[2] * len],
+            );
+        }
+        let m = self.integrate(a, b, |l| [l.rho_a, l.rho_i[0], l.rho_i[1], l.rho_i[2]]);
+        (m[0], [m[1], m[2], m[3]])
+    }
+
+    /// The retardation times $\tau = B/K$ of the Kelvin-Voigt damping, s: the rod's damping
+    /// coefficients are those of the section at the clamp, and every other section has the
+    /// same retardation times (a material property), $B(s) = \tau K(s)$.
+    pub fn retardation_times(&self) -> ([f64; 3], [f64; 3]) {
+        let (kse, kbt) = (self.k_se(), self.k_bt());
+        let d = &self.damping;
+        (
+            [0, 1, 2].map(|i| d.shear_extension[i] / kse[i]),
+            [0, 1, 2].map(|i| d.bending_torsion[i] / kbt[i]),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rod::{RodBuilder, SegmentSpec};
+
+    fn stepped() -> Rod {
+        RodBuilder::new()
+            .youngs_modulus(70e9)
+            .density(2200.0)
+            .segments(vec![
+                SegmentSpec::circle(0.01, 100e-6),
+                SegmentSpec::taper(0.01, 100e-6, 40e-6),
+            ])
+            .build()
+            .unwrap()
+    }
+
+    #[test]
+    fn harmonic_mean_of_a_step_is_series_springs() {
+        let rod = stepped();
+        let k1 = rod.local(0.005).k_bt[0];
+        let k2 = rod.local(0.0101).k_bt[0];
+        let (_, kbt) = rod.mean_stiffness(0.009, 0.0101);
+        // 1 mm of the thick part and 0.1 mm of the taper's start (nearly k at 100 um)
+        let series = 1.1e-3 / (1e-3 / k1 + 0.1e-3 / k2);
+        assert!((kbt[0] / series - 1.0).abs() < 2e-3, "{} {}", kbt[0], series);
+    }
+
+    #[test]
+    fn stretch_mass_of_a_cone_is_exact() {
+        let rod = stepped();
+        let (m, _) = rod.stretch_inertia(0.01, 0.02);
+        let (r0, r1, l) = (100e-6_f64, 40e-6_f64, 0.01);
+        let exact = 2200.0 * std::f64::consts::PI * l * (r0 * r0 + r0 * r1 + r1 * r1) / 3.0;
+        assert!((m / exact - 1.0).abs() < 1e-13, "{m} {exact}");
+        assert_eq!(rod.length, 0.02);
+    }
+}
