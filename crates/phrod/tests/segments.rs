@@ -31,11 +31,7 @@ fn silica() -> RodBuilder {
 /// A 20 mm fiber (r = 62.5 um) carrying a lens of 0.8 times its mass with a rotary inertia
 /// of a 0.5 mm x 1 mm glass cylinder about its end.
 fn with_lens() -> Rod {
-    let fiber = silica()
-        .length(0.02)
-        .radius(62.5e-6)
-        .build()
-        .unwrap();
+    let fiber = silica().length(0.02).radius(62.5e-6).build().unwrap();
     let m = 0.8 * fiber.mass_per_length() * fiber.length;
     let j = m * (3.0 * 0.25e-3_f64.powi(2) + 1e-3_f64.powi(2)) / 12.0;
     silica()
@@ -100,7 +96,9 @@ fn converges_to_the_frequency_equation(name: &str, rod: &Rod) {
         .map(|&n| {
             let f = first_bending_hz(rod, n);
             let e = (f - reference) / reference;
-            println!("{name}: n = {n:3}: f1 = {f:.6} Hz, reference {reference:.6} Hz, error {e:.3e}");
+            println!(
+                "{name}: n = {n:3}: f1 = {f:.6} Hz, reference {reference:.6} Hz, error {e:.3e}"
+            );
             f
         })
         .collect();
@@ -113,7 +111,10 @@ fn converges_to_the_frequency_equation(name: &str, rod: &Rod) {
     for w in d.windows(2) {
         let order = (w[0] / w[1]).log2();
         println!("{name}: observed order {order:.3}");
-        assert!((1.7..=2.4).contains(&order), "{name}: observed order {order}");
+        assert!(
+            (1.7..=2.4).contains(&order),
+            "{name}: observed order {order}"
+        );
     }
 }
 
@@ -121,7 +122,11 @@ fn converges_to_the_frequency_equation(name: &str, rod: &Rod) {
 fn a_tip_body_frequency_matches_the_frequency_equation_at_second_order() {
     let rod = with_lens();
     // the lens lowers the first frequency a lot: the test sees the body
-    let bare = euler_bernoulli_omegas(&silica().length(0.02).radius(62.5e-6).build().unwrap(), 0, 1)[0];
+    let bare = euler_bernoulli_omegas(
+        &silica().length(0.02).radius(62.5e-6).build().unwrap(),
+        0,
+        1,
+    )[0];
     let loaded = euler_bernoulli_omegas(&rod, 0, 1)[0];
     assert!(loaded < 0.6 * bare, "{loaded} vs {bare}");
     converges_to_the_frequency_equation("tip body", &rod);
@@ -178,9 +183,14 @@ fn a_massless_tip_body_changes_only_the_grid() {
         .tip_body(0.0, [0.0; 3])
         .build()
         .unwrap();
-    let (a, b) = (first_bending_hz(&plain, 80), first_bending_hz(&massless, 80));
+    let (a, b) = (
+        first_bending_hz(&plain, 80),
+        first_bending_hz(&massless, 80),
+    );
     let exact = euler_bernoulli_omegas(&plain, 0, 1)[0] / (2.0 * PI);
-    println!("f1 {a:.5} (free end at a strain node), {b:.5} (at a velocity node), exact {exact:.5} Hz");
+    println!(
+        "f1 {a:.5} (free end at a strain node), {b:.5} (at a velocity node), exact {exact:.5} Hz"
+    );
     assert!((a - exact).abs() < 1e-4 * exact && (b - exact).abs() < 1e-4 * exact);
 }
 
@@ -202,7 +212,13 @@ fn a_stepped_fiber_deflects_by_the_compliance_integral() {
     let f = |s: f64| (l - s).powi(2) / rod.local(s).k_bt[0];
     let compliance: f64 = (0..=m)
         .map(|i| {
-            let w = if i == 0 || i == m { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if i == 0 || i == m {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             w * f(i as f64 * hq)
         })
         .sum::<f64>()
@@ -216,11 +232,20 @@ fn a_stepped_fiber_deflects_by_the_compliance_integral() {
             tip_force: [0.0, p, 0.0],
             ..Default::default()
         };
-        let eq = solve_statics(&grid, &loads, &BasePose::default(), &StaticSettings::default())
-            .unwrap();
+        let eq = solve_statics(
+            &grid,
+            &loads,
+            &BasePose::default(),
+            &StaticSettings::default(),
+        )
+        .unwrap();
         let tip = phrod::rod::reconstruct::tip_position(&grid, &eq.state, &BasePose::default());
         let e = (tip[1] / (p * compliance) - 1.0).abs();
-        println!("n = {n}: tip {:.6e} m, integral {:.6e} m, error {e:.2e}", tip[1], p * compliance);
+        println!(
+            "n = {n}: tip {:.6e} m, integral {:.6e} m, error {e:.2e}",
+            tip[1],
+            p * compliance
+        );
         assert!(e < last, "n = {n}: {e} not below {last}");
         last = e;
     }

@@ -5,13 +5,29 @@
 
 use phrod::math::banded::banded_jacobian;
 use phrod::ph::PortHamiltonian;
-use phrod::rod::{Damping, Part, RodBuilder, RodGrid};
+use phrod::rod::{Damping, Part, RodBuilder, RodGrid, SegmentSpec};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-fn damped_rod(cells: usize) -> RodGrid {
+/// The damped, precurved fiber; `shaped`: as a step, a taper and a tip body (per-node
+/// coefficients, the free end at a velocity node).
+fn damped_rod(cells: usize, shaped: bool) -> RodGrid {
     // nu = 0.3 (not the fiber's 0.17): the central-difference tolerances below were set on it
-    let rod = RodBuilder::paper_fiber()
+    let mut b = RodBuilder::paper_fiber();
+    if shaped {
+        b = b
+            .clear_section()
+            .clear_length()
+            .segments(vec![
+                SegmentSpec::circle(0.012, 126e-6),
+                SegmentSpec {
+                    density: Some(2500.0),
+                    ..SegmentSpec::taper(0.018, 126e-6, 60e-6)
+                },
+            ])
+            .tip_body(3e-7, [2e-14, 2e-14, 1e-14]);
+    }
+    let rod = b
         .poisson_ratio(0.3)
         .damping(Damping {
             shear_extension: [1e-4, 2e-4, 3e-4],
@@ -57,8 +73,8 @@ proptest! {
     /// J + J^T = 0 entry by entry, relative to the largest entry (round-off: the entries are
     /// computed by the same formulas, so the bound is a few ulps).
     #[test]
-    fn interconnection_is_skew(unit in proptest::collection::vec(-1.0f64..1.0, 12 * 6)) {
-        let grid = damped_rod(6);
+    fn interconnection_is_skew(unit in proptest::collection::vec(-1.0f64..1.0, 12 * 6), shaped in proptest::bool::ANY) {
+        let grid = damped_rod(6, shaped);
         let x = state_from(&grid, &unit, 0.3);
         let j = grid.assemble(&x, Part::Skew);
         let max = j.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -75,8 +91,9 @@ proptest! {
     /// z and by symmetry entry by entry).
     #[test]
     fn dissipation_is_symmetric_psd(unit in proptest::collection::vec(-1.0f64..1.0, 12 * 6),
-                                    z in proptest::collection::vec(-1.0f64..1.0, 12 * 6 + 12 + 36)) {
-        let grid = damped_rod(6);
+                                    z in proptest::collection::vec(-1.0f64..1.0, 12 * 6 + 12 + 36),
+                                    shaped in proptest::bool::ANY) {
+        let grid = damped_rod(6, shaped);
         let x = state_from(&grid, &unit, 0.3);
         let neg_r = grid.assemble(&x, Part::Dissipative);
         let max = neg_r.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -93,7 +110,7 @@ proptest! {
     #[test]
     fn jacobian_matches_central_differences(unit in proptest::collection::vec(-1.0f64..1.0, 12 * 5),
                                              uin in proptest::collection::vec(-1.0f64..1.0, 12 + 30)) {
-        let grid = damped_rod(5);
+        let grid = damped_rod(5, false);
         let x = state_from(&grid, &unit, 0.2);
         let u: Vec<f64> = uin.iter().map(|v| 0.1 * v).collect();
         let ud: Vec<phrod::math::Dual> = u.iter().map(|&v| phrod::math::Dual::new(v, 0.0)).collect();
@@ -133,7 +150,7 @@ proptest! {
     #[test]
     fn power_balance_is_exact(unit in proptest::collection::vec(-1.0f64..1.0, 12 * 6),
                               uin in proptest::collection::vec(-1.0f64..1.0, 12 + 36)) {
-        let grid = damped_rod(6);
+        let grid = damped_rod(6, false);
         let x = state_from(&grid, &unit, 0.3);
         let u: Vec<f64> = uin.iter().map(|v| 0.1 * v).collect();
         let mut xdot = vec![0.0; x.len()];
@@ -153,7 +170,7 @@ proptest! {
 /// clamp").
 #[test]
 fn rigid_translation_is_not_damped() {
-    let grid = damped_rod(8);
+    let grid = damped_rod(8, false);
     let rod = grid.rod().clone();
     // straight rest shape needed for a uniform velocity to be rigid
     let rod = phrod::rod::RodBuilder::new()

@@ -96,6 +96,7 @@ pub struct RodGrid {
     b_bt: Vec<[f64; 3]>,
     /// Per velocity node j = 1..n (index j - 1): $1/(\rho A)$ and $1/(\rho \mathcal I)$, the
     /// inverse masses of the efforts.
+    rho_a: Vec<f64>,
     inv_rho_a: Vec<f64>,
     inv_rho_i: Vec<[f64; 3]>,
     drag: f64,
@@ -120,7 +121,10 @@ impl RodGrid {
         let (tau_se, tau_bt) = rod.retardation_times();
         let (mut k_se, mut k_bt, mut b_se, mut b_bt) = (vec![], vec![], vec![], vec![]);
         for k in 1..=n + 1 {
-            let (a, b) = ((k - 1) as f64 * h, if k > n { length } else { k as f64 * h });
+            let (a, b) = (
+                (k - 1) as f64 * h,
+                if k > n { length } else { k as f64 * h },
+            );
             let (kse, kbt) = if b > a {
                 rod.mean_stiffness(a, b)
             } else {
@@ -137,7 +141,7 @@ impl RodGrid {
                 b_bt.push([0, 1, 2].map(|i| tau_bt[i] * kbt[i]));
             }
         }
-        let (mut inv_rho_a, mut inv_rho_i) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let (mut rho_a_nodes, mut inv_rho_a, mut inv_rho_i) = (vec![], vec![], vec![]);
         for j in 1..=n {
             let (rho_a, rho_i) = if uniform && (j < n || rod.tip_body.is_none()) {
                 (rod.mass_per_length(), rod.inertia_per_length())
@@ -147,12 +151,13 @@ impl RodGrid {
                 let (mut m, mut ri) = rod.stretch_inertia(lo, hi);
                 if let (true, Some(body)) = (j == n, rod.tip_body) {
                     m += body.mass;
-                    for i in 0..3 {
-                        ri[i] += body.rotary_inertia[i];
+                    for (r, b) in ri.iter_mut().zip(body.rotary_inertia) {
+                        *r += b;
                     }
                 }
                 (m / h, ri.map(|v| v / h))
             };
+            rho_a_nodes.push(rho_a);
             inv_rho_a.push(1.0 / rho_a);
             inv_rho_i.push(rho_i.map(|m| 1.0 / m));
         }
@@ -175,6 +180,7 @@ impl RodGrid {
             k_bt,
             b_se,
             b_bt,
+            rho_a: rho_a_nodes,
             inv_rho_a,
             inv_rho_i,
             q_diag,
@@ -229,7 +235,7 @@ impl RodGrid {
     /// Mass per unit length of velocity node j = 1..=n, kg/m: the mass of its dual cell
     /// (with the tip body at j = n) over h.
     pub fn mass_density(&self, j: usize) -> f64 {
-        1.0 / self.inv_rho_a[j - 1]
+        self.rho_a[j - 1]
     }
     /// Strain v and curvature u at strain node k = 1..=n of state `x` (k = n+1: the rest values).
     pub fn strains(&self, x: &[f64], k: usize) -> ([f64; 3], [f64; 3]) {
@@ -249,9 +255,17 @@ impl RodGrid {
     /// The co-energy (effort) vector $e = \mathcal L x$ on the interior nodes.
     pub fn efforts<T: Real>(&self, x: &[T], e: &mut [T]) {
         let node = STATES_PER_NODE;
-        for (k, (xk, ek)) in x.chunks_exact(node).zip(e.chunks_exact_mut(node)).enumerate() {
-            let (kse, kbt, inv_a, inv_i) =
-                (&self.k_se[k], &self.k_bt[k], self.inv_rho_a[k], &self.inv_rho_i[k]);
+        for (k, (xk, ek)) in x
+            .chunks_exact(node)
+            .zip(e.chunks_exact_mut(node))
+            .enumerate()
+        {
+            let (kse, kbt, inv_a, inv_i) = (
+                &self.k_se[k],
+                &self.k_bt[k],
+                self.inv_rho_a[k],
+                &self.inv_rho_i[k],
+            );
             for i in 0..3 {
                 ek[X1 + i] = xk[X1 + i].scale(kse[i]);
                 ek[X3 + i] = xk[X3 + i].scale(kbt[i]);
@@ -383,10 +397,10 @@ impl RodGrid {
             let w = V3::load(zj, X4);
             let d = input::DISTRIBUTED + 6 * (j - 1);
             if skew {
-                let (x2, x4) = (V3::load(xj, X2), V3::load(xj, X4));
+                let x4 = V3::load(xj, X4);
                 let w_coef = x4.diag(self.inv_rho_i[j - 1]);
-                // -w x x2 (= -rho A w x q) and x4 x w
-                (-w_coef.cross(x2)).add_to(oj, X2);
+                // -rho A (w x q) and x4 x w
+                (-w_coef.cross(q).scale(self.rho_a[j - 1])).add_to(oj, X2);
                 x4.cross(w).add_to(oj, X4);
                 let (zd, od) = (&zb[d..d + 6], &mut outb[d..d + 6]);
                 V3::load(zd, 0).add_to(oj, X2);

@@ -13,7 +13,7 @@ pub use grid::{GridError, Part, RodGrid};
 #[cfg(test)]
 pub(crate) use model::steel;
 pub use model::{Damping, Rod, RodBuilder, RodError, SegmentSpec, BETA1_L};
-pub use profile::{Section, Segment, SegmentSection, TipBody};
 pub use modes::{rod_modes, ModeKind, RodMode};
+pub use profile::{Section, Segment, SegmentSection, TipBody};
 pub use reconstruct::{reconstruct, BasePose, Shape};
 pub use statics::{solve_statics, Equilibrium, StaticError, StaticLoads, StaticSettings};

@@ -64,7 +64,9 @@ pub enum RodError {
         sum: f64,
     },
     /// Something was given that the segments replace.
-    #[error("rod field `{field}` cannot be given with segments: each segment gives its own section")]
+    #[error(
+        "rod field `{field}` cannot be given with segments: each segment gives its own section"
+    )]
     SectionWithSegments {
         /// Field name.
         field: &'static str,
@@ -272,7 +274,9 @@ impl SegmentSpec {
             self.length.ok_or(RodError::Missing { field: "length_m" })?,
         )?;
         let section = match (self.radius, self.radius_end, self.section) {
-            (Some(r), None, None) => SegmentSection::Uniform(Section::circle(positive("radius_m", r)?)),
+            (Some(r), None, None) => {
+                SegmentSection::Uniform(Section::circle(positive("radius_m", r)?))
+            }
             (Some(r0), Some(r1), None) => SegmentSection::Taper {
                 start: positive("radius_m", r0)?,
                 end: positive("radius_end_m", r1)?,
@@ -287,12 +291,11 @@ impl SegmentSpec {
             }),
             (None, Some(_), _) => return Err(RodError::Missing { field: "radius_m" }),
             (None, None, None) => return Err(RodError::Missing { field: "radius_m" }),
-            (Some(_), _, Some(_)) => {
-                return Err(RodError::NotFinite {
-                    field: "radius_m (give either radius_m [and radius_end_m] or the section, not both)",
-                    value: f64::NAN,
-                })
-            }
+            (Some(_), _, Some(_)) => return Err(RodError::NotFinite {
+                field:
+                    "radius_m (give either radius_m [and radius_end_m] or the section, not both)",
+                value: f64::NAN,
+            }),
         };
         let (e, g, rho) = material;
         let youngs_modulus = positive("youngs_modulus_pa", self.youngs_modulus.unwrap_or(e))?;

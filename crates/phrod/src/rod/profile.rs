@@ -159,7 +159,12 @@ impl Rod {
 
     /// $\int_a^b f(\text{local}(s))\,ds$, by 4-point Gauss on each piece between segment
     /// boundaries (tapered pieces cut further).
-    fn integrate<const N: usize>(&self, a: f64, b: f64, f: impl Fn(&Local) -> [f64; N]) -> [f64; N] {
+    fn integrate<const N: usize>(
+        &self,
+        a: f64,
+        b: f64,
+        f: impl Fn(f64, &Local) -> [f64; N],
+    ) -> [f64; N] {
         let mut total = [0.0; N];
         if b <= a {
             return total;
@@ -186,7 +191,8 @@ impl Rod {
                 let x0 = lo + (hi - lo) * p as f64 / m as f64;
                 let x1 = lo + (hi - lo) * (p + 1) as f64 / m as f64;
                 for (t, w) in GAUSS4 {
-                    let v = f(&self.local(x0 + t * (x1 - x0)));
+                    let at = x0 + t * (x1 - x0);
+                    let v = f(at, &self.local(at));
                     for i in 0..N {
                         total[i] += w * (x1 - x0) * v[i];
                     }
@@ -201,7 +207,7 @@ impl Rod {
         if self.segments.is_empty() {
             return (self.k_se(), self.k_bt());
         }
-        let c = self.integrate(a, b, |l| {
+        let c = self.integrate(a, b, |_, l| {
             let mut v = [0.0; 6];
             for i in 0..3 {
                 v[i] = 1.0 / l.k_se[i];
@@ -227,8 +233,18 @@ impl Rod {
                 [ri[0] * len, ri[1] * len, ri[2] * len],
             );
         }
-        let m = self.integrate(a, b, |l| [l.rho_a, l.rho_i[0], l.rho_i[1], l.rho_i[2]]);
+        let m = self.integrate(a, b, |_, l| [l.rho_a, l.rho_i[0], l.rho_i[1], l.rho_i[2]]);
         (m[0], [m[1], m[2], m[3]])
+    }
+
+    /// The Euler-Bernoulli compliance of the cantilever to a tip force bending it about local
+    /// axis `axis`, $\int_0^L (L - s)^2 / K_{bt,axis}(s)\,ds$ (m/N; $L^3/(3EI)$ when uniform).
+    pub fn tip_compliance(&self, axis: usize) -> f64 {
+        let l = self.length;
+        if self.segments.is_empty() {
+            return l.powi(3) / (3.0 * self.k_bt()[axis]);
+        }
+        self.integrate(0.0, l, |s, local| [(l - s).powi(2) / local.k_bt[axis]])[0]
     }
 
     /// The retardation times $\tau = B/K$ of the Kelvin-Voigt damping, s: the rod's damping
@@ -269,7 +285,12 @@ mod tests {
         let (_, kbt) = rod.mean_stiffness(0.009, 0.0101);
         // 1 mm of the thick part and 0.1 mm of the taper's start (nearly k at 100 um)
         let series = 1.1e-3 / (1e-3 / k1 + 0.1e-3 / k2);
-        assert!((kbt[0] / series - 1.0).abs() < 2e-3, "{} {}", kbt[0], series);
+        assert!(
+            (kbt[0] / series - 1.0).abs() < 2e-3,
+            "{} {}",
+            kbt[0],
+            series
+        );
     }
 
     #[test]

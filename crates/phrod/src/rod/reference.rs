@@ -221,8 +221,12 @@ mod tests {
         // 1 + cos b cosh b + mu b (cos b sinh b - sin b cosh b) = 0
         let mu = 0.5;
         let body = rod.mass_per_length() * rod.length * mu;
-        let loaded = crate::rod::steel().tip_body(body, [0.0; 3]).build().unwrap();
-        let f = |b: f64| 1.0 + b.cos() * b.cosh() + mu * b * (b.cos() * b.sinh() - b.sin() * b.cosh());
+        let loaded = crate::rod::steel()
+            .tip_body(body, [0.0; 3])
+            .build()
+            .unwrap();
+        let f =
+            |b: f64| 1.0 + b.cos() * b.cosh() + mu * b * (b.cos() * b.sinh() - b.sin() * b.cosh());
         let (mut a, mut b) = (1.0, 1.875);
         assert!(f(a).signum() != f(b).signum());
         for _ in 0..100 {

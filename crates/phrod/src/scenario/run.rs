@@ -263,13 +263,10 @@ pub fn preload_state(
             *loads,
         )),
         Preload::TipDisplacement(target) => {
-            // fixed point on the linear cantilever stiffness 3 EI / L^3 per axis
+            // fixed point on the linear cantilever stiffness per axis (3 EI / L^3 when
+            // uniform): a displacement along x bends about y
             let rod = &scenario.rod;
-            let l3 = rod.length.powi(3);
-            let k = [
-                3.0 * rod.youngs_modulus * rod.second_moments[1] / l3,
-                3.0 * rod.youngs_modulus * rod.second_moments[0] / l3,
-            ];
+            let k = [1.0 / rod.tip_compliance(1), 1.0 / rod.tip_compliance(0)];
             let rest = tip_position(grid, &grid.rest_state(), &base);
             let mut loads = StaticLoads {
                 tip_force: [k[0] * target[0], k[1] * target[1], 0.0],

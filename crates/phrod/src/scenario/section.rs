@@ -120,17 +120,16 @@ impl TryFrom<&RawRod> for Rod {
 
 /// One `[[rod.segment]]` (1-based `index`, for the messages).
 fn segment(s: &schema::RawSegment, index: usize) -> Result<SegmentSpec, ScenarioError> {
-    let section = match (s.area_m2, s.second_moments_m4, s.torsion_constant_m4) {
-        (None, None, None) => None,
-        (Some(a), Some(i), Some(j)) => Some((a, i, j)),
-        _ => {
-            return Err(field_err(
+    let section =
+        match (s.area_m2, s.second_moments_m4, s.torsion_constant_m4) {
+            (None, None, None) => None,
+            (Some(a), Some(i), Some(j)) => Some((a, i, j)),
+            _ => return Err(field_err(
                 &format!("rod.segment[{index}].area_m2"),
                 "a partial section",
                 "must come with second_moments_m4 and torsion_constant_m4 (all three, or radius_m)",
-            ))
-        }
-    };
+            )),
+        };
     Ok(SegmentSpec {
         length: s.length_m,
         radius: s.radius_m,
