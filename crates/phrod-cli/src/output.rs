@@ -26,6 +26,8 @@ pub struct CsvObserver {
     long: bool,
     /// The column written as an integer (the Newton iteration count).
     count_column: Option<usize>,
+    /// Where the images of an imaged frame go.
+    dir: std::path::PathBuf,
 }
 
 impl CsvObserver {
@@ -72,6 +74,7 @@ impl CsvObserver {
             tenths: Default::default(),
             long: total_steps >= 50_000,
             count_column,
+            dir: dir.to_path_buf(),
         })
     }
 
@@ -141,6 +144,12 @@ impl Observer for CsvObserver {
         crate::interrupt::requested().is_none()
     }
 
+    fn on_images(&mut self, images: &phrod::imaging::FrameImages) {
+        if let Err(e) = write_images(&self.dir, images) {
+            self.error.get_or_insert(e);
+        }
+    }
+
     fn on_progress(&mut self, done: usize, total: usize) {
         self.progress.set_position(done as u64);
         if self.long {
@@ -153,6 +162,20 @@ impl Observer for CsvObserver {
             );
         }
     }
+}
+
+/// The pictures of an imaged frame as `imaging_*.png` in `dir`.
+pub fn write_images(dir: &Path, images: &phrod::imaging::FrameImages) -> Result<()> {
+    for (name, image) in [
+        ("imaging_target.png", &images.target),
+        ("imaging_ideal.png", &images.ideal),
+        ("imaging_calibrated.png", &images.calibrated),
+        ("imaging_error_ideal.png", &images.ideal_error),
+        ("imaging_error_calibrated.png", &images.calibrated_error),
+    ] {
+        image.write_png(&dir.join(name))?;
+    }
+    Ok(())
 }
 
 /// Write pretty JSON to `path`.

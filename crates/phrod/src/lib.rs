@@ -10,7 +10,9 @@
 pub mod actuator;
 pub mod analysis;
 pub mod control;
+pub mod electrodes;
 pub mod identify;
+pub mod imaging;
 pub mod integrate;
 pub mod linear;
 pub mod margins;

@@ -853,6 +853,7 @@ impl SimulationBuilder {
             drive,
             control: None,
             model: crate::scenario::ModelKind::Full,
+            imaging: None,
         };
         scenario.check()?;
         Ok(scenario)

@@ -141,7 +141,27 @@ fn exercise(text: &str, dir: &Path) {
             s.cells = s.cells.min(12);
             s.duration = s.duration.min(20.0 * s.dt);
             s.shape_snapshots = s.shape_snapshots.min(s.steps() + 1);
+            // an imaged frame within the shortened run, with at most 1e5 samples
+            let imaging = s.imaging.is_some();
+            if let Some(i) = s.imaging.as_mut() {
+                i.frame_s = s.duration / 2.0;
+                i.frame_start_s = None;
+                i.calibration_start_s = None;
+                i.pixel_clock_hz =
+                    Some(i.pixel_clock_hz.unwrap_or(1.0 / s.dt).min(1e5 / i.frame_s));
+            }
             s.check().expect("still valid");
+            if imaging {
+                let mut rec = phrod::scenario::Recorder::default();
+                match phrod::scenario::run_scenario(&s, &mut rec) {
+                    Ok(summary) => {
+                        if let Some(i) = summary.imaging {
+                            assert!(i.ideal.psnr_db.is_finite() && i.calibrated.ssim.is_finite());
+                        }
+                    }
+                    Err(e) => readable(&e.to_string()),
+                }
+            }
             let accuracy = phrod::analysis::step_accuracy(&s);
             assert!(accuracy.modes.iter().all(|m| m.hz.is_finite()));
             match Simulation::new(&s) {

@@ -72,6 +72,8 @@ struct Case {
     factorizations: u64,
     /// Of the fastest run.
     real_time_factor: f64,
+    /// The whole run's wall time (preload, time loop, imaging), s.
+    wall_seconds: f64,
 }
 
 /// Run a case `runs` times: the fastest run, with the median time per step beside it.
@@ -99,6 +101,9 @@ const FIG13: &str = include_str!("../../../../examples/paper/fig13_spiral.toml")
 
 /// The output regulator's 50 Hz circle, for the regulator's cost against IDA-PBC's.
 const CIRCLE: &str = include_str!("../../../../examples/regulation/circle_50hz.toml");
+/// The endoscope-class scanner imaging a chart, for the cost of one frame.
+const ENDOSCOPE: &str = include_str!("../../../../examples/scanning/endoscope_spiral.toml");
+const ENDOSCOPE_FRAME: &str = "endoscope 1/15 s frame + imaging";
 const SPIRAL_FULL: &str = "45 s spiral, IDA-PBC at 10 kHz (Fig. 13)";
 const SPIRAL_REDUCED: &str = "  the same, reduced model, 3 modes/plane";
 const CIRCLE_IDAPBC: &str = "2 s circle 50 Hz, IDA-PBC";
@@ -121,7 +126,9 @@ fn file_case(name: &str, text: &str, duration: f64) -> Result<Case> {
 
 fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
     let (cells, dt) = (scenario.cells, scenario.dt);
+    let start = std::time::Instant::now();
     let summary = run_scenario(&scenario, &mut Recorder::default())?;
+    let wall_seconds = start.elapsed().as_secs_f64();
     if let phrod::scenario::RunStatus::Failed(e) = &summary.status {
         anyhow::bail!("bench case {name} failed: {e}");
     }
@@ -138,6 +145,7 @@ fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
             / summary.steps.max(1) as f64,
         factorizations: summary.factorizations,
         real_time_factor: summary.real_time_factor,
+        wall_seconds,
     })
 }
 
@@ -173,6 +181,7 @@ fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
         residual_evaluations_per_step: stats.residual_evaluations as f64 / steps as f64,
         factorizations: stats.factorizations,
         real_time_factor: dt * steps as f64 / wall,
+        wall_seconds: wall,
     })
 }
 
@@ -344,6 +353,17 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         })?,
         repeated(runs, || file_case(CIRCLE_REGULATOR, CIRCLE, 2.0 * k))?,
         repeated(runs, || {
+            // one frame, imaged against itself: the cost of simulating and imaging a frame
+            let mut s = Scenario::from_toml(ENDOSCOPE, ENDOSCOPE_FRAME)?;
+            if let Some(i) = s.imaging.as_mut() {
+                i.frame_s *= k;
+                s.duration = i.frame_s;
+                i.frame_start_s = Some(0.0);
+                i.calibration_start_s = Some(0.0);
+            }
+            scenario_case(ENDOSCOPE_FRAME, s)
+        })?,
+        repeated(runs, || {
             case(
                 "fiber, dt 1e-5, loose tolerance",
                 &format!("{FIBER}\n[solver]\nrtol = 1e-8\nenergy_rtol = 1e-10\n"),
@@ -399,6 +419,15 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 "reduced model (3 modes per plane, {} states) on the Fig. 13 spiral: {:.1} x faster per step than the full model",
                 4 + 4 * 3,
                 a.microseconds_per_step / b.microseconds_per_step
+            );
+        }
+        if let Some(e) = named(ENDOSCOPE_FRAME) {
+            println!(
+                "endoscope-class scanner: one frame of {:.1} ms ({} steps of {:.0e} s, 16 cells, tapered fiber with a lens) simulated and imaged in {:.2} s of wall time",
+                1e3 * e.dt_s * e.steps as f64,
+                e.steps,
+                e.dt_s,
+                e.wall_seconds
             );
         }
         let kernel = |n: &str| kernels.iter().find(|k| k.operation == n);

@@ -48,7 +48,16 @@ pub struct RunOutput {
 }
 
 /// The files `phrod run` writes (and removes from an earlier run in the same folder).
-pub const FILES: [&str; 3] = ["trajectory.csv", "shapes.csv", "summary.json"];
+pub const FILES: [&str; 8] = [
+    "trajectory.csv",
+    "shapes.csv",
+    "summary.json",
+    "imaging_target.png",
+    "imaging_ideal.png",
+    "imaging_calibrated.png",
+    "imaging_error_ideal.png",
+    "imaging_error_calibrated.png",
+];
 /// The plots `phrod run` may write, as .png and .svg.
 pub const PLOTS: [&str; 10] = [
     "tip_displacement",
@@ -107,6 +116,12 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, alone: bool) -> Re
         }
     }
     summary.step_accuracy = Some(accuracy);
+    for w in std::mem::take(&mut summary.warnings) {
+        if alone {
+            crate::ui::warn(&w);
+        }
+        warnings.push(w);
+    }
     summary.warnings = warnings;
     obs.finish()?;
     write_json(&out.join("summary.json"), &summary)?;

@@ -25,7 +25,8 @@ pub struct MidpointSettings {
     pub atol: f64,
     /// Newton iterations allowed per step before the step fails.
     pub max_iterations: usize,
-    /// Contraction factor above which a stale Jacobian is refreshed.
+    /// Contraction factor above which a stale Jacobian is refreshed in the first three
+    /// iterations of a step (after them: the smaller of it and 0.05).
     pub refresh_contraction: f64,
 }
 
@@ -36,7 +37,7 @@ impl Default for MidpointSettings {
             energy_rtol: 1e-14,
             atol: 1e-30,
             max_iterations: 25,
-            refresh_contraction: 0.05,
+            refresh_contraction: 0.2,
         }
     }
 }
@@ -305,7 +306,15 @@ impl ImplicitMidpoint {
                 midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
             };
             (res, tol, converged) = check(&sums);
-            let slow = res.is_nan() || res > self.settings.refresh_contraction * previous;
+            // a stale Jacobian is kept while it contracts by refresh_contraction per iteration
+            // (a refresh costs about as much as a few dozen residuals); after three
+            // iterations, by 0.05 (a long step pays for the refresh)
+            let contraction = if iterations >= 3 {
+                self.settings.refresh_contraction.min(0.05)
+            } else {
+                self.settings.refresh_contraction
+            };
+            let slow = res.is_nan() || res > contraction * previous;
             if !converged && slow {
                 if fresh_jacobian && res > 0.5 * previous && res <= ROUND_OFF_MARGIN * tol {
                     // Newton with a fresh Jacobian no longer makes progress, within a small

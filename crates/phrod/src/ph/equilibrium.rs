@@ -33,14 +33,18 @@ pub fn equilibrium<S: PortHamiltonian>(
     let mut f = vec![0.0; x.len()];
     let mut y = vec![0.0; u.len()];
     let mut first = None;
+    let mut previous = f64::INFINITY;
     for it in 0..50 {
         sys.flow(&x, u, &mut f, &mut y);
         // rates weighted by the state scale: sqrt(sum Q f^2) has units sqrt(J)/s
         let res = sys.energy_norm_sq(&f).sqrt();
         let r0 = *first.get_or_insert(res);
-        if res <= 1e-13 * r0 || res == 0.0 {
+        // converged; or at the round-off floor of the rates (Newton stalls within 1e-8 of the
+        // start: a stiff system's rates cannot be evaluated more exactly)
+        if res <= 1e-13 * r0 || res == 0.0 || (res > 0.5 * previous && res <= 1e-8 * r0) {
             return Ok(x);
         }
+        previous = res;
         if it == 49 {
             return Err(EquilibriumError::NoConvergence {
                 iterations: it,

@@ -134,6 +134,8 @@ pub struct Scenario {
     pub control: Option<crate::control::ClosedLoopSettings>,
     /// The model of the scanner: full nonlinear, or reduced (`[model]`).
     pub model: ModelKind,
+    /// The image the scan makes (`[imaging]`), if asked for.
+    pub imaging: Option<crate::imaging::ImagingSettings>,
 }
 
 /// Which model of the scanner a scenario simulates.
@@ -606,6 +608,11 @@ impl Scenario {
             drive,
             control,
             model: ModelKind::Full,
+            imaging: raw
+                .imaging
+                .as_ref()
+                .map(|i| section::imaging(i, base_dir))
+                .transpose()?,
         };
         scenario.model = Self::model_kind(raw.model.as_ref(), cells)?;
         let aligned = scenario
@@ -747,6 +754,18 @@ impl Scenario {
                 self.shape_snapshots,
                 "must not exceed the number of steps + 1 (one snapshot per step at most)",
             ));
+        }
+        if let Some(imaging) = &self.imaging {
+            if self.drive.is_none() {
+                return Err(field_err(
+                    "imaging",
+                    "a table",
+                    "needs a [piezo] table: the scan is the driven fiber's",
+                ));
+            }
+            imaging
+                .windows(self.duration, self.dt)
+                .map_err(|e| ScenarioError::Parse(e.to_string()))?;
         }
         if self.statics.increments == 0 || self.statics.increments > MAX_STATIC_INCREMENTS {
             return Err(field_err(

@@ -110,6 +110,8 @@ pub trait Observer {
     fn keep_going(&self) -> bool {
         true
     }
+    /// The pictures of the imaged frame (`[imaging]`), at the end of the run.
+    fn on_images(&mut self, _images: &crate::imaging::FrameImages) {}
 }
 
 /// An observer that keeps every sample in memory (snapshots are dropped).
@@ -246,6 +248,8 @@ pub struct RunSummary {
     pub piezo_loops: Vec<crate::actuator::hysteresis_loop::PiezoLoop>,
     /// The time-step check ([`crate::analysis::step_accuracy`]), when the caller made it.
     pub step_accuracy: Option<crate::analysis::StepAccuracy>,
+    /// The image of the scan (`[imaging]`), once its frames were run.
+    pub imaging: Option<crate::imaging::ImagingSummary>,
     /// What makes the result unreliable, one sentence each.
     pub warnings: Vec<String>,
 }
@@ -339,6 +343,25 @@ pub fn run_scenario(
             .collect(),
         _ => Vec::new(),
     };
+    // [imaging]: the calibration and imaged frames, at every step
+    let mut acquisition = scenario.imaging.as_ref().and_then(|i| {
+        i.windows(scenario.duration, scenario.dt)
+            .ok()
+            .map(|w| crate::imaging::Acquisition::new(w, scenario.dt))
+    });
+    let mut acquire = |sim: &Simulation| {
+        if let Some(acq) = acquisition.as_mut() {
+            let t = sim.time();
+            let command = match (&scenario.control, &scenario.drive) {
+                (Some(c), _) => c.reference.at(t),
+                (None, Some(d)) => d.applied(t),
+                (None, None) => [0.0; 2],
+            };
+            let tip = sim.tip_displacement();
+            acq.add(t, [tip[0], tip[1]], command);
+        }
+    };
+    acquire(&sim);
     let loop_start = Instant::now();
     let mut commands = CommandHistory::default();
     let mut status = RunStatus::Completed;
@@ -373,6 +396,7 @@ pub fn run_scenario(
                 }
             }
         }
+        acquire(&sim);
         let done = sim.steps() as usize;
         let record = done.is_multiple_of(scenario.record_every) || done == steps;
         let flow = offer(&sim, observer, record);
@@ -410,6 +434,19 @@ pub fn run_scenario(
             diverging: commands.instability(),
         }
     });
+    let mut warnings = Vec::new();
+    let imaging = match (&scenario.imaging, &acquisition) {
+        (Some(settings), Some(acq)) if acq.complete() && status == RunStatus::Completed => {
+            let (summary, images) = settings.image(acq);
+            observer.on_images(&images);
+            Some(summary)
+        }
+        (Some(_), _) => {
+            warnings.push("the run ended before its imaged frame: no image was made".to_string());
+            None
+        }
+        _ => None,
+    };
     let stats = sim.solver_stats();
     let done = sim.steps();
     let simulated = sim.time();
@@ -461,7 +498,8 @@ pub fn run_scenario(
         control,
         piezo_loops: loops.iter().filter_map(|l| l.measure()).collect(),
         step_accuracy: None,
-        warnings: Vec::new(),
+        imaging,
+        warnings,
     })
 }
 

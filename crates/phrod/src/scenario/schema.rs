@@ -121,6 +121,24 @@ pub struct RawScenario {
     /// Disturbances acting during a controlled run.
     #[serde(default)]
     pub disturbance: Vec<RawDisturbance>,
+    /// The image the scan makes.
+    pub imaging: Option<RawImaging>,
+}
+
+/// `[imaging]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawImaging {
+    /// "chart" (built in) or the path of a PNG, relative to the scenario file.
+    pub target: Option<String>,
+    pub pixels: Option<i64>,
+    pub field_of_view_m: Option<f64>,
+    pub magnification: Option<f64>,
+    pub pixel_clock_hz: Option<f64>,
+    pub frame_s: Option<f64>,
+    pub frame_start_s: Option<f64>,
+    pub calibration_start_s: Option<f64>,
 }
 
 /// `model.kind`.

@@ -511,3 +511,68 @@ pub(super) fn control(
             .transpose()?,
     })
 }
+
+/// `[imaging]`: the target (read now, relative to `base_dir`), the grid and the optics; the
+/// frames are checked against the run in [`super::Scenario::check`].
+pub(super) fn imaging(
+    raw: &schema::RawImaging,
+    base_dir: &Path,
+) -> Result<crate::imaging::ImagingSettings, ScenarioError> {
+    use crate::imaging::{Gray, ImagingSettings, Target};
+    let target = match raw.target.as_deref() {
+        None | Some("chart") => Target::Chart,
+        Some(file) => {
+            let path = base_dir.join(file);
+            let image = Gray::read_png(&path).map_err(|e| {
+                ScenarioError::Parse(format!(
+                    "scenario field `imaging.target` must be \"chart\" or a readable PNG file: {e}"
+                ))
+            })?;
+            Target::Image {
+                name: file.to_string(),
+                image,
+            }
+        }
+    };
+    let pixels = count("imaging.pixels", raw.pixels, 128, 1)?;
+    if !(16..=2048).contains(&pixels) {
+        return Err(field_err("imaging.pixels", pixels, "must lie in 16..=2048"));
+    }
+    let optional_positive = |field: &str, v: Option<f64>| -> Result<Option<f64>, ScenarioError> {
+        v.map(|v| positive(field, v)).transpose()
+    };
+    let frame_s = positive(
+        "imaging.frame_s",
+        raw.frame_s.ok_or_else(|| {
+            field_err(
+                "imaging.frame_s",
+                "nothing",
+                "is required (the frame time, s)",
+            )
+        })?,
+    )?;
+    Ok(ImagingSettings {
+        target,
+        pixels,
+        field_of_view_m: optional_positive("imaging.field_of_view_m", raw.field_of_view_m)?,
+        magnification: positive("imaging.magnification", raw.magnification.unwrap_or(1.0))?,
+        pixel_clock_hz: optional_positive("imaging.pixel_clock_hz", raw.pixel_clock_hz)?,
+        frame_s,
+        frame_start_s: raw
+            .frame_start_s
+            .map(|v| non_negative_time("imaging.frame_start_s", v))
+            .transpose()?,
+        calibration_start_s: raw
+            .calibration_start_s
+            .map(|v| non_negative_time("imaging.calibration_start_s", v))
+            .transpose()?,
+    })
+}
+
+fn non_negative_time(field: &str, v: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(field_err(field, v, "must be a finite time >= 0 (s)"))
+    }
+}

@@ -2,7 +2,7 @@
 //! references, and write one folder per figure plus a self-contained `report.html`. One module
 //! per group of figures: `rod` (Fig. 3, the fiber release), `scanner` (Figs. 5, 8, 9, the
 //! Lissajous scan), `control` (Figs. 12-17), `identification`, `regulation` (output regulation,
-//! beyond the paper); each reads its parameters from
+//! beyond the paper), `imaging` (the image of a resonant scan, beyond the paper); each reads its parameters from
 //! the shipped scenario files it embeds.
 
 use super::run::{simulate, RunOutput};
@@ -16,6 +16,7 @@ use std::time::Instant;
 
 mod control;
 mod identification;
+mod imaging;
 mod regulation;
 mod rod;
 mod scanner;
@@ -142,6 +143,7 @@ pub fn run(out: &Path) -> Result<()> {
     figures.push(identification::identification(out)?);
     figures.push(scanner::lissajous(out)?);
     figures.push(regulation::regulation(out)?);
+    figures.push(imaging::imaging(out)?);
     report(out, &figures, start.elapsed().as_secs_f64())?;
     say(&format!("report: {}", out.join("report.html").display()));
     Ok(())
