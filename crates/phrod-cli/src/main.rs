@@ -74,6 +74,32 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// The drive for a circular tip motion at one frequency, with each axis' gain and phase
+    /// undone (virtual electrodes: corrects the whirl of an asymmetric scanner).
+    Drive {
+        /// The scenario file (with [piezo]).
+        scenario: PathBuf,
+        /// Drive frequency, Hz.
+        #[arg(long)]
+        frequency: f64,
+        /// Tip radius of the circle, m.
+        #[arg(long)]
+        radius: f64,
+        /// Also the shortest closed Lissajous pair around the frequency whose ideal figure
+        /// visits this share of a --pixels grid.
+        #[arg(long)]
+        lissajous_fill: Option<f64>,
+        /// Grid side for --lissajous-fill, pixels.
+        #[arg(long, default_value_t = 128)]
+        pixels: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Override a scenario key by its dotted path, as if it stood in the file (repeatable):
+        /// `--set rod.length_m=0.04 --set control.k_tilde=3000`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Static equilibrium under the [initial] loads (large deflection).
     #[command(
         after_help = "Example:\n  phrod statics examples/paper/fig03_steel_release.toml --json"
@@ -287,6 +313,23 @@ fn main() -> ExitCode {
             set,
         } => load(&scenario, &set)
             .and_then(|s| commands::modes::run(&s, json, count, preloaded, shapes.as_deref(), dt)),
+        Command::Drive {
+            scenario,
+            frequency,
+            radius,
+            lissajous_fill,
+            pixels,
+            json,
+            set,
+        } => load(&scenario, &set).and_then(|s| {
+            commands::drive::run(
+                &s,
+                frequency,
+                radius,
+                lissajous_fill.map(|f| (f, pixels)),
+                json,
+            )
+        }),
         Command::Statics {
             scenario,
             json,

@@ -668,3 +668,55 @@ fn modes_name_the_coupled_resonance_at_the_step() {
         "{text}"
     );
 }
+
+/// `phrod drive` on the elliptical endoscope fiber prints the two `[voltage]` lines of a
+/// circle (unequal amplitudes: the axes answer differently) and a Lissajous pair; a bad radius
+/// or a scenario without a tube is one line.
+#[test]
+fn drive_prints_the_virtual_electrodes_and_refuses_bad_input() {
+    let whirl = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scanning/endoscope_whirl.toml"
+    );
+    let o = phrod()
+        .args([
+            "drive",
+            whirl,
+            "--frequency",
+            "4204.254",
+            "--radius",
+            "2e-5",
+            "--lissajous-fill",
+            "0.8",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("kind = \"sine\""))
+        .collect();
+    assert_eq!(lines.len(), 2, "{text}");
+    assert!(lines[0] != lines[1] && text.contains("Lissajous"), "{text}");
+    let o = phrod()
+        .args(["drive", whirl, "--frequency", "4204.254", "--radius=-1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("--radius") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    let dir = tmp("drive-no-tube");
+    let p = dir.join("rod.toml");
+    std::fs::write(&p, SMALL).unwrap();
+    let o = phrod()
+        .args(["drive"])
+        .arg(&p)
+        .args(["--frequency", "80", "--radius", "1e-5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("piezo"), "{err}");
+}

@@ -221,7 +221,9 @@ fn run<'py>(
             let accuracy = phrod::analysis::step_accuracy(&s);
             let mut keep = Keep::default();
             let summary = run_scenario(&s, &mut keep).map(|mut summary| {
+                let own = std::mem::take(&mut summary.warnings);
                 summary.warnings = accuracy.warnings.clone();
+                summary.warnings.extend(own);
                 summary.step_accuracy = Some(accuracy);
                 summary
             });

@@ -10,10 +10,12 @@
 //! position.
 
 mod gray;
+mod lissajous;
 mod metrics;
 mod target;
 
 pub use gray::{Gray, ImageError};
+pub use lissajous::{lissajous_fill_factor, lissajous_for_fill, LissajousPair};
 pub use metrics::{psnr_db, ssim};
 pub use target::Target;
 
