@@ -28,6 +28,8 @@ pub struct CsvObserver {
     count_column: Option<usize>,
     /// Where the images of an imaged frame go.
     dir: std::path::PathBuf,
+    /// The images of the imaged frame, once written.
+    pub images: Option<phrod::imaging::FrameImages>,
 }
 
 impl CsvObserver {
@@ -75,6 +77,7 @@ impl CsvObserver {
             long: total_steps >= 50_000,
             count_column,
             dir: dir.to_path_buf(),
+            images: None,
         })
     }
 
@@ -148,6 +151,7 @@ impl Observer for CsvObserver {
         if let Err(e) = write_images(&self.dir, images) {
             self.error.get_or_insert(e);
         }
+        self.images = Some(images.clone());
     }
 
     fn on_progress(&mut self, done: usize, total: usize) {

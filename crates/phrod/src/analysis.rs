@@ -392,7 +392,7 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
 
 /// The first six frequencies of the simulated system at rest (the fiber on its tube, coupled,
 /// for a scanner), Hz: from a modal analysis, or beyond [`MAX_MODAL_CELLS`] the
-/// Euler-Bernoulli cantilever's (each twice, one per lateral axis).
+/// Euler-Bernoulli cantilever's of each lateral axis (transfer matrix over the segments).
 pub fn plant_frequencies_hz(scenario: &Scenario) -> Vec<f64> {
     let mut hz: Vec<f64> = if scenario.cells <= MAX_MODAL_CELLS {
         let plant = scenario.plant();
@@ -405,11 +405,12 @@ pub fn plant_frequencies_hz(scenario: &Scenario) -> Vec<f64> {
         Vec::new()
     };
     if hz.is_empty() {
-        let f1 = scenario.rod.first_bending_frequency_hz();
-        hz = [1.0, 6.267, 17.547, 34.386]
-            .iter()
-            .flat_map(|r| [f1 * r, f1 * r])
+        // the Euler-Bernoulli frequencies of the rod as it is (segments, tip body), both axes
+        hz = (0..2)
+            .flat_map(|axis| crate::rod::reference::euler_bernoulli_omegas(&scenario.rod, axis, 3))
+            .map(|w| w / (2.0 * std::f64::consts::PI))
             .collect();
+        hz.sort_by(f64::total_cmp);
     }
     hz.retain(|f| f.is_finite() && *f > 0.0);
     hz.truncate(6);

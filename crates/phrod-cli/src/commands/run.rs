@@ -45,6 +45,8 @@ pub struct RunOutput {
     pub summary: RunSummary,
     /// The trajectory samples (also in trajectory.csv).
     pub samples: Vec<phrod::scenario::Sample>,
+    /// The images of an imaged frame (also in `imaging_*.png`).
+    pub images: Option<phrod::imaging::FrameImages>,
 }
 
 /// The files `phrod run` writes (and removes from an earlier run in the same folder).
@@ -134,6 +136,7 @@ pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, alone: bool) -> Re
     Ok(RunOutput {
         summary,
         samples: std::mem::take(&mut obs.samples),
+        images: obs.images.take(),
     })
 }
 

@@ -161,10 +161,10 @@ impl Track {
     /// Linear interpolation of (tip, command) at time t (clamped to the track's ends).
     fn at(&self, t: f64) -> ([f64; 2], [f64; 2]) {
         let n = self.t.len();
-        let i = self.t.partition_point(|&s| s <= t).clamp(1, n.max(2) - 1);
         if n < 2 {
             return (self.tip[0], self.command[0]);
         }
+        let i = self.t.partition_point(|&s| s <= t).clamp(1, n - 1);
         let (t0, t1) = (self.t[i - 1], self.t[i]);
         let w = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
         let lerp = |a: [f64; 2], b: [f64; 2]| [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])];
@@ -196,14 +196,23 @@ impl Acquisition {
             frame: Track::default(),
         }
     }
-    /// The step at time `t`: kept if it lies within a step of either frame.
+    /// Whether the frame starting at `start` keeps the step at time `t` (within a step of it).
+    fn covers(&self, start: f64, t: f64) -> bool {
+        t >= start - 1.01 * self.dt && t <= start + self.windows.frame_s + 1.01 * self.dt
+    }
+    /// Whether a step at time `t` is kept: the run asks before it reconstructs the tip.
+    pub fn wants(&self, t: f64) -> bool {
+        self.covers(self.windows.calibration_start_s, t)
+            || self.covers(self.windows.frame_start_s, t)
+    }
+    /// The step at time `t`: kept by each frame it lies within a step of.
     pub fn add(&mut self, t: f64, tip: [f64; 2], command: [f64; 2]) {
-        let w = &self.windows;
-        for (start, track) in [
-            (w.calibration_start_s, &mut self.calibration),
-            (w.frame_start_s, &mut self.frame),
-        ] {
-            if t >= start - 1.01 * self.dt && t <= start + w.frame_s + 1.01 * self.dt {
+        let (cal, frame) = (
+            self.covers(self.windows.calibration_start_s, t),
+            self.covers(self.windows.frame_start_s, t),
+        );
+        for (keep, track) in [(cal, &mut self.calibration), (frame, &mut self.frame)] {
+            if keep {
                 track.t.push(t);
                 track.tip.push(tip);
                 track.command.push(command);

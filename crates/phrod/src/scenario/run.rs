@@ -350,7 +350,7 @@ pub fn run_scenario(
             .map(|w| crate::imaging::Acquisition::new(w, scenario.dt))
     });
     let mut acquire = |sim: &Simulation| {
-        if let Some(acq) = acquisition.as_mut() {
+        if let Some(acq) = acquisition.as_mut().filter(|a| a.wants(sim.time())) {
             let t = sim.time();
             let command = match (&scenario.control, &scenario.drive) {
                 (Some(c), _) => c.reference.at(t),

@@ -20,7 +20,7 @@ const EXAMPLES: [(&str, &str, &str); 2] = [
 ];
 
 /// The run's images side by side, each magnified `zoom` times, 8 white pixels apart.
-fn montage(images: &[Gray], zoom: usize) -> Gray {
+fn montage(images: &[&Gray], zoom: usize) -> Gray {
     let gap = 8;
     let h = images.iter().map(|g| g.height).max().unwrap_or(0) * zoom;
     let w = images.iter().map(|g| g.width * zoom + gap).sum::<usize>() - gap;
@@ -47,16 +47,10 @@ pub(super) fn imaging(root: &Path) -> Result<Figure> {
         let run_dir = dir.join(name);
         let out = run_named(text, name, &run_dir, |_| {})?;
         energy.push((name.to_string(), out.summary.energy.balance_max_rel_error));
-        let Some(i) = out.summary.imaging.as_ref() else {
+        let (Some(i), Some(img)) = (out.summary.imaging.as_ref(), out.images.as_ref()) else {
             anyhow::bail!("{name}: the run made no image");
         };
-        let read = |f: &str| Gray::read_png(&run_dir.join(f));
-        let images = [
-            read("imaging_target.png")?,
-            read("imaging_ideal.png")?,
-            read("imaging_calibrated.png")?,
-            read("imaging_error_ideal.png")?,
-        ];
+        let images = [&img.target, &img.ideal, &img.calibrated, &img.ideal_error];
         montage(&images, 2).write_png(&dir.join(format!("{name}_images.png")))?;
         plots.push(format!("imaging/{name}_images.png"));
         claims.push(Claim {
