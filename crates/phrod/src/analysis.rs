@@ -382,6 +382,14 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
             ));
         }
     }
+    if let Some(tube) = scenario.drive.as_ref().map(|d| &d.tube) {
+        let tau = tube.hysteresis.slip_time;
+        if !tube.hysteresis.is_empty() && tau < dt {
+            warnings.push(format!(
+                "piezo.hysteresis.slip_time_s = {tau:e} s is shorter than time.dt_s = {dt:e} s: the implicit midpoint rule rings on the slip relaxation (lower time.dt_s to at most {tau:.3e} s or lengthen the slip time)"
+            ));
+        }
+    }
     StepAccuracy {
         dt_s: dt,
         modes,

@@ -24,7 +24,6 @@
 //! nonlinearity is negligible (docs/linear.md gives the amplitude where it errs by 1 %).
 
 use crate::actuator::FiberScanner;
-use crate::actuator::PIEZO_STATES;
 use crate::math::Real;
 use crate::ph::{Port, PortHamiltonian};
 use faer::linalg::solvers::Solve;
@@ -45,7 +44,13 @@ pub enum ReducedError {
     /// A dense factorization or eigen decomposition failed.
     #[error("reduced model: {0}")]
     Failed(&'static str),
+    /// The tube has hysteresis or creep, which a linear modal model cannot carry.
+    #[error("model.kind = \"reduced\" needs a linear tube: remove [piezo.hysteresis] and [piezo.creep], or use the full model")]
+    NonlinearTube,
 }
+
+/// The states of the linear tube (p1, m1, p2, m2) that lead the full model's state.
+const PIEZO_STATES: usize = 4;
 
 /// The reduced scanner (see the module doc).
 #[derive(Debug, Clone)]
@@ -111,6 +116,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 impl ReducedScanner {
     /// The reduced model of `full` with `modes_per_plane` modes in each lateral plane.
     pub fn new(full: FiberScanner, modes_per_plane: usize) -> Result<Self, ReducedError> {
+        if !full.piezo().is_linear() {
+            return Err(ReducedError::NonlinearTube);
+        }
         let n = full.state_dim();
         let m = full.input_dim();
         let x0 = full.rest_state();
@@ -304,8 +312,10 @@ impl ReducedScanner {
             .collect()
     }
     /// The lifted tube states (p1, m1, p2, m2).
-    pub fn tube_state(&self, z: &[f64]) -> [f64; PIEZO_STATES] {
-        [0, 1, 2, 3].map(|i| (0..z.len()).map(|j| self.lift[(i, j)] * z[j]).sum())
+    pub fn tube_state(&self, z: &[f64]) -> Vec<f64> {
+        (0..PIEZO_STATES)
+            .map(|i| (0..z.len()).map(|j| self.lift[(i, j)] * z[j]).sum())
+            .collect()
     }
     /// The output rows over z (tip x, tip y, tube x, tube y), for frequency responses.
     pub fn output_rows(&self) -> [&[f64]; 4] {

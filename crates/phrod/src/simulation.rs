@@ -146,6 +146,10 @@ pub struct Checkpoint {
     control: Option<ClosedLoop>,
     overrides: InputOverrides,
     applied: [f64; 2],
+    /// The hysteresis and creep feedforward's memory, if `[compensation]` is given.
+    compensator: Option<crate::actuator::Compensator>,
+    /// The voltages at the tube in the last step (the applied ones after the feedforward), V.
+    tube_voltage: [f64; 2],
     tip_velocity_local: [f64; 2],
     last: StepStats,
 }
@@ -192,7 +196,15 @@ impl Simulation {
         let grid = plant.rod();
         let rest = tip_position(grid, &grid.rest_state(), &BasePose::default());
         let start = Instant::now();
-        let (x, preload) = initial_state(scenario, &plant)?;
+        // the feedforward, settled at the settling voltage if there is one (the tube then
+        // settles under the voltage the feedforward applies)
+        let mut compensator = scenario.drive.as_ref().and_then(|d| d.compensation.clone());
+        let settle = scenario.drive.as_ref().and_then(|d| d.settle_voltage);
+        let settle_at_tube = match (compensator.as_mut(), settle) {
+            (Some(c), Some(v)) => Some(c.settle(v)),
+            _ => settle,
+        };
+        let (x, preload) = initial_state(scenario, &plant, settle_at_tube)?;
         let preload_wall_seconds = start.elapsed().as_secs_f64();
         let ports: Vec<String> = plant.ports().into_iter().map(|p| p.name).collect();
         let ledger = EnergyLedger::new(ports, plant.energy(&x));
@@ -236,6 +248,8 @@ impl Simulation {
                 control,
                 overrides: InputOverrides::default(),
                 applied,
+                compensator,
+                tube_voltage: settle_at_tube.unwrap_or([0.0; 2]),
                 tip_velocity_local: [0.0; 2],
                 last: StepStats::default(),
             },
@@ -307,9 +321,14 @@ impl Simulation {
     pub fn rest_tip_position(&self) -> [f64; 3] {
         self.rest_tip
     }
-    /// Applied voltages over the last step (after amplifier and saturation), V.
+    /// Applied voltages over the last step (after amplifier and saturation; before the
+    /// `[compensation]` feedforward, if any), V.
     pub fn applied_voltage(&self) -> [f64; 2] {
         self.now.applied
+    }
+    /// The voltages at the tube over the last step (after the feedforward, clipped again), V.
+    pub fn tube_voltage(&self) -> [f64; 2] {
+        self.now.tube_voltage
     }
     /// The inputs the program has set.
     pub fn overrides(&self) -> InputOverrides {
@@ -466,6 +485,8 @@ impl Simulation {
     pub fn step(&mut self) -> Result<StepStats, SimulationError> {
         let dt = self.scenario.dt;
         let t = self.now.time;
+        // the feedforward's memory advances with the step, and only if the step succeeds
+        let compensator_before = self.now.compensator.clone();
         self.assemble_input(t, dt);
         let mut x = std::mem::take(&mut self.now.x);
         self.before.clear();
@@ -499,6 +520,7 @@ impl Simulation {
             Err(e) => {
                 x.copy_from_slice(&self.before);
                 self.now.x = x;
+                self.now.compensator = compensator_before;
                 return Err(e.into());
             }
         };
@@ -515,6 +537,7 @@ impl Simulation {
         if let Some(quantity) = bad {
             x.copy_from_slice(&self.before);
             self.now.x = x;
+            self.now.compensator = compensator_before;
             return Err(SimulationError::NotFinite { time: t1, quantity });
         }
         self.now.x = x;
@@ -587,9 +610,14 @@ impl Simulation {
                 }
                 None => {}
             }
+            let at_tube = match self.now.compensator.as_mut() {
+                Some(c) => drive.clip(c.voltage(self.now.applied, dt)),
+                None => self.now.applied,
+            };
+            self.now.tube_voltage = at_tube;
             let kf = [drive.tube.axis1.force_factor, drive.tube.axis2.force_factor];
-            self.u[0] = self.now.applied[0] + on_piezo[0] / kf[0];
-            self.u[1] = self.now.applied[1] + on_piezo[1] / kf[1];
+            self.u[0] = at_tube[0] + on_piezo[0] / kf[0];
+            self.u[1] = at_tube[1] + on_piezo[1] / kf[1];
         }
         let offset = self.plant.rod_ports_offset();
         let rod_inputs = &mut self.u[offset..];
@@ -623,7 +651,7 @@ impl Simulation {
             balance_error: ledger.balance_error(),
             newton_iterations: self.now.last.iterations,
             piezo: self.piezo(),
-            voltage: self.scenario.drive.as_ref().map(|_| self.now.applied),
+            voltage: self.scenario.drive.as_ref().map(|_| self.now.tube_voltage),
             reference,
             closed_loop_energy: reference.map(|r| self.closed_loop_energy(r, tip)),
         }
@@ -646,7 +674,7 @@ impl Simulation {
             (Some(s), Some(t)) => {
                 let tube = s.piezo();
                 let q = s.hessian_diagonal();
-                let piezo_energy: f64 = (0..4).map(|i| 0.5 * q[i] * t[i] * t[i]).sum();
+                let piezo_energy: f64 = t.iter().zip(q).map(|(v, q)| 0.5 * q * v * v).sum();
                 let p = if on_piezo {
                     let (px, py) = tube.position(&t);
                     [px, py]
@@ -699,6 +727,7 @@ fn finite_input(name: &str, values: &[f64]) -> Result<(), SimulationError> {
 fn initial_state(
     scenario: &Scenario,
     plant: &Plant,
+    volts: Option<[f64; 2]>,
 ) -> Result<(Vec<f64>, StaticLoads), SimulationError> {
     match plant {
         Plant::Rod(grid) => {
@@ -706,7 +735,6 @@ fn initial_state(
         }
         Plant::Scanner(_) | Plant::Reduced(_) => {
             let rest = plant.rest_state();
-            let volts = scenario.drive.as_ref().and_then(|d| d.settle_voltage);
             let loads = match &scenario.initial {
                 Preload::Rest => StaticLoads::default(),
                 Preload::Loads(l) => *l,
@@ -832,6 +860,7 @@ impl SimulationBuilder {
                     saturation_v: f64::MAX,
                     voltage: self.voltage,
                     settle_voltage: None,
+                    compensation: None,
                 })
             }
             None => None,

@@ -9,7 +9,16 @@
 //! symmetric off-diagonal term of the (positive definite) damping matrix. The force is
 //! $F = k_f V$ along the electrode axes; the conjugate output of the voltage port is
 //! $k_f \dot p$ (power $k_f V \dot p$ in, W).
+//!
+//! Optionally, per axis, Maxwell-slip hysteresis elements between the tube tip and the frame
+//! and a Kelvin-Voigt creep chain in series with the stiffness ([`Hysteresis`], [`Creep`]):
+//! the first state of an axis is then the elongation e of the stiffness K (the position is
+//! $p = e + \sum_j d_j$), and the state is
+//! `[e1, m1, e2, m2, d (axis 1), h (axis 1), d (axis 2), h (axis 2)]`:
+//! $\dot e = \dot p - \sum_j \dot d_j$, $\dot m = -K e - \sum_i k_i h_i - b \dot p + F$.
+//! The Hamiltonian stays diagonal and quadratic, so the energy balance stays exact.
 
+pub use super::hysteresis::{Creep, ElementError, Hysteresis};
 use crate::math::Real;
 
 /// One axis of the tube.
@@ -37,6 +46,9 @@ pub enum PiezoError {
         /// The value.
         value: f64,
     },
+    /// A hysteresis or creep element outside the passivity conditions.
+    #[error(transparent)]
+    Element(#[from] ElementError),
     /// The damping matrix is not positive semi-definite.
     #[error("piezo field `damping_xy_n_s_per_m` = {value} makes the damping matrix indefinite (|b_xy| must not exceed sqrt(b_x b_y) = {limit})")]
     Indefinite {
@@ -60,6 +72,10 @@ pub struct PiezoTube {
     pub misalignment_rad: f64,
     /// Off-diagonal damping in the principal frame, N s/m.
     pub damping_xy: f64,
+    /// Maxwell-slip hysteresis elements of each axis (none: a linear tube).
+    pub hysteresis: Hysteresis,
+    /// Kelvin-Voigt creep chain of each axis (none: no creep).
+    pub creep: Creep,
 }
 
 impl PiezoTube {
@@ -78,7 +94,52 @@ impl PiezoTube {
             axis2: axis,
             misalignment_rad: 0.0,
             damping_xy: 0.0,
+            hysteresis: Hysteresis::default(),
+            creep: Creep::default(),
         }
+    }
+
+    /// Whether the tube is the linear mass-spring-damper (no hysteresis, no creep).
+    pub fn is_linear(&self) -> bool {
+        self.hysteresis.is_empty() && self.creep.is_empty()
+    }
+    /// Number of states: 4, plus per axis one per creep and hysteresis element.
+    pub fn state_dim(&self) -> usize {
+        4 + 2 * self.extra_per_axis()
+    }
+    fn extra_per_axis(&self) -> usize {
+        self.creep.len() + self.hysteresis.len()
+    }
+    /// Where the creep elongations of `axis` (0, 1) start in the tube's state.
+    fn creep_offset(&self, axis: usize) -> usize {
+        4 + axis * self.extra_per_axis()
+    }
+    /// The hysteresis elongations' indices in the tube's state (both axes): an equilibrium
+    /// holds them, since a stuck slider's elongation may take any value within its threshold.
+    pub fn hysteresis_states(&self) -> Vec<usize> {
+        (0..2)
+            .flat_map(|a| {
+                let at = self.hysteresis_offset(a);
+                at..at + self.hysteresis.len()
+            })
+            .collect()
+    }
+    /// The slip elements' pieces of the slip law (stuck, onset or slipping, either way) at
+    /// state `x`, as a hash (0 without hysteresis).
+    pub fn slip_regime(&self, x: &[f64]) -> u64 {
+        let mut hash = 0u64;
+        for axis in 0..2 {
+            let at = self.hysteresis_offset(axis);
+            for (i, &k) in self.hysteresis.stiffness.iter().enumerate() {
+                let piece = self.hysteresis.piece(i, k * x[at + i]);
+                hash = (hash ^ piece).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        hash
+    }
+    /// Where the hysteresis elongations of `axis` (0, 1) start in the tube's state.
+    fn hysteresis_offset(&self, axis: usize) -> usize {
+        self.creep_offset(axis) + self.creep.len()
     }
 
     /// Check every parameter.
@@ -106,6 +167,8 @@ impl PiezoTube {
             }
         };
         pos("mass_kg", self.mass)?;
+        self.hysteresis.validate()?;
+        self.creep.validate()?;
         for (a, names) in [
             (
                 &self.axis1,
@@ -151,7 +214,8 @@ impl PiezoTube {
         Ok(())
     }
 
-    /// Static gain of axis 1, m/V: k_f / K.
+    /// Static gain of axis 1, m/V: k_f / K (of the linear part, without creep; the slip
+    /// elements stiffen small motions and saturate beyond their thresholds).
     pub fn static_gain(&self) -> f64 {
         self.axis1.force_factor / self.axis1.stiffness
     }
@@ -164,14 +228,26 @@ impl PiezoTube {
         self.axis1.damping / (2.0 * (self.axis1.stiffness * self.mass).sqrt())
     }
 
-    /// Hessian diagonal of H in the state order (p1, m1, p2, m2).
-    pub fn hessian_diagonal(&self) -> [f64; 4] {
-        [
+    /// Hessian diagonal of H in the state order (e1, m1, e2, m2, then each axis' creep and
+    /// hysteresis elongations).
+    pub fn hessian_diagonal(&self) -> Vec<f64> {
+        let mut q = vec![
             self.axis1.stiffness,
             1.0 / self.mass,
             self.axis2.stiffness,
             1.0 / self.mass,
-        ]
+        ];
+        for _ in 0..2 {
+            q.extend_from_slice(&self.creep.stiffness);
+            q.extend_from_slice(&self.hysteresis.stiffness);
+        }
+        q
+    }
+
+    /// Tube position along principal axis `axis` (0, 1): $e + \sum_j d_j$, m.
+    fn principal_position(&self, state: &[f64], axis: usize) -> f64 {
+        let at = self.creep_offset(axis);
+        state[2 * axis] + state[at..at + self.creep.len()].iter().sum::<f64>()
     }
 
     /// Rotation from the principal frame to the electrode frame: (cos, sin).
@@ -191,7 +267,25 @@ impl PiezoTube {
 
     /// Position of the tube tip in the electrode frame (x, y), m.
     pub fn position(&self, state: &[f64]) -> (f64, f64) {
-        self.to_electrode(state[0], state[2])
+        self.to_electrode(
+            self.principal_position(state, 0),
+            self.principal_position(state, 1),
+        )
+    }
+    /// The tube position along electrode axis `axis` (0: x, 1: y) as a row over the tube's
+    /// states (it is linear in them).
+    pub fn position_row(&self, axis: usize) -> Vec<f64> {
+        let mut row = vec![0.0; self.state_dim()];
+        for principal in 0..2 {
+            let mut unit = [0.0; 2];
+            unit[principal] = 1.0;
+            let (x, y) = self.to_electrode(unit[0], unit[1]);
+            let w = if axis == 0 { x } else { y };
+            row[2 * principal] = w;
+            let at = self.creep_offset(principal);
+            row[at..at + self.creep.len()].fill(w);
+        }
+        row
     }
     /// Velocity of the tube tip in the electrode frame (x, y), m/s.
     pub fn velocity<T: Real>(&self, state: &[T]) -> (T, T) {
@@ -202,7 +296,7 @@ impl PiezoTube {
     }
 
     /// The piezo's vector field with an external force `f_ext` (electrode frame) and the
-    /// voltages `volts` (electrode frame): fills `xdot` (4), the voltage-port outputs `y_volts`
+    /// voltages `volts` (electrode frame): fills `xdot` (the tube's states), the voltage-port outputs `y_volts`
     /// (k_f times the velocity along each electrode axis) and returns the dissipated power.
     pub fn flow<T: Real>(
         &self,
@@ -227,7 +321,50 @@ impl PiezoTube {
         let (vx, vy) = self.to_electrode(v1, v2);
         y_volts[0] = vx.scale(self.axis1.force_factor);
         y_volts[1] = vy.scale(self.axis2.force_factor);
-        v1 * d1 + v2 * d2
+        let mut dissipated = v1 * d1 + v2 * d2;
+        if !self.is_linear() {
+            for (axis, (v, k)) in [(v1, self.axis1.stiffness), (v2, self.axis2.stiffness)]
+                .into_iter()
+                .enumerate()
+            {
+                dissipated += self.element_flow(x, xdot, axis, v, k);
+            }
+        }
+        dissipated
+    }
+
+    /// The creep and hysteresis elements of principal axis `axis` with tube velocity `v`:
+    /// their rates, their forces on the tube (subtracted from the momentum rate) and the
+    /// creep rates' share of the velocity (subtracted from the stiffness' elongation rate);
+    /// returns their dissipation $\sum_j c_j \dot d_j^2 + \sum_i \sigma_i \dot z_i$.
+    fn element_flow<T: Real>(&self, x: &[T], xdot: &mut [T], axis: usize, v: T, k: f64) -> T {
+        let mut dissipated = T::cst(0.0);
+        // creep: the chain force K e drives each Kelvin-Voigt element
+        let sigma = x[2 * axis].scale(k);
+        let at = self.creep_offset(axis);
+        for (j, (&kj, &tau)) in self
+            .creep
+            .stiffness
+            .iter()
+            .zip(&self.creep.time_constant)
+            .enumerate()
+        {
+            let c = kj * tau;
+            let rate = (sigma - x[at + j].scale(kj)).scale(1.0 / c);
+            xdot[at + j] = rate;
+            xdot[2 * axis] -= rate;
+            dissipated += (rate * rate).scale(c);
+        }
+        // hysteresis: each element's spring pulls the tube back, its slider slips
+        let at = self.hysteresis_offset(axis);
+        for (i, &ki) in self.hysteresis.stiffness.iter().enumerate() {
+            let force = x[at + i].scale(ki);
+            let slip = self.hysteresis.slip_rate(i, force);
+            xdot[at + i] = v - slip;
+            xdot[2 * axis + 1] -= force;
+            dissipated += force * slip;
+        }
+        dissipated
     }
 }
 
@@ -237,7 +374,7 @@ impl PiezoTube {
 pub struct PiezoSystem {
     /// The tube.
     pub tube: PiezoTube,
-    q: [f64; 4],
+    q: Vec<f64>,
 }
 
 impl PiezoSystem {
@@ -251,16 +388,22 @@ impl PiezoSystem {
 
 impl crate::ph::PortHamiltonian for PiezoSystem {
     fn state_dim(&self) -> usize {
-        4
+        self.tube.state_dim()
     }
     fn input_dim(&self) -> usize {
         4
     }
     fn half_bandwidth(&self) -> usize {
-        3
+        self.tube.state_dim() - 1
     }
     fn hessian_diagonal(&self) -> &[f64] {
         &self.q
+    }
+    fn held_at_equilibrium(&self) -> Vec<usize> {
+        self.tube.hysteresis_states()
+    }
+    fn jacobian_regime(&self, x: &[f64]) -> u64 {
+        self.tube.slip_regime(x)
     }
     fn ports(&self) -> Vec<crate::ph::Port> {
         vec![

@@ -6,16 +6,14 @@
 //! $F = -G^T y_{clamp}$ with $G$ the 6 x 2 embedding of (x, y) into the clamp's linear velocity.
 //! The composite is again port-Hamiltonian with one energy ledger, integrated monolithically.
 //!
-//! State: `[p1, m1, p2, m2, rod...]` (piezo first keeps the Jacobian banded).
+//! State: `[tube..., rod...]` (the tube's `[e1, m1, e2, m2]` and its hysteresis and creep
+//! elements, if any; the tube first keeps the Jacobian banded).
 //! Inputs: `[V_x, V_y, rod tip force (3), rod tip moment (3), rod distributed (6n)]`.
 
 use super::piezo::{PiezoError, PiezoSystem, PiezoTube};
 use crate::math::Real;
 use crate::ph::{Coupled, Port, PortHamiltonian};
 use crate::rod::RodGrid;
-
-/// Number of piezo states.
-pub const PIEZO_STATES: usize = 4;
 
 /// Port numbers of the coupling.
 const PIEZO_FORCE_PORT: usize = 1;
@@ -93,6 +91,12 @@ impl PortHamiltonian for FiberScanner {
     fn ports(&self) -> Vec<Port> {
         self.coupled.ports()
     }
+    fn jacobian_regime(&self, x: &[f64]) -> u64 {
+        self.coupled.jacobian_regime(x)
+    }
+    fn held_at_equilibrium(&self) -> Vec<usize> {
+        self.coupled.held_at_equilibrium()
+    }
     fn port_state_support(&self, port: usize) -> std::ops::Range<usize> {
         self.coupled.port_state_support(port)
     }
@@ -107,10 +111,10 @@ impl FiberScanner {
     /// reconstruction; the base moves with the tube).
     pub fn tip_output_row(&self, x: &[f64], axis: usize) -> Vec<f64> {
         // the fiber's own deflection, then the base's motion with the tube
-        let mut row = vec![0.0; PIEZO_STATES];
+        let mut row = vec![0.0; self.piezo().state_dim()];
         row.extend(crate::rod::reconstruct::tip_position_row(
             self.rod(),
-            &x[PIEZO_STATES..],
+            self.rod_state(x),
             axis,
         ));
         for (r, p) in row.iter_mut().zip(self.piezo_output_row(axis)) {
@@ -120,16 +124,8 @@ impl FiberScanner {
     }
     /// The tube position along `axis` as a row over the states.
     pub fn piezo_output_row(&self, axis: usize) -> Vec<f64> {
-        let mut row = vec![0.0; self.state_dim()];
-        let (c, s) = self.piezo().to_electrode(1.0, 0.0);
-        let (c2, s2) = self.piezo().to_electrode(0.0, 1.0);
-        if axis == 0 {
-            row[0] = c;
-            row[2] = c2;
-        } else {
-            row[0] = s;
-            row[2] = s2;
-        }
+        let mut row = self.piezo().position_row(axis);
+        row.resize(self.state_dim(), 0.0);
         row
     }
 }

@@ -144,6 +144,11 @@ pub struct ImplicitMidpoint {
     stats: SolverStats,
     /// The increment x+ - x of the last step and its dt, for the predictor.
     last_increment: Option<(Vec<f64>, f64)>,
+    /// The increment of the step before it, with its dt.
+    previous_increment: Option<(Vec<f64>, f64)>,
+    /// The system's Jacobian regime where the factorization was formed
+    /// ([`PortHamiltonian::jacobian_regime`]).
+    regime: u64,
     /// Relative residual level at which Newton stagnated (round-off floor), 0 until seen.
     floor_ratio: f64,
     /// The input ranges of the system's ports (asked once, not at every step).
@@ -163,6 +168,8 @@ impl ImplicitMidpoint {
             lu: None,
             stats: SolverStats::default(),
             last_increment: None,
+            previous_increment: None,
+            regime: 0,
             floor_ratio: 0.0,
             port_ranges: None,
             delta: Vec::new(),
@@ -185,6 +192,7 @@ impl ImplicitMidpoint {
         self.lu = None;
         self.port_ranges = None;
         self.last_increment = None;
+        self.previous_increment = None;
         self.floor_ratio = 0.0;
     }
 
@@ -198,6 +206,7 @@ impl ImplicitMidpoint {
         pivoted: bool,
     ) -> Result<(), StepError> {
         self.stats.factorizations += 1;
+        self.regime = sys.jacobian_regime(xm);
         let m = newton_matrix(sys, xm, u, dt);
         let lu = NewtonMatrix::factor(m, sys.hessian_diagonal(), dt, pivoted).map_err(|e| {
             StepError::Singular {
@@ -237,8 +246,21 @@ impl ImplicitMidpoint {
         x0.clear();
         x0.extend_from_slice(x);
         xm.clear();
-        let norm0_sq: f64 = match &self.last_increment {
-            Some((inc, h)) if inc.len() == n => {
+        let norm0_sq: f64 = match (&self.last_increment, &self.previous_increment) {
+            // both at this dt: the next increment extrapolated linearly, 2 d1 - d2 (second
+            // order in dt: the midpoint's predictor error O(dt^3))
+            (Some((inc, h)), Some((prev, h2)))
+                if inc.len() == n && prev.len() == n && *h == dt && *h2 == dt =>
+            {
+                xm.extend(
+                    x.iter()
+                        .zip(inc)
+                        .zip(prev)
+                        .map(|((a, d1), d2)| a + d1 - 0.5 * d2),
+                );
+                x.iter().zip(q).map(|(a, qi)| qi * a * a).sum()
+            }
+            (Some((inc, h)), _) if inc.len() == n => {
                 let c = 0.5 * dt / h;
                 xm.extend(x.iter().zip(inc).map(|(a, d)| a + c * d));
                 x.iter().zip(q).map(|(a, qi)| qi * a * a).sum()
@@ -276,7 +298,10 @@ impl ImplicitMidpoint {
         let mut iterations = 0;
         let mut refreshed = false;
         let mut fresh_jacobian = false;
-        if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt) {
+        if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
+            || (!converged && sys.jacobian_regime(&xm) != self.regime)
+        {
+            // no matrix for this dt, or the system's piecewise Jacobian changed its piece
             self.refactor(sys, &xm, u, dt, time, false)?;
             refreshed = true;
             fresh_jacobian = true;
@@ -338,10 +363,12 @@ impl ImplicitMidpoint {
         }
         self.stats.steps += 1;
         let before = 0.5 * scale0 * scale0;
-        let mut increment = match self.last_increment.take() {
+        // the last increment becomes the previous one; the previous one's storage is reused
+        let mut increment = match self.previous_increment.take() {
             Some((v, _)) if v.len() == n => v,
             _ => vec![0.0; n],
         };
+        self.previous_increment = self.last_increment.take();
         let mut after = 0.0;
         for ((((xi, inc), a), b), qi) in x.iter_mut().zip(&mut increment).zip(&xm).zip(&x0).zip(q) {
             *xi = 2.0 * a - b;

@@ -261,6 +261,18 @@ impl<A: PortHamiltonian, B: PortHamiltonian> PortHamiltonian for Coupled<A, B> {
     fn ports(&self) -> Vec<Port> {
         self.ports.clone()
     }
+    fn jacobian_regime(&self, x: &[f64]) -> u64 {
+        let na = self.a.state_dim();
+        let a = self.a.jacobian_regime(&x[..na]);
+        let b = self.b.jacobian_regime(&x[na..]);
+        a ^ b.rotate_left(17).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    }
+    fn held_at_equilibrium(&self) -> Vec<usize> {
+        let na = self.a.state_dim();
+        let mut held = self.a.held_at_equilibrium();
+        held.extend(self.b.held_at_equilibrium().into_iter().map(|i| i + na));
+        held
+    }
     fn port_state_support(&self, port: usize) -> Range<usize> {
         let name_range = &self.ports[port].range;
         let (sys, first) = self.input_map[name_range.start];

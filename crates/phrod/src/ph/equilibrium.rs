@@ -23,7 +23,8 @@ pub enum EquilibriumError {
     },
 }
 
-/// The equilibrium reached from `x0` under the constant input `u`.
+/// The equilibrium reached from `x0` under the constant input `u`; the states of
+/// [`PortHamiltonian::held_at_equilibrium`] keep their values of `x0`.
 pub fn equilibrium<S: PortHamiltonian>(
     sys: &S,
     x0: &[f64],
@@ -34,8 +35,10 @@ pub fn equilibrium<S: PortHamiltonian>(
     let mut y = vec![0.0; u.len()];
     let mut first = None;
     let mut previous = f64::INFINITY;
+    let held = sys.held_at_equilibrium();
     for it in 0..50 {
         sys.flow(&x, u, &mut f, &mut y);
+        held.iter().for_each(|&i| f[i] = 0.0);
         // rates weighted by the state scale: sqrt(sum Q f^2) has units sqrt(J)/s
         let res = sys.energy_norm_sq(&f).sqrt();
         let r0 = *first.get_or_insert(res);
@@ -51,7 +54,13 @@ pub fn equilibrium<S: PortHamiltonian>(
                 residual: res,
             });
         }
-        let jac = super::state_jacobian(sys, &x, u);
+        let mut jac = super::state_jacobian(sys, &x, u);
+        for &i in &held {
+            let (kl, ku) = jac.bandwidths();
+            for j in i.saturating_sub(kl)..(i + ku + 1).min(x.len()) {
+                jac.set(i, j, if i == j { 1.0 } else { 0.0 });
+            }
+        }
         let lu = jac
             .factor()
             .map_err(|e| EquilibriumError::Singular { pivot: e.index })?;

@@ -46,6 +46,17 @@ pub trait PortHamiltonian {
     fn port_state_support(&self, _port: usize) -> Range<usize> {
         0..self.state_dim()
     }
+    /// The states an equilibrium leaves where they start (their rates vanish on a whole set of
+    /// values, such as a stuck slider's elongation): none unless the system says so.
+    fn held_at_equilibrium(&self) -> Vec<usize> {
+        Vec::new()
+    }
+    /// Which piece of a piecewise-defined Jacobian the state `x` lies on (a slider stuck or
+    /// slipping, for instance), as a hash: the solver refactors its Newton matrix when the
+    /// piece changes. Smooth systems keep the default 0.
+    fn jacobian_regime(&self, _x: &[f64]) -> u64 {
+        0
+    }
     /// Evaluate the dynamics: fill `xdot` and the conjugate outputs `y` (power in = y . u;
     /// every entry of both is written, whatever they held), and return the dissipated power
     /// $\nabla H^T R \nabla H \ge 0$.

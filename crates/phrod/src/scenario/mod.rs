@@ -73,6 +73,8 @@ pub struct Drive {
     pub voltage: [Signal; 2],
     /// Start in equilibrium under these applied voltages (V), if given.
     pub settle_voltage: Option<[f64; 2]>,
+    /// The feedforward that inverts the tube's hysteresis and creep, in its initial state.
+    pub compensation: Option<crate::actuator::Compensator>,
 }
 
 impl Drive {
@@ -83,7 +85,11 @@ impl Drive {
     /// The applied voltages for `commanded` ones: gain times command, clipped to the
     /// saturation.
     pub fn amplify(&self, commanded: [f64; 2]) -> [f64; 2] {
-        commanded.map(|c| (self.amplifier_gain * c).clamp(-self.saturation_v, self.saturation_v))
+        self.clip(commanded.map(|c| self.amplifier_gain * c))
+    }
+    /// Voltages clipped to the saturation.
+    pub fn clip(&self, volts: [f64; 2]) -> [f64; 2] {
+        volts.map(|v| v.clamp(-self.saturation_v, self.saturation_v))
     }
 }
 
@@ -496,7 +502,7 @@ impl Scenario {
             None if initial_loads == StaticLoads::default() => Preload::Rest,
             None => Preload::Loads(initial_loads),
         };
-        let drive = match &raw.piezo {
+        let mut drive = match &raw.piezo {
             None => {
                 if raw.voltage.is_some() || raw.initial.settle_voltage_v.is_some() {
                     return Err(field_err("voltage", "a value", "needs a [piezo] table"));
@@ -529,9 +535,20 @@ impl Scenario {
                         section::signal_or_zero(&v.y, "voltage.y", base_dir)?,
                     ],
                     settle_voltage,
+                    compensation: None,
                 })
             }
         };
+        if let Some(c) = &raw.compensation {
+            let Some(d) = drive.as_mut() else {
+                return Err(field_err(
+                    "compensation",
+                    "a value",
+                    "needs a [piezo] table",
+                ));
+            };
+            d.compensation = Some(section::compensation(c, &d.tube)?);
+        }
         let control = match &raw.control {
             None => {
                 if raw.reference.is_some() || !raw.disturbance.is_empty() {
@@ -691,6 +708,13 @@ impl Scenario {
                     "model.kind",
                     quoted("reduced"),
                     "needs a [piezo] table and at most 150 cells (it is built from dense matrices)",
+                ));
+            }
+            if self.drive.as_ref().is_some_and(|d| !d.tube.is_linear()) {
+                return Err(field_err(
+                    "model.kind",
+                    quoted("reduced"),
+                    "needs a linear tube: remove [piezo.hysteresis] and [piezo.creep], or use the full model",
                 ));
             }
         }

@@ -108,11 +108,12 @@ impl Plant {
             _ => dead_load_input(rod, self.rod_part(x), loads, rod_u),
         }
     }
-    /// The tube's states (p1, m1, p2, m2), if there is a tube (the reduced model's: lifted).
-    pub fn tube_state(&self, x: &[f64]) -> Option<[f64; 4]> {
+    /// The tube's states (e1, m1, e2, m2 and its hysteresis and creep elements), if there is
+    /// a tube (the reduced model's: lifted).
+    pub fn tube_state(&self, x: &[f64]) -> Option<Vec<f64>> {
         match self {
             Plant::Rod(_) => None,
-            Plant::Scanner(_) => Some([x[0], x[1], x[2], x[3]]),
+            Plant::Scanner(s) => Some(x[..s.piezo().state_dim()].to_vec()),
             Plant::Reduced(r) => Some(r.tube_state(x)),
         }
     }
@@ -169,6 +170,18 @@ impl PortHamiltonian for Plant {
             Plant::Rod(g) => g.input_dim(),
             Plant::Scanner(s) => s.input_dim(),
             Plant::Reduced(r) => r.input_dim(),
+        }
+    }
+    fn jacobian_regime(&self, x: &[f64]) -> u64 {
+        match self {
+            Plant::Scanner(s) => s.jacobian_regime(x),
+            _ => 0,
+        }
+    }
+    fn held_at_equilibrium(&self) -> Vec<usize> {
+        match self {
+            Plant::Scanner(s) => s.held_at_equilibrium(),
+            _ => Vec::new(),
         }
     }
     fn half_bandwidth(&self) -> usize {

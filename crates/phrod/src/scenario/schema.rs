@@ -123,6 +123,26 @@ pub struct RawScenario {
     pub disturbance: Vec<RawDisturbance>,
     /// The image the scan makes.
     pub imaging: Option<RawImaging>,
+    /// Inverse-model feedforward of the tube's hysteresis and creep (needs `[piezo]`).
+    pub compensation: Option<RawCompensation>,
+}
+
+/// `[compensation]`: which model the feedforward inverts, per effect.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawCompensation {
+    pub hysteresis: Option<RawCompensated<RawHysteresis>>,
+    pub creep: Option<RawCompensated<RawCreep>>,
+}
+
+/// `"plant"`, `"none"`, or a model of the effect.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+#[allow(missing_docs)]
+pub enum RawCompensated<T> {
+    Named(String),
+    Model(T),
 }
 
 /// `[imaging]`.
@@ -238,6 +258,27 @@ pub struct RawPiezo {
     pub damping_xy_n_s_per_m: Option<f64>,
     pub amplifier_gain: Option<f64>,
     pub saturation_v: Option<f64>,
+    pub hysteresis: Option<RawHysteresis>,
+    pub creep: Option<RawCreep>,
+}
+
+/// `[piezo.hysteresis]`: Maxwell-slip elements, the same on both axes.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawHysteresis {
+    pub stiffness_n_per_m: Vec<f64>,
+    pub threshold_n: Vec<f64>,
+    pub slip_time_s: f64,
+}
+
+/// `[piezo.creep]`: Kelvin-Voigt elements in series with the stiffness, the same on both axes.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawCreep {
+    pub stiffness_n_per_m: Vec<f64>,
+    pub time_constant_s: Vec<f64>,
 }
 
 /// `[voltage]`.

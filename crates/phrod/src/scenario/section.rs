@@ -4,8 +4,8 @@
 //! dotted field, the value and what is expected.
 
 use super::schema::{self, RawRod};
-use super::{count, field_err, finite3, positive, ScenarioError};
-use crate::actuator::PiezoTube;
+use super::{count, field_err, finite3, positive, quoted, ScenarioError};
+use crate::actuator::{PiezoError, PiezoTube};
 use crate::rod::{Damping, Rod, RodBuilder, RodError, SegmentSpec};
 use crate::signal::Signal;
 use std::path::Path;
@@ -177,23 +177,128 @@ pub(super) fn control_model(
     for (key, given) in [
         ("amplifier_gain", p.amplifier_gain.is_some()),
         ("saturation_v", p.saturation_v.is_some()),
+        ("hysteresis", p.hysteresis.is_some()),
+        ("creep", p.creep.is_some()),
     ] {
         if given {
             return Err(field_err(
                 &format!("control.model.{key}"),
                 "a value",
-                "belongs to [piezo] (the drive), not to the controller's model of the tube",
+                "belongs to [piezo] (the drive), not to the controller's linear model of the tube",
             ));
         }
     }
     let start = match p.preset {
         Some(schema::PiezoPreset::Paper) => PiezoTube::paper(),
-        None => plant.clone(),
+        None => PiezoTube {
+            hysteresis: Default::default(),
+            creep: Default::default(),
+            ..plant.clone()
+        },
     };
     tube(start, p).map_err(|e| match e {
         ScenarioError::Piezo(e) => ScenarioError::Parse(format!("[control.model]: {e}")),
         other => other,
     })
+}
+
+/// `[compensation]`: the feedforward for `tube`, inverting the plant's hysteresis and creep
+/// (`"plant"`, the default), none of it (`"none"`), or a model given in the table.
+pub(super) fn compensation(
+    c: &schema::RawCompensation,
+    tube: &PiezoTube,
+) -> Result<crate::actuator::Compensator, ScenarioError> {
+    use schema::RawCompensated as C;
+    let named = |field: &str, name: &str| -> Result<bool, ScenarioError> {
+        match name {
+            "plant" => Ok(true),
+            "none" => Ok(false),
+            other => Err(field_err(
+                field,
+                quoted(other),
+                "must be \"plant\", \"none\" or a table of the model's elements",
+            )),
+        }
+    };
+    let hysteresis = match &c.hysteresis {
+        None => tube.hysteresis.clone(),
+        Some(C::Named(n)) => {
+            if named("compensation.hysteresis", n)? {
+                tube.hysteresis.clone()
+            } else {
+                Default::default()
+            }
+        }
+        Some(C::Model(h)) => hysteresis_of(h, "compensation.hysteresis")?,
+    };
+    let creep = match &c.creep {
+        None => tube.creep.clone(),
+        Some(C::Named(n)) => {
+            if named("compensation.creep", n)? {
+                tube.creep.clone()
+            } else {
+                Default::default()
+            }
+        }
+        Some(C::Model(m)) => creep_of(m, "compensation.creep")?,
+    };
+    if hysteresis.is_empty() && creep.is_empty() {
+        return Err(field_err(
+            "compensation",
+            "a table",
+            "compensates nothing: the plant has no [piezo.hysteresis] or [piezo.creep] and no model is given",
+        ));
+    }
+    Ok(crate::actuator::Compensator::new(tube, hysteresis, creep))
+}
+
+/// A hysteresis model from its table, validated; errors name `prefix`.
+fn hysteresis_of(
+    h: &schema::RawHysteresis,
+    prefix: &str,
+) -> Result<crate::actuator::Hysteresis, ScenarioError> {
+    let model = crate::actuator::Hysteresis {
+        stiffness: h.stiffness_n_per_m.clone(),
+        threshold: h.threshold_n.clone(),
+        slip_time: h.slip_time_s,
+    };
+    if model.is_empty() {
+        return Err(field_err(
+            &format!("{prefix}.stiffness_n_per_m"),
+            "[]",
+            "must list at least one element (leave the table out for none)",
+        ));
+    }
+    model.validate().map_err(|e| element_err(e, prefix))?;
+    Ok(model)
+}
+
+/// A creep model from its table, validated; errors name `prefix`.
+fn creep_of(c: &schema::RawCreep, prefix: &str) -> Result<crate::actuator::Creep, ScenarioError> {
+    let model = crate::actuator::Creep {
+        stiffness: c.stiffness_n_per_m.clone(),
+        time_constant: c.time_constant_s.clone(),
+    };
+    if model.is_empty() {
+        return Err(field_err(
+            &format!("{prefix}.stiffness_n_per_m"),
+            "[]",
+            "must list at least one element (leave the table out for none)",
+        ));
+    }
+    model.validate().map_err(|e| element_err(e, prefix))?;
+    Ok(model)
+}
+
+/// An element error with its field under `prefix` (`piezo.hysteresis`, ...).
+fn element_err(mut e: crate::actuator::ElementError, prefix: &str) -> ScenarioError {
+    let head = prefix.rsplit_once('.').map_or("", |(h, _)| h);
+    e.field = if head.is_empty() {
+        e.field
+    } else {
+        format!("{head}.{}", e.field)
+    };
+    ScenarioError::Piezo(PiezoError::Element(e))
 }
 
 /// `start` with every tube key of `p` over it, validated.
@@ -222,6 +327,12 @@ fn tube(start: PiezoTube, p: &schema::RawPiezo) -> Result<PiezoTube, ScenarioErr
     }
     if let Some(v) = p.damping_xy_n_s_per_m {
         tube.damping_xy = v;
+    }
+    if let Some(h) = &p.hysteresis {
+        tube.hysteresis = hysteresis_of(h, "piezo.hysteresis")?;
+    }
+    if let Some(c) = &p.creep {
+        tube.creep = creep_of(c, "piezo.creep")?;
     }
     tube.validate()?;
     Ok(tube)
