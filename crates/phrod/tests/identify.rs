@@ -210,3 +210,88 @@ fn data_shorter_than_the_experiment_is_an_error() {
         .to_string();
     assert!(e.contains("long") && e.contains("outside"), "{e}");
 }
+
+/// The tube's hysteresis and creep from a 1 Hz sine (the virgin curve and two loops) and a
+/// held step (the creep), both measured at the tube with 1 % noise: the four scale parameters
+/// are recovered within 2 % from guesses off by 1.5 to 2.
+#[test]
+fn hysteresis_and_creep_are_recovered() {
+    let elements = r#"
+[rod]
+preset = "paper_fiber"
+[rod.damping]
+first_mode_damping_ratio = 0.005
+[discretization]
+cells = 4
+[piezo]
+preset = "paper"
+[piezo.hysteresis]
+stiffness_n_per_m = [2297.61, 2297.61, 2297.61, 2297.61, 2297.61, 2297.61]
+threshold_n = [1.1808e-3, 2.3616e-3, 3.5423e-3, 4.7231e-3, 5.9039e-3, 7.0847e-3]
+slip_time_s = 1e-3
+[piezo.creep]
+stiffness_n_per_m = [1.3786e6, 1.3786e6, 1.3786e6, 1.3786e6]
+time_constant_s = [0.1, 1.0, 10.0, 100.0]
+[output]
+record_every = 10
+"#;
+    let sine = format!(
+        "{elements}[time]\nduration_s = 2.0\ndt_s = 2e-4\n[voltage]\nx = {{ kind = \"sine\", amplitude = 50.0, frequency_hz = 1 }}\n"
+    );
+    let hold = format!(
+        "{elements}[time]\nduration_s = 3.0\ndt_s = 5e-4\n[voltage]\nx = {{ kind = \"step\", at_s = 0.01, before = 0.0, after = 150.0 }}\n"
+    );
+    let truth: Vec<Scenario> = [sine, hold]
+        .iter()
+        .map(|t| Scenario::from_toml(t, "truth").unwrap())
+        .collect();
+    let tube = &truth[0].drive.as_ref().unwrap().tube;
+    let values = [
+        (ParameterKind::HysteresisStiffness, tube.hysteresis.total_stiffness(), 1.5),
+        (ParameterKind::HysteresisThreshold, tube.hysteresis.max_threshold(), 0.6),
+        (ParameterKind::CreepCompliance, tube.creep.compliance(), 2.0),
+        (ParameterKind::CreepTime, tube.creep.shortest_time(), 0.5),
+    ];
+    let experiments: Vec<Experiment> = truth
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let data = synthetic(s, &[Quantity::PiezoX], 11 + i as u64);
+            // the model starts from the guesses
+            let mut model = s.clone();
+            for (kind, v, factor) in values {
+                kind.apply(&mut model, v * factor);
+            }
+            Experiment {
+                name: ["sine_1Hz", "hold_150V"][i].into(),
+                scenario: model,
+                data,
+                identification: true,
+            }
+        })
+        .collect();
+    let params: Vec<FitParameter> = values
+        .iter()
+        .map(|&(kind, v, factor)| param(kind, v, factor))
+        .collect();
+    let report = identify(&experiments, &params, &FitSettings::default()).unwrap();
+    for (p, (_, truth, _)) in report.parameters.iter().zip(values) {
+        println!(
+            "{}: {:.5e} (truth {truth:.5e}, {:+.2} %, std {:.2e}, identifiable {})",
+            p.name,
+            p.value,
+            100.0 * (p.value / truth - 1.0),
+            p.relative_std_error,
+            p.identifiable
+        );
+        assert!(p.identifiable, "{}", p.name);
+        assert!(
+            (p.value - truth).abs() < 0.02 * truth,
+            "{}: {} vs {truth}",
+            p.name,
+            p.value
+        );
+    }
+    assert!(report.toml_fragment.contains("[piezo.hysteresis]"));
+    assert!(report.toml_fragment.contains("[piezo.creep]"));
+}

@@ -122,12 +122,12 @@ pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
         }
     }
     crate::ui::status(&format!(
-        "{:<28} {:>14} {:>14} {:>12}  identifiable",
+        "{:<36} {:>14} {:>14} {:>12}  identifiable",
         "parameter", "initial", "identified", "rel. std"
     ));
     for p in &report.parameters {
         crate::ui::status(&format!(
-            "{:<28} {:>14.6e} {:>14.6e} {:>12.2e}  {}",
+            "{:<36} {:>14.6e} {:>14.6e} {:>12.2e}  {}",
             p.name,
             p.initial,
             p.value,

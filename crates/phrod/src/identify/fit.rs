@@ -12,7 +12,6 @@
 //! others is reported as not identifiable.
 
 use super::data::{DataSet, Measured, Quantity};
-use crate::rod::Damping;
 use crate::scenario::{run_scenario, Recorder, RunStatus, Sample, Scenario};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
@@ -37,12 +36,22 @@ pub enum ParameterKind {
     PiezoForceFactor,
     /// Young's modulus of the rod, Pa.
     YoungsModulus,
+    /// Total stiffness of the tube's slip elements, N/m (each element's width f_i / k_i kept).
+    HysteresisStiffness,
+    /// Largest slip threshold, N (the others in proportion).
+    HysteresisThreshold,
+    /// Slip relaxation time, s.
+    HysteresisSlipTime,
+    /// Total creep compliance, m/N (the elements' shares kept).
+    CreepCompliance,
+    /// Shortest creep time constant, s (the others in proportion).
+    CreepTime,
 }
 
 impl ParameterKind {
     /// Parse a name used in configuration files.
     /// Every parameter, in the order of the documentation.
-    pub const ALL: [ParameterKind; 11] = [
+    pub const ALL: [ParameterKind; 16] = [
         Self::ShearExtension(0),
         Self::ShearExtension(1),
         Self::ShearExtension(2),
@@ -54,6 +63,11 @@ impl ParameterKind {
         Self::PiezoDamping,
         Self::PiezoForceFactor,
         Self::YoungsModulus,
+        Self::HysteresisStiffness,
+        Self::HysteresisThreshold,
+        Self::HysteresisSlipTime,
+        Self::CreepCompliance,
+        Self::CreepTime,
     ];
     /// The parameter of a configuration name.
     pub fn from_name(name: &str) -> Option<Self> {
@@ -69,6 +83,11 @@ impl ParameterKind {
             "piezo_damping_n_s_per_m" => Self::PiezoDamping,
             "piezo_force_factor_n_per_v" => Self::PiezoForceFactor,
             "youngs_modulus_pa" => Self::YoungsModulus,
+            "piezo_hysteresis_stiffness_n_per_m" => Self::HysteresisStiffness,
+            "piezo_hysteresis_threshold_n" => Self::HysteresisThreshold,
+            "piezo_hysteresis_slip_time_s" => Self::HysteresisSlipTime,
+            "piezo_creep_compliance_m_per_n" => Self::CreepCompliance,
+            "piezo_creep_time_constant_s" => Self::CreepTime,
             _ => return None,
         })
     }
@@ -86,13 +105,22 @@ impl ParameterKind {
             Self::PiezoDamping => "piezo_damping_n_s_per_m",
             Self::PiezoForceFactor => "piezo_force_factor_n_per_v",
             Self::YoungsModulus => "youngs_modulus_pa",
+            Self::HysteresisStiffness => "piezo_hysteresis_stiffness_n_per_m",
+            Self::HysteresisThreshold => "piezo_hysteresis_threshold_n",
+            Self::HysteresisSlipTime => "piezo_hysteresis_slip_time_s",
+            Self::CreepCompliance => "piezo_creep_compliance_m_per_n",
+            Self::CreepTime => "piezo_creep_time_constant_s",
         }
     }
     /// Whether it is a damping coefficient (fitted in log space by default).
     pub fn is_damping(self) -> bool {
         matches!(
             self,
-            Self::ShearExtension(_) | Self::BendingTorsion(_) | Self::PiezoDamping
+            Self::ShearExtension(_)
+                | Self::BendingTorsion(_)
+                | Self::PiezoDamping
+                | Self::HysteresisSlipTime
+                | Self::CreepTime
         )
     }
     /// Set the parameter in a scenario.
@@ -129,14 +157,50 @@ impl ParameterKind {
                     d.tube.axis2.force_factor = v;
                 }
             }
+            Self::HysteresisStiffness
+            | Self::HysteresisThreshold
+            | Self::HysteresisSlipTime
+            | Self::CreepCompliance
+            | Self::CreepTime => {
+                if let Some(d) = drive {
+                    let t = &mut d.tube;
+                    match self {
+                        Self::HysteresisStiffness => t.hysteresis.set_total_stiffness(v),
+                        Self::HysteresisThreshold => t.hysteresis.set_max_threshold(v),
+                        Self::HysteresisSlipTime => t.hysteresis.slip_time = v,
+                        Self::CreepCompliance => t.creep.set_compliance(v),
+                        _ => t.creep.set_shortest_time(v),
+                    }
+                    // a compensator that inverts the plant's model keeps its own (identified
+                    // or given) model: the parameter is the plant's
+                }
+            }
         }
     }
-    /// Whether the scenario has this parameter (piezo parameters need `[piezo]`).
+    /// Whether the scenario has this parameter (piezo parameters need `[piezo]`, hysteresis
+    /// and creep parameters its elements).
     pub fn applies_to(self, s: &Scenario) -> bool {
-        !matches!(
-            self,
-            Self::PiezoMass | Self::PiezoStiffness | Self::PiezoDamping | Self::PiezoForceFactor
-        ) || s.drive.is_some()
+        let tube = s.drive.as_ref().map(|d| &d.tube);
+        match self {
+            Self::PiezoMass | Self::PiezoStiffness | Self::PiezoDamping | Self::PiezoForceFactor => {
+                tube.is_some()
+            }
+            Self::HysteresisStiffness | Self::HysteresisThreshold | Self::HysteresisSlipTime => {
+                tube.is_some_and(|t| !t.hysteresis.is_empty())
+            }
+            Self::CreepCompliance | Self::CreepTime => tube.is_some_and(|t| !t.creep.is_empty()),
+            _ => true,
+        }
+    }
+    /// What a scenario needs for this parameter, in words.
+    pub fn needs(self) -> &'static str {
+        match self {
+            Self::HysteresisStiffness | Self::HysteresisThreshold | Self::HysteresisSlipTime => {
+                "[piezo.hysteresis]"
+            }
+            Self::CreepCompliance | Self::CreepTime => "[piezo.creep]",
+            _ => "[piezo]",
+        }
     }
 }
 
@@ -719,7 +783,7 @@ pub(crate) fn validate(
         if let Some(e) = experiments.iter().find(|e| !p.kind.applies_to(&e.scenario)) {
             return Err(IdentifyError::Parameter {
                 name,
-                reason: format!("experiment `{}` has no [piezo]", e.name),
+                reason: format!("experiment `{}` has no {}", e.name, p.kind.needs()),
             });
         }
     }
@@ -893,7 +957,7 @@ pub fn identify_with_hooks(
                 .collect(),
         });
     }
-    let toml_fragment = toml_fragment(&results, params, experiments[0].scenario.rod.damping);
+    let toml_fragment = toml_fragment(&results, params, &experiments[0].scenario);
     let simulations = *problem.simulations.lock().expect("no poisoning") + experiments.len();
     Ok(FitReport {
         parameters: results,
@@ -907,8 +971,11 @@ pub fn identify_with_hooks(
     })
 }
 
-fn toml_fragment(results: &[ParameterResult], params: &[FitParameter], base: Damping) -> String {
-    let mut damping = base;
+fn toml_fragment(results: &[ParameterResult], params: &[FitParameter], base: &Scenario) -> String {
+    let mut damping = base.rod.damping;
+    // the hysteresis and creep tables, rescaled by the fitted values
+    let mut fitted = base.clone();
+    let (mut hysteresis, mut creep) = (false, false);
     let (mut se, mut bt) = (false, false);
     let mut piezo = Vec::new();
     let mut rod = Vec::new();
@@ -936,8 +1003,24 @@ fn toml_fragment(results: &[ParameterResult], params: &[FitParameter], base: Dam
                 "force_factor_n_per_v = [{0:.6e}, {0:.6e}]",
                 r.value
             )),
+            kind @ (ParameterKind::HysteresisStiffness
+            | ParameterKind::HysteresisThreshold
+            | ParameterKind::HysteresisSlipTime) => {
+                kind.apply(&mut fitted, r.value);
+                hysteresis = true;
+            }
+            kind @ (ParameterKind::CreepCompliance | ParameterKind::CreepTime) => {
+                kind.apply(&mut fitted, r.value);
+                creep = true;
+            }
         }
     }
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.6e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let mut out = String::from(
         "# identified by phrod identify; entries not fitted keep the scenario's values\n",
     );
@@ -961,6 +1044,25 @@ fn toml_fragment(results: &[ParameterResult], params: &[FitParameter], base: Dam
     }
     if !piezo.is_empty() {
         out += &format!("[piezo]\n{}\n", piezo.join("\n"));
+    }
+    if let Some(tube) = fitted.drive.as_ref().map(|d| &d.tube) {
+        if hysteresis {
+            let h = &tube.hysteresis;
+            out += &format!(
+                "[piezo.hysteresis]\nstiffness_n_per_m = [{}]\nthreshold_n = [{}]\nslip_time_s = {:.6e}\n",
+                list(&h.stiffness),
+                list(&h.threshold),
+                h.slip_time
+            );
+        }
+        if creep {
+            let c = &tube.creep;
+            out += &format!(
+                "[piezo.creep]\nstiffness_n_per_m = [{}]\ntime_constant_s = [{}]\n",
+                list(&c.stiffness),
+                list(&c.time_constant)
+            );
+        }
     }
     out
 }
