@@ -556,10 +556,6 @@ fn reproduce_keeps_every_claims_verdict() {
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let disagree = [
         ("fig05", "identified model fits the measured release"),
-        (
-            "fig09",
-            "the interconnected model reproduces the hysteresis loops",
-        ),
         ("fig12", "the desired position is reached in about 1 s"),
         ("fig13", "the tip follows the spiral in a satisfactory way"),
         ("fig14", "important overshoot at K~ = 5000"),

@@ -438,6 +438,12 @@ impl PySimulation {
     fn voltage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         array(py, &self.inner.applied_voltage())
     }
+    /// Voltages at the tube over the last step (x, y), V: the applied ones after the
+    /// `[compensation]` feedforward (the same without one).
+    #[getter]
+    fn tube_voltage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array(py, &self.inner.tube_voltage())
+    }
     /// The energy ledger: stored, dissipated, supplied (J), balance_error (J) and
     /// supplied_by_port (dict, J).
     #[getter]

@@ -281,3 +281,31 @@ def test_set_overrides_equal_the_edited_scenario():
     b = phrod.bode(small_scanner(), 1.0, 10.0, 3, set={"piezo.amplifier_gain": 20.0})
     b1 = phrod.bode(small_scanner(), 1.0, 10.0, 3)
     np.testing.assert_allclose(b["piezo_x_magnitude_m_per_v"], 20.0 * b1["piezo_x_magnitude_m_per_v"], rtol=1e-12)
+
+
+def test_compensation_changes_the_voltage_at_the_tube_not_the_command():
+    """With [compensation], `voltage` stays the command and `tube_voltage` carries the
+    feedforward's correction (the slip elements' stop forces over k_f)."""
+    scenario = {
+        "rod": {"preset": "paper_fiber"},
+        "discretization": {"cells": 4},
+        "time": {"dt_s": 1e-4, "duration_s": 0.01},
+        "piezo": {
+            "preset": "paper",
+            "hysteresis": {
+                "stiffness_n_per_m": [5000.0, 5000.0],
+                "threshold_n": [0.005, 0.01],
+                "slip_time_s": 1e-3,
+            },
+        },
+        "compensation": {},
+    }
+    sim = phrod.Simulation.from_dict(scenario)
+    for _ in range(10):
+        sim.step(voltage=(100.0, 0.0))
+    assert np.allclose(sim.voltage, [100.0, 0.0])
+    kf = 0.7557 / 200.0
+    aim = kf * 100.0 / 27571.3
+    stops = sum(k * min(aim, f / k) for k, f in [(5000.0, 0.005), (5000.0, 0.01)])
+    assert sim.tube_voltage[0] == pytest.approx(100.0 + stops / kf, rel=1e-12)
+    assert sim.tube_voltage[1] == pytest.approx(0.0, abs=1e-12)

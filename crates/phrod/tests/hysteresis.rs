@@ -19,6 +19,9 @@ fn tube_with(h: Hysteresis, c: Creep) -> PiezoTube {
     }
 }
 
+/// Per step: (dissipated, balance residual, stored energy after), J.
+type Ledger = Vec<(f64, f64, f64)>;
+
 /// The tube alone driven by `volts(t)` on x for `steps` steps of `dt`: the states after each
 /// step and each step's dissipation and balance residual.
 fn drive(
@@ -26,7 +29,7 @@ fn drive(
     volts: impl Fn(f64) -> f64,
     steps: usize,
     dt: f64,
-) -> (Vec<Vec<f64>>, Vec<(f64, f64, f64)>) {
+) -> (Vec<Vec<f64>>, Ledger) {
     let sys = PiezoSystem::new(tube).unwrap();
     let mut solver = ImplicitMidpoint::new(MidpointSettings::default());
     let mut x = vec![0.0; sys.state_dim()];
@@ -166,7 +169,11 @@ fn creep_step_is_the_sum_of_exponentials() {
     assert!(worst < 1e-4, "relative error {worst}");
     // and it crept: by 2 s, 0.02 (2 + 1 - exp(-2)) = 5.7 % of the instantaneous step
     let last = tube.position(states.last().unwrap()).0;
-    assert!((last / (force / k) - 1.057).abs() < 1e-3, "{}", last / (force / k));
+    assert!(
+        (last / (force / k) - 1.057).abs() < 1e-3,
+        "{}",
+        last / (force / k)
+    );
 }
 
 /// The Fig. 9 protocol at 1 Hz on a coarse fiber: the literature-typical hysteresis opens the
@@ -244,9 +251,12 @@ slip_time_s = 1e-3
     .unwrap_err()
     .to_string();
     assert!(e.contains("compensates nothing"), "{e}");
-    let e = Scenario::from_toml(&format!("{base}[compensation]\nhysteresis = \"model\"\n"), "t")
-        .unwrap_err()
-        .to_string();
+    let e = Scenario::from_toml(
+        &format!("{base}[compensation]\nhysteresis = \"model\"\n"),
+        "t",
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("compensation.hysteresis"), "{e}");
     // the controller's model of the tube is linear
     let e = bad("[piezo.hysteresis]", "[control.model.hysteresis]");

@@ -247,8 +247,16 @@ record_every = 10
         .collect();
     let tube = &truth[0].drive.as_ref().unwrap().tube;
     let values = [
-        (ParameterKind::HysteresisStiffness, tube.hysteresis.total_stiffness(), 1.5),
-        (ParameterKind::HysteresisThreshold, tube.hysteresis.max_threshold(), 0.6),
+        (
+            ParameterKind::HysteresisStiffness,
+            tube.hysteresis.total_stiffness(),
+            1.5,
+        ),
+        (
+            ParameterKind::HysteresisThreshold,
+            tube.hysteresis.max_threshold(),
+            0.6,
+        ),
         (ParameterKind::CreepCompliance, tube.creep.compliance(), 2.0),
         (ParameterKind::CreepTime, tube.creep.shortest_time(), 0.5),
     ];

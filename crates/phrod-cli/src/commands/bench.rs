@@ -104,6 +104,11 @@ const CIRCLE: &str = include_str!("../../../../examples/regulation/circle_50hz.t
 /// The endoscope-class scanner imaging a chart, for the cost of one frame.
 const ENDOSCOPE: &str = include_str!("../../../../examples/scanning/endoscope_spiral.toml");
 const ENDOSCOPE_FRAME: &str = "endoscope 1/15 s frame + imaging";
+/// The Fig. 9 sine at 1 Hz (with the literature-typical hysteresis and creep).
+const FIG09: &str = include_str!("../../../../examples/paper/fig09_sine_1Hz.toml");
+const SINE_LINEAR: &str = "3 s sine 1 Hz, linear tube";
+const SINE_HYSTERESIS: &str = "  the same, hysteresis and creep";
+const SINE_COMPENSATED: &str = "  the same, compensated";
 const SPIRAL_FULL: &str = "45 s spiral, IDA-PBC at 10 kHz (Fig. 13)";
 const SPIRAL_REDUCED: &str = "  the same, reduced model, 3 modes/plane";
 const CIRCLE_IDAPBC: &str = "2 s circle 50 Hz, IDA-PBC";
@@ -336,6 +341,32 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             5.0 * k,
             )
         })?,
+        repeated(runs, || {
+            let mut s = Scenario::from_toml(FIG09, SINE_LINEAR)?;
+            s.duration *= k;
+            if let Some(d) = s.drive.as_mut() {
+                d.tube.hysteresis = Default::default();
+                d.tube.creep = Default::default();
+            }
+            scenario_case(SINE_LINEAR, s)
+        })?,
+        repeated(runs, || {
+            let mut s = Scenario::from_toml(FIG09, SINE_HYSTERESIS)?;
+            s.duration *= k;
+            scenario_case(SINE_HYSTERESIS, s)
+        })?,
+        repeated(runs, || {
+            let mut s = Scenario::from_toml(FIG09, SINE_COMPENSATED)?;
+            s.duration *= k;
+            if let Some(d) = s.drive.as_mut() {
+                d.compensation = Some(phrod::actuator::Compensator::new(
+                    &d.tube,
+                    d.tube.hysteresis.clone(),
+                    d.tube.creep.clone(),
+                ));
+            }
+            scenario_case(SINE_COMPENSATED, s)
+        })?,
         repeated(runs, || file_case(SPIRAL_FULL, FIG13, 45.0 * k))?,
         repeated(runs, || {
             let mut s = Scenario::from_toml(FIG13, SPIRAL_REDUCED)?;
@@ -419,6 +450,17 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 "reduced model (3 modes per plane, {} states) on the Fig. 13 spiral: {:.1} x faster per step than the full model",
                 4 + 4 * 3,
                 a.microseconds_per_step / b.microseconds_per_step
+            );
+        }
+        if let (Some(a), Some(b), Some(c)) = (
+            named(SINE_LINEAR),
+            named(SINE_HYSTERESIS),
+            named(SINE_COMPENSATED),
+        ) {
+            println!(
+                "hysteresis and creep (6 slip + 4 creep elements per axis) on the Fig. 9 sine: {:+.1} % per step over the linear tube, {:+.1} % with the compensation",
+                100.0 * (b.microseconds_per_step / a.microseconds_per_step - 1.0),
+                100.0 * (c.microseconds_per_step / a.microseconds_per_step - 1.0)
             );
         }
         if let Some(e) = named(ENDOSCOPE_FRAME) {

@@ -182,9 +182,10 @@ impl ParameterKind {
     pub fn applies_to(self, s: &Scenario) -> bool {
         let tube = s.drive.as_ref().map(|d| &d.tube);
         match self {
-            Self::PiezoMass | Self::PiezoStiffness | Self::PiezoDamping | Self::PiezoForceFactor => {
-                tube.is_some()
-            }
+            Self::PiezoMass
+            | Self::PiezoStiffness
+            | Self::PiezoDamping
+            | Self::PiezoForceFactor => tube.is_some(),
             Self::HysteresisStiffness | Self::HysteresisThreshold | Self::HysteresisSlipTime => {
                 tube.is_some_and(|t| !t.hysteresis.is_empty())
             }

@@ -4,11 +4,12 @@
 use super::{run_named, Claim, Figure};
 use crate::commands::run::RunOutput;
 use crate::plot::{self, Plot, Series};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::path::Path;
 
 const FIG12: &str = include_str!("../../../../../examples/paper/fig12_setpoint_2d.toml");
 const FIG13: &str = include_str!("../../../../../examples/paper/fig13_spiral.toml");
+const FIG09_1HZ: &str = include_str!("../../../../../examples/paper/fig09_sine_1Hz.toml");
 const FIG14: [(&str, &str); 4] = [
     (
         "fig14_ktilde_500",
@@ -72,18 +73,98 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
     let dir = root.join("fig13");
     let o = run_named(FIG13, "fig13_spiral", &dir, |_| {})?;
     let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
+    // the same spiral with the literature-typical hysteresis and creep of the Fig. 9 runs in
+    // the tube: present, and compensated by the inverse-model feedforward after the controller
+    let nonlinear = phrod::scenario::Scenario::from_toml(FIG09_1HZ, "fig09_sine_1Hz")?
+        .drive
+        .map(|d| d.tube)
+        .context("the Fig. 9 scenario drives the tube")?;
+    let with_tube = |compensate: bool| {
+        let nonlinear = nonlinear.clone();
+        move |s: &mut phrod::scenario::Scenario| {
+            if let Some(d) = s.drive.as_mut() {
+                d.tube.hysteresis = nonlinear.hysteresis.clone();
+                d.tube.creep = nonlinear.creep.clone();
+                if compensate {
+                    d.compensation = Some(phrod::actuator::Compensator::new(
+                        &d.tube,
+                        nonlinear.hysteresis.clone(),
+                        nonlinear.creep.clone(),
+                    ));
+                }
+            }
+        }
+    };
+    let present = run_named(
+        FIG13,
+        "fig13_spiral_hysteresis",
+        &dir.join("hysteresis"),
+        with_tube(false),
+    )?;
+    let compensated = run_named(
+        FIG13,
+        "fig13_spiral_compensated",
+        &dir.join("compensated"),
+        with_tube(true),
+    )?;
+    let rms = |o: &RunOutput| {
+        let (x, y) = (metrics(o, 0), metrics(o, 1));
+        (1e6 * x.rms_error_m, 1e6 * y.rms_error_m)
+    };
+    let (absent_rms, present_rms, compensated_rms) = (rms(&o), rms(&present), rms(&compensated));
+    let path = |o: &RunOutput, label: &str| {
+        Series::line(
+            label,
+            o.samples
+                .iter()
+                .map(|s| (1e6 * s.tip[0], 1e6 * s.tip[1]))
+                .collect(),
+        )
+    };
+    plot::write(
+        &Plot {
+            title: "Fig. 13 with hysteresis and creep in the tube: tip paths".into(),
+            x_label: "tip x (um)".into(),
+            y_label: "tip y (um)".into(),
+            series: vec![
+                path(&o, "linear tube"),
+                path(&present, "hysteresis and creep"),
+                path(&compensated, "compensated"),
+            ],
+            equal_axes: true,
+            log: (false, false),
+        },
+        &dir.join("path_xy_hysteresis"),
+    )?;
     figures.push(Figure {
         id: "fig13".into(),
         title: "Fig. 13: spiral of eq. 44 (100 points, 0 to 5 um, 0 to 6 pi, 45 s)".into(),
-        plots: vec!["fig13/path_xy.png".into(), "fig13/tracking.png".into()],
+        plots: vec![
+            "fig13/path_xy.png".into(),
+            "fig13/tracking.png".into(),
+            "fig13/path_xy_hysteresis.png".into(),
+        ],
         claims: vec![Claim {
             claim: "the tip follows the spiral in a satisfactory way".into(),
             paper: "(plot only)".into(),
             ours: format!("RMS error x {:.3} um, y {:.3} um; largest {:.3} um", 1e6 * mx.rms_error_m, 1e6 * my.rms_error_m, 1e6 * mx.max_error_m.max(my.max_error_m)),
             agree: mx.rms_error_m.max(my.rms_error_m) < 0.5e-6,
             note: "each point is held 0.45 s, shorter than the closed-loop time constant (1.19 s): the tip cuts the corners of the reference and lags it".into(),
+        }, Claim {
+            claim: "(beyond the paper) hysteresis in the tube defeats the energy shaping; the feedforward restores it".into(),
+            paper: "(future work)".into(),
+            ours: format!(
+                "RMS error x / y: linear tube {:.3} / {:.3} um, hysteresis and creep present {:.3} / {:.3} um, compensated {:.3} / {:.3} um",
+                absent_rms.0, absent_rms.1, present_rms.0, present_rms.1, compensated_rms.0, compensated_rms.1
+            ),
+            agree: compensated_rms.0.max(compensated_rms.1) < present_rms.0.min(present_rms.1),
+            note: "the law cancels the tube's spring K p and puts K~ = 2 N/m in its place; stuck slip elements add 0.5 K = 13.8 kN/m that it does not cancel, so the tip hardly leaves the centre. The feedforward (aimed at the linear tube's position k_f V / K) cancels them; LITERATURE-TYPICAL parameters of the Fig. 9 runs".into(),
         }],
-        energy_balance_rel_error: vec![("fig13".into(), o.summary.energy.balance_max_rel_error)],
+        energy_balance_rel_error: vec![
+            ("fig13".into(), o.summary.energy.balance_max_rel_error),
+            ("fig13_hysteresis".into(), present.summary.energy.balance_max_rel_error),
+            ("fig13_compensated".into(), compensated.summary.energy.balance_max_rel_error),
+        ],
     });
     // Fig. 14
     let dir = root.join("fig14");

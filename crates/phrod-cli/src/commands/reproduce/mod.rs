@@ -138,6 +138,7 @@ pub fn run(out: &Path) -> Result<()> {
         scanner::fig05(out)?,
         scanner::fig08(out)?,
         scanner::fig09(out)?,
+        scanner::fig10(out)?,
     ];
     figures.extend(control::control_figures(out)?);
     figures.push(identification::identification(out)?);

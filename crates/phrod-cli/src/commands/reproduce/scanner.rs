@@ -225,47 +225,24 @@ pub(super) fn fig09(root: &Path) -> Result<Figure> {
     let mut series = Vec::new();
     let mut energy = Vec::new();
     let mut openings = Vec::new();
+    let mut percents = Vec::new();
+    let mut one_hz = None;
     for (name, text) in FIG09 {
         let out = run_named(text, name, &dir.join(name), |_| {})?;
-        // the last period only (the start transient has decayed by then)
-        let scenario = Scenario::from_toml(text, name)?;
-        let period = match &scenario.drive {
-            Some(d) => match d.voltage[0] {
-                phrod::signal::Signal::Sine { frequency_hz, .. } => 1.0 / frequency_hz,
-                _ => scenario.duration,
-            },
-            None => scenario.duration,
-        };
-        let t_end = out.samples.last().map_or(0.0, |s| s.time);
-        let first = out
-            .samples
-            .iter()
-            .position(|s| s.time >= t_end - period)
-            .unwrap_or(0);
-        let pts: Vec<(f64, f64)> = out.samples[first..]
-            .iter()
-            .map(|s| (s.voltage.map_or(0.0, |v| v[0]), 1e6 * s.tip[0]))
-            .collect();
-        // loop opening: tip on the rising branch minus tip on the falling branch where the
-        // voltage crosses zero (linear interpolation between samples)
-        let crossing = |rising: bool| -> Option<f64> {
-            pts.windows(2).find_map(|w| {
-                let (a, b) = (w[0], w[1]);
-                let crosses = if rising {
-                    a.0 < 0.0 && b.0 >= 0.0
-                } else {
-                    a.0 > 0.0 && b.0 <= 0.0
-                };
-                crosses.then(|| a.1 + (b.1 - a.1) * (0.0 - a.0) / (b.0 - a.0))
-            })
-        };
-        let opening = match (crossing(true), crossing(false)) {
-            (Some(up), Some(down)) => (up - down).abs(),
-            _ => f64::NAN,
-        };
-        openings.push((name.trim_start_matches("fig09_sine_").to_string(), opening));
-        series.push(Series::line(name.trim_start_matches("fig09_sine_"), pts));
+        let pts = last_period(&out, text, name, |s| 1e6 * s.tip[0])?;
+        let label = name.trim_start_matches("fig09_sine_").to_string();
+        openings.push((label.clone(), opening_at_zero(&pts)));
+        let tube = out
+            .summary
+            .piezo_loops
+            .first()
+            .map_or(f64::NAN, |l| l.hysteresis_percent);
+        percents.push((label.clone(), tube));
+        series.push(Series::line(label, pts));
         energy.push((name.to_string(), out.summary.energy.balance_max_rel_error));
+        if name.ends_with("_1Hz") {
+            one_hz = Some((out, text));
+        }
     }
     plot::write(
         &Plot {
@@ -278,22 +255,257 @@ pub(super) fn fig09(root: &Path) -> Result<Figure> {
         },
         &dir.join("fig09_loops"),
     )?;
-    let text: Vec<String> = openings
-        .iter()
-        .map(|(f, o)| format!("{f}: {:.1} nm", 1e3 * o))
-        .collect();
+    // the 1 Hz loop of the tube with and without the inverse-model feedforward
+    let (plain, text) = one_hz.context("the 1 Hz scenario is among the Fig. 9 runs")?;
+    let name = "fig09_sine_1Hz_compensated";
+    let compensated = run_named(text, name, &dir.join(name), |s| {
+        if let Some(d) = s.drive.as_mut() {
+            d.compensation = Some(phrod::actuator::Compensator::new(
+                &d.tube,
+                d.tube.hysteresis.clone(),
+                d.tube.creep.clone(),
+            ));
+        }
+    })?;
+    energy.push((
+        name.to_string(),
+        compensated.summary.energy.balance_max_rel_error,
+    ));
+    // against the commanded (applied) voltage: with the feedforward, the tube sees another
+    let scenario = Scenario::from_toml(text, "fig09_sine_1Hz")?;
+    let drive = scenario.drive.as_ref().context("Fig. 9 drives the tube")?;
+    let tube_loop = |o: &crate::commands::run::RunOutput| {
+        let t_end = o.samples.last().map_or(0.0, |s| s.time);
+        o.samples
+            .iter()
+            .filter(|s| s.time >= t_end - 1.0)
+            .map(|s| {
+                (
+                    drive.applied(s.time)[0],
+                    1e6 * s.piezo.map_or(0.0, |p| p[0]),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let percent = |o: &crate::commands::run::RunOutput| {
+        o.summary
+            .piezo_loops
+            .first()
+            .map_or(f64::NAN, |l| l.hysteresis_percent)
+    };
+    let (before, after) = (percent(&plain), percent(&compensated));
+    plot::write(
+        &Plot {
+            title: "Fig. 9 at 1 Hz: tube position against the commanded voltage".into(),
+            x_label: "commanded voltage x (V)".into(),
+            y_label: "tube position x (um)".into(),
+            series: vec![
+                Series::line(
+                    format!("hysteresis and creep ({before:.1} %)"),
+                    tube_loop(&plain),
+                ),
+                Series::line(
+                    format!("compensated ({after:.2} %)"),
+                    tube_loop(&compensated),
+                ),
+            ],
+            equal_axes: false,
+            log: (false, false),
+        },
+        &dir.join("fig09_compensation"),
+    )?;
+    let join = |v: &[(String, f64)], f: &dyn Fn(f64) -> String| {
+        v.iter()
+            .map(|(k, x)| format!("{k}: {}", f(*x)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let all_open = percents.iter().all(|(_, p)| (10.0..=20.0).contains(p));
     Ok(Figure {
         id: "fig09".into(),
-        title: "Fig. 9: open-loop sine responses".into(),
-        plots: vec!["fig09/fig09_loops.png".into()],
-        claims: vec![Claim {
-            claim: "the interconnected model reproduces the hysteresis loops at low frequency (< 1 Hz)".into(),
-            paper: "loops of several um at 0.5 to 5 Hz (measured)".into(),
-            ours: format!("loop opening at 0 V (rising minus falling branch): {}", text.join(", ")),
-            agree: false,
-            note: "our model has no hysteresis: a linear, weakly damped system driven far below its 85 Hz resonance has a phase lag of almost zero, so its loops are closed lines. The paper's loops come from piezo hysteresis, which it names as future work (Bouc-Wen)".into(),
-        }],
+        title: "Fig. 9: open-loop sine responses, tube with hysteresis and creep".into(),
+        plots: vec![
+            "fig09/fig09_loops.png".into(),
+            "fig09/fig09_compensation.png".into(),
+        ],
+        claims: vec![
+            Claim {
+                claim: "the interconnected model reproduces the hysteresis loops at low frequency (< 1 Hz)".into(),
+                paper: "loops of several um at 0.5 to 5 Hz (measured)".into(),
+                ours: format!(
+                    "tube loop width / range at mid-range voltage {}; tip loop opening at 0 V {}",
+                    join(&percents, &|p| format!("{p:.1} %")),
+                    join(&openings, &|o| format!("{o:.2} um"))
+                ),
+                agree: all_open,
+                note: "with LITERATURE-TYPICAL hysteresis and creep (six Maxwell-slip elements of total stiffness 0.5 K, widths up to 0.45 of the stroke; creep of 2 % per decade), not parameters fitted to the paper's tube, which it models as linear (Table III). The Maxwell-slip set is rate-independent in the slow limit, so the loop hardly changes from 0.5 to 5 Hz; the linear tube alone draws closed lines (0.006 % at 1 Hz)".into(),
+            },
+            Claim {
+                claim: "(beyond the paper) an inverse-model feedforward closes the loop".into(),
+                paper: "(future work; the group's Prandtl-Ishlinskii compensation of a piezotube: 23 % to under 2.5 %)".into(),
+                ours: format!("1 Hz: {before:.1} % without, {after:.2} % with the feedforward (stop operators and the creep chain of the exact model)"),
+                agree: after < 2.5,
+                note: "what remains is the slip elements' viscoplastic lag (tau_s times the velocity) and the tube's own dynamics, which the quasi-static inverse leaves alone".into(),
+            },
+        ],
         energy_balance_rel_error: energy,
+    })
+}
+
+/// The samples of the last drive period of `out` as (applied voltage x, `value`).
+fn last_period(
+    out: &crate::commands::run::RunOutput,
+    text: &str,
+    name: &str,
+    value: impl Fn(&phrod::scenario::Sample) -> f64,
+) -> Result<Vec<(f64, f64)>> {
+    let scenario = Scenario::from_toml(text, name)?;
+    let period = match &scenario.drive {
+        Some(d) => match d.voltage[0] {
+            phrod::signal::Signal::Sine { frequency_hz, .. } => 1.0 / frequency_hz,
+            _ => scenario.duration,
+        },
+        None => scenario.duration,
+    };
+    let t_end = out.samples.last().map_or(0.0, |s| s.time);
+    let first = out
+        .samples
+        .iter()
+        .position(|s| s.time >= t_end - period)
+        .unwrap_or(0);
+    Ok(out.samples[first..]
+        .iter()
+        .map(|s| (s.voltage.map_or(0.0, |v| v[0]), value(s)))
+        .collect())
+}
+
+/// The loop's opening where the voltage crosses zero: the rising branch minus the falling
+/// one (linear interpolation between samples).
+fn opening_at_zero(pts: &[(f64, f64)]) -> f64 {
+    let crossing = |rising: bool| -> Option<f64> {
+        pts.windows(2).find_map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let crosses = if rising {
+                a.0 < 0.0 && b.0 >= 0.0
+            } else {
+                a.0 > 0.0 && b.0 <= 0.0
+            };
+            crosses.then(|| a.1 + (b.1 - a.1) * (0.0 - a.0) / (b.0 - a.0))
+        })
+    };
+    match (crossing(true), crossing(false)) {
+        (Some(up), Some(down)) => (up - down).abs(),
+        _ => f64::NAN,
+    }
+}
+
+const FIG10: &str = include_str!("../../../../../examples/paper/fig10_creep_hold.toml");
+
+/// Fig. 10 protocol: the creep of a held large step, against the creep chain's sum of
+/// exponentials.
+pub(super) fn fig10(root: &Path) -> Result<Figure> {
+    let dir = root.join("fig10");
+    let name = "fig10_creep_hold";
+    let out = run_named(FIG10, name, &dir, |_| {})?;
+    let scenario = Scenario::from_toml(FIG10, name)?;
+    let d = scenario.drive.as_ref().context("Fig. 10 drives the tube")?;
+    let (at, volts) = match d.voltage[0] {
+        phrod::signal::Signal::Step { at_s, after, .. } => (at_s, after),
+        _ => anyhow::bail!("Fig. 10 holds a step"),
+    };
+    let tube = &d.tube;
+    // the creep chain alone (the sliders' force after the step's ringing depends on its
+    // history): the same protocol without the slip elements against the closed form
+    let creep_name = "fig10_creep_only";
+    let creep_only = run_named(FIG10, creep_name, &dir.join(creep_name), |s| {
+        if let Some(d) = s.drive.as_mut() {
+            d.tube.hysteresis = Default::default();
+        }
+    })?;
+    let force = tube.axis1.force_factor * volts;
+    let k = tube.axis1.stiffness;
+    let predicted = |t: f64| force / k + tube.creep.step_creep(force, t - at);
+    let after_step = |o: &'_ crate::commands::run::RunOutput| -> Vec<phrod::scenario::Sample> {
+        o.samples
+            .iter()
+            .filter(|s| s.time >= at + 0.05)
+            .cloned()
+            .collect()
+    };
+    let held = after_step(&out);
+    let position = |s: &phrod::scenario::Sample| s.piezo.map_or(0.0, |p| p[0]);
+    // from 0.4 s: the fiber's 85 Hz ringing (decay time 0.37 s at zeta = 0.005) loads the
+    // tube until then
+    let worst = after_step(&creep_only)
+        .iter()
+        .filter(|s| s.time >= at + 0.4)
+        .map(|s| (position(s) - predicted(s.time)).abs())
+        .fold(0.0, f64::max)
+        / (force / k);
+    let at_time = |t: f64| {
+        held.iter()
+            .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
+            .map_or(f64::NAN, position)
+    };
+    let (early, late) = (at_time(at + 0.1), at_time(scenario.duration));
+    let creep = 100.0 * (late / early - 1.0);
+    let decades = ((scenario.duration - at) / 0.1).log10();
+    let series = |f: &dyn Fn(&phrod::scenario::Sample) -> f64, label: &str| {
+        Series::line(
+            label,
+            held.iter().map(|s| (s.time - at, 1e6 * f(s))).collect(),
+        )
+    };
+    plot::write(
+        &Plot {
+            title: format!("Fig. 10: creep of a held {volts:.0} V step"),
+            x_label: "time since the step (s)".into(),
+            y_label: "position x (um)".into(),
+            series: vec![
+                series(&position, "tube, hysteresis and creep"),
+                series(&|s| s.tip[0], "tip, hysteresis and creep"),
+                Series::line(
+                    "tube, creep only",
+                    after_step(&creep_only)
+                        .iter()
+                        .map(|s| (s.time - at, 1e6 * position(s)))
+                        .collect(),
+                ),
+                series(&|s| predicted(s.time), "creep only, closed form"),
+            ],
+            equal_axes: false,
+            log: (true, false),
+        },
+        &dir.join("fig10_creep"),
+    )?;
+    Ok(Figure {
+        id: "fig10".into(),
+        title: format!("Fig. 10: creep of a held large deflection ({volts:.0} V step, {:.0} s)", scenario.duration - at),
+        plots: vec!["fig10/fig10_creep.png".into()],
+        claims: vec![
+            Claim {
+                claim: "a held large deflection creeps on".into(),
+                paper: "creep of the held deflection (measured)".into(),
+                ours: format!(
+                    "the tube creeps by {creep:.1} % from 0.1 s to {:.0} s after the step ({:.1} % per decade of time)",
+                    scenario.duration - at,
+                    creep / decades
+                ),
+                agree: creep > 1.0,
+                note: "LITERATURE-TYPICAL creep (2 % per decade from 0.1 to 100 s, four Kelvin-Voigt elements in series with the stiffness), not fitted to the paper's tube, which it models as linear".into(),
+            },
+            Claim {
+                claim: "(beyond the paper) the creep is the chain's sum of exponentials".into(),
+                paper: "(future work)".into(),
+                ours: format!("the same protocol without the slip elements: largest deviation from k_f V (1/K + sum (1 - exp(-t/tau_j))/k_j) from 0.4 s after the step {:.2e} of the step", worst),
+                agree: worst < 1e-4,
+                note: "the fiber's 85 Hz ringing (decay time 0.37 s) loads the tube until about 0.4 s; with the slip elements the force they hold after the step's ringing depends on its history, so the closed form is checked on the chain alone".into(),
+            },
+        ],
+        energy_balance_rel_error: vec![
+            (name.into(), out.summary.energy.balance_max_rel_error),
+            (creep_name.into(), creep_only.summary.energy.balance_max_rel_error),
+        ],
     })
 }
 
