@@ -332,7 +332,7 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let modes: Vec<ModeWarp> = hz
         .iter()
         .map(|&f| {
-            let fd = midpoint_hz(f, dt);
+            let fd = discrete_hz(scenario.solver.method, f, dt);
             ModeWarp {
                 hz: f,
                 discrete_hz: fd,
@@ -459,6 +459,26 @@ pub fn midpoint_hz(hz: f64, dt: f64) -> f64 {
     }
 }
 
+/// The frequency, Hz, that `method` gives a linear undamped mode of frequency `hz` at step
+/// `dt` ([`crate::integrate::Method::discrete_omega`]).
+pub fn discrete_hz(method: crate::integrate::Method, hz: f64, dt: f64) -> f64 {
+    if hz == 0.0 {
+        return 0.0;
+    }
+    let w = 2.0 * std::f64::consts::PI * hz;
+    method.discrete_omega(w, dt) / (2.0 * std::f64::consts::PI)
+}
+
+/// The relative slow-down $1 - \omega_d/\omega$ of a mode under `method` at omega dt = `x`
+/// (midpoint about $x^2/12$, gauss4 about $x^4/720$).
+pub fn frequency_bias(method: crate::integrate::Method, x: f64) -> f64 {
+    match method {
+        crate::integrate::Method::Midpoint => midpoint_frequency_bias(x),
+        crate::integrate::Method::Gauss4 if x < 1e-3 => x.powi(4) / 720.0,
+        crate::integrate::Method::Gauss4 => 1.0 - method.discrete_omega(x, 1.0) / x,
+    }
+}
+
 /// The relative slow-down of a mode under the implicit midpoint rule at omega dt = `x`:
 /// $1 - \omega_d/\omega = 1 - (2/x)\arctan(x/2) \approx x^2/12$.
 pub fn midpoint_frequency_bias(x: f64) -> f64 {
@@ -482,12 +502,12 @@ pub struct AutoStep {
     pub limiting: String,
     /// Its frequency, Hz.
     pub limiting_hz: f64,
-    /// The bias the midpoint rule gives it at the chosen step, relative (<= the allowed).
+    /// The bias the run's method gives it at the chosen step, relative (<= the allowed).
     pub predicted_bias: f64,
 }
 
 /// The largest step at which the `modes` lowest modes at rest and every sine drive keep a
-/// frequency bias of at most `max_bias` (the midpoint warp, [`midpoint_frequency_bias`]),
+/// frequency bias of at most `max_bias` (the method's warp, [`frequency_bias`]),
 /// made a whole divisor of the control period if the scenario has a controller, of the run's
 /// duration if not.
 pub fn auto_step(
@@ -512,7 +532,7 @@ pub fn auto_step(
     let (mut lo, mut hi) = (0.0f64, 3.0f64);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if midpoint_frequency_bias(mid) <= max_bias {
+        if frequency_bias(scenario.solver.method, mid) <= max_bias {
             lo = mid;
         } else {
             hi = mid;
@@ -532,7 +552,7 @@ pub fn auto_step(
         modes,
         limiting,
         limiting_hz: hz,
-        predicted_bias: midpoint_frequency_bias(w * dt),
+        predicted_bias: frequency_bias(scenario.solver.method, w * dt),
     })
 }
 
@@ -555,6 +575,10 @@ pub struct ModesSummary {
     /// See `dt_s`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub midpoint_hz: Option<Vec<f64>>,
+    /// With a time step: the frequency each mode has under the 2-stage Gauss method,
+    /// $(2/\Delta t)\operatorname{atan2}(\omega\Delta t/2, 1 - (\omega\Delta t)^2/12)$, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gauss4_hz: Option<Vec<f64>>,
 }
 
 impl ModesSummary {
@@ -568,17 +592,20 @@ impl ModesSummary {
             euler_bernoulli_first_hz: scenario.rod.first_bending_frequency_hz(),
             dt_s: None,
             midpoint_hz: None,
+            gauss4_hz: None,
         }
     }
 
     /// With the discrete frequencies at time step `dt`.
     pub fn at_step(mut self, dt: f64) -> Self {
-        self.midpoint_hz = Some(
+        let at = |method| {
             self.frequencies_hz
                 .iter()
-                .map(|f| midpoint_hz(*f, dt))
-                .collect(),
-        );
+                .map(|f| discrete_hz(method, *f, dt))
+                .collect()
+        };
+        self.midpoint_hz = Some(at(crate::integrate::Method::Midpoint));
+        self.gauss4_hz = Some(at(crate::integrate::Method::Gauss4));
         self.dt_s = Some(dt);
         self
     }

@@ -30,7 +30,7 @@
 
 use crate::actuator::PiezoTube;
 use crate::control::{closed_loop_energy, ClosedLoop, ClosedLoopRecord, ControllerKind, Law};
-use crate::integrate::{ImplicitMidpoint, MidpointSettings, StepError};
+use crate::integrate::{Integrator, MidpointSettings, StepError};
 use crate::ph::{equilibrium, EnergyLedger, PortHamiltonian};
 use crate::rod::reconstruct::tip_position;
 use crate::rod::{BasePose, Rod, Shape, StaticLoads};
@@ -142,7 +142,7 @@ pub struct Checkpoint {
     time: f64,
     x: Vec<f64>,
     ledger: EnergyLedger,
-    solver: ImplicitMidpoint,
+    solver: Integrator,
     control: Option<ClosedLoop>,
     overrides: InputOverrides,
     applied: [f64; 2],
@@ -244,7 +244,7 @@ impl Simulation {
                 time: 0.0,
                 x,
                 ledger,
-                solver: ImplicitMidpoint::new(scenario.solver),
+                solver: Integrator::new(scenario.solver),
                 control,
                 overrides: InputOverrides::default(),
                 applied,

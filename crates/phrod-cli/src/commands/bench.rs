@@ -520,17 +520,38 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             println!("{:<40} {:>12.3}", k.operation, k.microseconds);
         }
         println!(
-            "\nwork against precision: the undamped fiber released from 10 um, 0.1 s, against the Euler-Bernoulli modal solution (implicit midpoint)"
+            "\nwork against precision: the undamped fiber released from 10 um, 0.1 s, against the Euler-Bernoulli modal solution"
         );
         println!(
-            "{:>6} {:>9} {:>10} {:>12} {:>14}",
-            "cells", "dt_s", "fit_%", "f1_error_%", "wall_s/sim_s"
+            "{:>9} {:>6} {:>9} {:>10} {:>12} {:>14}",
+            "method", "cells", "dt_s", "fit_%", "f1_error_%", "wall_s/sim_s"
         );
         for p in &precision {
             println!(
-                "{:>6} {:>9.1e} {:>10.4} {:>+12.4} {:>14.4}",
-                p.cells, p.dt_s, p.fit_percent, p.f1_error_percent, p.wall_per_simulated_second
+                "{:>9} {:>6} {:>9.1e} {:>10.4} {:>+12.4} {:>14.4}",
+                p.method,
+                p.cells,
+                p.dt_s,
+                p.fit_percent,
+                p.f1_error_percent,
+                p.wall_per_simulated_second
             );
+        }
+        // the cheapest point of each method at a 99 % fit
+        for method in ["midpoint", "gauss4"] {
+            if let Some(best) = precision
+                .iter()
+                .filter(|p| p.method == method && p.fit_percent >= 99.0)
+                .min_by(|a, b| {
+                    a.wall_per_simulated_second
+                        .total_cmp(&b.wall_per_simulated_second)
+                })
+            {
+                println!(
+                    "cheapest 99 % fit, {method}: n = {}, dt = {:.1e} s, {:.3} s of wall per simulated second",
+                    best.cells, best.dt_s, best.wall_per_simulated_second
+                );
+            }
         }
         println!(
             "\nsweep of {} short runs ({} steps each): {:.3} s on 1 thread, {:.3} s on 2 ({:.2} x); per-point overhead beyond the time loop {:.2} ms ({:.2} ms outside the point's own evaluation)",
@@ -624,11 +645,13 @@ fn sweep_scaling(points: usize) -> Result<SweepBench> {
 /// One point of the work-precision table.
 #[derive(serde::Serialize)]
 struct WorkPoint {
+    /// `midpoint` or `gauss4`.
+    method: &'static str,
     cells: usize,
     dt_s: f64,
     /// Fit of the tip's x displacement to the Euler-Bernoulli release over 0.1 s, percent.
     fit_percent: f64,
-    /// The first bending frequency the run has (discrete model, midpoint warp) against
+    /// The first bending frequency the run has (discrete model, the method's warp) against
     /// Euler-Bernoulli's, percent.
     f1_error_percent: f64,
     /// Wall seconds of the time loop per simulated second.
@@ -642,8 +665,9 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
     let steps: &[f64] = if quick {
         &[1e-4, 2.5e-5]
     } else {
-        &[2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5]
+        &[4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5]
     };
+    use phrod::integrate::Method;
     let base = concat!(
         "[rod]\npreset = \"paper_fiber\"\n[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n",
         "[output]\nrecord_every = 1\nshape_snapshots = 0\n"
@@ -655,8 +679,12 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
             phrod::analysis::modes(&scenario("work-precision", base, n, steps[0], 0.1)?, false)?
                 .first()
                 .map_or(f64::NAN, |m| m.frequency_hz);
-        for &dt in steps {
-            let s = scenario("work-precision", base, n, dt, 0.1)?;
+        for (method, &dt) in [Method::Midpoint, Method::Gauss4]
+            .into_iter()
+            .flat_map(|m| steps.iter().map(move |dt| (m, dt)))
+        {
+            let mut s = scenario("work-precision", base, n, dt, 0.1)?;
+            s.solver.method = method;
             let mut rec = Recorder::default();
             let summary = run_scenario(&s, &mut rec)?;
             let rod = &s.rod;
@@ -666,9 +694,10 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
             let ei = rod.youngs_modulus * rod.second_moments[0].min(rod.second_moments[1]);
             let force = 3.0 * ei * 10e-6 / rod.length.powi(3);
             let reference = phrod::rod::reference::cantilever_release_tip(rod, force, 10, &times);
-            let warped = phrod::analysis::midpoint_hz(f1, dt);
+            let warped = phrod::analysis::discrete_hz(method, f1, dt);
             let f1_eb = rod.first_bending_frequency_hz();
             out.push(WorkPoint {
+                method: method.name(),
                 cells: n,
                 dt_s: dt,
                 fit_percent: phrod::rod::reference::fit_percent(&y, &reference),

@@ -41,11 +41,13 @@ pub fn run(
             dt.map(|dt| phrod::analysis::ModesSummary::new(scenario, &modes, count).at_step(dt));
         match &discrete {
             Some(d) => println!(
-                "{:>4} {:>14} {:>12} {:>14} {:>10}  kind   (implicit midpoint at dt = {:e} s)",
+                "{:>4} {:>14} {:>12} {:>14} {:>10} {:>14} {:>10}  kind   (at dt = {:e} s)",
                 "mode",
                 "frequency_hz",
                 "damping",
                 "midpoint_hz",
+                "bias_%",
+                "gauss4_hz",
                 "bias_%",
                 d.dt_s.unwrap_or(0.0)
             ),
@@ -55,14 +57,19 @@ pub fn run(
             ),
         }
         for (i, m) in modes.iter().enumerate() {
-            match discrete.as_ref().and_then(|d| d.midpoint_hz.as_ref()) {
-                Some(md) => println!(
-                    "{:>4} {:>14.6} {:>12.3e} {:>14.6} {:>+10.4}  {:?}",
+            match discrete
+                .as_ref()
+                .and_then(|d| d.midpoint_hz.as_ref().zip(d.gauss4_hz.as_ref()))
+            {
+                Some((md, gd)) => println!(
+                    "{:>4} {:>14.6} {:>12.3e} {:>14.6} {:>+10.4} {:>14.6} {:>+10.2e}  {:?}",
                     i + 1,
                     m.frequency_hz,
                     m.damping_ratio,
                     md[i],
                     100.0 * (md[i] / m.frequency_hz - 1.0),
+                    gd[i],
+                    100.0 * (gd[i] / m.frequency_hz - 1.0),
                     m.kind
                 ),
                 None => println!(

@@ -28,6 +28,46 @@ pub struct MidpointSettings {
     /// Contraction factor above which a stale Jacobian is refreshed in the first three
     /// iterations of a step (after them: the smaller of it and 0.05).
     pub refresh_contraction: f64,
+    /// The integration method ([`super::Integrator`] picks the solver by it).
+    pub method: Method,
+}
+
+/// The time integration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The implicit midpoint rule (order 2, one stage).
+    #[default]
+    Midpoint,
+    /// The 2-stage Gauss-Legendre collocation method (order 4).
+    Gauss4,
+}
+
+impl Method {
+    /// The discrete angular frequency of an undamped mode `omega` (rad/s) at step `dt`:
+    /// midpoint $\tfrac{2}{\Delta t}\operatorname{atan}(\omega\Delta t/2)$ (bias about
+    /// $-(\omega\Delta t)^2/12$), gauss4 [`super::gauss::gauss4_omega`] (about
+    /// $-(\omega\Delta t)^4/720$).
+    pub fn discrete_omega(self, omega: f64, dt: f64) -> f64 {
+        match self {
+            Method::Midpoint => 2.0 * (0.5 * omega * dt).atan() / dt,
+            Method::Gauss4 => super::gauss::gauss4_omega(omega, dt),
+        }
+    }
+    /// The order of accuracy.
+    pub fn order(self) -> u32 {
+        match self {
+            Method::Midpoint => 2,
+            Method::Gauss4 => 4,
+        }
+    }
+    /// The name used in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Midpoint => "midpoint",
+            Method::Gauss4 => "gauss4",
+        }
+    }
 }
 
 impl Default for MidpointSettings {
@@ -38,6 +78,7 @@ impl Default for MidpointSettings {
             atol: 1e-30,
             max_iterations: 25,
             refresh_contraction: 0.2,
+            method: Method::Midpoint,
         }
     }
 }

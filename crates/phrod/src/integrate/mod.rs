@@ -1,8 +1,59 @@
 //! Time integration: the implicit midpoint rule solved by Newton's method with a
 //! block-tridiagonal (or pivoted banded) LU (docs/model.md, Time integration).
 
+pub mod gauss;
 mod midpoint;
 mod newton_matrix;
 
-pub use midpoint::{ImplicitMidpoint, MidpointSettings, SolverStats, StepError, StepReport};
+pub use gauss::GaussLegendre4;
+pub use midpoint::{
+    ImplicitMidpoint, Method, MidpointSettings, SolverStats, StepError, StepReport,
+};
 pub use newton_matrix::{newton_matrix, NewtonMatrix};
+
+/// The integrator of a run: the solver of [`MidpointSettings::method`].
+#[derive(Debug, Clone)]
+pub enum Integrator {
+    /// The implicit midpoint rule.
+    Midpoint(ImplicitMidpoint),
+    /// The 2-stage Gauss-Legendre method.
+    Gauss4(GaussLegendre4),
+}
+
+impl Integrator {
+    /// The solver of `settings.method`.
+    pub fn new(settings: MidpointSettings) -> Self {
+        match settings.method {
+            Method::Midpoint => Self::Midpoint(ImplicitMidpoint::new(settings)),
+            Method::Gauss4 => Self::Gauss4(GaussLegendre4::new(settings)),
+        }
+    }
+    /// One step (see [`ImplicitMidpoint::step`], [`GaussLegendre4::step`]).
+    pub fn step<S: crate::ph::PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        time: f64,
+        x: &mut [f64],
+        u: &[f64],
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        match self {
+            Self::Midpoint(s) => s.step(sys, time, x, u, dt),
+            Self::Gauss4(s) => s.step(sys, time, x, u, dt),
+        }
+    }
+    /// The cost counters so far.
+    pub fn stats(&self) -> SolverStats {
+        match self {
+            Self::Midpoint(s) => s.stats(),
+            Self::Gauss4(s) => s.stats(),
+        }
+    }
+    /// Forget the factorization and the predictor.
+    pub fn invalidate(&mut self) {
+        match self {
+            Self::Midpoint(s) => s.invalidate(),
+            Self::Gauss4(s) => s.invalidate(),
+        }
+    }
+}

@@ -595,6 +595,9 @@ impl Scenario {
         if let Some(v) = raw.solver.energy_rtol {
             solver.energy_rtol = positive("solver.energy_rtol", v)?;
         }
+        if let Some(m) = raw.solver.method {
+            solver.method = m;
+        }
         solver.max_iterations = count(
             "solver.max_iterations",
             raw.solver.max_iterations,

@@ -403,6 +403,7 @@ pub struct RawLoads {
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct RawSolver {
+    pub method: Option<crate::integrate::Method>,
     pub rtol: Option<f64>,
     pub energy_rtol: Option<f64>,
     pub max_iterations: Option<i64>,

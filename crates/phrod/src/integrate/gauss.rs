@@ -1,0 +1,358 @@
+//! The 2-stage Gauss-Legendre collocation method (order 4):
+//! $X_i = x + \Delta t \sum_j a_{ij} f(X_j, u)$, $x^+ = x + \Delta t \sum_i b_i f(X_i, u)$ with
+//! $c_{1,2} = \tfrac12 \mp \tfrac{\sqrt3}{6}$, $a = \begin{pmatrix} 1/4 & 1/4 - \sqrt3/6 \\
+//! 1/4 + \sqrt3/6 & 1/4 \end{pmatrix}$, $b = (1/2, 1/2)$.
+//!
+//! For a quadratic Hamiltonian the collocation polynomial $p(t)$ makes
+//! $\tfrac{d}{dt} H(p)$ a polynomial of degree 3, which the 2-point Gauss rule integrates
+//! exactly: $H(x^+) - H(x) = \Delta t \sum_i b_i \nabla H(X_i)^T f(X_i)
+//! = \Delta t \sum_i b_i (y_i^T u - \nabla H(X_i)^T R \nabla H(X_i))$, the ledger's supply and
+//! dissipation from the stage values: the energy balance is exact, as for the midpoint rule.
+//!
+//! The stage system is solved by a simplified Newton iteration on the stage increments
+//! $Z_i = X_i - x$ with the matrix $I - \Delta t\,(a \otimes J)$, $J = \partial f/\partial x$
+//! at the stages' mean. The unknowns are interleaved per state (`[Z_1[k], Z_2[k]]`), so that
+//! the matrix keeps the rod's block-tridiagonal structure with 2 x 12 unknowns per node and is
+//! factored by the same block LU (or the pivoted banded LU) as the midpoint's. The new state is
+//! $x^+ = x + \sqrt3 (Z_2 - Z_1)$ ($d = b^T a^{-1}$: the same as the $b$-form at convergence,
+//! and not amplifying the residual on stiff components). The inputs are held over the step,
+//! as with the midpoint rule.
+
+use super::midpoint::ROUND_OFF_MARGIN;
+use super::newton_matrix::NewtonMatrix;
+use super::{MidpointSettings, SolverStats, StepError, StepReport};
+use crate::math::BandedMatrix;
+use crate::ph::{PortHamiltonian, StepEnergy};
+
+const SQRT3: f64 = 1.732_050_807_568_877_2;
+/// The Butcher matrix.
+const A: [[f64; 2]; 2] = [[0.25, 0.25 - SQRT3 / 6.0], [0.25 + SQRT3 / 6.0, 0.25]];
+/// The nodes.
+const C: [f64; 2] = [0.5 - SQRT3 / 6.0, 0.5 + SQRT3 / 6.0];
+
+/// The discrete frequency of an undamped mode of angular frequency `omega` (rad/s) under the
+/// 2-stage Gauss method at step `dt`: the phase of its stability function on the imaginary
+/// axis, $R(i\theta) = (1 + i\theta/2 - \theta^2/12)/(1 - i\theta/2 - \theta^2/12)$ with
+/// $\theta = \omega \Delta t$, per step: $\tfrac{2}{\Delta t} \operatorname{atan2}(\theta/2,
+/// 1 - \theta^2/12)$ (bias about $-\theta^4/720$).
+pub fn gauss4_omega(omega: f64, dt: f64) -> f64 {
+    let theta = omega * dt;
+    2.0 * (0.5 * theta).atan2(1.0 - theta * theta / 12.0) / dt
+}
+
+/// The 2-stage Gauss-Legendre integrator and what it keeps between steps.
+#[derive(Debug, Default, Clone)]
+pub struct GaussLegendre4 {
+    settings: MidpointSettings,
+    lu: Option<NewtonMatrix>,
+    regime: u64,
+    stats: SolverStats,
+    /// The last step's stage increments (interleaved) and its dt, for the predictor.
+    last: Option<(Vec<f64>, f64)>,
+    port_ranges: Option<Vec<std::ops::Range<usize>>>,
+}
+
+/// One evaluation of the stage residual.
+struct Stages {
+    /// `[Z_1[k], Z_2[k]]` residuals, interleaved.
+    r: Vec<f64>,
+    /// The stage outputs.
+    y: [Vec<f64>; 2],
+    /// The stage dissipation rates, W.
+    dissipation: [f64; 2],
+    /// $\sum_k Q_k (r_{1,k}^2 + r_{2,k}^2)$ and $\max_i \sum_k Q_k X_{i,k}^2$.
+    r_norm_sq: f64,
+    stage_norm_sq: f64,
+}
+
+impl GaussLegendre4 {
+    /// A solver with the given settings (tolerances, iteration limit, refresh policy).
+    pub fn new(settings: MidpointSettings) -> Self {
+        Self {
+            settings,
+            ..Default::default()
+        }
+    }
+    /// The cost counters so far.
+    pub fn stats(&self) -> SolverStats {
+        self.stats
+    }
+    /// Forget the factorization and the predictor.
+    pub fn invalidate(&mut self) {
+        self.lu = None;
+        self.last = None;
+        self.port_ranges = None;
+    }
+
+    fn stages<S: PortHamiltonian>(
+        sys: &S,
+        x0: &[f64],
+        z: &[f64],
+        u: &[f64],
+        dt: f64,
+        x: &mut [f64],
+    ) -> Stages {
+        let n = x0.len();
+        let q = sys.hessian_diagonal();
+        let mut f = [vec![0.0; n], vec![0.0; n]];
+        let mut y = [vec![0.0; u.len()], vec![0.0; u.len()]];
+        let mut dissipation = [0.0; 2];
+        let mut stage_norm_sq: f64 = 0.0;
+        for i in 0..2 {
+            for k in 0..n {
+                x[k] = x0[k] + z[2 * k + i];
+            }
+            stage_norm_sq = stage_norm_sq.max(x.iter().zip(q).map(|(a, qk)| qk * a * a).sum());
+            dissipation[i] = sys.flow(x, u, &mut f[i], &mut y[i]);
+        }
+        let mut r = vec![0.0; 2 * n];
+        let mut r_norm_sq = 0.0;
+        for k in 0..n {
+            for i in 0..2 {
+                let v = z[2 * k + i] - dt * (A[i][0] * f[0][k] + A[i][1] * f[1][k]);
+                r[2 * k + i] = v;
+                r_norm_sq += q[k] * v * v;
+            }
+        }
+        Stages {
+            r,
+            y,
+            dissipation,
+            r_norm_sq,
+            stage_norm_sq,
+        }
+    }
+
+    /// Factor $I - \Delta t (a \otimes J)$ with J at `xbar`, interleaved by state.
+    fn refactor<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        xbar: &[f64],
+        u: &[f64],
+        dt: f64,
+        time: f64,
+        pivoted: bool,
+    ) -> Result<(), StepError> {
+        self.stats.factorizations += 1;
+        self.regime = sys.jacobian_regime(xbar);
+        let jac = crate::ph::state_jacobian(sys, xbar, u);
+        let n = xbar.len();
+        let (kl, ku) = jac.bandwidths();
+        let mut m = BandedMatrix::zeros(2 * n, 2 * kl + 1, 2 * ku + 1);
+        for row in 0..n {
+            for col in row.saturating_sub(kl)..(row + ku + 1).min(n) {
+                let v = jac.get(row, col);
+                for (i, a) in A.iter().enumerate() {
+                    for (j, aij) in a.iter().enumerate() {
+                        let identity = if row == col && i == j { 1.0 } else { 0.0 };
+                        m.set(2 * row + i, 2 * col + j, identity - dt * aij * v);
+                    }
+                }
+            }
+        }
+        let q: Vec<f64> = sys
+            .hessian_diagonal()
+            .iter()
+            .flat_map(|&v| [v, v])
+            .collect();
+        let lu = NewtonMatrix::factor(m, &q, dt, pivoted).map_err(|e| StepError::Singular {
+            time,
+            pivot: e.index / 2,
+        })?;
+        if lu.is_banded() {
+            self.stats.banded_factorizations += 1;
+        }
+        self.lu = Some(lu);
+        Ok(())
+    }
+
+    /// Advance `x` by one step of length `dt` from time `time` with the inputs `u` held over
+    /// the step. On error `x` is left unchanged.
+    pub fn step<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        time: f64,
+        x: &mut [f64],
+        u: &[f64],
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(StepError::BadTimeStep { dt });
+        }
+        if !(x.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
+            return Err(StepError::NotFinite { time });
+        }
+        let n = x.len();
+        let q = sys.hessian_diagonal().to_vec();
+        let x0 = x.to_vec();
+        let norm0_sq: f64 = x0.iter().zip(&q).map(|(a, qk)| qk * a * a).sum();
+        // predictor: the last step's stage increments, scaled to this dt
+        let mut z = match &self.last {
+            Some((z, h)) if z.len() == 2 * n => {
+                let s = dt / h;
+                // the last increments Z_i ~ c_i dx: the next step's, continued linearly
+                let mut next = vec![0.0; 2 * n];
+                for k in 0..n {
+                    let dx = SQRT3 * (z[2 * k + 1] - z[2 * k]) * s;
+                    next[2 * k] = C[0] * dx;
+                    next[2 * k + 1] = C[1] * dx;
+                }
+                next
+            }
+            _ => vec![0.0; 2 * n],
+        };
+        let mut stage_x = vec![0.0; n];
+        let settings = self.settings;
+        let scale0 = norm0_sq.sqrt();
+        // the step's energy-balance error with the current stages, J
+        let balance = |st: &Stages, z: &[f64]| -> (f64, f64, f64, Vec<f64>) {
+            let mut x1 = vec![0.0; n];
+            let mut after = 0.0;
+            for k in 0..n {
+                x1[k] = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
+                after += q[k] * x1[k] * x1[k];
+            }
+            after *= 0.5;
+            let supplied: f64 = (0..2)
+                .map(|i| 0.5 * dt * st.y[i].iter().zip(u).map(|(a, b)| a * b).sum::<f64>())
+                .sum();
+            let dissipated = 0.5 * dt * (st.dissipation[0] + st.dissipation[1]);
+            let error = after - 0.5 * norm0_sq + dissipated - supplied;
+            (error, after, dissipated, x1)
+        };
+        let check = |st: &Stages, error: f64| -> (f64, f64, bool) {
+            let s = scale0.max(st.stage_norm_sq.sqrt());
+            let res = st.r_norm_sq.sqrt();
+            let tol = settings.rtol * s + settings.atol;
+            let energy_tol = 0.5 * settings.energy_rtol * s * s + settings.atol * s;
+            (res, tol, res <= tol && error.abs() <= energy_tol)
+        };
+        self.stats.residual_evaluations += 2;
+        let mut st = Self::stages(sys, &x0, &z, u, dt, &mut stage_x);
+        let (mut error, _, _, _) = balance(&st, &z);
+        let (mut res, mut tol, mut converged) = check(&st, error);
+        let xbar = |z: &[f64]| -> Vec<f64> {
+            (0..n)
+                .map(|k| x0[k] + 0.5 * (z[2 * k] + z[2 * k + 1]))
+                .collect()
+        };
+        let mut refreshed = false;
+        let mut fresh = false;
+        if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
+            || (!converged && sys.jacobian_regime(&xbar(&z)) != self.regime)
+        {
+            self.refactor(sys, &xbar(&z), u, dt, time, false)?;
+            refreshed = true;
+            fresh = true;
+        }
+        let mut iterations = 0;
+        while !converged {
+            if iterations >= settings.max_iterations || !res.is_finite() {
+                return Err(StepError::NoConvergence {
+                    time,
+                    iterations,
+                    residual: res,
+                    tolerance: tol,
+                });
+            }
+            let lu = self.lu.as_ref().expect("factorization present");
+            let mut delta: Vec<f64> = st.r.iter().map(|v| -v).collect();
+            lu.solve_in_place(&mut delta);
+            z.iter_mut().zip(&delta).for_each(|(a, d)| *a += d);
+            iterations += 1;
+            self.stats.newton_iterations += 1;
+            let previous = res;
+            self.stats.residual_evaluations += 2;
+            st = Self::stages(sys, &x0, &z, u, dt, &mut stage_x);
+            (error, _, _, _) = balance(&st, &z);
+            (res, tol, converged) = check(&st, error);
+            let contraction = if iterations >= 3 {
+                settings.refresh_contraction.min(0.05)
+            } else {
+                settings.refresh_contraction
+            };
+            if !converged && (res.is_nan() || res > contraction * previous) {
+                if fresh && res > 0.5 * previous && res <= ROUND_OFF_MARGIN * tol {
+                    // at the round-off floor of the stage residual
+                    self.stats.round_off_accepts += 1;
+                    break;
+                }
+                let pivoted = fresh || self.lu.as_ref().is_some_and(|lu| lu.is_banded());
+                self.refactor(sys, &xbar(&z), u, dt, time, pivoted)?;
+                refreshed = true;
+                fresh = true;
+            } else {
+                fresh = false;
+            }
+        }
+        self.stats.steps += 1;
+        let (_, after, dissipated, x1) = balance(&st, &z);
+        x.copy_from_slice(&x1);
+        let ranges = self
+            .port_ranges
+            .get_or_insert_with(|| sys.ports().into_iter().map(|p| p.range).collect());
+        let y_mean: Vec<f64> = st.y[0]
+            .iter()
+            .zip(&st.y[1])
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect();
+        let supplied = ranges
+            .iter()
+            .map(|r| dt * r.clone().map(|i| y_mean[i] * u[i]).sum::<f64>())
+            .collect();
+        self.last = Some((z, dt));
+        Ok(StepReport {
+            iterations,
+            refreshed_jacobian: refreshed,
+            residual: res,
+            energy: StepEnergy {
+                before: 0.5 * norm0_sq,
+                after,
+                dissipated,
+                supplied,
+            },
+            outputs_mid: y_mean,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn butcher_tableau_is_gauss_legendre() {
+        // the order conditions up to 4 with b = (1/2, 1/2): sum b c = 1/2, b c^2 = 1/3,
+        // b c^3 = 1/4, b a c = 1/6
+        let b = [0.5, 0.5];
+        let bc: f64 = (0..2).map(|i| b[i] * C[i]).sum();
+        let bc2: f64 = (0..2).map(|i| b[i] * C[i] * C[i]).sum();
+        let bc3: f64 = (0..2).map(|i| b[i] * C[i].powi(3)).sum();
+        let bac: f64 = (0..2)
+            .map(|i| b[i] * (A[i][0] * C[0] + A[i][1] * C[1]))
+            .sum();
+        for (v, e) in [(bc, 0.5), (bc2, 1.0 / 3.0), (bc3, 0.25), (bac, 1.0 / 6.0)] {
+            assert!((v - e).abs() < 1e-15, "{v} {e}");
+        }
+        // row sums are the nodes, and d = b^T a^-1 = (-sqrt 3, sqrt 3)
+        for i in 0..2 {
+            assert!((A[i][0] + A[i][1] - C[i]).abs() < 1e-15);
+        }
+        let det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
+        let d = [
+            0.5 * (A[1][1] - A[1][0]) / det,
+            0.5 * (A[0][0] - A[0][1]) / det,
+        ];
+        assert!((d[0] + SQRT3).abs() < 1e-14 && (d[1] - SQRT3).abs() < 1e-14);
+    }
+
+    #[test]
+    fn discrete_frequency_is_fourth_order() {
+        let omega = 2.0 * std::f64::consts::PI * 100.0;
+        for dt in [1e-4, 5e-5] {
+            let theta: f64 = omega * dt;
+            let bias = gauss4_omega(omega, dt) / omega - 1.0;
+            assert!((bias + theta.powi(4) / 720.0).abs() < 0.05 * theta.powi(4) / 720.0);
+        }
+    }
+}
