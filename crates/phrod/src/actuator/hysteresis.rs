@@ -18,6 +18,10 @@
 
 use crate::math::Real;
 
+/// The most elements a hysteresis or creep set may have (each adds two states to the tube, and
+/// the tube's states form one dense block of the Newton matrix).
+pub const MAX_ELEMENTS: usize = 32;
+
 /// The slip elements of one axis (both axes carry a copy).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, Default)]
 pub struct Hysteresis {
@@ -55,6 +59,13 @@ impl Hysteresis {
     pub fn validate(&self) -> Result<(), ElementError> {
         if self.is_empty() {
             return Ok(());
+        }
+        if self.len() > MAX_ELEMENTS {
+            return Err(ElementError {
+                field: "hysteresis.stiffness_n_per_m".into(),
+                value: format!("{} values", self.len()),
+                condition: "must list at most 32 elements",
+            });
         }
         if self.threshold.len() != self.stiffness.len() {
             return Err(ElementError {
@@ -191,6 +202,13 @@ impl Creep {
     }
     /// Check the passivity conditions k_j > 0, tau_j > 0 (and matching lengths).
     pub fn validate(&self) -> Result<(), ElementError> {
+        if self.len() > MAX_ELEMENTS {
+            return Err(ElementError {
+                field: "creep.stiffness_n_per_m".into(),
+                value: format!("{} values", self.len()),
+                condition: "must list at most 32 elements",
+            });
+        }
         if self.time_constant.len() != self.stiffness.len() {
             return Err(ElementError {
                 field: "creep.time_constant_s".into(),

@@ -18,7 +18,7 @@
 //! and not amplifying the residual on stiff components). The inputs are held over the step,
 //! as with the midpoint rule.
 
-use super::midpoint::ROUND_OFF_MARGIN;
+use super::midpoint::{check_step, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
 use super::{MidpointSettings, SolverStats, StepError, StepReport};
 use crate::math::BandedMatrix;
@@ -176,12 +176,7 @@ impl GaussLegendre4 {
         u: &[f64],
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(StepError::BadTimeStep { dt });
-        }
-        if !(x.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
-            return Err(StepError::NotFinite { time });
-        }
+        check_step(time, x, u, dt)?;
         let n = x.len();
         let q = sys.hessian_diagonal().to_vec();
         let x0 = x.to_vec();

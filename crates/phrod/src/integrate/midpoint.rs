@@ -88,7 +88,7 @@ impl Default for MidpointSettings {
 #[non_exhaustive]
 pub enum StepError {
     /// Newton did not converge.
-    #[error("implicit midpoint step at t = {time} s did not converge: {iterations} Newton iterations, residual {residual:.3e} (tolerance {tolerance:.3e}); try a smaller time step")]
+    #[error("time step at t = {time} s did not converge: {iterations} Newton iterations, residual {residual:.3e} (tolerance {tolerance:.3e}); try a smaller time step")]
     NoConvergence {
         /// Time at the start of the step, s.
         time: f64,
@@ -100,7 +100,7 @@ pub enum StepError {
         tolerance: f64,
     },
     /// The Newton matrix is singular.
-    #[error("implicit midpoint step at t = {time} s: singular Newton matrix (zero pivot at row {pivot})")]
+    #[error("time step at t = {time} s: singular Newton matrix (zero pivot at row {pivot})")]
     Singular {
         /// Time at the start of the step, s.
         time: f64,
@@ -272,12 +272,7 @@ impl ImplicitMidpoint {
         u: &[f64],
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(StepError::BadTimeStep { dt });
-        }
-        if !(x.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
-            return Err(StepError::NotFinite { time });
-        }
+        check_step(time, x, u, dt)?;
         let n = x.len();
         let q = sys.hessian_diagonal();
         // start state, predictor (half the last increment, scaled to this dt: first order in
@@ -441,6 +436,17 @@ impl ImplicitMidpoint {
             outputs_mid: y,
         })
     }
+}
+
+/// A step's arguments: a finite dt > 0, a finite state and finite inputs.
+pub(super) fn check_step(time: f64, x: &[f64], u: &[f64], dt: f64) -> Result<(), StepError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(StepError::BadTimeStep { dt });
+    }
+    if !(x.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
+        return Err(StepError::NotFinite { time });
+    }
+    Ok(())
 }
 
 /// What one residual evaluation returns besides the residual: the dissipated power at $x_m$
