@@ -420,7 +420,14 @@ pub fn plant_frequencies_hz(scenario: &Scenario) -> Vec<f64> {
             .collect();
         hz.sort_by(f64::total_cmp);
     }
-    hz.retain(|f| f.is_finite() && *f > 0.0);
+    // (a stuck slip element or a creep element adds a non-oscillating mode: round-off
+    // frequencies far below the others, not resonances)
+    let top = hz
+        .iter()
+        .copied()
+        .filter(|f| f.is_finite())
+        .fold(0.0, f64::max);
+    hz.retain(|f| f.is_finite() && *f > 1e-6 * top);
     hz.truncate(6);
     hz
 }

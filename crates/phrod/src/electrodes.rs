@@ -8,7 +8,9 @@
 //! Phasors follow the signals' sine convention: $a \sin(\omega t + \phi)$ is $a e^{i\phi}$. The
 //! response is taken at the frequency the implicit midpoint rule maps the drive to, so that
 //! the run at `dt` answers as designed: the midpoint rule's response to a sine of frequency
-//! $f$ is the continuous response at $\tan(\pi f \Delta t)/(\pi \Delta t)$ (the bilinear map).
+//! $f$ is the continuous response at $\tan(\pi f \Delta t)/(\pi \Delta t)$ (the bilinear map);
+//! under `gauss4` at the frequency its stability function maps to $f$
+//! ([`crate::integrate::Method::continuous_omega`]).
 
 use crate::analysis::AnalysisError;
 use crate::ph::frequency_response;
@@ -70,7 +72,12 @@ pub fn drive_for_tip(
         value: "none".into(),
         reason: "a drive needs the piezo tube: add a [piezo] table",
     })?;
-    let warped = (std::f64::consts::PI * frequency_hz * dt).tan() / (std::f64::consts::PI * dt);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let warped = scenario
+        .solver
+        .method
+        .continuous_omega(two_pi * frequency_hz, dt)
+        / two_pi;
     let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
     let mut g = [[c64::new(0.0, 0.0); 2]; 2];
     #[allow(clippy::needless_range_loop)] // g is indexed [output][input]

@@ -105,6 +105,12 @@ fn single_mode_phase_matches_each_formula() {
             }
             let measured = total / (steps as f64 * dt);
             let expected = method.discrete_omega(omega, dt);
+            // and the inverse map returns the mode's own frequency
+            let back = method.continuous_omega(expected, dt);
+            assert!(
+                (back - omega).abs() <= 1e-12 * omega,
+                "{method:?}: {back} {omega}"
+            );
             println!(
                 "{method:?} dt {dt:e}: omega_d {measured:.10e}, formula {expected:.10e}, omega {omega:.6e}"
             );

@@ -100,12 +100,14 @@ pub fn run(
             list(&coupled)
         );
         if let Some(dt) = dt {
+            let method = scenario.solver.method;
             let at: Vec<f64> = coupled
                 .iter()
-                .map(|f| phrod::analysis::midpoint_hz(*f, dt))
+                .map(|f| phrod::analysis::discrete_hz(method, *f, dt))
                 .collect();
             println!(
-                "  as the implicit midpoint rule gives them at dt = {dt:e} s: {} Hz (drive a resonant scan there)",
+                "  as the scenario's {} method gives them at dt = {dt:e} s: {} Hz (drive a resonant scan there)",
+                method.name(),
                 list(&at)
             );
         }

@@ -54,6 +54,18 @@ impl Method {
             Method::Gauss4 => super::gauss::gauss4_omega(omega, dt),
         }
     }
+    /// The inverse of [`Self::discrete_omega`]: the continuous angular frequency that the
+    /// method runs at `omega` (rad/s, below the Nyquist frequency pi / dt): midpoint
+    /// $\tfrac{2}{\Delta t}\tan(\omega\Delta t/2)$; gauss4 the root $\theta/\Delta t$ of
+    /// $\tfrac{\tau}{12}\theta^2 + \tfrac12\theta - \tau = 0$, $\tau = \tan(\omega\Delta t/2)$.
+    pub fn continuous_omega(self, omega: f64, dt: f64) -> f64 {
+        let tau = (0.5 * omega * dt).tan();
+        match self {
+            Method::Midpoint => 2.0 * tau / dt,
+            Method::Gauss4 if tau.abs() < 1e-6 => 2.0 * tau / dt,
+            Method::Gauss4 => 6.0 * ((0.25 + tau * tau / 3.0).sqrt() - 0.5) / (tau * dt),
+        }
+    }
     /// The order of accuracy.
     pub fn order(self) -> u32 {
         match self {
