@@ -173,8 +173,13 @@ impl Hysteresis {
     }
     /// Scale every threshold so that the largest is `max` (the stiffnesses kept).
     pub fn set_max_threshold(&mut self, max: f64) {
-        let s = max / self.max_threshold();
-        self.threshold.iter_mut().for_each(|f| *f *= s);
+        let top = self.max_threshold();
+        if top > 0.0 {
+            self.threshold.iter_mut().for_each(|f| *f *= max / top);
+        } else {
+            // no shape to keep: every threshold at `max`
+            self.threshold.iter_mut().for_each(|f| *f = max);
+        }
     }
 }
 

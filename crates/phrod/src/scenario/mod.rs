@@ -705,6 +705,10 @@ impl Scenario {
                 "must lie in 1..=1000",
             ));
         }
+        if let Some(d) = &self.drive {
+            // (a program may have changed the tube since it was read)
+            d.tube.validate()?;
+        }
         if let ModelKind::Reduced { .. } = self.model {
             if self.cells > crate::analysis::MAX_MODAL_CELLS || self.drive.is_none() {
                 return Err(field_err(

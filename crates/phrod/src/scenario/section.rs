@@ -242,6 +242,18 @@ pub(super) fn compensation(
         }
         Some(C::Model(m)) => creep_of(m, "compensation.creep")?,
     };
+    for (field, kf) in [
+        ("piezo.force_factor_n_per_v[0]", tube.axis1.force_factor),
+        ("piezo.force_factor_n_per_v[1]", tube.axis2.force_factor),
+    ] {
+        if kf == 0.0 {
+            return Err(field_err(
+                field,
+                kf,
+                "must not be 0 with [compensation]: the feedforward divides the force it needs by it",
+            ));
+        }
+    }
     if hysteresis.is_empty() && creep.is_empty() {
         return Err(field_err(
             "compensation",
