@@ -650,7 +650,7 @@ fn modes_name_the_coupled_resonance_at_the_step() {
     let text = String::from_utf8_lossy(&o.stdout);
     let line = text
         .lines()
-        .find(|l| l.contains("implicit midpoint rule gives them"))
+        .find(|l| l.contains("midpoint method gives them"))
         .unwrap_or_else(|| panic!("{text}"));
     let first: f64 = line
         .split(": ")
