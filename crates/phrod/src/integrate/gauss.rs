@@ -200,12 +200,12 @@ impl GaussLegendre4 {
         let settings = self.settings;
         let scale0 = norm0_sq.sqrt();
         // the step's energy-balance error with the current stages, J
-        let balance = |st: &Stages, z: &[f64]| -> (f64, f64, f64, Vec<f64>) {
-            let mut x1 = vec![0.0; n];
+        // (the new state x0 + sqrt 3 (Z_2 - Z_1) is formed entry by entry, not stored)
+        let balance = |st: &Stages, z: &[f64]| -> (f64, f64, f64) {
             let mut after = 0.0;
             for k in 0..n {
-                x1[k] = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
-                after += q[k] * x1[k] * x1[k];
+                let x1 = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
+                after += q[k] * x1 * x1;
             }
             after *= 0.5;
             let supplied: f64 = (0..2)
@@ -213,7 +213,7 @@ impl GaussLegendre4 {
                 .sum();
             let dissipated = 0.5 * dt * (st.dissipation[0] + st.dissipation[1]);
             let error = after - 0.5 * norm0_sq + dissipated - supplied;
-            (error, after, dissipated, x1)
+            (error, after, dissipated)
         };
         let check = |st: &Stages, error: f64| -> (f64, f64, bool) {
             let s = scale0.max(st.stage_norm_sq.sqrt());
@@ -224,7 +224,7 @@ impl GaussLegendre4 {
         };
         self.stats.residual_evaluations += 2;
         let mut st = Self::stages(sys, &x0, &z, u, dt, &mut stage_x);
-        let (mut error, _, _, _) = balance(&st, &z);
+        let (mut error, _, _) = balance(&st, &z);
         let (mut res, mut tol, mut converged) = check(&st, error);
         let xbar = |z: &[f64]| -> Vec<f64> {
             (0..n)
@@ -259,7 +259,7 @@ impl GaussLegendre4 {
             let previous = res;
             self.stats.residual_evaluations += 2;
             st = Self::stages(sys, &x0, &z, u, dt, &mut stage_x);
-            (error, _, _, _) = balance(&st, &z);
+            (error, _, _) = balance(&st, &z);
             (res, tol, converged) = check(&st, error);
             let contraction = if iterations >= 3 {
                 settings.refresh_contraction.min(0.05)
@@ -281,8 +281,10 @@ impl GaussLegendre4 {
             }
         }
         self.stats.steps += 1;
-        let (_, after, dissipated, x1) = balance(&st, &z);
-        x.copy_from_slice(&x1);
+        let (_, after, dissipated) = balance(&st, &z);
+        for (k, xk) in x.iter_mut().enumerate() {
+            *xk = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
+        }
         let ranges = self
             .port_ranges
             .get_or_insert_with(|| sys.ports().into_iter().map(|p| p.range).collect());

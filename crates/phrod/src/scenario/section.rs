@@ -208,40 +208,13 @@ pub(super) fn compensation(
     c: &schema::RawCompensation,
     tube: &PiezoTube,
 ) -> Result<crate::actuator::Compensator, ScenarioError> {
-    use schema::RawCompensated as C;
-    let named = |field: &str, name: &str| -> Result<bool, ScenarioError> {
-        match name {
-            "plant" => Ok(true),
-            "none" => Ok(false),
-            other => Err(field_err(
-                field,
-                quoted(other),
-                "must be \"plant\", \"none\" or a table of the model's elements",
-            )),
-        }
-    };
-    let hysteresis = match &c.hysteresis {
-        None => tube.hysteresis.clone(),
-        Some(C::Named(n)) => {
-            if named("compensation.hysteresis", n)? {
-                tube.hysteresis.clone()
-            } else {
-                Default::default()
-            }
-        }
-        Some(C::Model(h)) => hysteresis_of(h, "compensation.hysteresis")?,
-    };
-    let creep = match &c.creep {
-        None => tube.creep.clone(),
-        Some(C::Named(n)) => {
-            if named("compensation.creep", n)? {
-                tube.creep.clone()
-            } else {
-                Default::default()
-            }
-        }
-        Some(C::Model(m)) => creep_of(m, "compensation.creep")?,
-    };
+    let hysteresis = compensated(
+        &c.hysteresis,
+        "compensation.hysteresis",
+        &tube.hysteresis,
+        hysteresis_of,
+    )?;
+    let creep = compensated(&c.creep, "compensation.creep", &tube.creep, creep_of)?;
     for (field, kf) in [
         ("piezo.force_factor_n_per_v[0]", tube.axis1.force_factor),
         ("piezo.force_factor_n_per_v[1]", tube.axis2.force_factor),
@@ -262,6 +235,28 @@ pub(super) fn compensation(
         ));
     }
     Ok(crate::actuator::Compensator::new(tube, hysteresis, creep))
+}
+
+/// One effect's model under `[compensation]`: the plant's (absent or `"plant"`), none
+/// (`"none"`), or the table's, read by `read`.
+fn compensated<R, M: Clone + Default>(
+    choice: &Option<schema::RawCompensated<R>>,
+    field: &str,
+    plant: &M,
+    read: fn(&R, &str) -> Result<M, ScenarioError>,
+) -> Result<M, ScenarioError> {
+    use schema::RawCompensated as C;
+    match choice {
+        None => Ok(plant.clone()),
+        Some(C::Named(n)) if n == "plant" => Ok(plant.clone()),
+        Some(C::Named(n)) if n == "none" => Ok(M::default()),
+        Some(C::Named(other)) => Err(field_err(
+            field,
+            quoted(other),
+            "must be \"plant\", \"none\" or a table of the model's elements",
+        )),
+        Some(C::Model(m)) => read(m, field),
+    }
 }
 
 /// A hysteresis model from its table, validated; errors name `prefix`.
