@@ -389,6 +389,10 @@ pub fn simulate_outputs(
     let mut s = scenario.clone();
     s.record_every = 1;
     s.shape_snapshots = 0;
+    // the fit differences simulations: every step converges to rtol, so that the outputs
+    // are smooth in the parameters (an error test relative to the step's truncation error
+    // would let them jump by Newton's error where the iteration count changes)
+    s.solver.newton_fraction = 0.0;
     let mut keep = Recorder::default();
     let summary = run_scenario(&s, &mut keep).map_err(|e| IdentifyError::Simulation {
         experiment: name.into(),

@@ -5,10 +5,16 @@
 //! dual-number evaluation and factored in the energy scaling ([`super::newton_matrix`]). The
 //! factorization is kept across
 //! iterations and steps while the iteration contracts fast (a chord method), and refreshed
-//! when it does not. Convergence is measured in the energy norm $\|r\|_E^2 = \sum_i Q_i r_i^2$,
-//! which bounds the energy-balance error of the step: $H^+ - H - \Delta t(-D + y^T u) =
-//! 2\,\nabla H(x_m)^T r$. For a quadratic $H$ the midpoint gradient is a discrete gradient, so
-//! this balance is exact up to the Newton residual.
+//! when it does not. A step has converged when the energy norm $\|r\|_E^2 = \sum_i Q_i r_i^2$ of
+//! the residual is below `rtol` of the state's, or when the estimated error of the iterate,
+//! $\hat\theta\,\|\delta_k\|_E$ (the chord's contraction times the last correction), is below
+//! `newton_fraction` of the first correction $\|\delta_1\|_E$, the predictor's error (about
+//! 12 local truncation errors of the step, so Newton's error stays a small fraction of the
+//! method's own). The step's energy-balance error is exactly
+//! $H^+ - H - \Delta t(-D + y^T u) = 2\,\nabla H(x_m)^T r$ (for a quadratic $H$ the midpoint
+//! gradient is a discrete gradient); a converged iterate whose error exceeds `energy_rtol` is
+//! scaled, $x_m \leftarrow t\,x_m$ with $t = 1 - 2\nabla H(x_m)^T r / (2\|x_m\|_E^2 + \Delta t\,D)$,
+//! which zeroes it for constant $R$ and $G$ and moves $x_m$ by at most $\|r\|_E$.
 
 use super::newton_matrix::{newton_matrix, NewtonMatrix};
 use crate::ph::{PortHamiltonian, StepEnergy};
@@ -25,6 +31,10 @@ pub struct MidpointSettings {
     pub atol: f64,
     /// Newton iterations allowed per step before the step fails.
     pub max_iterations: usize,
+    /// Newton's error allowed, as a fraction of the predictor's error $\|\delta_1\|_E$ (which
+    /// is about 12 local truncation errors of the step), 1; 0 converges to `rtol` alone. Used
+    /// once the predictor extrapolates two earlier steps.
+    pub newton_fraction: f64,
     /// Contraction factor above which a stale Jacobian is refreshed in the first three
     /// iterations of a step (after them: the smaller of it and 0.05).
     pub refresh_contraction: f64,
@@ -89,6 +99,7 @@ impl Default for MidpointSettings {
             energy_rtol: 1e-14,
             atol: 1e-30,
             max_iterations: 25,
+            newton_fraction: 1e-3,
             refresh_contraction: 0.2,
             method: Method::Midpoint,
         }
@@ -165,6 +176,35 @@ pub struct SolverStats {
     /// Steps accepted at the round-off floor of the residual (within `ROUND_OFF_MARGIN` of
     /// the tolerance, no progress with a fresh Jacobian).
     pub round_off_accepts: u64,
+    /// Steps accepted by the estimated Newton error (`newton_fraction`) rather than the
+    /// residual tolerance.
+    pub estimate_accepts: u64,
+    /// Steps whose midpoint was scaled to meet the energy-balance tolerance.
+    pub energy_corrections: u64,
+}
+
+/// Uses of a remembered contraction after which it is measured again (one more iteration).
+const REMEASURE_AFTER: u32 = 10;
+/// Safety factor on a remembered contraction.
+const CONTRACTION_SAFETY: f64 = 2.0;
+/// How much the residual's first-iteration contraction may grow over the one remembered with
+/// the first correction's before the memory is not trusted.
+const RESIDUAL_RATIO_GROWTH: f64 = 4.0;
+/// Energy scalings tried per step.
+const ENERGY_CORRECTIONS: usize = 3;
+
+/// What the chord iteration's contraction was when last measured: the error estimates of
+/// iterates accepted after one or two corrections.
+#[derive(Debug, Default, Clone, Copy)]
+struct ContractionMemory {
+    /// $\|\delta_2\|/\|\delta_1\|$ and $\|r_1\|/\|r_0\|$ of the last step that measured them.
+    first: Option<(f64, f64)>,
+    /// Acceptances that used `first` since it was measured.
+    first_uses: u32,
+    /// The largest $\|\delta_k\|/\|\delta_{k-1}\|$, $k \ge 3$, of the last step that measured it.
+    later: Option<f64>,
+    /// Acceptances that used `later` since it was measured.
+    later_uses: u32,
 }
 
 /// How far above the tolerance a stagnating residual may be accepted as round-off.
@@ -204,6 +244,8 @@ pub struct ImplicitMidpoint {
     regime: u64,
     /// Relative residual level at which Newton stagnated (round-off floor), 0 until seen.
     floor_ratio: f64,
+    /// The chord's contraction as last measured.
+    contraction: ContractionMemory,
     /// The input ranges of the system's ports (asked once, not at every step).
     port_ranges: Option<Vec<std::ops::Range<usize>>>,
     /// Scratch vectors: Newton correction, start state, midpoint, residual.
@@ -224,6 +266,7 @@ impl ImplicitMidpoint {
             previous_increment: None,
             regime: 0,
             floor_ratio: 0.0,
+            contraction: ContractionMemory::default(),
             port_ranges: None,
             delta: Vec::new(),
             x0: Vec::new(),
@@ -247,6 +290,7 @@ impl ImplicitMidpoint {
         self.last_increment = None;
         self.previous_increment = None;
         self.floor_ratio = 0.0;
+        self.contraction = ContractionMemory::default();
     }
 
     fn refactor<S: PortHamiltonian>(
@@ -294,30 +338,30 @@ impl ImplicitMidpoint {
         x0.clear();
         x0.extend_from_slice(x);
         xm.clear();
-        let norm0_sq: f64 = match (&self.last_increment, &self.previous_increment) {
+        // whether the predictor extrapolates two steps (its error then is O(dt^3), a multiple
+        // of the local truncation error, and the Newton error test may use it)
+        let mut extrapolated = false;
+        match (&self.last_increment, &self.previous_increment) {
             // both at this dt: the next increment extrapolated linearly, 2 d1 - d2 (second
             // order in dt: the midpoint's predictor error O(dt^3))
             (Some((inc, h)), Some((prev, h2)))
                 if inc.len() == n && prev.len() == n && *h == dt && *h2 == dt =>
             {
+                extrapolated = true;
                 xm.extend(
                     x.iter()
                         .zip(inc)
                         .zip(prev)
                         .map(|((a, d1), d2)| a + d1 - 0.5 * d2),
                 );
-                x.iter().zip(q).map(|(a, qi)| qi * a * a).sum()
             }
             (Some((inc, h)), _) if inc.len() == n => {
                 let c = 0.5 * dt / h;
                 xm.extend(x.iter().zip(inc).map(|(a, d)| a + c * d));
-                x.iter().zip(q).map(|(a, qi)| qi * a * a).sum()
             }
-            _ => {
-                xm.extend_from_slice(x);
-                x.iter().zip(q).map(|(a, qi)| qi * a * a).sum()
-            }
-        };
+            _ => xm.extend_from_slice(x),
+        }
+        let norm0_sq: f64 = x.iter().zip(q).map(|(a, qi)| qi * a * a).sum();
         let mut r = std::mem::take(&mut self.r);
         r.resize(n, 0.0);
         let mut y = vec![0.0; u.len()];
@@ -325,24 +369,22 @@ impl ImplicitMidpoint {
         let settings = self.settings;
         if self.lu.as_ref().is_some_and(|lu| lu.dt() != dt) {
             self.floor_ratio = 0.0;
+            self.contraction = ContractionMemory::default();
         }
         let floor_ratio = self.floor_ratio;
-        // (residual energy norm, its tolerance, whether both criteria hold)
+        // (residual energy norm, its tolerance, whether it holds)
         let check = |sums: &ResidualSums| -> (f64, f64, bool) {
             let s = scale0.max(sums.xm_norm_sq.sqrt());
             let res = sums.r_norm_sq.sqrt();
             let tol = settings.rtol.max(floor_ratio) * s + settings.atol;
-            // the step's energy error is exactly 2 grad H(x_m) . r
-            let energy_error = 2.0 * sums.xm_dot_r;
-            let energy_tol =
-                (0.5 * settings.energy_rtol).max(2.0 * floor_ratio) * s * s + settings.atol * s;
-            (res, tol, res <= tol && energy_error.abs() <= energy_tol)
+            (res, tol, res <= tol)
         };
         let mut sums = {
             self.stats.residual_evaluations += 1;
             midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
         };
         let (mut res, mut tol, mut converged) = check(&sums);
+        let first_residual = res;
         let mut iterations = 0;
         let mut refreshed = false;
         let mut fresh_jacobian = false;
@@ -354,6 +396,19 @@ impl ImplicitMidpoint {
             refreshed = true;
             fresh_jacobian = true;
         }
+        // the Newton error test: corrections' energy norms and the contractions measured
+        let newton_fraction = if extrapolated {
+            settings.newton_fraction
+        } else {
+            0.0
+        };
+        let memory = self.contraction;
+        let (mut first_correction, mut last_correction) = (0.0, 0.0);
+        let mut residual_ratio = f64::INFINITY;
+        let mut measured_first = None;
+        let mut measured_later: Option<f64> = None;
+        let mut refreshed_in_loop = false;
+        let mut accepted_at = 0;
         while !converged {
             if iterations >= self.settings.max_iterations || !res.is_finite() {
                 return Err(StepError::NoConvergence {
@@ -368,17 +423,53 @@ impl ImplicitMidpoint {
             delta.clear();
             delta.extend(r.iter().map(|v| -v));
             lu.solve_in_place(delta);
-            for (a, d) in xm.iter_mut().zip(delta.iter()) {
+            let mut correction_sq = 0.0;
+            for ((a, d), qi) in xm.iter_mut().zip(delta.iter()).zip(q) {
                 *a += d;
+                correction_sq += qi * d * d;
             }
+            let correction = correction_sq.sqrt();
             iterations += 1;
             self.stats.newton_iterations += 1;
+            let ratio = correction / last_correction;
+            match iterations {
+                1 => first_correction = correction,
+                2 => measured_first = Some(ratio),
+                _ => measured_later = Some(measured_later.map_or(ratio, |m| m.max(ratio))),
+            }
+            last_correction = correction;
             let previous = res;
             sums = {
                 self.stats.residual_evaluations += 1;
                 midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
             };
             (res, tol, converged) = check(&sums);
+            if iterations == 1 {
+                residual_ratio = res / first_residual;
+            }
+            if !converged && newton_fraction > 0.0 && !refreshed_in_loop {
+                // the iterate's error: the next correction, estimated by the contraction
+                let contraction = match iterations {
+                    1 => memory
+                        .first
+                        .filter(|(_, rho)| {
+                            memory.first_uses < REMEASURE_AFTER
+                                && residual_ratio <= RESIDUAL_RATIO_GROWTH * rho
+                        })
+                        .map(|(theta, _)| CONTRACTION_SAFETY * theta),
+                    2 => memory
+                        .later
+                        .filter(|_| memory.later_uses < REMEASURE_AFTER)
+                        .map(|theta| CONTRACTION_SAFETY * theta),
+                    _ => (ratio < 0.5).then(|| ratio / (1.0 - ratio)),
+                };
+                if contraction.is_some_and(|c| {
+                    c < 0.5 && c * correction <= newton_fraction * first_correction
+                }) {
+                    converged = true;
+                    accepted_at = iterations;
+                }
+            }
             // a stale Jacobian is kept while it contracts by refresh_contraction per iteration
             // (a refresh costs about as much as a few dozen residuals); after three
             // iterations, by 0.05 (a long step pays for the refresh)
@@ -404,10 +495,59 @@ impl ImplicitMidpoint {
                 let pivoted = fresh_jacobian || self.lu.as_ref().is_some_and(|lu| lu.is_banded());
                 self.refactor(sys, &xm, u, dt, time, pivoted)?;
                 refreshed = true;
+                refreshed_in_loop = true;
                 fresh_jacobian = true;
             } else {
                 fresh_jacobian = false;
             }
+        }
+        // what this step measured of the contraction, and the uses of what it relied on
+        if !refreshed_in_loop {
+            let m = &mut self.contraction;
+            if let Some(theta) = measured_first {
+                *m = ContractionMemory {
+                    first: Some((theta, residual_ratio)),
+                    first_uses: 0,
+                    ..*m
+                };
+            }
+            if let Some(theta) = measured_later {
+                m.later = Some(theta);
+                m.later_uses = 0;
+            }
+        }
+        match accepted_at {
+            1 => self.contraction.first_uses += 1,
+            2 => self.contraction.later_uses += 1,
+            _ => {}
+        }
+        if accepted_at > 0 {
+            self.stats.estimate_accepts += 1;
+        }
+        // the energy balance: the step's error is exactly 2 grad H(x_m) . r; a scaling of x_m
+        // removes it (exactly for constant R and G, else to second order: repeated)
+        let energy_tol = {
+            let s = scale0.max(sums.xm_norm_sq.sqrt());
+            (0.5 * settings.energy_rtol).max(2.0 * floor_ratio) * s * s + settings.atol * s
+        };
+        let mut corrected = false;
+        for _ in 0..ENERGY_CORRECTIONS {
+            let error = 2.0 * sums.xm_dot_r;
+            let denominator = 2.0 * sums.xm_norm_sq + dt * sums.dissipation;
+            if error.abs() <= energy_tol || !(denominator > 0.0) {
+                break;
+            }
+            let t = 1.0 - error / denominator;
+            xm.iter_mut().for_each(|a| *a *= t);
+            sums = {
+                self.stats.residual_evaluations += 1;
+                midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
+            };
+            (res, _, _) = check(&sums);
+            corrected = true;
+        }
+        if corrected {
+            self.stats.energy_corrections += 1;
         }
         self.stats.steps += 1;
         let before = 0.5 * scale0 * scale0;

@@ -595,6 +595,16 @@ impl Scenario {
         if let Some(v) = raw.solver.energy_rtol {
             solver.energy_rtol = positive("solver.energy_rtol", v)?;
         }
+        if let Some(v) = raw.solver.newton_fraction {
+            if !(0.0..=0.1).contains(&v) {
+                return Err(field_err(
+                    "solver.newton_fraction",
+                    v,
+                    "must be between 0 (converge to rtol) and 0.1",
+                ));
+            }
+            solver.newton_fraction = v;
+        }
         if let Some(m) = raw.solver.method {
             solver.method = m;
         }

@@ -222,13 +222,18 @@ pub struct RunSummary {
     pub preload_wall_seconds: f64,
     /// Total Newton iterations (linear solves).
     pub newton_iterations: u64,
-    /// Residual evaluations (one per iteration and one for the predictor of each step).
+    /// Residual evaluations (the predictor's, one per iteration, one per energy scaling).
     pub residual_evaluations: u64,
     /// Jacobian evaluations and factorizations.
     pub factorizations: u64,
     /// Of these, the factorizations by the pivoted banded LU (the block-tridiagonal LU
     /// declined).
     pub banded_factorizations: u64,
+    /// Steps accepted by the estimated Newton error (`[solver] newton_fraction`) rather than
+    /// the residual tolerance.
+    pub newton_estimate_accepts: u64,
+    /// Steps whose midpoint was scaled onto the energy balance.
+    pub energy_corrections: u64,
     /// Microseconds of wall time per step.
     pub microseconds_per_step: f64,
     /// Simulated seconds per wall second.
@@ -466,6 +471,8 @@ pub fn run_scenario(
         residual_evaluations: stats.residual_evaluations,
         factorizations: stats.factorizations,
         banded_factorizations: stats.banded_factorizations,
+        newton_estimate_accepts: stats.estimate_accepts,
+        energy_corrections: stats.energy_corrections,
         microseconds_per_step: if done > 0 {
             1e6 * wall / done as f64
         } else {

@@ -406,6 +406,7 @@ pub struct RawSolver {
     pub method: Option<crate::integrate::Method>,
     pub rtol: Option<f64>,
     pub energy_rtol: Option<f64>,
+    pub newton_fraction: Option<f64>,
     pub max_iterations: Option<i64>,
     pub static_increments: Option<i64>,
 }

@@ -1,0 +1,129 @@
+//! The midpoint solver's Newton error test and energy scaling: few solves per step, the same
+//! solution as converging every step to `rtol` (to a small fraction of the method's own
+//! discretization error), and the energy balance to round-off.
+
+use phrod::scenario::{run_scenario, Recorder, RunSummary, Scenario};
+
+/// The undamped fiber released from a 10 um tip deflection (linear to 1e-4).
+const FIBER: &str = r#"
+[rod]
+preset = "paper_fiber"
+[discretization]
+cells = 20
+[initial]
+tip_displacement_m = [10e-6, 0.0, 0.0]
+[output]
+record_every = 1
+shape_snapshots = 0
+"#;
+
+/// The paper's Fig. 3 steel rod released from a large deflection (0.5 N at the tip).
+const STEEL: &str = r#"
+[rod]
+length_m = 0.4
+radius_m = 1.2e-3
+youngs_modulus_pa = 207e9
+density_kg_m3 = 8000
+[discretization]
+cells = 40
+[initial]
+tip_force_n = [0.5, 0.0, 0.0]
+[output]
+record_every = 1
+shape_snapshots = 0
+"#;
+
+fn run(base: &str, dt: f64, duration: f64, solver: &str) -> (RunSummary, Recorder) {
+    let text = format!("{base}\n[time]\ndt_s = {dt}\nduration_s = {duration}\n[solver]\n{solver}\n");
+    let s = Scenario::from_toml(&text, "newton").unwrap();
+    let mut rec = Recorder::default();
+    let summary = run_scenario(&s, &mut rec).unwrap();
+    (summary, rec)
+}
+
+/// Largest distance between two runs' tips at their common samples (every `stride`-th of `b`).
+fn deviation(a: &Recorder, b: &Recorder, stride: usize) -> f64 {
+    a.samples
+        .iter()
+        .zip(b.samples.iter().step_by(stride))
+        .map(|(p, q)| {
+            assert!((p.time - q.time).abs() < 1e-12);
+            (0..3).map(|k| (p.tip[k] - q.tip[k]).powi(2)).sum::<f64>().sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+fn solves_per_step(s: &RunSummary) -> f64 {
+    s.newton_iterations as f64 / s.steps as f64
+}
+
+/// The runs with the error test against the same runs converged to rtol at every step and
+/// against a run at a quarter of the step (the discretization error): Newton's error per step
+/// is at most 1e-3 of the predictor's, which is about 12 local truncation errors, so the
+/// deviation must stay below about 1.2 % of the discretization error; the bound is 2 %.
+fn keeps_the_converged_solution(base: &str, dt: f64, duration: f64, max_solves: f64) {
+    let (fast, fast_rec) = run(base, dt, duration, "");
+    let (strict, strict_rec) = run(base, dt, duration, "newton_fraction = 0");
+    let (_, fine_rec) = run(base, dt / 4.0, duration, "newton_fraction = 0");
+    let newton = deviation(&fast_rec, &strict_rec, 1);
+    let discretization = deviation(&strict_rec, &fine_rec, 4);
+    println!(
+        "solves/step {:.3} (converged to rtol: {:.3}), residuals/step {:.3}, deviation {newton:.3e} m, discretization error {discretization:.3e} m, balance {:.2e} and {:.2e}",
+        solves_per_step(&fast),
+        solves_per_step(&strict),
+        fast.residual_evaluations as f64 / fast.steps as f64,
+        fast.energy.balance_max_rel_error,
+        strict.energy.balance_max_rel_error,
+    );
+    assert!(
+        newton <= 0.02 * discretization,
+        "Newton's deviation {newton:e} m against the discretization error {discretization:e} m"
+    );
+    assert!(solves_per_step(&fast) <= max_solves, "{fast:?}");
+    assert!(fast.newton_estimate_accepts > fast.steps / 2);
+    // the balance to round-off: the scaling holds each step to 1e-14 of the stored energy,
+    // the run's sum of steps to a few 1e-14
+    assert!(fast.energy.balance_max_rel_error < 1e-13, "{:?}", fast.energy);
+    assert!(strict.energy.balance_max_rel_error < 1e-13);
+}
+
+#[test]
+fn small_amplitude_release_takes_about_one_solve_per_step() {
+    keeps_the_converged_solution(FIBER, 1e-4, 0.05, 1.2);
+}
+
+#[test]
+fn large_deflection_release_takes_at_most_two_and_a_half_solves_per_step() {
+    keeps_the_converged_solution(STEEL, 1e-4, 0.03, 2.5);
+}
+
+/// With damping and a driven port the scaling is not exact in one go (the clamp's voltage
+/// port and the rod's damping); it must still hold every step's balance to 1e-14.
+#[test]
+fn the_energy_scaling_holds_a_damped_driven_run() {
+    let text = r#"
+[rod]
+preset = "paper_fiber"
+[rod.damping]
+first_mode_damping_ratio = 0.02
+[discretization]
+cells = 16
+[piezo]
+preset = "paper"
+[voltage]
+x = { kind = "sine", amplitude = 60.0, frequency_hz = 700 }
+y = { kind = "sine", amplitude = 30.0, frequency_hz = 350 }
+[time]
+dt_s = 1e-4
+duration_s = 0.03
+[output]
+record_every = 1
+shape_snapshots = 0
+"#;
+    let s = Scenario::from_toml(text, "driven").unwrap();
+    let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
+    println!("{summary:?}");
+    assert!(summary.energy_corrections > 0);
+    assert!(summary.energy.balance_max_rel_error < 1e-13, "{:?}", summary.energy);
+    assert!(solves_per_step(&summary) < 1.5);
+}
