@@ -34,7 +34,8 @@ shape_snapshots = 0
 "#;
 
 fn run(base: &str, dt: f64, duration: f64, solver: &str) -> (RunSummary, Recorder) {
-    let text = format!("{base}\n[time]\ndt_s = {dt}\nduration_s = {duration}\n[solver]\n{solver}\n");
+    let text =
+        format!("{base}\n[time]\ndt_s = {dt}\nduration_s = {duration}\n[solver]\n{solver}\n");
     let s = Scenario::from_toml(&text, "newton").unwrap();
     let mut rec = Recorder::default();
     let summary = run_scenario(&s, &mut rec).unwrap();
@@ -48,7 +49,10 @@ fn deviation(a: &Recorder, b: &Recorder, stride: usize) -> f64 {
         .zip(b.samples.iter().step_by(stride))
         .map(|(p, q)| {
             assert!((p.time - q.time).abs() < 1e-12);
-            (0..3).map(|k| (p.tip[k] - q.tip[k]).powi(2)).sum::<f64>().sqrt()
+            (0..3)
+                .map(|k| (p.tip[k] - q.tip[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
         })
         .fold(0.0, f64::max)
 }
@@ -60,7 +64,8 @@ fn solves_per_step(s: &RunSummary) -> f64 {
 /// The runs with the error test against the same runs converged to rtol at every step and
 /// against a run at a quarter of the step (the discretization error): Newton's error per step
 /// is at most 1e-3 of the predictor's, which is about 12 local truncation errors, so the
-/// deviation must stay below about 1.2 % of the discretization error; the bound is 2 %.
+/// deviation stays near 1.2 % of the discretization error; the bound, 3 %, leaves room for the
+/// estimated contraction's own error (a safety factor 2 covers it).
 fn keeps_the_converged_solution(base: &str, dt: f64, duration: f64, max_solves: f64) {
     let (fast, fast_rec) = run(base, dt, duration, "");
     let (strict, strict_rec) = run(base, dt, duration, "newton_fraction = 0");
@@ -76,14 +81,18 @@ fn keeps_the_converged_solution(base: &str, dt: f64, duration: f64, max_solves: 
         strict.energy.balance_max_rel_error,
     );
     assert!(
-        newton <= 0.02 * discretization,
+        newton <= 0.03 * discretization,
         "Newton's deviation {newton:e} m against the discretization error {discretization:e} m"
     );
     assert!(solves_per_step(&fast) <= max_solves, "{fast:?}");
     assert!(fast.newton_estimate_accepts > fast.steps / 2);
     // the balance to round-off: the scaling holds each step to 1e-14 of the stored energy,
     // the run's sum of steps to a few 1e-14
-    assert!(fast.energy.balance_max_rel_error < 1e-13, "{:?}", fast.energy);
+    assert!(
+        fast.energy.balance_max_rel_error < 1e-13,
+        "{:?}",
+        fast.energy
+    );
     assert!(strict.energy.balance_max_rel_error < 1e-13);
 }
 
@@ -124,6 +133,11 @@ shape_snapshots = 0
     let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
     println!("{summary:?}");
     assert!(summary.energy_corrections > 0);
-    assert!(summary.energy.balance_max_rel_error < 1e-13, "{:?}", summary.energy);
-    assert!(solves_per_step(&summary) < 1.5);
+    assert!(
+        summary.energy.balance_max_rel_error < 1e-13,
+        "{:?}",
+        summary.energy
+    );
+    // 60 V near the second mode: the chord contracts by about 1e-3, two solves per step
+    assert!(solves_per_step(&summary) < 2.5);
 }

@@ -447,9 +447,19 @@ impl ImplicitMidpoint {
             if iterations == 1 {
                 residual_ratio = res / first_residual;
             }
-            if !converged && newton_fraction > 0.0 && !refreshed_in_loop {
+            // a stale Jacobian is kept while it contracts by refresh_contraction per iteration
+            // (a refresh costs about as much as a few dozen residuals); after three
+            // iterations, by 0.05 (a long step pays for the refresh)
+            let contraction = if iterations >= 3 {
+                self.settings.refresh_contraction.min(0.05)
+            } else {
+                self.settings.refresh_contraction
+            };
+            let slow = res.is_nan() || res > contraction * previous;
+            // (only while the residual falls as a kept Jacobian's should)
+            if !converged && !slow && newton_fraction > 0.0 && !refreshed_in_loop {
                 // the iterate's error: the next correction, estimated by the contraction
-                let contraction = match iterations {
+                let theta = match iterations {
                     1 => memory
                         .first
                         .filter(|(_, rho)| {
@@ -463,22 +473,13 @@ impl ImplicitMidpoint {
                         .map(|theta| CONTRACTION_SAFETY * theta),
                     _ => (ratio < 0.5).then(|| ratio / (1.0 - ratio)),
                 };
-                if contraction.is_some_and(|c| {
-                    c < 0.5 && c * correction <= newton_fraction * first_correction
+                if theta.is_some_and(|t| {
+                    t < 0.5 && t * correction <= newton_fraction * first_correction
                 }) {
                     converged = true;
                     accepted_at = iterations;
                 }
             }
-            // a stale Jacobian is kept while it contracts by refresh_contraction per iteration
-            // (a refresh costs about as much as a few dozen residuals); after three
-            // iterations, by 0.05 (a long step pays for the refresh)
-            let contraction = if iterations >= 3 {
-                self.settings.refresh_contraction.min(0.05)
-            } else {
-                self.settings.refresh_contraction
-            };
-            let slow = res.is_nan() || res > contraction * previous;
             if !converged && slow {
                 if fresh_jacobian && res > 0.5 * previous && res <= ROUND_OFF_MARGIN * tol {
                     // Newton with a fresh Jacobian no longer makes progress, within a small
@@ -534,7 +535,7 @@ impl ImplicitMidpoint {
         for _ in 0..ENERGY_CORRECTIONS {
             let error = 2.0 * sums.xm_dot_r;
             let denominator = 2.0 * sums.xm_norm_sq + dt * sums.dissipation;
-            if error.abs() <= energy_tol || !(denominator > 0.0) {
+            if error.abs() <= energy_tol || denominator.is_nan() || denominator <= 0.0 {
                 break;
             }
             let t = 1.0 - error / denominator;

@@ -224,6 +224,10 @@ pub struct RunSummary {
     pub newton_iterations: u64,
     /// Residual evaluations (the predictor's, one per iteration, one per energy scaling).
     pub residual_evaluations: u64,
+    /// Newton iterations (linear solves) per step.
+    pub solves_per_step: f64,
+    /// Residual evaluations per step.
+    pub residual_evaluations_per_step: f64,
     /// Jacobian evaluations and factorizations.
     pub factorizations: u64,
     /// Of these, the factorizations by the pivoted banded LU (the block-tridiagonal LU
@@ -469,6 +473,9 @@ pub fn run_scenario(
         preload_wall_seconds: sim.preload_wall_seconds(),
         newton_iterations: stats.newton_iterations,
         residual_evaluations: stats.residual_evaluations,
+        solves_per_step: stats.newton_iterations as f64 / stats.steps.max(1) as f64,
+        residual_evaluations_per_step: stats.residual_evaluations as f64
+            / stats.steps.max(1) as f64,
         factorizations: stats.factorizations,
         banded_factorizations: stats.banded_factorizations,
         newton_estimate_accepts: stats.estimate_accepts,
