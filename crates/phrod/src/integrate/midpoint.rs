@@ -12,9 +12,11 @@
 //! 12 local truncation errors of the step, so Newton's error stays a small fraction of the
 //! method's own). The step's energy-balance error is exactly
 //! $H^+ - H - \Delta t(-D + y^T u) = 2\,\nabla H(x_m)^T r$ (for a quadratic $H$ the midpoint
-//! gradient is a discrete gradient); a converged iterate whose error exceeds `energy_rtol` is
+//! gradient is a discrete gradient); when it exceeds `energy_rtol`, the new state is scaled,
+//! $x^+ \leftarrow s\,x^+$ with $s^2 H(x^+) = H(x) + \Delta t(y^T u - D)$ (the ledger kept at
+//! $x_m$), if that moves it by no more than Newton's tolerance; otherwise the midpoint is
 //! scaled, $x_m \leftarrow t\,x_m$ with $t = 1 - 2\nabla H(x_m)^T r / (2\|x_m\|_E^2 + \Delta t\,D)$,
-//! which zeroes it for constant $R$ and $G$ and moves $x_m$ by at most $\|r\|_E$.
+//! and the residual evaluated again (exact for constant $R$ and $G$, a move of at most $\|r\|_E$).
 
 use super::newton_matrix::{newton_matrix, NewtonMatrix};
 use crate::ph::{PortHamiltonian, StepEnergy};
@@ -525,30 +527,50 @@ impl ImplicitMidpoint {
         if accepted_at > 0 {
             self.stats.estimate_accepts += 1;
         }
-        // the energy balance: the step's error is exactly 2 grad H(x_m) . r; a scaling of x_m
-        // removes it (exactly for constant R and G, else to second order: repeated)
+        // the energy balance: the step's error is exactly E = 2 grad H(x_m) . r
         let energy_tol = {
             let s = scale0.max(sums.xm_norm_sq.sqrt());
             (0.5 * settings.energy_rtol).max(2.0 * floor_ratio) * s * s + settings.atol * s
         };
-        let mut corrected = false;
-        for _ in 0..ENERGY_CORRECTIONS {
-            let error = 2.0 * sums.xm_dot_r;
-            let denominator = 2.0 * sums.xm_norm_sq + dt * sums.dissipation;
-            if error.abs() <= energy_tol || denominator.is_nan() || denominator <= 0.0 {
-                break;
+        let error = 2.0 * sums.xm_dot_r;
+        // first remedy, free: scale the new state, x+ <- s x+ with s^2 H(x+) = H(x) + dt (y . u
+        // - D), the ledger kept at x_m (H is quadratic); taken when the shift |s - 1| |x+|,
+        // about |E| / |x+|, stays within the tolerance Newton was held to
+        let mut rescale = 1.0;
+        if error.abs() > energy_tol {
+            let (mut after_sq, mut power) = (0.0, -sums.dissipation);
+            for ((a, b), qi) in xm.iter().zip(&x0).zip(q) {
+                let v = 2.0 * a - b;
+                after_sq += qi * v * v;
             }
-            let t = 1.0 - error / denominator;
-            xm.iter_mut().for_each(|a| *a *= t);
-            sums = {
-                self.stats.residual_evaluations += 1;
-                midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
-            };
-            (res, _, _) = check(&sums);
-            corrected = true;
-        }
-        if corrected {
-            self.stats.energy_corrections += 1;
+            for (yi, ui) in y.iter().zip(u) {
+                power += yi * ui;
+            }
+            let target = 0.5 * norm0_sq + dt * power;
+            let s = (target / (0.5 * after_sq)).sqrt();
+            let limit = tol.max(newton_fraction * first_correction);
+            if s.is_finite() && (s - 1.0).abs() * after_sq.sqrt() <= limit {
+                rescale = s;
+                self.stats.energy_corrections += 1;
+            } else {
+                // second remedy: scale x_m, which moves it by at most |r| (exact for constant
+                // R and G, else to second order: repeated), one evaluation each
+                self.stats.energy_corrections += 1;
+                for _ in 0..ENERGY_CORRECTIONS {
+                    let error = 2.0 * sums.xm_dot_r;
+                    let denominator = 2.0 * sums.xm_norm_sq + dt * sums.dissipation;
+                    if error.abs() <= energy_tol || denominator.is_nan() || denominator <= 0.0 {
+                        break;
+                    }
+                    let t = 1.0 - error / denominator;
+                    xm.iter_mut().for_each(|a| *a *= t);
+                    sums = {
+                        self.stats.residual_evaluations += 1;
+                        midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
+                    };
+                    (res, _, _) = check(&sums);
+                }
+            }
         }
         self.stats.steps += 1;
         let before = 0.5 * scale0 * scale0;
@@ -560,7 +582,7 @@ impl ImplicitMidpoint {
         self.previous_increment = self.last_increment.take();
         let mut after = 0.0;
         for ((((xi, inc), a), b), qi) in x.iter_mut().zip(&mut increment).zip(&xm).zip(&x0).zip(q) {
-            *xi = 2.0 * a - b;
+            *xi = rescale * (2.0 * a - b);
             *inc = *xi - b;
             after += qi * *xi * *xi;
         }
