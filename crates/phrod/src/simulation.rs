@@ -500,9 +500,27 @@ impl Simulation {
             }
             _ => {
                 let offset = self.plant.rod_ports_offset();
+                // an open-loop drive varies within the step: gauss4 takes it at its stage
+                // times (held otherwise: control samples, the feedforward's memory, the
+                // caller's voltages)
+                let varying = self.scenario.drive.as_ref().filter(|_| {
+                    self.now.control.is_none()
+                        && self.now.compensator.is_none()
+                        && self.now.overrides.voltage.is_none()
+                });
+                let (u, held) = (&self.u, self.now.applied);
+                let stage_u = |c: f64| {
+                    let mut v = u.clone();
+                    if let Some(drive) = varying {
+                        let a = drive.applied(t + c * dt);
+                        v[0] += a[0] - held[0];
+                        v[1] += a[1] - held[1];
+                    }
+                    v
+                };
                 self.now
                     .solver
-                    .step(&self.plant, t, &mut x, &self.u, dt)
+                    .step_varying(&self.plant, t, &mut x, u, stage_u, dt)
                     .map(|r| {
                         let tip = [r.outputs_mid[offset], r.outputs_mid[offset + 1]];
                         (

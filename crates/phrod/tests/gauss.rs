@@ -10,9 +10,8 @@ use phrod::integrate::{Integrator, Method, MidpointSettings};
 use phrod::ph::PortHamiltonian;
 use phrod::scenario::{run_scenario, Recorder};
 
-/// The fiber released from a 10 um tip preload, 10 cells, tip x after 10 ms.
-fn release_tip(method: Method, dt: f64) -> f64 {
-    let text = r#"
+/// The damped fiber at 10 cells, for 10 ms.
+const FIBER10: &str = r#"
 [rod]
 preset = "paper_fiber"
 [rod.damping]
@@ -22,11 +21,12 @@ cells = 10
 [time]
 duration_s = 0.01
 dt_s = 1e-4
-[initial]
-tip_displacement_m = [10e-6, 0.0, 0.0]
 "#;
+
+/// The tip's x displacement after 10 ms of `FIBER10` + `rest` at step `dt` with `method`.
+fn tip_after(rest: &str, method: Method, dt: f64) -> f64 {
     let s = common::with_overrides(
-        text,
+        &format!("{FIBER10}{rest}"),
         &[
             ("time.dt_s", &dt.to_string()),
             ("solver.method", &format!("\"{}\"", method.name())),
@@ -36,6 +36,15 @@ tip_displacement_m = [10e-6, 0.0, 0.0]
     let mut sim = phrod::simulation::Simulation::new(&s).unwrap();
     sim.run_until(0.01).unwrap();
     sim.tip_displacement()[0]
+}
+
+/// The fiber released from a 10 um tip preload.
+fn release_tip(method: Method, dt: f64) -> f64 {
+    tip_after(
+        "[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n",
+        method,
+        dt,
+    )
 }
 
 /// Errors against a run at a 16 times smaller step fall by 2^order per halving. The midpoint
@@ -58,6 +67,30 @@ fn observed_orders_are_four_and_two() {
             println!("{method:?}: halving order {order:.3}");
             assert!((lo..=hi).contains(&order), "{method:?}: order {order}");
         }
+    }
+}
+
+/// The piezo-driven fiber from rest under a 300 Hz sine, gauss4.
+fn driven_tip(dt: f64) -> f64 {
+    let drive = "[piezo]\npreset = \"paper\"\n[voltage]\nx = { kind = \"sine\", amplitude = 40.0, frequency_hz = 300 }\n";
+    tip_after(drive, Method::Gauss4, dt)
+}
+
+/// An open-loop drive is taken at gauss4's stage times, so a time-varying input keeps the
+/// fourth order (held at the step's midpoint it would be second order).
+#[test]
+fn gauss4_keeps_order_four_under_a_time_varying_drive() {
+    let steps = [2e-4, 1e-4, 5e-5];
+    let reference = driven_tip(steps[2] / 16.0);
+    let errors: Vec<f64> = steps
+        .iter()
+        .map(|&dt| (driven_tip(dt) - reference).abs())
+        .collect();
+    println!("driven gauss4: tip errors {errors:?}");
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        println!("driven gauss4: halving order {order:.3}");
+        assert!((3.6..=4.4).contains(&order), "order {order}");
     }
 }
 

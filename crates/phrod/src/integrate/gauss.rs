@@ -28,7 +28,8 @@ const SQRT3: f64 = 1.732_050_807_568_877_2;
 /// The Butcher matrix.
 const A: [[f64; 2]; 2] = [[0.25, 0.25 - SQRT3 / 6.0], [0.25 + SQRT3 / 6.0, 0.25]];
 /// The nodes.
-const C: [f64; 2] = [0.5 - SQRT3 / 6.0, 0.5 + SQRT3 / 6.0];
+/// The stage times, fractions of the step.
+pub const C: [f64; 2] = [0.5 - SQRT3 / 6.0, 0.5 + SQRT3 / 6.0];
 
 /// The discrete frequency of an undamped mode of angular frequency `omega` (rad/s) under the
 /// 2-stage Gauss method at step `dt`: the phase of its stability function on the imaginary
@@ -88,14 +89,14 @@ impl GaussLegendre4 {
         sys: &S,
         x0: &[f64],
         z: &[f64],
-        u: &[f64],
+        u: [&[f64]; 2],
         dt: f64,
         x: &mut [f64],
     ) -> Stages {
         let n = x0.len();
         let q = sys.hessian_diagonal();
         let mut f = [vec![0.0; n], vec![0.0; n]];
-        let mut y = [vec![0.0; u.len()], vec![0.0; u.len()]];
+        let mut y = [vec![0.0; u[0].len()], vec![0.0; u[1].len()]];
         let mut dissipation = [0.0; 2];
         let mut stage_norm_sq: f64 = 0.0;
         for i in 0..2 {
@@ -103,7 +104,7 @@ impl GaussLegendre4 {
                 x[k] = x0[k] + z[2 * k + i];
             }
             stage_norm_sq = stage_norm_sq.max(x.iter().zip(q).map(|(a, qk)| qk * a * a).sum());
-            dissipation[i] = sys.flow(x, u, &mut f[i], &mut y[i]);
+            dissipation[i] = sys.flow(x, u[i], &mut f[i], &mut y[i]);
         }
         let mut r = vec![0.0; 2 * n];
         let mut r_norm_sq = 0.0;
@@ -176,6 +177,27 @@ impl GaussLegendre4 {
         u: &[f64],
         dt: f64,
     ) -> Result<StepReport, StepError> {
+        self.step_with_stage_inputs(sys, time, x, u, [u, u], dt)
+    }
+
+    /// [`Self::step`] with the inputs at the stage times `time + C_i dt` (`stage_u`; order 4
+    /// in a time-varying input): the stages' flows and the supply use them, the Newton matrix
+    /// `u`. The supply is $\Delta t \sum_i b_i\, y_i \cdot u_i$.
+    pub fn step_with_stage_inputs<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        time: f64,
+        x: &mut [f64],
+        u: &[f64],
+        stage_u: [&[f64]; 2],
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        if stage_u
+            .iter()
+            .any(|v| v.len() != u.len() || !v.iter().all(|a| a.is_finite()))
+        {
+            return Err(StepError::NotFinite { time });
+        }
         check_step(time, x, u, dt)?;
         let n = x.len();
         let q = sys.hessian_diagonal().to_vec();
@@ -209,7 +231,14 @@ impl GaussLegendre4 {
             }
             after *= 0.5;
             let supplied: f64 = (0..2)
-                .map(|i| 0.5 * dt * st.y[i].iter().zip(u).map(|(a, b)| a * b).sum::<f64>())
+                .map(|i| {
+                    0.5 * dt
+                        * st.y[i]
+                            .iter()
+                            .zip(stage_u[i])
+                            .map(|(a, b)| a * b)
+                            .sum::<f64>()
+                })
                 .sum();
             let dissipated = 0.5 * dt * (st.dissipation[0] + st.dissipation[1]);
             let error = after - 0.5 * norm0_sq + dissipated - supplied;
@@ -223,7 +252,7 @@ impl GaussLegendre4 {
             (res, tol, res <= tol && error.abs() <= energy_tol)
         };
         self.stats.residual_evaluations += 2;
-        let mut st = Self::stages(sys, &x0, &z, u, dt, &mut stage_x);
+        let mut st = Self::stages(sys, &x0, &z, stage_u, dt, &mut stage_x);
         let (mut error, _, _) = balance(&st, &z);
         let (mut res, mut tol, mut converged) = check(&st, error);
         let xbar = |z: &[f64]| -> Vec<f64> {
@@ -258,7 +287,7 @@ impl GaussLegendre4 {
             self.stats.newton_iterations += 1;
             let previous = res;
             self.stats.residual_evaluations += 2;
-            st = Self::stages(sys, &x0, &z, u, dt, &mut stage_x);
+            st = Self::stages(sys, &x0, &z, stage_u, dt, &mut stage_x);
             (error, _, _) = balance(&st, &z);
             (res, tol, converged) = check(&st, error);
             let contraction = if iterations >= 3 {
@@ -295,7 +324,12 @@ impl GaussLegendre4 {
             .collect();
         let supplied = ranges
             .iter()
-            .map(|r| dt * r.clone().map(|i| y_mean[i] * u[i]).sum::<f64>())
+            .map(|r| {
+                0.5 * dt
+                    * (0..2)
+                        .map(|s| r.clone().map(|i| st.y[s][i] * stage_u[s][i]).sum::<f64>())
+                        .sum::<f64>()
+            })
             .collect();
         self.last = Some((z, dt));
         Ok(StepReport {

@@ -42,6 +42,25 @@ impl Integrator {
             Self::Gauss4(s) => s.step(sys, time, x, u, dt),
         }
     }
+    /// One step with the inputs at gauss4's stage times as well (`stage_u(c)`: the inputs
+    /// at `time + c dt`); the midpoint rule uses `u`, the midpoint value.
+    pub fn step_varying<S: crate::ph::PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        time: f64,
+        x: &mut [f64],
+        u: &[f64],
+        stage_u: impl Fn(f64) -> Vec<f64>,
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        match self {
+            Self::Midpoint(s) => s.step(sys, time, x, u, dt),
+            Self::Gauss4(s) => {
+                let (u1, u2) = (stage_u(gauss::C[0]), stage_u(gauss::C[1]));
+                s.step_with_stage_inputs(sys, time, x, u, [&u1, &u2], dt)
+            }
+        }
+    }
     /// The cost counters so far.
     pub fn stats(&self) -> SolverStats {
         match self {
