@@ -181,7 +181,7 @@ pub struct SolverStats {
     /// Steps accepted by the estimated Newton error (`newton_fraction`) rather than the
     /// residual tolerance.
     pub estimate_accepts: u64,
-    /// Steps whose midpoint was scaled to meet the energy-balance tolerance.
+    /// Steps scaled onto the energy balance (the new state, or the midpoint).
     pub energy_corrections: u64,
 }
 
