@@ -395,12 +395,13 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             scenario_case(ENDOSCOPE_FRAME, s)
         })?,
         repeated(runs, || {
+            // what the Newton error test saves: every step converged to rtol
             case(
-                "fiber, dt 1e-5, loose tolerance",
-                &format!("{FIBER}\n[solver]\nrtol = 1e-8\nenergy_rtol = 1e-10\n"),
+                "fiber release, dt 1e-4, to rtol",
+                &format!("{FIBER}\n[solver]\nnewton_fraction = 0\n"),
                 20,
-                1e-5,
-                0.1 * k,
+                1e-4,
+                1.0 * k,
             )
         })?,
     ];
