@@ -236,7 +236,7 @@ pub struct RunSummary {
     /// Steps accepted by the estimated Newton error (`[solver] newton_fraction`) rather than
     /// the residual tolerance.
     pub newton_estimate_accepts: u64,
-    /// Steps whose midpoint was scaled onto the energy balance.
+    /// Steps scaled onto the energy balance (the new state, or the midpoint).
     pub energy_corrections: u64,
     /// Microseconds of wall time per step.
     pub microseconds_per_step: f64,
