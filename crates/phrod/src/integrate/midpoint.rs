@@ -209,6 +209,51 @@ struct ContractionMemory {
     later_uses: u32,
 }
 
+impl ContractionMemory {
+    /// The contraction that estimates the error of iterate `k` as the next correction:
+    /// after one correction the remembered first ratio (unless used `REMEASURE_AFTER` times
+    /// or the residual's first contraction `residual_ratio` grew past
+    /// `RESIDUAL_RATIO_GROWTH` times the remembered one), after two the remembered later
+    /// ratio, both with `CONTRACTION_SAFETY`; after more, this step's `ratio`
+    /// $\|\delta_k\|/\|\delta_{k-1}\|$ as $\theta/(1-\theta)$.
+    fn contraction(&self, k: usize, ratio: f64, residual_ratio: f64) -> Option<f64> {
+        match k {
+            1 => self
+                .first
+                .filter(|(_, rho)| {
+                    self.first_uses < REMEASURE_AFTER
+                        && residual_ratio <= RESIDUAL_RATIO_GROWTH * rho
+                })
+                .map(|(theta, _)| CONTRACTION_SAFETY * theta),
+            2 => self
+                .later
+                .filter(|_| self.later_uses < REMEASURE_AFTER)
+                .map(|theta| CONTRACTION_SAFETY * theta),
+            _ => (ratio < 0.5).then(|| ratio / (1.0 - ratio)),
+        }
+    }
+    /// Keep what a step measured: its first ratio (with its residual's first contraction)
+    /// and its largest later ratio.
+    fn record(&mut self, first: Option<f64>, later: Option<f64>, residual_ratio: f64) {
+        if let Some(theta) = first {
+            self.first = Some((theta, residual_ratio));
+            self.first_uses = 0;
+        }
+        if let Some(theta) = later {
+            self.later = Some(theta);
+            self.later_uses = 0;
+        }
+    }
+    /// Count a step accepted after `k` corrections by a remembered contraction.
+    fn used(&mut self, k: usize) {
+        match k {
+            1 => self.first_uses += 1,
+            2 => self.later_uses += 1,
+            _ => {}
+        }
+    }
+}
+
 /// How far above the tolerance a stagnating residual may be accepted as round-off.
 pub const ROUND_OFF_MARGIN: f64 = 100.0;
 
@@ -461,20 +506,7 @@ impl ImplicitMidpoint {
             // (only while the residual falls as a kept Jacobian's should)
             if !converged && !slow && newton_fraction > 0.0 && !refreshed_in_loop {
                 // the iterate's error: the next correction, estimated by the contraction
-                let theta = match iterations {
-                    1 => memory
-                        .first
-                        .filter(|(_, rho)| {
-                            memory.first_uses < REMEASURE_AFTER
-                                && residual_ratio <= RESIDUAL_RATIO_GROWTH * rho
-                        })
-                        .map(|(theta, _)| CONTRACTION_SAFETY * theta),
-                    2 => memory
-                        .later
-                        .filter(|_| memory.later_uses < REMEASURE_AFTER)
-                        .map(|theta| CONTRACTION_SAFETY * theta),
-                    _ => (ratio < 0.5).then(|| ratio / (1.0 - ratio)),
-                };
+                let theta = memory.contraction(iterations, ratio, residual_ratio);
                 if theta.is_some_and(|t| {
                     t < 0.5 && t * correction <= newton_fraction * first_correction
                 }) {
@@ -506,24 +538,10 @@ impl ImplicitMidpoint {
         }
         // what this step measured of the contraction, and the uses of what it relied on
         if !refreshed_in_loop {
-            let m = &mut self.contraction;
-            if let Some(theta) = measured_first {
-                *m = ContractionMemory {
-                    first: Some((theta, residual_ratio)),
-                    first_uses: 0,
-                    ..*m
-                };
-            }
-            if let Some(theta) = measured_later {
-                m.later = Some(theta);
-                m.later_uses = 0;
-            }
+            self.contraction
+                .record(measured_first, measured_later, residual_ratio);
         }
-        match accepted_at {
-            1 => self.contraction.first_uses += 1,
-            2 => self.contraction.later_uses += 1,
-            _ => {}
-        }
+        self.contraction.used(accepted_at);
         if accepted_at > 0 {
             self.stats.estimate_accepts += 1;
         }
