@@ -17,21 +17,18 @@ record_every = 1
 shape_snapshots = 0
 "#;
 
-/// The paper's Fig. 3 steel rod released from a large deflection (0.5 N at the tip).
-const STEEL: &str = r#"
-[rod]
-length_m = 0.4
-radius_m = 1.2e-3
-youngs_modulus_pa = 207e9
-density_kg_m3 = 8000
-[discretization]
-cells = 40
-[initial]
-tip_force_n = [0.5, 0.0, 0.0]
-[output]
-record_every = 1
-shape_snapshots = 0
-"#;
+/// A shipped example (its step 1e-4 s) with `edits` (each must match) at step `dt`.
+fn example_at(text: &str, edits: &[(&str, &str)], dt: f64) -> String {
+    let mut text = text.to_string();
+    for (from, to) in edits
+        .iter()
+        .chain(&[("dt_s = 1e-4", &*format!("dt_s = {dt}"))])
+    {
+        assert!(text.contains(from), "{from}");
+        text = text.replace(from, to);
+    }
+    text
+}
 
 /// A base scenario without `[time]` and `[solver]`, run at `dt` for `duration`.
 fn timed(base: &str, dt: f64, duration: f64) -> String {
@@ -110,24 +107,28 @@ fn small_amplitude_release_takes_about_one_solve_per_step() {
     keeps_the_converged_solution(|dt| timed(FIBER, dt, 0.05), 1e-4, 1.2);
 }
 
+/// The paper's Fig. 3 steel rod released from a large deflection (0.5 N at the tip).
 #[test]
 fn large_deflection_release_takes_at_most_two_and_a_half_solves_per_step() {
-    keeps_the_converged_solution(|dt| timed(STEEL, dt, 0.03), 1e-4, 2.5);
+    let fig03 = include_str!("../../../examples/paper/fig03_steel_release.toml");
+    let edits = [
+        ("duration_s = 1.0", "duration_s = 0.03"),
+        ("record_every = 10", "record_every = 1"),
+        ("shape_snapshots = 11", "shape_snapshots = 0"),
+    ];
+    keeps_the_converged_solution(|dt| example_at(fig03, &edits, dt), 1e-4, 2.5);
 }
 
 /// The paper's Fig. 12 closed loop (IDA-PBC at 10 kHz driving the tube to a set point): the
 /// controller's samples see the same plant as when every step converges to rtol.
 #[test]
 fn closed_loop_keeps_the_converged_solution() {
-    let fig12 = include_str!("../../../examples/paper/fig12_setpoint_2d.toml")
-        .replace("duration_s = 8.0", "duration_s = 0.3")
-        .replace("record_every = 20", "record_every = 1");
-    assert!(fig12.contains("dt_s = 1e-4"));
-    keeps_the_converged_solution(
-        |dt| fig12.replace("dt_s = 1e-4", &format!("dt_s = {dt}")),
-        1e-4,
-        1.2,
-    );
+    let fig12 = include_str!("../../../examples/paper/fig12_setpoint_2d.toml");
+    let edits = [
+        ("duration_s = 8.0", "duration_s = 0.3"),
+        ("record_every = 20", "record_every = 1"),
+    ];
+    keeps_the_converged_solution(|dt| example_at(fig12, &edits, dt), 1e-4, 1.2);
 }
 
 /// With damping and a driven port the scaling is not exact in one go (the clamp's voltage

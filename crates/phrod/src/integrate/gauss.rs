@@ -180,7 +180,8 @@ impl GaussLegendre4 {
         self.step_with_stage_inputs(sys, time, x, u, [u, u], dt)
     }
 
-    /// [`Self::step`] with the inputs at the stage times `time + C_i dt` (`stage_u`; order 4
+    /// [`Self::step`] with the inputs at the stage times `time + C_i dt` (`stage_u`, each as
+    /// long as `u`; order 4
     /// in a time-varying input): the stages' flows and the supply use them, the Newton matrix
     /// `u`. The supply is $\Delta t \sum_i b_i\, y_i \cdot u_i$.
     pub fn step_with_stage_inputs<S: PortHamiltonian>(
@@ -192,13 +193,10 @@ impl GaussLegendre4 {
         stage_u: [&[f64]; 2],
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        if stage_u
-            .iter()
-            .any(|v| v.len() != u.len() || !v.iter().all(|a| a.is_finite()))
-        {
-            return Err(StepError::NotFinite { time });
-        }
         check_step(time, x, u, dt)?;
+        for v in stage_u {
+            check_step(time, x, v, dt)?;
+        }
         let n = x.len();
         let q = sys.hessian_diagonal().to_vec();
         let x0 = x.to_vec();

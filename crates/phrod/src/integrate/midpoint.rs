@@ -567,13 +567,12 @@ impl ImplicitMidpoint {
             let target = 0.5 * norm0_sq + dt * power;
             let s = (target / (0.5 * after_sq)).sqrt();
             let limit = tol.max(newton_fraction * first_correction);
+            self.stats.energy_corrections += 1;
             if s.is_finite() && (s - 1.0).abs() * after_sq.sqrt() <= limit {
                 rescale = s;
-                self.stats.energy_corrections += 1;
             } else {
                 // second remedy: scale x_m, which moves it by at most |r| (exact for constant
                 // R and G, else to second order: repeated), one evaluation each
-                self.stats.energy_corrections += 1;
                 for _ in 0..ENERGY_CORRECTIONS {
                     let error = 2.0 * sums.xm_dot_r;
                     let denominator = 2.0 * sums.xm_norm_sq + dt * sums.dissipation;
