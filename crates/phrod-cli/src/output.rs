@@ -154,10 +154,9 @@ impl Observer for CsvObserver {
         self.images = Some(images.clone());
     }
 
-    fn on_progress(&mut self, done: usize, total: usize) {
+    fn on_progress(&mut self, done: usize, total: usize, t: f64) {
         self.progress.set_position(done as u64);
         if self.long {
-            let t = self.samples.last().map_or(0.0, |s| s.time);
             self.tenths.update(
                 "run",
                 done,

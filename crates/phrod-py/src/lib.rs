@@ -189,7 +189,7 @@ impl Observer for Keep {
     fn keep_going(&self) -> bool {
         self.signal.is_none()
     }
-    fn on_progress(&mut self, _done: usize, _total: usize) {
+    fn on_progress(&mut self, _done: usize, _total: usize, _time: f64) {
         // every 256 steps: take the GIL for a moment to run Python's signal handlers
         if let Err(e) = Python::attach(|py| py.check_signals()) {
             self.signal = Some(e);

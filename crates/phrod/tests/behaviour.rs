@@ -113,6 +113,39 @@ fn an_observer_can_stop_a_run() {
     assert_eq!(summary.steps, 9); // the sample at t = 0 and 9 steps
 }
 
+/// Progress reports the simulated time of the steps done, also where no sample is recorded
+/// between reports; the last report is the end of the run.
+#[test]
+fn progress_reports_the_simulated_time() {
+    #[derive(Default)]
+    struct Progress(Vec<(usize, usize, f64)>);
+    impl Observer for Progress {
+        fn on_sample(&mut self, _: &Sample) -> ControlFlow<()> {
+            ControlFlow::Continue(())
+        }
+        fn on_shape(&mut self, _: f64, _: &Shape) -> ControlFlow<()> {
+            ControlFlow::Continue(())
+        }
+        fn on_progress(&mut self, done: usize, total: usize, time: f64) {
+            self.0.push((done, total, time));
+        }
+    }
+    let s = scenario(
+        "[time]\nduration_s = 0.01\ndt_s = 1e-5\n[output]\nrecord_every = 100000\nshape_snapshots = 0",
+    );
+    let mut progress = Progress::default();
+    run_scenario(&s, &mut progress).unwrap();
+    assert!(progress.0.len() >= 3);
+    for &(done, total, time) in &progress.0 {
+        assert_eq!(total, 1000);
+        assert!(
+            (time - done as f64 * 1e-5).abs() < 1e-12,
+            "{done} steps at t = {time}"
+        );
+    }
+    assert_eq!(progress.0.last().unwrap().0, 1000);
+}
+
 /// With a pure proportional law (PD, b~ = 0) the command reveals the measurement:
 /// V = K~ (r - y_measured) / k_f. With `delay_samples = 3`, the measurement used at sample k
 /// is the true tip of sample k - 3 (the first sample's until the delay line has filled).

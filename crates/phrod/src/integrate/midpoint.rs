@@ -19,6 +19,7 @@
 //! and the residual evaluated again (exact for constant $R$ and $G$, a move of at most $\|r\|_E$).
 
 use super::newton_matrix::{newton_matrix, NewtonMatrix};
+use crate::math::lanes::{all_finite, lane_sums, weighted_norm_sq};
 use crate::ph::{PortHamiltonian, StepEnergy};
 
 /// Settings of the Newton solver.
@@ -408,7 +409,7 @@ impl ImplicitMidpoint {
             }
             _ => xm.extend_from_slice(x),
         }
-        let norm0_sq: f64 = x.iter().zip(q).map(|(a, qi)| qi * a * a).sum();
+        let norm0_sq = weighted_norm_sq(q, x);
         let mut r = std::mem::take(&mut self.r);
         r.resize(n, 0.0);
         let mut y = vec![0.0; u.len()];
@@ -470,12 +471,8 @@ impl ImplicitMidpoint {
             delta.clear();
             delta.extend(r.iter().map(|v| -v));
             lu.solve_in_place(delta);
-            let mut correction_sq = 0.0;
-            for ((a, d), qi) in xm.iter_mut().zip(delta.iter()).zip(q) {
-                *a += d;
-                correction_sq += qi * d * d;
-            }
-            let correction = correction_sq.sqrt();
+            xm.iter_mut().zip(delta.iter()).for_each(|(a, d)| *a += d);
+            let correction = weighted_norm_sq(q, delta).sqrt();
             iterations += 1;
             self.stats.newton_iterations += 1;
             let ratio = correction / last_correction;
@@ -556,14 +553,11 @@ impl ImplicitMidpoint {
         // about |E| / |x+|, stays within the tolerance Newton was held to
         let mut rescale = 1.0;
         if error.abs() > energy_tol {
-            let (mut after_sq, mut power) = (0.0, -sums.dissipation);
-            for ((a, b), qi) in xm.iter().zip(&x0).zip(q) {
-                let v = 2.0 * a - b;
-                after_sq += qi * v * v;
-            }
-            for (yi, ui) in y.iter().zip(u) {
-                power += yi * ui;
-            }
+            let [after_sq] = lane_sums(n, |i| {
+                let v = 2.0 * xm[i] - x0[i];
+                [q[i] * v * v]
+            });
+            let power = y.iter().zip(u).map(|(yi, ui)| yi * ui).sum::<f64>() - sums.dissipation;
             let target = 0.5 * norm0_sq + dt * power;
             let s = (target / (0.5 * after_sq)).sqrt();
             let limit = tol.max(newton_fraction * first_correction);
@@ -597,13 +591,11 @@ impl ImplicitMidpoint {
             _ => vec![0.0; n],
         };
         self.previous_increment = self.last_increment.take();
-        let mut after = 0.0;
-        for ((((xi, inc), a), b), qi) in x.iter_mut().zip(&mut increment).zip(&xm).zip(&x0).zip(q) {
+        for (((xi, inc), a), b) in x.iter_mut().zip(&mut increment).zip(&xm).zip(&x0) {
             *xi = rescale * (2.0 * a - b);
             *inc = *xi - b;
-            after += qi * *xi * *xi;
         }
-        after *= 0.5;
+        let after = 0.5 * weighted_norm_sq(q, x);
         self.last_increment = Some((increment, dt));
         let ranges = self
             .port_ranges
@@ -635,7 +627,7 @@ pub(super) fn check_step(time: f64, x: &[f64], u: &[f64], dt: f64) -> Result<(),
     if !(dt.is_finite() && dt > 0.0) {
         return Err(StepError::BadTimeStep { dt });
     }
-    if !(x.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
+    if !(all_finite(x) && all_finite(u)) {
         return Err(StepError::NotFinite { time });
     }
     Ok(())
@@ -665,14 +657,15 @@ fn midpoint_residual<S: PortHamiltonian>(
 ) -> ResidualSums {
     let dissipation = sys.flow(xm, u, r, y);
     let q = sys.hessian_diagonal();
-    let (mut xm_norm_sq, mut r_norm_sq, mut xm_dot_r) = (0.0, 0.0, 0.0);
-    for (((ri, a), b), qi) in r.iter_mut().zip(xm).zip(x0).zip(q) {
+    for ((ri, a), b) in r.iter_mut().zip(xm).zip(x0) {
         *ri = a - b - 0.5 * dt * *ri;
-        let qr = qi * *ri;
-        xm_norm_sq += qi * a * a;
-        r_norm_sq += qr * *ri;
-        xm_dot_r += qr * a;
     }
+    let n = r.len();
+    let (q, xm, r) = (&q[..n], &xm[..n], &r[..n]);
+    let [xm_norm_sq, r_norm_sq, xm_dot_r] = lane_sums(n, |i| {
+        let qr = q[i] * r[i];
+        [q[i] * xm[i] * xm[i], qr * r[i], qr * xm[i]]
+    });
     ResidualSums {
         dissipation,
         xm_norm_sq,

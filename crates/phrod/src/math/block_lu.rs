@@ -40,11 +40,43 @@ pub struct BlockTridiagonalLu {
     n: usize,
     /// Block k is `starts[k]..starts[k + 1]`.
     starts: Vec<usize>,
-    /// Per block k, column-major: $\hat D_k^{-1}$, $L_k$ (k >= 1) and the nonzero rows
-    /// `upper_rows[k]` of $B_k$ (k < last), at the offsets `offsets[k]`.
+    /// Per block k, column-major: $\hat D_k^{-1}$, the nonzero part of $L_k$ (k >= 1) and
+    /// that of $B_k$ (k < last), at the offsets `offsets[k]`.
     data: Vec<f64>,
     offsets: Vec<[usize; 3]>,
-    upper_rows: Vec<Range<usize>>,
+    /// The rows and columns (within the blocks) that hold the nonzero entries of $L_k$ and
+    /// $B_k$: a node couples to its neighbours through half of its states (the rod's strains
+    /// through the velocities), so the off-diagonal products are a quarter of full blocks.
+    lower: Vec<Patch>,
+    upper: Vec<Patch>,
+}
+
+/// The rectangle of a block that holds its nonzero entries: `rows` x `cols`, both ranges
+/// within the block (empty for a zero block).
+#[derive(Clone, Debug, Default)]
+struct Patch {
+    rows: Range<usize>,
+    cols: Range<usize>,
+}
+
+impl Patch {
+    /// The smallest rectangle holding the nonzero entries of `m`.
+    fn of(m: &Small) -> Self {
+        let row = |i: &usize| (0..m.cols).any(|j| m.at(*i, j) != 0.0);
+        let col = |j: &usize| (0..m.rows).any(|i| m.at(i, *j) != 0.0);
+        match (
+            (0..m.rows).find(row),
+            (0..m.rows).rev().find(row),
+            (0..m.cols).find(col),
+            (0..m.cols).rev().find(col),
+        ) {
+            (Some(r0), Some(r1), Some(c0), Some(c1)) => Self {
+                rows: r0..r1 + 1,
+                cols: c0..c1 + 1,
+            },
+            _ => Self::default(),
+        }
+    }
 }
 
 impl BlockTridiagonalLu {
@@ -60,33 +92,37 @@ impl BlockTridiagonalLu {
         };
         let mut data = Vec::new();
         let mut offsets = Vec::with_capacity(blocks);
-        let mut upper_rows = Vec::with_capacity(blocks);
+        let (mut lower, mut upper) = (Vec::with_capacity(blocks), Vec::with_capacity(blocks));
         let mut prev_inv: Option<Small> = None;
         for k in 0..blocks {
             let mut d = sub(k, k);
             let mut offset = [0; 3];
             offset[1] = data.len();
+            let mut patch = Patch::default();
             if let Some(prev) = &prev_inv {
                 let l = sub(k, k - 1).mul(prev);
                 d.sub_assign(&l.mul(&sub(k - 1, k)));
-                l.push_columns(&mut data, 0..l.rows);
+                patch = Patch::of(&l);
+                l.push_columns(&mut data, &patch);
             }
+            lower.push(patch);
             offset[2] = data.len();
-            let mut rows = 0..0;
+            let mut patch = Patch::default();
             if k + 1 < blocks {
                 let b = sub(k, k + 1);
-                let nonzero = |i: &usize| (0..b.cols).any(|j| b.at(*i, j) != 0.0);
-                if let (Some(first), Some(last)) =
-                    ((0..b.rows).find(nonzero), (0..b.rows).rev().find(nonzero))
-                {
-                    rows = first..last + 1;
-                }
-                b.push_columns(&mut data, rows.clone());
+                patch = Patch::of(&b);
+                b.push_columns(&mut data, &patch);
             }
-            upper_rows.push(rows);
+            upper.push(patch);
             let inv = d.inverse()?;
             offset[0] = data.len();
-            inv.push_columns(&mut data, 0..inv.rows);
+            inv.push_columns(
+                &mut data,
+                &Patch {
+                    rows: 0..inv.rows,
+                    cols: 0..inv.cols,
+                },
+            );
             offsets.push(offset);
             prev_inv = Some(inv);
         }
@@ -95,7 +131,8 @@ impl BlockTridiagonalLu {
             starts,
             data,
             offsets,
-            upper_rows,
+            lower,
+            upper,
         };
         // a-posteriori accuracy: solve M x = M t for a fixed test vector t
         let t: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * (i as f64 * 0.7).sin()).collect();
@@ -124,16 +161,22 @@ impl BlockTridiagonalLu {
         for k in 0..blocks {
             let rows = st[k]..st[k + 1];
             // (offset, row range, column range) of the three stored blocks
+            let shift = |r: &Range<usize>, start: usize| start + r.start..start + r.end;
             let mut parts = vec![(self.offsets[k][0], rows.clone(), rows.clone())];
             if k > 0 {
-                parts.push((self.offsets[k][1], rows.clone(), st[k - 1]..st[k]));
+                let p = &self.lower[k];
+                parts.push((
+                    self.offsets[k][1],
+                    shift(&p.rows, rows.start),
+                    shift(&p.cols, st[k - 1]),
+                ));
             }
             if k + 1 < blocks {
-                let r = &self.upper_rows[k];
+                let p = &self.upper[k];
                 parts.push((
                     self.offsets[k][2],
-                    rows.start + r.start..rows.start + r.end,
-                    st[k + 1]..st[k + 2],
+                    shift(&p.rows, rows.start),
+                    shift(&p.cols, st[k + 1]),
                 ));
             }
             for (offset, rr, cc) in parts {
@@ -183,38 +226,29 @@ impl BlockTridiagonalLu {
         // forward: y_k = b_k - L_k y_{k-1}
         for k in 1..blocks {
             let (done, rest) = b.split_at_mut(s[k]);
-            let prev = &done[s[k - 1]..];
-            let m = s[k + 1] - s[k];
+            let p = &self.lower[k];
+            let prev = &done[s[k - 1]..s[k]];
             mul(
                 &self.data[self.offsets[k][1]..],
-                prev,
-                &mut rest[..m],
+                &prev[p.cols.clone()],
+                &mut rest[p.rows.clone()],
                 Update::Subtract,
             );
         }
         // backward: x_k = D_k^-1 (y_k - B_k x_{k+1})
-        let mut t = [0.0; MAX_BLOCK];
         for k in (0..blocks).rev() {
             let (head, later) = b.split_at_mut(s[k + 1]);
             let own = &mut head[s[k]..];
-            let m = own.len();
             if k + 1 < blocks {
-                let rows = self.upper_rows[k].clone();
-                let next = &later[..s[k + 2] - s[k + 1]];
+                let p = &self.upper[k];
                 mul(
                     &self.data[self.offsets[k][2]..],
-                    next,
-                    &mut own[rows],
+                    &later[p.cols.clone()],
+                    &mut own[p.rows.clone()],
                     Update::Subtract,
                 );
             }
-            t[..m].copy_from_slice(own);
-            mul(
-                &self.data[self.offsets[k][0]..],
-                &t[..m],
-                own,
-                Update::Assign,
-            );
+            mul_in_place(&self.data[self.offsets[k][0]..], own);
         }
     }
 }
@@ -341,10 +375,10 @@ impl Small {
             v: inv,
         })
     }
-    /// Append rows `rows`, column by column.
-    fn push_columns(&self, dst: &mut Vec<f64>, rows: Range<usize>) {
-        for j in 0..self.cols {
-            dst.extend(rows.clone().map(|i| self.at(i, j)));
+    /// Append the entries of `patch`, column by column.
+    fn push_columns(&self, dst: &mut Vec<f64>, patch: &Patch) {
+        for j in patch.cols.clone() {
+            dst.extend(patch.rows.clone().map(|i| self.at(i, j)));
         }
     }
 }
@@ -366,21 +400,44 @@ fn mul(a: &[f64], x: &[f64], y: &mut [f64], update: Update) {
         0 => {}
         12 => write(y, columns_times::<12>(a, x), update),
         6 => write(y, columns_times::<6>(a, x), update),
+        24 => write(y, columns_times::<24>(a, x), update),
         rows => write(y, columns_times_any(a, x, rows), update),
     }
 }
 
-/// Three independent sets of accumulators (columns j mod 3): the dependent additions per
-/// entry, which bound the solve's latency, are a third of the column count.
+/// `y = A y` for the square column-major `A` (the product is formed before `y` is written).
+#[inline(always)]
+fn mul_in_place(a: &[f64], y: &mut [f64]) {
+    match y.len() {
+        0 => {}
+        12 => write(y, columns_times::<12>(a, y), Update::Assign),
+        24 => write(y, columns_times::<24>(a, y), Update::Assign),
+        rows => write(y, columns_times_any(a, y, rows), Update::Assign),
+    }
+}
+
+/// Two independent sets of accumulators (even and odd columns): the dependent additions per
+/// entry, which bound the solve's latency (each block's product waits on the previous
+/// block's), are half the column count.
 #[inline(always)]
 fn columns_times<const R: usize>(a: &[f64], x: &[f64]) -> [f64; R] {
-    let mut acc = [0.0; R];
-    for (col, xj) in a.chunks_exact(R).zip(x) {
+    let (mut even, mut odd) = ([0.0; R], [0.0; R]);
+    for (cols, xj) in a.chunks_exact(2 * R).zip(x.chunks_exact(2)) {
         for i in 0..R {
-            acc[i] += col[i] * xj;
+            even[i] += cols[i] * xj[0];
+            odd[i] += cols[R + i] * xj[1];
         }
     }
-    acc
+    if x.len() % 2 == 1 {
+        let (col, xj) = (&a[(x.len() - 1) * R..x.len() * R], x[x.len() - 1]);
+        for i in 0..R {
+            even[i] += col[i] * xj;
+        }
+    }
+    for i in 0..R {
+        even[i] += odd[i];
+    }
+    even
 }
 
 #[inline(always)]

@@ -1,8 +1,9 @@
 //! Small numerical building blocks: scalars with automatic differentiation, 3-vectors,
-//! rotations and a banded LU factorization.
+//! rotations, banded and block LU factorizations and sums in interleaved lanes.
 
 pub mod banded;
 pub mod block_lu;
+pub mod lanes;
 pub mod real;
 pub mod vec3;
 

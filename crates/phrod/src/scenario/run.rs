@@ -103,8 +103,8 @@ pub trait Observer {
     fn on_sample(&mut self, sample: &Sample) -> ControlFlow<()>;
     /// A centerline snapshot.
     fn on_shape(&mut self, time: f64, shape: &Shape) -> ControlFlow<()>;
-    /// Progress: steps done of total.
-    fn on_progress(&mut self, _done: usize, _total: usize) {}
+    /// Progress: steps done of total, at simulated time `time` (s).
+    fn on_progress(&mut self, _done: usize, _total: usize, _time: f64) {}
     /// Asked before every step: `false` ends the run with status `interrupted` (a user's stop
     /// request, such as Ctrl-C).
     fn keep_going(&self) -> bool {
@@ -410,7 +410,7 @@ pub fn run_scenario(
         let record = done.is_multiple_of(scenario.record_every) || done == steps;
         let flow = offer(&sim, observer, record);
         if done.is_multiple_of(256) || done == steps {
-            observer.on_progress(done, steps);
+            observer.on_progress(done, steps, sim.time());
         }
         if flow.is_break() {
             status = RunStatus::Stopped;
