@@ -156,9 +156,11 @@ fn single_mode_phase_matches_each_formula() {
 }
 
 /// gauss4 books the energy exactly from its stage values: damped, driven and closed-loop runs
-/// close their balance to round-off.
+/// close their balance to round-off, where the stages converged to the residual tolerance
+/// leave a balance error, by the scaling of the new state (a move within that tolerance).
 #[test]
 fn gauss4_energy_balance_is_exact() {
+    let mut corrections = 0;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     for (file, set) in [
         (
@@ -181,12 +183,14 @@ fn gauss4_energy_balance_is_exact() {
         let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
         let e = summary.energy.balance_max_rel_error;
         println!(
-            "{file}: balance {e:e}, {} iterations",
-            summary.newton_iterations
+            "{file}: balance {e:e}, {} iterations, {} of {} steps scaled onto the balance",
+            summary.newton_iterations, summary.energy_corrections, summary.steps
         );
         assert!(e < 1e-11, "{file}: relative balance error {e:e}");
         assert!(summary.energy.dissipated > 0.0);
+        corrections += summary.energy_corrections;
     }
+    assert!(corrections > 0, "the scaling was exercised");
 }
 
 /// The stage matrix keeps the block structure: one flow pair and one block solve per

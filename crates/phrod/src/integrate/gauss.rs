@@ -21,6 +21,7 @@
 use super::midpoint::{check_step, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
 use super::{MidpointSettings, SolverStats, StepError, StepReport};
+use crate::math::lanes::{lane_sums, weighted_norm_sq};
 use crate::math::BandedMatrix;
 use crate::ph::{PortHamiltonian, StepEnergy};
 
@@ -51,12 +52,17 @@ pub struct GaussLegendre4 {
     /// The last step's stage increments (interleaved) and its dt, for the predictor.
     last: Option<(Vec<f64>, f64)>,
     port_ranges: Option<Vec<std::ops::Range<usize>>>,
+    /// The stage evaluation's buffers.
+    scratch: Stages,
 }
 
-/// One evaluation of the stage residual.
+/// One evaluation of the stage residual (its buffers are reused from step to step).
+#[derive(Debug, Default, Clone)]
 struct Stages {
     /// `[Z_1[k], Z_2[k]]` residuals, interleaved.
     r: Vec<f64>,
+    /// The stage flows.
+    f: [Vec<f64>; 2],
     /// The stage outputs.
     y: [Vec<f64>; 2],
     /// The stage dissipation rates, W.
@@ -64,6 +70,44 @@ struct Stages {
     /// $\sum_k Q_k (r_{1,k}^2 + r_{2,k}^2)$ and $\max_i \sum_k Q_k X_{i,k}^2$.
     r_norm_sq: f64,
     stage_norm_sq: f64,
+}
+
+impl Stages {
+    /// The stage residuals $Z_i - \Delta t \sum_j a_{ij} f(x_0 + Z_j, u_j)$ of the increments
+    /// `z` (interleaved), with the stage states formed in `x`.
+    fn evaluate<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        x0: &[f64],
+        z: &[f64],
+        u: [&[f64]; 2],
+        dt: f64,
+        x: &mut [f64],
+    ) {
+        let n = x0.len();
+        let q = &sys.hessian_diagonal()[..n];
+        self.stage_norm_sq = 0.0;
+        for i in 0..2 {
+            for (k, xk) in x.iter_mut().enumerate() {
+                *xk = x0[k] + z[2 * k + i];
+            }
+            self.stage_norm_sq = self.stage_norm_sq.max(weighted_norm_sq(q, x));
+            self.f[i].resize(n, 0.0);
+            self.y[i].resize(u[i].len(), 0.0);
+            self.dissipation[i] = sys.flow(x, u[i], &mut self.f[i], &mut self.y[i]);
+        }
+        self.r.resize(2 * n, 0.0);
+        let ([f1, f2], r) = (&self.f, &mut self.r);
+        for (k, rk) in r.chunks_exact_mut(2).enumerate() {
+            for (i, ri) in rk.iter_mut().enumerate() {
+                *ri = z[2 * k + i] - dt * (A[i][0] * f1[k] + A[i][1] * f2[k]);
+            }
+        }
+        let r = &self.r[..2 * n];
+        self.r_norm_sq = lane_sums(n, |k| {
+            [q[k] * (r[2 * k] * r[2 * k] + r[2 * k + 1] * r[2 * k + 1])]
+        })[0];
+    }
 }
 
 impl GaussLegendre4 {
@@ -83,45 +127,6 @@ impl GaussLegendre4 {
         self.lu = None;
         self.last = None;
         self.port_ranges = None;
-    }
-
-    fn stages<S: PortHamiltonian>(
-        sys: &S,
-        x0: &[f64],
-        z: &[f64],
-        u: [&[f64]; 2],
-        dt: f64,
-        x: &mut [f64],
-    ) -> Stages {
-        let n = x0.len();
-        let q = sys.hessian_diagonal();
-        let mut f = [vec![0.0; n], vec![0.0; n]];
-        let mut y = [vec![0.0; u[0].len()], vec![0.0; u[1].len()]];
-        let mut dissipation = [0.0; 2];
-        let mut stage_norm_sq: f64 = 0.0;
-        for i in 0..2 {
-            for k in 0..n {
-                x[k] = x0[k] + z[2 * k + i];
-            }
-            stage_norm_sq = stage_norm_sq.max(x.iter().zip(q).map(|(a, qk)| qk * a * a).sum());
-            dissipation[i] = sys.flow(x, u[i], &mut f[i], &mut y[i]);
-        }
-        let mut r = vec![0.0; 2 * n];
-        let mut r_norm_sq = 0.0;
-        for k in 0..n {
-            for i in 0..2 {
-                let v = z[2 * k + i] - dt * (A[i][0] * f[0][k] + A[i][1] * f[1][k]);
-                r[2 * k + i] = v;
-                r_norm_sq += q[k] * v * v;
-            }
-        }
-        Stages {
-            r,
-            y,
-            dissipation,
-            r_norm_sq,
-            stage_norm_sq,
-        }
     }
 
     /// Factor $I - \Delta t (a \otimes J)$ with J at `xbar`, interleaved by state.
@@ -195,12 +200,12 @@ impl GaussLegendre4 {
     ) -> Result<StepReport, StepError> {
         check_step(time, x, u, dt)?;
         for v in stage_u {
-            check_step(time, x, v, dt)?;
+            check_step(time, &[], v, dt)?;
         }
         let n = x.len();
         let q = sys.hessian_diagonal().to_vec();
         let x0 = x.to_vec();
-        let norm0_sq: f64 = x0.iter().zip(&q).map(|(a, qk)| qk * a * a).sum();
+        let norm0_sq = weighted_norm_sq(&q, &x0);
         // predictor: the last step's stage increments, scaled to this dt
         let mut z = match &self.last {
             Some((z, h)) if z.len() == 2 * n => {
@@ -222,12 +227,11 @@ impl GaussLegendre4 {
         // the step's energy-balance error with the current stages, J
         // (the new state x0 + sqrt 3 (Z_2 - Z_1) is formed entry by entry, not stored)
         let balance = |st: &Stages, z: &[f64]| -> (f64, f64, f64) {
-            let mut after = 0.0;
-            for k in 0..n {
-                let x1 = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
-                after += q[k] * x1 * x1;
-            }
-            after *= 0.5;
+            let after = 0.5
+                * lane_sums(n, |k| {
+                    let x1 = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
+                    [q[k] * x1 * x1]
+                })[0];
             let supplied: f64 = (0..2)
                 .map(|i| {
                     0.5 * dt
@@ -242,17 +246,31 @@ impl GaussLegendre4 {
             let error = after - 0.5 * norm0_sq + dissipated - supplied;
             (error, after, dissipated)
         };
-        let check = |st: &Stages, error: f64| -> (f64, f64, bool) {
+        // (residual energy norm, its tolerance, the scaling of the new state that closes the
+        // energy balance if the step is accepted): the residual within tolerance, and the
+        // balance within its tolerance or closed by x+ <- s x+ with s^2 H(x+) = H(x) + supply
+        // - dissipation (the ledger kept at the stages; H is quadratic), when that moves x+ by
+        // no more than the residual's tolerance
+        let check = |st: &Stages, z: &[f64]| -> (f64, f64, Option<f64>) {
             let s = scale0.max(st.stage_norm_sq.sqrt());
             let res = st.r_norm_sq.sqrt();
             let tol = settings.rtol * s + settings.atol;
+            if res > tol {
+                return (res, tol, None);
+            }
             let energy_tol = 0.5 * settings.energy_rtol * s * s + settings.atol * s;
-            (res, tol, res <= tol && error.abs() <= energy_tol)
+            let (error, after, _) = balance(st, z);
+            if error.abs() <= energy_tol {
+                return (res, tol, Some(1.0));
+            }
+            let scale = ((after - error) / after).sqrt();
+            let accepted = scale.is_finite() && (scale - 1.0).abs() * (2.0 * after).sqrt() <= tol;
+            (res, tol, accepted.then_some(scale))
         };
         self.stats.residual_evaluations += 2;
-        let mut st = Self::stages(sys, &x0, &z, stage_u, dt, &mut stage_x);
-        let (mut error, _, _) = balance(&st, &z);
-        let (mut res, mut tol, mut converged) = check(&st, error);
+        let mut st = std::mem::take(&mut self.scratch);
+        st.evaluate(sys, &x0, &z, stage_u, dt, &mut stage_x);
+        let (mut res, mut tol, mut accepted) = check(&st, &z);
         let xbar = |z: &[f64]| -> Vec<f64> {
             (0..n)
                 .map(|k| x0[k] + 0.5 * (z[2 * k] + z[2 * k + 1]))
@@ -261,14 +279,14 @@ impl GaussLegendre4 {
         let mut refreshed = false;
         let mut fresh = false;
         if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
-            || (!converged && sys.jacobian_regime(&xbar(&z)) != self.regime)
+            || (accepted.is_none() && sys.jacobian_regime(&xbar(&z)) != self.regime)
         {
             self.refactor(sys, &xbar(&z), u, dt, time, false)?;
             refreshed = true;
             fresh = true;
         }
         let mut iterations = 0;
-        while !converged {
+        while accepted.is_none() {
             if iterations >= settings.max_iterations || !res.is_finite() {
                 return Err(StepError::NoConvergence {
                     time,
@@ -285,15 +303,14 @@ impl GaussLegendre4 {
             self.stats.newton_iterations += 1;
             let previous = res;
             self.stats.residual_evaluations += 2;
-            st = Self::stages(sys, &x0, &z, stage_u, dt, &mut stage_x);
-            (error, _, _) = balance(&st, &z);
-            (res, tol, converged) = check(&st, error);
+            st.evaluate(sys, &x0, &z, stage_u, dt, &mut stage_x);
+            (res, tol, accepted) = check(&st, &z);
             let contraction = if iterations >= 3 {
                 settings.refresh_contraction.min(0.05)
             } else {
                 settings.refresh_contraction
             };
-            if !converged && (res.is_nan() || res > contraction * previous) {
+            if accepted.is_none() && (res.is_nan() || res > contraction * previous) {
                 if fresh && res > 0.5 * previous && res <= ROUND_OFF_MARGIN * tol {
                     // at the round-off floor of the stage residual
                     self.stats.round_off_accepts += 1;
@@ -308,9 +325,15 @@ impl GaussLegendre4 {
             }
         }
         self.stats.steps += 1;
-        let (_, after, dissipated) = balance(&st, &z);
+        let (_, mut after, dissipated) = balance(&st, &z);
+        // (a step accepted at the round-off floor keeps its state as it is)
+        let rescale = accepted.unwrap_or(1.0);
+        if rescale != 1.0 {
+            self.stats.energy_corrections += 1;
+            after *= rescale * rescale;
+        }
         for (k, xk) in x.iter_mut().enumerate() {
-            *xk = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
+            *xk = rescale * (x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]));
         }
         let ranges = self
             .port_ranges
@@ -330,6 +353,7 @@ impl GaussLegendre4 {
             })
             .collect();
         self.last = Some((z, dt));
+        self.scratch = st;
         Ok(StepReport {
             iterations,
             refreshed_jacobian: refreshed,
