@@ -166,3 +166,26 @@ shape_snapshots = 0
     // 60 V near the second mode: the chord contracts by about 1e-3, two solves per step
     assert!(solves_per_step(&summary) < 2.5);
 }
+
+/// A release that decays far from its preload: the Jacobian factored at the start drifts from
+/// the state, and steps would take two corrections each (1.82 solves per step over 10 s before
+/// the slow-step refresh); a refresh after a run of slow steps brings them back to one, at
+/// the cost of a few factorizations, with the balance to round-off.
+#[test]
+fn a_decaying_release_refreshes_its_drifted_jacobian() {
+    let base = FIBER
+        .replace(
+            "preset = \"paper_fiber\"",
+            "preset = \"paper_fiber\"\n[rod.damping]\nfirst_mode_damping_ratio = 0.005",
+        )
+        .replace("record_every = 1", "record_every = 1000");
+    let (summary, _) = run(&timed(&base, 1e-4, 5.0), "");
+    let solves = summary.newton_iterations as f64 / summary.steps as f64;
+    println!(
+        "5 s damped release: {solves:.3} solves per step, {} factorizations, balance {:.1e}",
+        summary.factorizations, summary.energy.balance_max_rel_error
+    );
+    assert!(solves <= 1.2, "{solves}");
+    assert!(summary.factorizations <= 5, "{}", summary.factorizations);
+    assert!(summary.energy.balance_max_rel_error < 1e-11);
+}

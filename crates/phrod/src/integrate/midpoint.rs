@@ -255,6 +255,72 @@ impl ContractionMemory {
     }
 }
 
+/// Steps in a row that took two or more corrections with a kept Jacobian after which it is
+/// refreshed at the next step's start: one refresh (a Jacobian and a factorization, about 300
+/// us at 20 cells) costs about as much as 150 extra corrections (a solve and a flow, 2 us), so
+/// a kept matrix that has drifted from the state (a release decaying from its preload) pays
+/// for a refresh within a few hundred steps.
+const REFRESH_AFTER_SLOW_STEPS: u32 = 64;
+/// Steps after such a refresh within which one step accepted after a single correction shows
+/// that the refresh helped; if none is, the next such refresh waits twice as long.
+const REFRESH_PROBE_STEPS: u32 = 8;
+
+/// When to refresh a kept Jacobian that still converges, but in two or more corrections per
+/// step where a fresh one would take one.
+#[derive(Debug, Clone, Copy)]
+struct SlowStepRefresh {
+    /// Steps in a row that took two or more corrections.
+    slow: u32,
+    /// Slow steps after which to refresh (doubled when a refresh did not help).
+    after: u32,
+    /// Steps since the last such refresh, while it is on probation, and whether one of them
+    /// was fast.
+    probe: Option<(u32, bool)>,
+}
+
+impl Default for SlowStepRefresh {
+    fn default() -> Self {
+        Self {
+            slow: 0,
+            after: REFRESH_AFTER_SLOW_STEPS,
+            probe: None,
+        }
+    }
+}
+
+impl SlowStepRefresh {
+    /// Whether the next step should start with a fresh Jacobian (and counts it as done).
+    fn due(&mut self) -> bool {
+        if self.slow < self.after {
+            return false;
+        }
+        self.slow = 0;
+        self.probe = Some((0, false));
+        true
+    }
+    /// Count a step: `corrections` taken, `refreshed_in_loop` whether it refreshed itself,
+    /// `estimated` whether the Newton error test was on (without it every step takes two or
+    /// more corrections, and a refresh cannot change that).
+    fn record(&mut self, corrections: usize, refreshed_in_loop: bool, estimated: bool) {
+        let fast = corrections <= 1;
+        self.slow = if fast || refreshed_in_loop || !estimated {
+            0
+        } else {
+            self.slow + 1
+        };
+        if let Some((steps, any_fast)) = self.probe {
+            let (steps, any_fast) = (steps + 1, any_fast || fast);
+            self.probe = Some((steps, any_fast));
+            if steps >= REFRESH_PROBE_STEPS {
+                if !any_fast {
+                    self.after = self.after.saturating_mul(2);
+                }
+                self.probe = None;
+            }
+        }
+    }
+}
+
 /// How far above the tolerance a stagnating residual may be accepted as round-off.
 pub const ROUND_OFF_MARGIN: f64 = 100.0;
 
@@ -294,6 +360,8 @@ pub struct ImplicitMidpoint {
     floor_ratio: f64,
     /// The chord's contraction as last measured.
     contraction: ContractionMemory,
+    /// When a kept Jacobian that makes steps slow is refreshed.
+    slow_refresh: SlowStepRefresh,
     /// The input ranges of the system's ports (asked once, not at every step).
     port_ranges: Option<Vec<std::ops::Range<usize>>>,
     /// Scratch vectors: Newton correction, start state, midpoint, residual.
@@ -315,6 +383,7 @@ impl ImplicitMidpoint {
             regime: 0,
             floor_ratio: 0.0,
             contraction: ContractionMemory::default(),
+            slow_refresh: SlowStepRefresh::default(),
             port_ranges: None,
             delta: Vec::new(),
             x0: Vec::new(),
@@ -339,6 +408,7 @@ impl ImplicitMidpoint {
         self.previous_increment = None;
         self.floor_ratio = 0.0;
         self.contraction = ContractionMemory::default();
+        self.slow_refresh = SlowStepRefresh::default();
     }
 
     fn refactor<S: PortHamiltonian>(
@@ -443,6 +513,13 @@ impl ImplicitMidpoint {
             self.refactor(sys, &xm, u, dt, time, false)?;
             refreshed = true;
             fresh_jacobian = true;
+        } else if !converged && self.slow_refresh.due() {
+            // the kept matrix converges, but slowly: refresh it, and measure its contraction
+            // afresh
+            self.refactor(sys, &xm, u, dt, time, false)?;
+            self.contraction = ContractionMemory::default();
+            refreshed = true;
+            fresh_jacobian = true;
         }
         // the Newton error test: corrections' energy norms and the contractions measured
         let newton_fraction = if extrapolated {
@@ -539,6 +616,8 @@ impl ImplicitMidpoint {
                 .record(measured_first, measured_later, residual_ratio);
         }
         self.contraction.used(accepted_at);
+        self.slow_refresh
+            .record(iterations, refreshed_in_loop, newton_fraction > 0.0);
         if accepted_at > 0 {
             self.stats.estimate_accepts += 1;
         }

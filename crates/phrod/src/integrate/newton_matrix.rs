@@ -93,6 +93,14 @@ impl NewtonMatrix {
         self.solve(b, false);
     }
 
+    /// The block factors, when the block path is in use.
+    pub fn block_factors(&self) -> Option<&BlockTridiagonalLu> {
+        match &self.factors {
+            Factors::Block(lu) => Some(lu),
+            Factors::Banded { .. } => None,
+        }
+    }
+
     fn solve(&self, b: &mut [f64], dispatch: bool) {
         match &self.factors {
             Factors::Block(lu) if dispatch => lu.solve_in_place(b),
@@ -144,6 +152,37 @@ mod tests {
             // measured 5e-13 and 8e-10: the error grows like eps (omega_max dt)^2 (no pivoting
             // between blocks); 1e-8 is a hundredth of the block path's acceptance bound
             assert!(rel < 1e-8, "dt {dt}: {rel:e}");
+        }
+    }
+
+    /// The block solve multiplies only the rectangles of L_k and B_k that couple neighbouring
+    /// blocks. Without damping the strains of node k couple only to the velocities of nodes
+    /// k - 1 and k, so the partition takes blocks of 6 states (velocities, then strains) and
+    /// every coupling is 6 x 6; the damping R = A^T B A couples velocities to the velocities of
+    /// both neighbours, so the blocks are the nodes' 12 states, L_k = C_k D_{k-1}^-1 is full
+    /// and B_k has 6 nonzero rows.
+    #[test]
+    fn block_factors_keep_the_rods_coupling_pattern() {
+        for (zeta, size, lower, upper) in [(0.0, 6, (6, 6), (6, 6)), (0.01, 12, (12, 12), (6, 12))]
+        {
+            let mut rod = crate::rod::RodBuilder::paper_fiber();
+            if zeta > 0.0 {
+                rod = rod.first_mode_damping_ratio(zeta);
+            }
+            let grid = RodGrid::new(rod.build().unwrap(), 10).unwrap();
+            let n = grid.state_dim();
+            let x: Vec<f64> = (0..n).map(|i| 1e-4 * (i as f64 * 0.37).sin()).collect();
+            let m = newton_matrix(&grid, &x, &grid.zero_input(), 1e-4);
+            let lu = NewtonMatrix::factor(m, grid.hessian_diagonal(), 1e-4, false).unwrap();
+            let block = lu.block_factors().expect("the block path");
+            let (sizes, shapes) = (block.block_sizes(), block.coupling_shapes());
+            println!("zeta {zeta}: blocks {sizes:?}\n  L, B rectangles {shapes:?}");
+            assert_eq!(sizes.iter().sum::<usize>(), n);
+            // (the partition may start half a node in: the first blocks and the last differ)
+            for k in 3..sizes.len() - 1 {
+                assert_eq!(sizes[k], size, "zeta {zeta}, block {k}");
+                assert_eq!(shapes[k], [lower, upper], "zeta {zeta}, block {k}");
+            }
         }
     }
 }

@@ -195,6 +195,17 @@ impl BlockTridiagonalLu {
         self.starts.windows(2).map(|w| w[1] - w[0]).collect()
     }
 
+    /// The shapes (rows, columns) of the stored nonzero rectangles of $L_k$ (k >= 1) and of
+    /// $B_k$ (k < last), per block.
+    pub fn coupling_shapes(&self) -> Vec<[(usize, usize); 2]> {
+        let shape = |p: &Patch| (p.rows.len(), p.cols.len());
+        self.lower
+            .iter()
+            .zip(&self.upper)
+            .map(|(l, u)| [shape(l), shape(u)])
+            .collect()
+    }
+
     /// Solve `M x = b` in place.
     #[allow(unsafe_code)]
     pub fn solve_in_place(&self, b: &mut [f64]) {
