@@ -261,9 +261,9 @@ impl ContractionMemory {
 /// a kept matrix that has drifted from the state (a release decaying from its preload) pays
 /// for a refresh within a few hundred steps.
 const REFRESH_AFTER_SLOW_STEPS: u32 = 64;
-/// Steps after such a refresh within which one step accepted after a single correction shows
-/// that the refresh helped; if none is, the next such refresh waits twice as long.
-const REFRESH_PROBE_STEPS: u32 = 8;
+/// Steps taken in one correction between two such refreshes for which the first paid for
+/// itself (about its cost in corrections); if fewer were, the wait doubles.
+const REFRESH_PAYBACK_STEPS: u32 = 128;
 
 /// When to refresh a kept Jacobian that still converges, but in two or more corrections per
 /// step where a fresh one would take one.
@@ -271,11 +271,10 @@ const REFRESH_PROBE_STEPS: u32 = 8;
 struct SlowStepRefresh {
     /// Steps in a row that took two or more corrections.
     slow: u32,
-    /// Slow steps after which to refresh (doubled when a refresh did not help).
+    /// Slow steps after which to refresh (doubled when a refresh did not pay).
     after: u32,
-    /// Steps since the last such refresh, while it is on probation, and whether one of them
-    /// was fast.
-    probe: Option<(u32, bool)>,
+    /// Steps taken in one correction since the last such refresh, if there was one.
+    fast_since_refresh: Option<u32>,
 }
 
 impl Default for SlowStepRefresh {
@@ -283,7 +282,7 @@ impl Default for SlowStepRefresh {
         Self {
             slow: 0,
             after: REFRESH_AFTER_SLOW_STEPS,
-            probe: None,
+            fast_since_refresh: None,
         }
     }
 }
@@ -295,7 +294,14 @@ impl SlowStepRefresh {
             return false;
         }
         self.slow = 0;
-        self.probe = Some((0, false));
+        if self
+            .fast_since_refresh
+            .is_some_and(|fast| fast < REFRESH_PAYBACK_STEPS)
+        {
+            // the last refresh did not pay for itself: wait twice as long from now on
+            self.after = self.after.saturating_mul(2);
+        }
+        self.fast_since_refresh = Some(0);
         true
     }
     /// Count a step: `corrections` taken, `refreshed_in_loop` whether it refreshed itself,
@@ -308,15 +314,8 @@ impl SlowStepRefresh {
         } else {
             self.slow + 1
         };
-        if let Some((steps, any_fast)) = self.probe {
-            let (steps, any_fast) = (steps + 1, any_fast || fast);
-            self.probe = Some((steps, any_fast));
-            if steps >= REFRESH_PROBE_STEPS {
-                if !any_fast {
-                    self.after = self.after.saturating_mul(2);
-                }
-                self.probe = None;
-            }
+        if let Some(n) = self.fast_since_refresh.as_mut().filter(|_| fast) {
+            *n = n.saturating_add(1);
         }
     }
 }
