@@ -168,9 +168,10 @@ shape_snapshots = 0
 }
 
 /// A release that decays far from its preload: the Jacobian factored at the start drifts from
-/// the state, and steps would take two corrections each (1.82 solves per step over 10 s before
-/// the slow-step refresh); a refresh after a run of slow steps brings them back to one, at
-/// the cost of a few factorizations, with the balance to round-off.
+/// the state, and more and more steps take two corrections (1.55 solves per step over these
+/// 5 s with the refresh switched off, measured by setting `REFRESH_AFTER_SLOW_STEPS` to
+/// `u32::MAX`); a refresh after a run of slow steps brings them back to one, at the cost of a
+/// few factorizations, with the balance to round-off.
 #[test]
 fn a_decaying_release_refreshes_its_drifted_jacobian() {
     let base = FIBER

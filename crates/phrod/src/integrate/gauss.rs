@@ -21,7 +21,7 @@
 use super::midpoint::{check_step, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
 use super::{MidpointSettings, SolverStats, StepError, StepReport};
-use crate::math::lanes::{lane_sums, weighted_norm_sq};
+use crate::math::lanes::lane_sums;
 use crate::math::BandedMatrix;
 use crate::ph::{PortHamiltonian, StepEnergy};
 
@@ -91,7 +91,7 @@ impl Stages {
             for (k, xk) in x.iter_mut().enumerate() {
                 *xk = x0[k] + z[2 * k + i];
             }
-            self.stage_norm_sq = self.stage_norm_sq.max(weighted_norm_sq(q, x));
+            self.stage_norm_sq = self.stage_norm_sq.max(sys.energy_norm_sq(x));
             self.f[i].resize(n, 0.0);
             self.y[i].resize(u[i].len(), 0.0);
             self.dissipation[i] = sys.flow(x, u[i], &mut self.f[i], &mut self.y[i]);
@@ -198,14 +198,11 @@ impl GaussLegendre4 {
         stage_u: [&[f64]; 2],
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        check_step(time, x, u, dt)?;
-        for v in stage_u {
-            check_step(time, &[], v, dt)?;
-        }
+        check_step(time, x, &[u, stage_u[0], stage_u[1]], dt)?;
         let n = x.len();
         let q = sys.hessian_diagonal().to_vec();
         let x0 = x.to_vec();
-        let norm0_sq = weighted_norm_sq(&q, &x0);
+        let norm0_sq = sys.energy_norm_sq(&x0);
         // predictor: the last step's stage increments, scaled to this dt
         let mut z = match &self.last {
             Some((z, h)) if z.len() == 2 * n => {
@@ -246,12 +243,13 @@ impl GaussLegendre4 {
             let error = after - 0.5 * norm0_sq + dissipated - supplied;
             (error, after, dissipated)
         };
-        // (residual energy norm, its tolerance, the scaling of the new state that closes the
-        // energy balance if the step is accepted): the residual within tolerance, and the
-        // balance within its tolerance or closed by x+ <- s x+ with s^2 H(x+) = H(x) + supply
-        // - dissipation (the ledger kept at the stages; H is quadratic), when that moves x+ by
-        // no more than the residual's tolerance
-        let check = |st: &Stages, z: &[f64]| -> (f64, f64, Option<f64>) {
+        // (residual energy norm, its tolerance, and if the step is accepted: the scaling of the
+        // new state that closes the energy balance, the unscaled H(x+) and the dissipated
+        // energy): the residual within tolerance, and the balance within its tolerance or
+        // closed by x+ <- s x+ with s^2 H(x+) = H(x) + supply - dissipation (the ledger kept
+        // at the stages; H is quadratic), when that moves x+ by no more than the residual's
+        // tolerance
+        let check = |st: &Stages, z: &[f64]| -> (f64, f64, Option<(f64, f64, f64)>) {
             let s = scale0.max(st.stage_norm_sq.sqrt());
             let res = st.r_norm_sq.sqrt();
             let tol = settings.rtol * s + settings.atol;
@@ -259,13 +257,13 @@ impl GaussLegendre4 {
                 return (res, tol, None);
             }
             let energy_tol = 0.5 * settings.energy_rtol * s * s + settings.atol * s;
-            let (error, after, _) = balance(st, z);
+            let (error, after, dissipated) = balance(st, z);
             if error.abs() <= energy_tol {
-                return (res, tol, Some(1.0));
+                return (res, tol, Some((1.0, after, dissipated)));
             }
             let scale = ((after - error) / after).sqrt();
             let accepted = scale.is_finite() && (scale - 1.0).abs() * (2.0 * after).sqrt() <= tol;
-            (res, tol, accepted.then_some(scale))
+            (res, tol, accepted.then_some((scale, after, dissipated)))
         };
         self.stats.residual_evaluations += 2;
         let mut st = std::mem::take(&mut self.scratch);
@@ -325,9 +323,11 @@ impl GaussLegendre4 {
             }
         }
         self.stats.steps += 1;
-        let (_, mut after, dissipated) = balance(&st, &z);
         // (a step accepted at the round-off floor keeps its state as it is)
-        let rescale = accepted.unwrap_or(1.0);
+        let (rescale, mut after, dissipated) = accepted.unwrap_or_else(|| {
+            let (_, after, dissipated) = balance(&st, &z);
+            (1.0, after, dissipated)
+        });
         if rescale != 1.0 {
             self.stats.energy_corrections += 1;
             after *= rescale * rescale;

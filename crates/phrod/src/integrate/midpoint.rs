@@ -19,7 +19,7 @@
 //! and the residual evaluated again (exact for constant $R$ and $G$, a move of at most $\|r\|_E$).
 
 use super::newton_matrix::{newton_matrix, NewtonMatrix};
-use crate::math::lanes::{all_finite, lane_sums, weighted_norm_sq};
+use crate::math::lanes::{all_finite, lane_sums};
 use crate::ph::{PortHamiltonian, StepEnergy};
 
 /// Settings of the Newton solver.
@@ -445,7 +445,7 @@ impl ImplicitMidpoint {
         u: &[f64],
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        check_step(time, x, u, dt)?;
+        check_step(time, x, &[u], dt)?;
         let n = x.len();
         let q = sys.hessian_diagonal();
         // start state, predictor (half the last increment, scaled to this dt: first order in
@@ -478,7 +478,7 @@ impl ImplicitMidpoint {
             }
             _ => xm.extend_from_slice(x),
         }
-        let norm0_sq = weighted_norm_sq(q, x);
+        let norm0_sq = sys.energy_norm_sq(x);
         let mut r = std::mem::take(&mut self.r);
         r.resize(n, 0.0);
         let mut y = vec![0.0; u.len()];
@@ -548,7 +548,7 @@ impl ImplicitMidpoint {
             delta.extend(r.iter().map(|v| -v));
             lu.solve_in_place(delta);
             xm.iter_mut().zip(delta.iter()).for_each(|(a, d)| *a += d);
-            let correction = weighted_norm_sq(q, delta).sqrt();
+            let correction = sys.energy_norm_sq(delta).sqrt();
             iterations += 1;
             self.stats.newton_iterations += 1;
             let ratio = correction / last_correction;
@@ -673,7 +673,7 @@ impl ImplicitMidpoint {
             *xi = rescale * (2.0 * a - b);
             *inc = *xi - b;
         }
-        let after = 0.5 * weighted_norm_sq(q, x);
+        let after = sys.energy(x);
         self.last_increment = Some((increment, dt));
         let ranges = self
             .port_ranges
@@ -700,12 +700,17 @@ impl ImplicitMidpoint {
     }
 }
 
-/// A step's arguments: a finite dt > 0, a finite state and finite inputs.
-pub(super) fn check_step(time: f64, x: &[f64], u: &[f64], dt: f64) -> Result<(), StepError> {
+/// A step's arguments: a finite dt > 0, a finite state and finite inputs (each of `inputs`).
+pub(super) fn check_step(
+    time: f64,
+    x: &[f64],
+    inputs: &[&[f64]],
+    dt: f64,
+) -> Result<(), StepError> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(StepError::BadTimeStep { dt });
     }
-    if !(all_finite(x) && all_finite(u)) {
+    if !(all_finite(x) && inputs.iter().all(|u| all_finite(u))) {
         return Err(StepError::NotFinite { time });
     }
     Ok(())

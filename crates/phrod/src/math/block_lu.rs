@@ -45,8 +45,8 @@ pub struct BlockTridiagonalLu {
     data: Vec<f64>,
     offsets: Vec<[usize; 3]>,
     /// The rows and columns (within the blocks) that hold the nonzero entries of $L_k$ and
-    /// $B_k$: a node couples to its neighbours through half of its states (the rod's strains
-    /// through the velocities), so the off-diagonal products are a quarter of full blocks.
+    /// $B_k$: only those are stored and multiplied (for the damped rod $B_k$ has half its
+    /// rows, $L_k = C_k \hat D_{k-1}^{-1}$ is full).
     lower: Vec<Patch>,
     upper: Vec<Patch>,
 }
@@ -60,6 +60,13 @@ struct Patch {
 }
 
 impl Patch {
+    /// All of `m`.
+    fn full(m: &Small) -> Self {
+        Self {
+            rows: 0..m.rows,
+            cols: 0..m.cols,
+        }
+    }
     /// The smallest rectangle holding the nonzero entries of `m`.
     fn of(m: &Small) -> Self {
         let row = |i: &usize| (0..m.cols).any(|j| m.at(*i, j) != 0.0);
@@ -116,13 +123,7 @@ impl BlockTridiagonalLu {
             upper.push(patch);
             let inv = d.inverse()?;
             offset[0] = data.len();
-            inv.push_columns(
-                &mut data,
-                &Patch {
-                    rows: 0..inv.rows,
-                    cols: 0..inv.cols,
-                },
-            );
+            inv.push_columns(&mut data, &Patch::full(&inv));
             offsets.push(offset);
             prev_inv = Some(inv);
         }
@@ -404,7 +405,8 @@ enum Update {
 }
 
 /// `y = A x` or `y -= A x` for the column-major `A` with `x.len()` columns and `y.len()` rows:
-/// a sum of scaled columns into accumulators (registers for the node-sized blocks).
+/// a sum of scaled columns into accumulators (registers for the sizes the rod's blocks have:
+/// 6 and 12 states, 24 for gauss4's two stages; [`mul_in_place`] takes the same sizes).
 #[inline(always)]
 fn mul(a: &[f64], x: &[f64], y: &mut [f64], update: Update) {
     match y.len() {
@@ -422,6 +424,7 @@ fn mul_in_place(a: &[f64], y: &mut [f64]) {
     match y.len() {
         0 => {}
         12 => write(y, columns_times::<12>(a, y), Update::Assign),
+        6 => write(y, columns_times::<6>(a, y), Update::Assign),
         24 => write(y, columns_times::<24>(a, y), Update::Assign),
         rows => write(y, columns_times_any(a, y, rows), Update::Assign),
     }

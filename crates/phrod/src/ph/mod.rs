@@ -64,20 +64,12 @@ pub trait PortHamiltonian {
 
     /// The stored energy $H(x)$.
     fn energy(&self, x: &[f64]) -> f64 {
-        0.5 * self
-            .hessian_diagonal()
-            .iter()
-            .zip(x)
-            .map(|(q, v)| q * v * v)
-            .sum::<f64>()
+        0.5 * self.energy_norm_sq(x)
     }
-    /// The squared energy norm $\sum_i Q_i r_i^2$ (twice the energy of `r`).
+    /// The squared energy norm $\sum_i Q_i r_i^2$ (twice the energy of `r`), summed in
+    /// interleaved lanes ([`crate::math::lanes`]).
     fn energy_norm_sq(&self, r: &[f64]) -> f64 {
-        self.hessian_diagonal()
-            .iter()
-            .zip(r)
-            .map(|(q, v)| q * v * v)
-            .sum()
+        crate::math::lanes::weighted_norm_sq(self.hessian_diagonal(), r)
     }
 }
 
