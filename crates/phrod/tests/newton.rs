@@ -70,9 +70,23 @@ fn solves_per_step(s: &RunSummary) -> f64 {
 /// estimated contraction's own error (a safety factor 2 covers it).
 /// `at(dt)` is the scenario's text at step dt.
 fn keeps_the_converged_solution(at: impl Fn(f64) -> String, dt: f64, max_solves: f64) {
-    let (fast, fast_rec) = run(&at(dt), "");
-    let (strict, strict_rec) = run(&at(dt), "newton_fraction = 0");
-    let (_, fine_rec) = run(&at(dt / 4.0), "newton_fraction = 0");
+    keeps_the_converged_solution_with("", at, dt, max_solves, 0.5);
+}
+
+/// [`keeps_the_converged_solution`] with these `[solver]` lines (the method); where the
+/// residual test alone takes more than 1.5 solves per step, more than `estimate_share` of the
+/// steps must be accepted by the error estimate.
+fn keeps_the_converged_solution_with(
+    solver: &str,
+    at: impl Fn(f64) -> String,
+    dt: f64,
+    max_solves: f64,
+    estimate_share: f64,
+) {
+    let strict_solver = format!("{solver}\nnewton_fraction = 0");
+    let (fast, fast_rec) = run(&at(dt), solver);
+    let (strict, strict_rec) = run(&at(dt), &strict_solver);
+    let (_, fine_rec) = run(&at(dt / 4.0), &strict_solver);
     let newton = deviation(&fast_rec, &strict_rec, 1);
     let discretization = deviation(&strict_rec, &fine_rec, 4);
     println!(
@@ -90,7 +104,10 @@ fn keeps_the_converged_solution(at: impl Fn(f64) -> String, dt: f64, max_solves:
     assert!(solves_per_step(&fast) <= max_solves, "{fast:?}");
     if solves_per_step(&strict) > 1.5 {
         // where the residual test alone takes more than one solve, the estimate accepts
-        assert!(fast.newton_estimate_accepts > fast.steps / 2);
+        assert!(
+            fast.newton_estimate_accepts as f64 > estimate_share * fast.steps as f64,
+            "{fast:?}"
+        );
     }
     // the balance to round-off: the scaling holds each step to 1e-14 of the stored energy,
     // the run's sum of steps to a few 1e-14
@@ -105,6 +122,25 @@ fn keeps_the_converged_solution(at: impl Fn(f64) -> String, dt: f64, max_solves:
 #[test]
 fn small_amplitude_release_takes_about_one_solve_per_step() {
     keeps_the_converged_solution(|dt| timed(FIBER, dt, 0.05), 1e-4, 1.2);
+}
+
+/// gauss4's error test (the estimated error within the residual's tolerance) and its
+/// predictor (the last step's collocation polynomial continued): the same solution as
+/// converging the stage residual to rtol. Under a smooth drive one solve per step; a release
+/// excites the unresolved modes, which no predictor follows, and takes about three.
+#[test]
+fn gauss4_keeps_the_converged_solution() {
+    let sine = concat!(
+        include_str!("../../../examples/paper/fig09_sine_5Hz.toml"),
+        "\n"
+    );
+    let edits = [
+        ("duration_s = 2.2", "duration_s = 0.2"),
+        ("record_every = 10", "record_every = 1"),
+    ];
+    let gauss4 = "method = \"gauss4\"";
+    keeps_the_converged_solution_with(gauss4, |dt| example_at(sine, &edits, dt), 1e-4, 1.2, 0.0);
+    keeps_the_converged_solution_with(gauss4, |dt| timed(FIBER, dt, 0.05), 2e-4, 3.1, 0.1);
 }
 
 /// The paper's Fig. 3 steel rod released from a large deflection (0.5 N at the tip).

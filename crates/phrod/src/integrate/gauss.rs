@@ -18,7 +18,7 @@
 //! and not amplifying the residual on stiff components). The inputs are held over the step,
 //! as with the midpoint rule.
 
-use super::midpoint::{check_step, ROUND_OFF_MARGIN};
+use super::midpoint::{check_step, ContractionMemory, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
 use super::{MidpointSettings, SolverStats, StepError, StepReport};
 use crate::math::lanes::lane_sums;
@@ -42,6 +42,34 @@ pub fn gauss4_omega(omega: f64, dt: f64) -> f64 {
     2.0 * (0.5 * theta).atan2(1.0 - theta * theta / 12.0) / dt
 }
 
+/// The Lagrange basis on the nodes $0, c_1, c_2$ (fractions of a step) at `tau`:
+/// $L_i(\tau) = \tau(\tau - c_j)/(c_i(c_i - c_j))$, $j \ne i$. The collocation polynomial of a
+/// step is $p(\tau) = x + Z_1 L_1(\tau) + Z_2 L_2(\tau)$, and $p(1) = x^+$.
+fn stage_basis(tau: f64) -> [f64; 2] {
+    [
+        tau * (tau - C[1]) / (C[0] * (C[0] - C[1])),
+        tau * (tau - C[0]) / (C[1] * (C[1] - C[0])),
+    ]
+}
+
+/// The next step's stage increments predicted from the last step's `z` (interleaved) by
+/// continuing its collocation polynomial: $Z_i' = p(1 + s c_i) - p(1)$, with `s` the ratio of
+/// the steps (the polynomial's error, $O(\Delta t^3)$, is the predictor's).
+fn continued_stages(z: &[f64], s: f64) -> Vec<f64> {
+    let end = stage_basis(1.0);
+    let w = C.map(|c| {
+        let l = stage_basis(1.0 + s * c);
+        [l[0] - end[0], l[1] - end[1]]
+    });
+    let mut next = vec![0.0; z.len()];
+    for (zk, nk) in z.chunks_exact(2).zip(next.chunks_exact_mut(2)) {
+        for (ni, wi) in nk.iter_mut().zip(&w) {
+            *ni = wi[0] * zk[0] + wi[1] * zk[1];
+        }
+    }
+    next
+}
+
 /// The 2-stage Gauss-Legendre integrator and what it keeps between steps.
 #[derive(Debug, Default, Clone)]
 pub struct GaussLegendre4 {
@@ -51,6 +79,8 @@ pub struct GaussLegendre4 {
     stats: SolverStats,
     /// The last step's stage increments (interleaved) and its dt, for the predictor.
     last: Option<(Vec<f64>, f64)>,
+    /// The chord's contraction as last measured.
+    contraction: ContractionMemory,
     port_ranges: Option<Vec<std::ops::Range<usize>>>,
     /// The stage evaluation's buffers.
     scratch: Stages,
@@ -127,6 +157,7 @@ impl GaussLegendre4 {
         self.lu = None;
         self.last = None;
         self.port_ranges = None;
+        self.contraction = ContractionMemory::default();
     }
 
     /// Factor $I - \Delta t (a \otimes J)$ with J at `xbar`, interleaved by state.
@@ -203,19 +234,9 @@ impl GaussLegendre4 {
         let q = sys.hessian_diagonal().to_vec();
         let x0 = x.to_vec();
         let norm0_sq = sys.energy_norm_sq(&x0);
-        // predictor: the last step's stage increments, scaled to this dt
+        // predictor: the last step's collocation polynomial continued over this step
         let mut z = match &self.last {
-            Some((z, h)) if z.len() == 2 * n => {
-                let s = dt / h;
-                // the last increments Z_i ~ c_i dx: the next step's, continued linearly
-                let mut next = vec![0.0; 2 * n];
-                for k in 0..n {
-                    let dx = SQRT3 * (z[2 * k + 1] - z[2 * k]) * s;
-                    next[2 * k] = C[0] * dx;
-                    next[2 * k + 1] = C[1] * dx;
-                }
-                next
-            }
+            Some((z, h)) if z.len() == 2 * n => continued_stages(z, dt / h),
             _ => vec![0.0; 2 * n],
         };
         let mut stage_x = vec![0.0; n];
@@ -249,6 +270,17 @@ impl GaussLegendre4 {
         // closed by x+ <- s x+ with s^2 H(x+) = H(x) + supply - dissipation (the ledger kept
         // at the stages; H is quadratic), when that moves x+ by no more than the residual's
         // tolerance
+        let settle = |st: &Stages, z: &[f64], tol: f64| -> Option<(f64, f64, f64)> {
+            let s = scale0.max(st.stage_norm_sq.sqrt());
+            let energy_tol = 0.5 * settings.energy_rtol * s * s + settings.atol * s;
+            let (error, after, dissipated) = balance(st, z);
+            if error.abs() <= energy_tol {
+                return Some((1.0, after, dissipated));
+            }
+            let scale = ((after - error) / after).sqrt();
+            let accepted = scale.is_finite() && (scale - 1.0).abs() * (2.0 * after).sqrt() <= tol;
+            accepted.then_some((scale, after, dissipated))
+        };
         let check = |st: &Stages, z: &[f64]| -> (f64, f64, Option<(f64, f64, f64)>) {
             let s = scale0.max(st.stage_norm_sq.sqrt());
             let res = st.r_norm_sq.sqrt();
@@ -256,14 +288,7 @@ impl GaussLegendre4 {
             if res > tol {
                 return (res, tol, None);
             }
-            let energy_tol = 0.5 * settings.energy_rtol * s * s + settings.atol * s;
-            let (error, after, dissipated) = balance(st, z);
-            if error.abs() <= energy_tol {
-                return (res, tol, Some((1.0, after, dissipated)));
-            }
-            let scale = ((after - error) / after).sqrt();
-            let accepted = scale.is_finite() && (scale - 1.0).abs() * (2.0 * after).sqrt() <= tol;
-            (res, tol, accepted.then_some((scale, after, dissipated)))
+            (res, tol, settle(st, z, tol))
         };
         self.stats.residual_evaluations += 2;
         let mut st = std::mem::take(&mut self.scratch);
@@ -276,6 +301,9 @@ impl GaussLegendre4 {
         };
         let mut refreshed = false;
         let mut fresh = false;
+        if self.lu.as_ref().is_some_and(|lu| lu.dt() != dt) {
+            self.contraction = ContractionMemory::default();
+        }
         if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
             || (accepted.is_none() && sys.jacobian_regime(&xbar(&z)) != self.regime)
         {
@@ -283,6 +311,17 @@ impl GaussLegendre4 {
             refreshed = true;
             fresh = true;
         }
+        // the error test: the iterate's error, estimated as the next correction from the
+        // chord's contraction, within the residual's tolerance (the stiff components'
+        // residual overstates their error by about omega dt)
+        let estimate = settings.newton_fraction > 0.0;
+        let memory = self.contraction;
+        let first_residual = res;
+        let mut residual_ratio = f64::INFINITY;
+        let mut last_correction = 0.0;
+        let (mut measured_first, mut measured_later) = (None, None::<f64>);
+        let mut refreshed_in_loop = false;
+        let mut accepted_at = 0;
         let mut iterations = 0;
         while accepted.is_none() {
             if iterations >= settings.max_iterations || !res.is_finite() {
@@ -294,21 +333,49 @@ impl GaussLegendre4 {
                 });
             }
             let lu = self.lu.as_ref().expect("factorization present");
-            let mut delta: Vec<f64> = st.r.iter().map(|v| -v).collect();
-            lu.solve_in_place(&mut delta);
-            z.iter_mut().zip(&delta).for_each(|(a, d)| *a += d);
+            // the correction -M^-1 r in r's storage (the next evaluation overwrites it)
+            lu.solve_in_place(&mut st.r);
+            let correction = {
+                let (z, d) = (&mut z[..2 * n], &st.r[..2 * n]);
+                lane_sums(n, |k| {
+                    z[2 * k] -= d[2 * k];
+                    z[2 * k + 1] -= d[2 * k + 1];
+                    [q[k] * (d[2 * k] * d[2 * k] + d[2 * k + 1] * d[2 * k + 1])]
+                })[0]
+                    .sqrt()
+            };
             iterations += 1;
             self.stats.newton_iterations += 1;
+            let ratio = correction / last_correction;
+            match iterations {
+                1 => {}
+                2 => measured_first = Some(ratio),
+                _ => measured_later = Some(measured_later.map_or(ratio, |m| m.max(ratio))),
+            }
+            last_correction = correction;
             let previous = res;
             self.stats.residual_evaluations += 2;
             st.evaluate(sys, &x0, &z, stage_u, dt, &mut stage_x);
             (res, tol, accepted) = check(&st, &z);
+            if iterations == 1 {
+                residual_ratio = res / first_residual;
+            }
             let contraction = if iterations >= 3 {
                 settings.refresh_contraction.min(0.05)
             } else {
                 settings.refresh_contraction
             };
-            if accepted.is_none() && (res.is_nan() || res > contraction * previous) {
+            let slow = res.is_nan() || res > contraction * previous;
+            if accepted.is_none() && estimate && !slow && !refreshed_in_loop {
+                let theta = memory.contraction(iterations, ratio, residual_ratio);
+                if theta.is_some_and(|t| t < 0.5 && t * correction <= tol) {
+                    accepted = settle(&st, &z, tol);
+                    if accepted.is_some() {
+                        accepted_at = iterations;
+                    }
+                }
+            }
+            if accepted.is_none() && slow {
                 if fresh && res > 0.5 * previous && res <= ROUND_OFF_MARGIN * tol {
                     // at the round-off floor of the stage residual
                     self.stats.round_off_accepts += 1;
@@ -317,10 +384,19 @@ impl GaussLegendre4 {
                 let pivoted = fresh || self.lu.as_ref().is_some_and(|lu| lu.is_banded());
                 self.refactor(sys, &xbar(&z), u, dt, time, pivoted)?;
                 refreshed = true;
+                refreshed_in_loop = true;
                 fresh = true;
             } else {
                 fresh = false;
             }
+        }
+        if !refreshed_in_loop {
+            self.contraction
+                .record(measured_first, measured_later, residual_ratio);
+        }
+        self.contraction.used(accepted_at);
+        if accepted_at > 0 {
+            self.stats.estimate_accepts += 1;
         }
         self.stats.steps += 1;
         // (a step accepted at the round-off floor keeps its state as it is)

@@ -199,7 +199,7 @@ const ENERGY_CORRECTIONS: usize = 3;
 /// What the chord iteration's contraction was when last measured: the error estimates of
 /// iterates accepted after one or two corrections.
 #[derive(Debug, Default, Clone, Copy)]
-struct ContractionMemory {
+pub(super) struct ContractionMemory {
     /// $\|\delta_2\|/\|\delta_1\|$ and $\|r_1\|/\|r_0\|$ of the last step that measured them.
     first: Option<(f64, f64)>,
     /// Acceptances that used `first` since it was measured.
@@ -217,7 +217,7 @@ impl ContractionMemory {
     /// `RESIDUAL_RATIO_GROWTH` times the remembered one), after two the remembered later
     /// ratio, both with `CONTRACTION_SAFETY`; after more, this step's `ratio`
     /// $\|\delta_k\|/\|\delta_{k-1}\|$ as $\theta/(1-\theta)$.
-    fn contraction(&self, k: usize, ratio: f64, residual_ratio: f64) -> Option<f64> {
+    pub(super) fn contraction(&self, k: usize, ratio: f64, residual_ratio: f64) -> Option<f64> {
         match k {
             1 => self
                 .first
@@ -235,7 +235,7 @@ impl ContractionMemory {
     }
     /// Keep what a step measured: its first ratio (with its residual's first contraction)
     /// and its largest later ratio.
-    fn record(&mut self, first: Option<f64>, later: Option<f64>, residual_ratio: f64) {
+    pub(super) fn record(&mut self, first: Option<f64>, later: Option<f64>, residual_ratio: f64) {
         if let Some(theta) = first {
             self.first = Some((theta, residual_ratio));
             self.first_uses = 0;
@@ -246,7 +246,7 @@ impl ContractionMemory {
         }
     }
     /// Count a step accepted after `k` corrections by a remembered contraction.
-    fn used(&mut self, k: usize) {
+    pub(super) fn used(&mut self, k: usize) {
         match k {
             1 => self.first_uses += 1,
             2 => self.later_uses += 1,
@@ -363,8 +363,7 @@ pub struct ImplicitMidpoint {
     slow_refresh: SlowStepRefresh,
     /// The input ranges of the system's ports (asked once, not at every step).
     port_ranges: Option<Vec<std::ops::Range<usize>>>,
-    /// Scratch vectors: Newton correction, start state, midpoint, residual.
-    delta: Vec<f64>,
+    /// Scratch vectors: start state, midpoint, residual (and correction).
     x0: Vec<f64>,
     xm: Vec<f64>,
     r: Vec<f64>,
@@ -384,7 +383,6 @@ impl ImplicitMidpoint {
             contraction: ContractionMemory::default(),
             slow_refresh: SlowStepRefresh::default(),
             port_ranges: None,
-            delta: Vec::new(),
             x0: Vec::new(),
             xm: Vec::new(),
             r: Vec::new(),
@@ -447,7 +445,7 @@ impl ImplicitMidpoint {
     ) -> Result<StepReport, StepError> {
         check_step(time, x, &[u], dt)?;
         let n = x.len();
-        let q = sys.hessian_diagonal();
+        let q = &sys.hessian_diagonal()[..n];
         // start state, predictor (half the last increment, scaled to this dt: first order in
         // dt) and the start's energy norm
         let mut x0 = std::mem::take(&mut self.x0);
@@ -543,12 +541,17 @@ impl ImplicitMidpoint {
                 });
             }
             let lu = self.lu.as_ref().expect("factorization present");
-            let delta = &mut self.delta;
-            delta.clear();
-            delta.extend(r.iter().map(|v| -v));
-            lu.solve_in_place(delta);
-            xm.iter_mut().zip(delta.iter()).for_each(|(a, d)| *a += d);
-            let correction = sys.energy_norm_sq(delta).sqrt();
+            // the correction -M^-1 r, solved in r's storage (the next residual overwrites it),
+            // applied and measured in one pass
+            lu.solve_in_place(&mut r);
+            let correction = {
+                let (xm, r) = (&mut xm[..n], &r[..n]);
+                lane_sums(n, |i| {
+                    xm[i] -= r[i];
+                    [q[i] * r[i] * r[i]]
+                })[0]
+                    .sqrt()
+            };
             iterations += 1;
             self.stats.newton_iterations += 1;
             let ratio = correction / last_correction;
@@ -669,11 +672,16 @@ impl ImplicitMidpoint {
             _ => vec![0.0; n],
         };
         self.previous_increment = self.last_increment.take();
-        for (((xi, inc), a), b) in x.iter_mut().zip(&mut increment).zip(&xm).zip(&x0) {
-            *xi = rescale * (2.0 * a - b);
-            *inc = *xi - b;
-        }
-        let after = sys.energy(x);
+        // x+ = s (2 x_m - x), its increment and its energy in one pass
+        let after = {
+            let (x, inc, xm, x0) = (&mut x[..n], &mut increment[..n], &xm[..n], &x0[..n]);
+            0.5 * lane_sums(n, |i| {
+                let v = rescale * (2.0 * xm[i] - x0[i]);
+                x[i] = v;
+                inc[i] = v - x0[i];
+                [q[i] * v * v]
+            })[0]
+        };
         self.last_increment = Some((increment, dt));
         let ranges = self
             .port_ranges
@@ -739,12 +747,18 @@ fn midpoint_residual<S: PortHamiltonian>(
     y: &mut [f64],
 ) -> ResidualSums {
     let dissipation = sys.flow(xm, u, r, y);
-    let q = sys.hessian_diagonal();
+    let n = r.len();
+    let (q, x0, xm, r) = (
+        &sys.hessian_diagonal()[..n],
+        &x0[..n],
+        &xm[..n],
+        &mut r[..n],
+    );
+    // (two passes: one that also summed would hold too many registers to vectorize)
     for ((ri, a), b) in r.iter_mut().zip(xm).zip(x0) {
         *ri = a - b - 0.5 * dt * *ri;
     }
-    let n = r.len();
-    let (q, xm, r) = (&q[..n], &xm[..n], &r[..n]);
+    let r = &r[..n];
     let [xm_norm_sq, r_norm_sq, xm_dot_r] = lane_sums(n, |i| {
         let qr = q[i] * r[i];
         [q[i] * xm[i] * xm[i], qr * r[i], qr * xm[i]]
