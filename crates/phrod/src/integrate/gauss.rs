@@ -55,19 +55,17 @@ fn stage_basis(tau: f64) -> [f64; 2] {
 /// The next step's stage increments predicted from the last step's `z` (interleaved) by
 /// continuing its collocation polynomial: $Z_i' = p(1 + s c_i) - p(1)$, with `s` the ratio of
 /// the steps (the polynomial's error, $O(\Delta t^3)$, is the predictor's).
-fn continued_stages(z: &[f64], s: f64) -> Vec<f64> {
+fn continued_stages(z: &[f64], s: f64, next: &mut Vec<f64>) {
     let end = stage_basis(1.0);
     let w = C.map(|c| {
         let l = stage_basis(1.0 + s * c);
         [l[0] - end[0], l[1] - end[1]]
     });
-    let mut next = vec![0.0; z.len()];
-    for (zk, nk) in z.chunks_exact(2).zip(next.chunks_exact_mut(2)) {
-        for (ni, wi) in nk.iter_mut().zip(&w) {
-            *ni = wi[0] * zk[0] + wi[1] * zk[1];
-        }
-    }
-    next
+    next.clear();
+    next.extend(
+        z.chunks_exact(2)
+            .flat_map(|zk| w.map(|wi| wi[0] * zk[0] + wi[1] * zk[1])),
+    );
 }
 
 /// The 2-stage Gauss-Legendre integrator and what it keeps between steps.
@@ -81,6 +79,10 @@ pub struct GaussLegendre4 {
     last: Option<(Vec<f64>, f64)>,
     /// The chord's contraction as last measured.
     contraction: ContractionMemory,
+    /// Buffers kept between steps: the start state, a stage state, the predictor's.
+    x0: Vec<f64>,
+    stage_x: Vec<f64>,
+    spare: Vec<f64>,
     port_ranges: Option<Vec<std::ops::Range<usize>>>,
     /// The stage evaluation's buffers.
     scratch: Stages,
@@ -231,15 +233,23 @@ impl GaussLegendre4 {
     ) -> Result<StepReport, StepError> {
         check_step(time, x, &[u, stage_u[0], stage_u[1]], dt)?;
         let n = x.len();
-        let q = sys.hessian_diagonal().to_vec();
-        let x0 = x.to_vec();
+        let q = &sys.hessian_diagonal()[..n];
+        let mut x0 = std::mem::take(&mut self.x0);
+        x0.clear();
+        x0.extend_from_slice(x);
+        let x0 = x0;
         let norm0_sq = sys.energy_norm_sq(&x0);
         // predictor: the last step's collocation polynomial continued over this step
         let mut z = match &self.last {
-            Some((z, h)) if z.len() == 2 * n => continued_stages(z, dt / h),
+            Some((z, h)) if z.len() == 2 * n => {
+                let mut next = std::mem::take(&mut self.spare);
+                continued_stages(z, dt / h, &mut next);
+                next
+            }
             _ => vec![0.0; 2 * n],
         };
-        let mut stage_x = vec![0.0; n];
+        let mut stage_x = std::mem::take(&mut self.stage_x);
+        stage_x.resize(n, 0.0);
         let settings = self.settings;
         let scale0 = norm0_sq.sqrt();
         // the step's energy-balance error with the current stages, J
@@ -428,7 +438,11 @@ impl GaussLegendre4 {
                         .sum::<f64>()
             })
             .collect();
-        self.last = Some((z, dt));
+        if let Some((old, _)) = self.last.replace((z, dt)) {
+            self.spare = old;
+        }
+        self.x0 = x0;
+        self.stage_x = stage_x;
         self.scratch = st;
         Ok(StepReport {
             iterations,
