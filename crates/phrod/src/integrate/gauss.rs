@@ -13,7 +13,11 @@
 //! $Z_i = X_i - x$ with the matrix $I - \Delta t\,(a \otimes J)$, $J = \partial f/\partial x$
 //! at the stages' mean. The unknowns are interleaved per state (`[Z_1[k], Z_2[k]]`), so that
 //! the matrix keeps the rod's block-tridiagonal structure with 2 x 12 unknowns per node and is
-//! factored by the same block LU (or the pivoted banded LU) as the midpoint's. The new state is
+//! factored by the same block LU (or the pivoted banded LU) as the midpoint's. The predictor
+//! continues the last step's collocation polynomial (`continued_stages`); an iterate is
+//! accepted when the stage residual's energy norm is within `rtol` of the state's, or when its
+//! estimated error (the chord's remembered contraction times the last correction) is, with
+//! `newton_fraction` > 0 (decision 40 of docs/decisions.md). The new state is
 //! $x^+ = x + \sqrt3 (Z_2 - Z_1)$ ($d = b^T a^{-1}$: the same as the $b$-form at convergence,
 //! and not amplifying the residual on stiff components). The inputs are held over the step,
 //! as with the midpoint rule.

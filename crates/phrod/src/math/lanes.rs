@@ -8,7 +8,7 @@
 /// The number of interleaved partial sums.
 const LANES: usize = 4;
 
-/// $\sum_{i < n} f(i)$ for `K` sums at once, in [`LANES`] interleaved partial sums per sum.
+/// $\sum_{i < n} f(i)$ for `K` sums at once, in `LANES` interleaved partial sums per sum.
 #[inline(always)]
 pub fn lane_sums<const K: usize>(n: usize, mut f: impl FnMut(usize) -> [f64; K]) -> [f64; K] {
     #[inline(always)]
