@@ -404,30 +404,44 @@ enum Update {
     Subtract,
 }
 
-/// `y = A x` or `y -= A x` for the column-major `A` with `x.len()` columns and `y.len()` rows:
-/// a sum of scaled columns into accumulators (registers for the sizes the rod's blocks have:
-/// 6 and 12 states, 24 for gauss4's two stages; [`mul_in_place`] takes the same sizes).
-#[inline(always)]
-fn mul(a: &[f64], x: &[f64], y: &mut [f64], update: Update) {
-    match y.len() {
-        0 => {}
-        12 => write(y, columns_times::<12>(a, x), update),
-        6 => write(y, columns_times::<6>(a, x), update),
-        24 => write(y, columns_times::<24>(a, x), update),
-        rows => write(y, columns_times_any(a, x, rows), update),
-    }
+/// The product `A x` of the column-major `A` with `x.len()` columns and `$rows` rows, bound to
+/// `$acc` for `$then`: in register accumulators for the sizes the rod's blocks have (6 and 12
+/// states, 24 for gauss4's two stages), in a block-sized array otherwise. The product is
+/// formed before `$then` runs, so `$then` may overwrite `x`.
+macro_rules! with_product {
+    ($a:expr, $x:expr, $rows:expr, |$acc:ident| $then:expr) => {
+        match $rows {
+            0 => {}
+            12 => {
+                let $acc = columns_times::<12>($a, $x);
+                $then
+            }
+            6 => {
+                let $acc = columns_times::<6>($a, $x);
+                $then
+            }
+            24 => {
+                let $acc = columns_times::<24>($a, $x);
+                $then
+            }
+            rows => {
+                let $acc = columns_times_any($a, $x, rows);
+                $then
+            }
+        }
+    };
 }
 
-/// `y = A y` for the square column-major `A` (the product is formed before `y` is written).
+/// `y = A x` or `y -= A x` for the column-major `A` with `x.len()` columns and `y.len()` rows.
+#[inline(always)]
+fn mul(a: &[f64], x: &[f64], y: &mut [f64], update: Update) {
+    with_product!(a, x, y.len(), |acc| write(y, acc, update))
+}
+
+/// `y = A y` for the square column-major `A`.
 #[inline(always)]
 fn mul_in_place(a: &[f64], y: &mut [f64]) {
-    match y.len() {
-        0 => {}
-        12 => write(y, columns_times::<12>(a, y), Update::Assign),
-        6 => write(y, columns_times::<6>(a, y), Update::Assign),
-        24 => write(y, columns_times::<24>(a, y), Update::Assign),
-        rows => write(y, columns_times_any(a, y, rows), Update::Assign),
-    }
+    with_product!(a, y, y.len(), |acc| write(y, acc, Update::Assign))
 }
 
 /// Two independent sets of accumulators (even and odd columns): the dependent additions per
