@@ -22,7 +22,8 @@
 //! and not amplifying the residual on stiff components). The inputs are held over the step,
 //! as with the midpoint rule.
 
-use super::midpoint::{check_step, ContractionMemory, ROUND_OFF_MARGIN};
+use super::chord::{ChordStep, ContractionMemory};
+use super::midpoint::{check_step, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
 use super::{MidpointSettings, SolverStats, StepError, StepReport};
 use crate::math::lanes::lane_sums;
@@ -330,18 +331,14 @@ impl GaussLegendre4 {
         // residual overstates their error by about omega dt)
         let estimate = settings.newton_fraction > 0.0;
         let memory = self.contraction;
-        let first_residual = res;
-        let mut residual_ratio = f64::INFINITY;
-        let mut last_correction = 0.0;
-        let (mut measured_first, mut measured_later) = (None, None::<f64>);
+        let mut chord = ChordStep::new(res);
         let mut refreshed_in_loop = false;
         let mut accepted_at = 0;
-        let mut iterations = 0;
         while accepted.is_none() {
-            if iterations >= settings.max_iterations || !res.is_finite() {
+            if chord.corrections() >= settings.max_iterations || !res.is_finite() {
                 return Err(StepError::NoConvergence {
                     time,
-                    iterations,
+                    iterations: chord.corrections(),
                     residual: res,
                     tolerance: tol,
                 });
@@ -358,35 +355,23 @@ impl GaussLegendre4 {
                 })[0]
                     .sqrt()
             };
-            iterations += 1;
             self.stats.newton_iterations += 1;
-            let ratio = correction / last_correction;
-            match iterations {
-                1 => {}
-                2 => measured_first = Some(ratio),
-                _ => measured_later = Some(measured_later.map_or(ratio, |m| m.max(ratio))),
-            }
-            last_correction = correction;
             let previous = res;
             self.stats.residual_evaluations += 2;
             st.evaluate(sys, &x0, &z, stage_u, dt, &mut stage_x);
             (res, tol, accepted) = check(&st, &z);
-            if iterations == 1 {
-                residual_ratio = res / first_residual;
-            }
-            let contraction = if iterations >= 3 {
-                settings.refresh_contraction.min(0.05)
-            } else {
-                settings.refresh_contraction
-            };
-            let slow = res.is_nan() || res > contraction * previous;
-            if accepted.is_none() && estimate && !slow && !refreshed_in_loop {
-                let theta = memory.contraction(iterations, ratio, residual_ratio);
-                if theta.is_some_and(|t| t < 0.5 && t * correction <= tol) {
-                    accepted = settle(&st, &z, tol);
-                    if accepted.is_some() {
-                        accepted_at = iterations;
-                    }
+            chord.corrected(correction, res);
+            let slow =
+                res.is_nan() || res > settings.kept_contraction(chord.corrections()) * previous;
+            if accepted.is_none()
+                && estimate
+                && !slow
+                && !refreshed_in_loop
+                && chord.estimated_error(&memory).is_some_and(|e| e <= tol)
+            {
+                accepted = settle(&st, &z, tol);
+                if accepted.is_some() {
+                    accepted_at = chord.corrections();
                 }
             }
             if accepted.is_none() && slow {
@@ -404,11 +389,9 @@ impl GaussLegendre4 {
                 fresh = false;
             }
         }
-        if !refreshed_in_loop {
-            self.contraction
-                .record(measured_first, measured_later, residual_ratio);
-        }
-        self.contraction.used(accepted_at);
+        self.contraction
+            .learn(&chord, refreshed_in_loop, accepted_at);
+        let iterations = chord.corrections();
         if accepted_at > 0 {
             self.stats.estimate_accepts += 1;
         }

@@ -18,6 +18,7 @@
 //! scaled, $x_m \leftarrow t\,x_m$ with $t = 1 - 2\nabla H(x_m)^T r / (2\|x_m\|_E^2 + \Delta t\,D)$,
 //! and the residual evaluated again (exact for constant $R$ and $G$, a move of at most $\|r\|_E$).
 
+use super::chord::{ChordStep, ContractionMemory};
 use super::newton_matrix::{newton_matrix, NewtonMatrix};
 use crate::math::lanes::{all_finite, lane_sums};
 use crate::ph::{PortHamiltonian, StepEnergy};
@@ -91,6 +92,19 @@ impl Method {
         match self {
             Method::Midpoint => "midpoint",
             Method::Gauss4 => "gauss4",
+        }
+    }
+}
+
+impl MidpointSettings {
+    /// The contraction per correction a kept Jacobian must reach after `k` corrections to be
+    /// kept: `refresh_contraction` (a refresh costs about as much as a few dozen residuals),
+    /// from the third on the smaller of it and 0.05 (a long step pays for the refresh).
+    pub(super) fn kept_contraction(&self, k: usize) -> f64 {
+        if k >= 3 {
+            self.refresh_contraction.min(0.05)
+        } else {
+            self.refresh_contraction
         }
     }
 }
@@ -186,74 +200,8 @@ pub struct SolverStats {
     pub energy_corrections: u64,
 }
 
-/// Uses of a remembered contraction after which it is measured again (one more iteration).
-const REMEASURE_AFTER: u32 = 10;
-/// Safety factor on a remembered contraction.
-const CONTRACTION_SAFETY: f64 = 2.0;
-/// How much the residual's first-iteration contraction may grow over the one remembered with
-/// the first correction's before the memory is not trusted.
-const RESIDUAL_RATIO_GROWTH: f64 = 4.0;
 /// Energy scalings tried per step.
 const ENERGY_CORRECTIONS: usize = 3;
-
-/// What the chord iteration's contraction was when last measured: the error estimates of
-/// iterates accepted after one or two corrections.
-#[derive(Debug, Default, Clone, Copy)]
-pub(super) struct ContractionMemory {
-    /// $\|\delta_2\|/\|\delta_1\|$ and $\|r_1\|/\|r_0\|$ of the last step that measured them.
-    first: Option<(f64, f64)>,
-    /// Acceptances that used `first` since it was measured.
-    first_uses: u32,
-    /// The largest $\|\delta_k\|/\|\delta_{k-1}\|$, $k \ge 3$, of the last step that measured it.
-    later: Option<f64>,
-    /// Acceptances that used `later` since it was measured.
-    later_uses: u32,
-}
-
-impl ContractionMemory {
-    /// The contraction that estimates the error of iterate `k` as the next correction:
-    /// after one correction the remembered first ratio (unless used `REMEASURE_AFTER` times
-    /// or the residual's first contraction `residual_ratio` grew past
-    /// `RESIDUAL_RATIO_GROWTH` times the remembered one), after two the remembered later
-    /// ratio, both with `CONTRACTION_SAFETY`; after more, this step's `ratio`
-    /// $\|\delta_k\|/\|\delta_{k-1}\|$ as $\theta/(1-\theta)$.
-    pub(super) fn contraction(&self, k: usize, ratio: f64, residual_ratio: f64) -> Option<f64> {
-        match k {
-            1 => self
-                .first
-                .filter(|(_, rho)| {
-                    self.first_uses < REMEASURE_AFTER
-                        && residual_ratio <= RESIDUAL_RATIO_GROWTH * rho
-                })
-                .map(|(theta, _)| CONTRACTION_SAFETY * theta),
-            2 => self
-                .later
-                .filter(|_| self.later_uses < REMEASURE_AFTER)
-                .map(|theta| CONTRACTION_SAFETY * theta),
-            _ => (ratio < 0.5).then(|| ratio / (1.0 - ratio)),
-        }
-    }
-    /// Keep what a step measured: its first ratio (with its residual's first contraction)
-    /// and its largest later ratio.
-    pub(super) fn record(&mut self, first: Option<f64>, later: Option<f64>, residual_ratio: f64) {
-        if let Some(theta) = first {
-            self.first = Some((theta, residual_ratio));
-            self.first_uses = 0;
-        }
-        if let Some(theta) = later {
-            self.later = Some(theta);
-            self.later_uses = 0;
-        }
-    }
-    /// Count a step accepted after `k` corrections by a remembered contraction.
-    pub(super) fn used(&mut self, k: usize) {
-        match k {
-            1 => self.first_uses += 1,
-            2 => self.later_uses += 1,
-            _ => {}
-        }
-    }
-}
 
 /// Steps in a row that took two or more corrections with a kept Jacobian after which it is
 /// refreshed at the next step's start: one refresh (a Jacobian and a factorization, about 300
@@ -500,7 +448,6 @@ impl ImplicitMidpoint {
         };
         let (mut res, mut tol, mut converged) = check(&sums);
         let first_residual = res;
-        let mut iterations = 0;
         let mut refreshed = false;
         let mut fresh_jacobian = false;
         if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
@@ -525,17 +472,14 @@ impl ImplicitMidpoint {
             0.0
         };
         let memory = self.contraction;
-        let (mut first_correction, mut last_correction) = (0.0, 0.0);
-        let mut residual_ratio = f64::INFINITY;
-        let mut measured_first = None;
-        let mut measured_later: Option<f64> = None;
+        let mut chord = ChordStep::new(first_residual);
         let mut refreshed_in_loop = false;
         let mut accepted_at = 0;
         while !converged {
-            if iterations >= self.settings.max_iterations || !res.is_finite() {
+            if chord.corrections() >= self.settings.max_iterations || !res.is_finite() {
                 return Err(StepError::NoConvergence {
                     time,
-                    iterations,
+                    iterations: chord.corrections(),
                     residual: res,
                     tolerance: tol,
                 });
@@ -552,42 +496,25 @@ impl ImplicitMidpoint {
                 })[0]
                     .sqrt()
             };
-            iterations += 1;
             self.stats.newton_iterations += 1;
-            let ratio = correction / last_correction;
-            match iterations {
-                1 => first_correction = correction,
-                2 => measured_first = Some(ratio),
-                _ => measured_later = Some(measured_later.map_or(ratio, |m| m.max(ratio))),
-            }
-            last_correction = correction;
             let previous = res;
             sums = {
                 self.stats.residual_evaluations += 1;
                 midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
             };
             (res, tol, converged) = check(&sums);
-            if iterations == 1 {
-                residual_ratio = res / first_residual;
-            }
-            // a stale Jacobian is kept while it contracts by refresh_contraction per iteration
-            // (a refresh costs about as much as a few dozen residuals); after three
-            // iterations, by 0.05 (a long step pays for the refresh)
-            let contraction = if iterations >= 3 {
-                self.settings.refresh_contraction.min(0.05)
-            } else {
-                self.settings.refresh_contraction
-            };
-            let slow = res.is_nan() || res > contraction * previous;
+            chord.corrected(correction, res);
+            let slow =
+                res.is_nan() || res > settings.kept_contraction(chord.corrections()) * previous;
             // (only while the residual falls as a kept Jacobian's should)
             if !converged && !slow && newton_fraction > 0.0 && !refreshed_in_loop {
                 // the iterate's error: the next correction, estimated by the contraction
-                let theta = memory.contraction(iterations, ratio, residual_ratio);
-                if theta.is_some_and(|t| {
-                    t < 0.5 && t * correction <= newton_fraction * first_correction
-                }) {
+                if chord
+                    .estimated_error(&memory)
+                    .is_some_and(|e| e <= newton_fraction * chord.first_correction())
+                {
                     converged = true;
-                    accepted_at = iterations;
+                    accepted_at = chord.corrections();
                 }
             }
             if !converged && slow {
@@ -613,11 +540,9 @@ impl ImplicitMidpoint {
             }
         }
         // what this step measured of the contraction, and the uses of what it relied on
-        if !refreshed_in_loop {
-            self.contraction
-                .record(measured_first, measured_later, residual_ratio);
-        }
-        self.contraction.used(accepted_at);
+        self.contraction
+            .learn(&chord, refreshed_in_loop, accepted_at);
+        let iterations = chord.corrections();
         self.slow_refresh
             .record(iterations, refreshed_in_loop, newton_fraction > 0.0);
         if accepted_at > 0 {
@@ -641,7 +566,7 @@ impl ImplicitMidpoint {
             let power = y.iter().zip(u).map(|(yi, ui)| yi * ui).sum::<f64>() - sums.dissipation;
             let target = 0.5 * norm0_sq + dt * power;
             let s = (target / (0.5 * after_sq)).sqrt();
-            let limit = tol.max(newton_fraction * first_correction);
+            let limit = tol.max(newton_fraction * chord.first_correction());
             self.stats.energy_corrections += 1;
             if s.is_finite() && (s - 1.0).abs() * after_sq.sqrt() <= limit {
                 rescale = s;

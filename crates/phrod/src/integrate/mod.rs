@@ -1,6 +1,7 @@
 //! Time integration: the implicit midpoint rule solved by Newton's method with a
 //! block-tridiagonal (or pivoted banded) LU (docs/model.md, Time integration).
 
+mod chord;
 pub mod gauss;
 mod midpoint;
 mod newton_matrix;
