@@ -49,6 +49,9 @@ tip_force_n = [0.5, 0.0, 0.0]
     no_recording!()
 );
 
+/// The fourth-order method.
+const GAUSS4: &str = "[solver]\nmethod = \"gauss4\"\n";
+
 const SCANNER: &str = concat!(
     fiber_rod!(),
     "[piezo]\npreset = \"paper\"\n",
@@ -321,6 +324,15 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             case("fiber release, dt 1e-4", FIBER, 20, 1e-4, 1.0 * k)
         })?,
         repeated(runs, || {
+            case(
+                "  gauss4, n = 40, dt 2e-4",
+                &format!("{FIBER}\n{GAUSS4}"),
+                40,
+                2e-4,
+                1.0 * k,
+            )
+        })?,
+        repeated(runs, || {
             case("Fig. 3 steel release, dt 1e-4", STEEL, 40, 1e-4, 1.0 * k)
         })?,
         repeated(runs, || {
@@ -334,11 +346,20 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         })?,
         repeated(runs, || {
             case(
-            "5 s sine 50 V 2 Hz (piezo)",
-            &format!("{SCANNER}\n[voltage]\nx = {{ kind = \"sine\", amplitude = 50.0, frequency_hz = 2.0 }}\n"),
-            20,
-            1e-4,
-            5.0 * k,
+                "5 s sine 50 V 2 Hz (piezo)",
+                &format!("{SCANNER}\n[voltage]\nx = {{ kind = \"sine\", amplitude = 50.0, frequency_hz = 2.0 }}\n"),
+                20,
+                1e-4,
+                5.0 * k,
+            )
+        })?,
+        repeated(runs, || {
+            case(
+                "0.5 s sine 50 V 20 Hz, gauss4",
+                &format!("{SCANNER}\n[voltage]\nx = {{ kind = \"sine\", amplitude = 50.0, frequency_hz = 20.0 }}\n{GAUSS4}"),
+                20,
+                1e-4,
+                0.5 * k,
             )
         })?,
         repeated(runs, || {
