@@ -26,7 +26,7 @@ use super::chord::{ChordStep, ContractionMemory};
 use super::midpoint::{check_step, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
 use super::{MidpointSettings, SolverStats, StepError, StepReport};
-use crate::math::lanes::lane_sums;
+use crate::math::lanes::{dot, lane_sums};
 use crate::math::BandedMatrix;
 use crate::ph::{PortHamiltonian, StepEnergy};
 
@@ -265,16 +265,7 @@ impl GaussLegendre4 {
                     let x1 = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
                     [q[k] * x1 * x1]
                 })[0];
-            let supplied: f64 = (0..2)
-                .map(|i| {
-                    0.5 * dt
-                        * st.y[i]
-                            .iter()
-                            .zip(stage_u[i])
-                            .map(|(a, b)| a * b)
-                            .sum::<f64>()
-                })
-                .sum();
+            let supplied: f64 = (0..2).map(|i| 0.5 * dt * dot(&st.y[i], stage_u[i])).sum();
             let dissipated = 0.5 * dt * (st.dissipation[0] + st.dissipation[1]);
             let error = after - 0.5 * norm0_sq + dissipated - supplied;
             (error, after, dissipated)
@@ -421,7 +412,7 @@ impl GaussLegendre4 {
             .map(|r| {
                 0.5 * dt
                     * (0..2)
-                        .map(|s| r.clone().map(|i| st.y[s][i] * stage_u[s][i]).sum::<f64>())
+                        .map(|s| dot(&st.y[s][r.clone()], &stage_u[s][r.clone()]))
                         .sum::<f64>()
             })
             .collect();

@@ -20,7 +20,7 @@
 
 use super::chord::{ChordStep, ContractionMemory};
 use super::newton_matrix::{newton_matrix, NewtonMatrix};
-use crate::math::lanes::{all_finite, lane_sums};
+use crate::math::lanes::{all_finite, dot, lane_sums};
 use crate::ph::{PortHamiltonian, StepEnergy};
 
 /// Settings of the Newton solver.
@@ -311,8 +311,7 @@ pub struct ImplicitMidpoint {
     slow_refresh: SlowStepRefresh,
     /// The input ranges of the system's ports (asked once, not at every step).
     port_ranges: Option<Vec<std::ops::Range<usize>>>,
-    /// Scratch vectors: start state, midpoint, residual (and correction).
-    x0: Vec<f64>,
+    /// Scratch vectors: midpoint, residual (and correction).
     xm: Vec<f64>,
     r: Vec<f64>,
 }
@@ -331,7 +330,6 @@ impl ImplicitMidpoint {
             contraction: ContractionMemory::default(),
             slow_refresh: SlowStepRefresh::default(),
             port_ranges: None,
-            x0: Vec::new(),
             xm: Vec::new(),
             r: Vec::new(),
         }
@@ -391,40 +389,49 @@ impl ImplicitMidpoint {
         u: &[f64],
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        check_step(time, x, &[u], dt)?;
+        check_step(time, &[], &[u], dt)?;
         let n = x.len();
         let q = &sys.hessian_diagonal()[..n];
-        // start state, predictor (half the last increment, scaled to this dt: first order in
-        // dt) and the start's energy norm
-        let mut x0 = std::mem::take(&mut self.x0);
+        // the predictor x_m (half the last increment, scaled to this dt: first order in dt;
+        // or, after two steps at this dt, the next increment extrapolated linearly, 2 d1 - d2:
+        // second order, the predictor error O(dt^3)), the start's energy norm and whether the
+        // start is finite, in one pass; `x` is the start state until the final pass writes x+
         let mut xm = std::mem::take(&mut self.xm);
-        x0.clear();
-        x0.extend_from_slice(x);
-        xm.clear();
-        // whether the predictor extrapolates two steps (its error then is O(dt^3), a multiple
-        // of the local truncation error, and the Newton error test may use it)
+        xm.resize(n, 0.0);
+        // whether the predictor extrapolates two steps (its error then is a multiple of the
+        // local truncation error, and the Newton error test may use it)
         let mut extrapolated = false;
-        match (&self.last_increment, &self.previous_increment) {
-            // both at this dt: the next increment extrapolated linearly, 2 d1 - d2 (second
-            // order in dt: the midpoint's predictor error O(dt^3))
-            (Some((inc, h)), Some((prev, h2)))
-                if inc.len() == n && prev.len() == n && *h == dt && *h2 == dt =>
-            {
-                extrapolated = true;
-                xm.extend(
-                    x.iter()
-                        .zip(inc)
-                        .zip(prev)
-                        .map(|((a, d1), d2)| a + d1 - 0.5 * d2),
-                );
+        let [norm0_sq, finite] = {
+            let (x, xm) = (&x[..n], &mut xm[..n]);
+            match (&self.last_increment, &self.previous_increment) {
+                (Some((inc, h)), Some((prev, h2)))
+                    if inc.len() == n && prev.len() == n && *h == dt && *h2 == dt =>
+                {
+                    extrapolated = true;
+                    let (d1, d2) = (&inc[..n], &prev[..n]);
+                    lane_sums(n, |i| {
+                        xm[i] = x[i] + d1[i] - 0.5 * d2[i];
+                        [q[i] * x[i] * x[i], 0.0 * x[i]]
+                    })
+                }
+                (Some((inc, h)), _) if inc.len() == n => {
+                    let (c, d1) = (0.5 * dt / h, &inc[..n]);
+                    lane_sums(n, |i| {
+                        xm[i] = x[i] + c * d1[i];
+                        [q[i] * x[i] * x[i], 0.0 * x[i]]
+                    })
+                }
+                _ => lane_sums(n, |i| {
+                    xm[i] = x[i];
+                    [q[i] * x[i] * x[i], 0.0 * x[i]]
+                }),
             }
-            (Some((inc, h)), _) if inc.len() == n => {
-                let c = 0.5 * dt / h;
-                xm.extend(x.iter().zip(inc).map(|(a, d)| a + c * d));
-            }
-            _ => xm.extend_from_slice(x),
+        };
+        // (0 x_i sums to 0 for finite entries, NaN otherwise)
+        if finite != 0.0 {
+            self.xm = xm;
+            return Err(StepError::NotFinite { time });
         }
-        let norm0_sq = sys.energy_norm_sq(x);
         let mut r = std::mem::take(&mut self.r);
         r.resize(n, 0.0);
         let mut y = vec![0.0; u.len()];
@@ -444,7 +451,7 @@ impl ImplicitMidpoint {
         };
         let mut sums = {
             self.stats.residual_evaluations += 1;
-            midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
+            midpoint_residual(sys, x, &xm, u, dt, &mut r, &mut y)
         };
         let (mut res, mut tol, mut converged) = check(&sums);
         let first_residual = res;
@@ -500,7 +507,7 @@ impl ImplicitMidpoint {
             let previous = res;
             sums = {
                 self.stats.residual_evaluations += 1;
-                midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
+                midpoint_residual(sys, x, &xm, u, dt, &mut r, &mut y)
             };
             (res, tol, converged) = check(&sums);
             chord.corrected(correction, res);
@@ -560,10 +567,10 @@ impl ImplicitMidpoint {
         let mut rescale = 1.0;
         if error.abs() > energy_tol {
             let [after_sq] = lane_sums(n, |i| {
-                let v = 2.0 * xm[i] - x0[i];
+                let v = 2.0 * xm[i] - x[i];
                 [q[i] * v * v]
             });
-            let power = y.iter().zip(u).map(|(yi, ui)| yi * ui).sum::<f64>() - sums.dissipation;
+            let power = dot(&y, u) - sums.dissipation;
             let target = 0.5 * norm0_sq + dt * power;
             let s = (target / (0.5 * after_sq)).sqrt();
             let limit = tol.max(newton_fraction * chord.first_correction());
@@ -583,7 +590,7 @@ impl ImplicitMidpoint {
                     xm.iter_mut().for_each(|a| *a *= t);
                     sums = {
                         self.stats.residual_evaluations += 1;
-                        midpoint_residual(sys, &x0, &xm, u, dt, &mut r, &mut y)
+                        midpoint_residual(sys, x, &xm, u, dt, &mut r, &mut y)
                     };
                     (res, _, _) = check(&sums);
                 }
@@ -599,11 +606,12 @@ impl ImplicitMidpoint {
         self.previous_increment = self.last_increment.take();
         // x+ = s (2 x_m - x), its increment and its energy in one pass
         let after = {
-            let (x, inc, xm, x0) = (&mut x[..n], &mut increment[..n], &xm[..n], &x0[..n]);
+            let (x, inc, xm) = (&mut x[..n], &mut increment[..n], &xm[..n]);
             0.5 * lane_sums(n, |i| {
-                let v = rescale * (2.0 * xm[i] - x0[i]);
+                let start = x[i];
+                let v = rescale * (2.0 * xm[i] - start);
                 x[i] = v;
-                inc[i] = v - x0[i];
+                inc[i] = v - start;
                 [q[i] * v * v]
             })[0]
         };
@@ -613,9 +621,8 @@ impl ImplicitMidpoint {
             .get_or_insert_with(|| sys.ports().into_iter().map(|p| p.range).collect());
         let supplied = ranges
             .iter()
-            .map(|r| dt * r.clone().map(|i| y[i] * u[i]).sum::<f64>())
+            .map(|r| dt * dot(&y[r.clone()], &u[r.clone()]))
             .collect();
-        self.x0 = x0;
         self.xm = xm;
         self.r = r;
         Ok(StepReport {

@@ -45,6 +45,14 @@ pub fn weighted_norm_sq(q: &[f64], a: &[f64]) -> f64 {
     lane_sums(n, |i| [q[i] * a[i] * a[i]])[0]
 }
 
+/// $\sum_i a_i b_i$ over the common length.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    lane_sums(n, |i| [a[i] * b[i]])[0]
+}
+
 /// Whether every entry of `v` is finite: $\sum_i 0 \cdot v_i$ is 0 for finite entries and NaN
 /// when one is infinite or NaN (a vectorized scan, where a short-circuiting one is not).
 #[inline]
