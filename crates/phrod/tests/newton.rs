@@ -125,9 +125,11 @@ fn small_amplitude_release_takes_about_one_solve_per_step() {
 }
 
 /// gauss4's error test (the estimated error within the residual's tolerance) and its
-/// predictor (the last step's collocation polynomial continued): the same solution as
-/// converging the stage residual to rtol. Under a smooth drive one solve per step; a release
-/// excites the unresolved modes, which no predictor follows, and takes about three.
+/// predictor (the last step's collocation polynomial continued, corrected by its error
+/// extrapolated from the last steps'): the same solution as converging the stage residual to
+/// rtol. Under a smooth drive one solve per step; the undamped release keeps its unresolved
+/// modes, which no predictor follows, and takes about three; damped, they decay and the
+/// corrected predictor brings the release near one solve per step.
 #[test]
 fn gauss4_keeps_the_converged_solution() {
     let sine = concat!(
@@ -141,6 +143,8 @@ fn gauss4_keeps_the_converged_solution() {
     let gauss4 = "method = \"gauss4\"";
     keeps_the_converged_solution_with(gauss4, |dt| example_at(sine, &edits, dt), 1e-4, 1.2, 0.0);
     keeps_the_converged_solution_with(gauss4, |dt| timed(FIBER, dt, 0.05), 2e-4, 3.1, 0.1);
+    let damped = format!("{FIBER}\n[rod.damping]\nfirst_mode_damping_ratio = 0.005\n");
+    keeps_the_converged_solution_with(gauss4, |dt| timed(&damped, dt, 0.5), 2e-4, 1.5, 0.5);
 }
 
 /// The paper's Fig. 3 steel rod released from a large deflection (0.5 N at the tip).

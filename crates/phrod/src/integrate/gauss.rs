@@ -14,7 +14,9 @@
 //! at the stages' mean. The unknowns are interleaved per state (`[Z_1[k], Z_2[k]]`), so that
 //! the matrix keeps the rod's block-tridiagonal structure with 2 x 12 unknowns per node and is
 //! factored by the same block LU (or the pivoted banded LU) as the midpoint's. The predictor
-//! continues the last step's collocation polynomial (`continued_stages`); an iterate is
+//! continues the last step's collocation polynomial (`continued_stages`), less that
+//! continuation's error extrapolated from the last steps' at the order that predicted the
+//! last step best (`PredictorErrors`; decision 41); an iterate is
 //! accepted when the stage residual's energy norm is within `rtol` of the state's, or when its
 //! estimated error (the chord's remembered contraction times the last correction) is, with
 //! `newton_fraction` > 0 (decision 40 of docs/decisions.md). The new state is
@@ -25,6 +27,7 @@
 use super::chord::{ChordStep, ContractionMemory};
 use super::midpoint::{check_step, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
+use super::predictor_error::PredictorErrors;
 use super::{MidpointSettings, SolverStats, StepError, StepReport};
 use crate::math::lanes::{dot, lane_sums};
 use crate::math::BandedMatrix;
@@ -84,10 +87,14 @@ pub struct GaussLegendre4 {
     last: Option<(Vec<f64>, f64)>,
     /// The chord's contraction as last measured.
     contraction: ContractionMemory,
-    /// Buffers kept between steps: the start state, a stage state, the predictor's.
+    /// The continued polynomial's errors on the last steps, which correct the next one.
+    predictor_errors: PredictorErrors,
+    /// Buffers kept between steps: the start state, a stage state, the predictor's, the
+    /// uncorrected predictor.
     x0: Vec<f64>,
     stage_x: Vec<f64>,
     spare: Vec<f64>,
+    continued: Vec<f64>,
     port_ranges: Option<Vec<std::ops::Range<usize>>>,
     /// The stage evaluation's buffers.
     scratch: Stages,
@@ -165,6 +172,7 @@ impl GaussLegendre4 {
         self.last = None;
         self.port_ranges = None;
         self.contraction = ContractionMemory::default();
+        self.predictor_errors.reset();
     }
 
     /// Factor $I - \Delta t (a \otimes J)$ with J at `xbar`, interleaved by state.
@@ -244,14 +252,25 @@ impl GaussLegendre4 {
         x0.extend_from_slice(x);
         let x0 = x0;
         let norm0_sq = sys.energy_norm_sq(&x0);
-        // predictor: the last step's collocation polynomial continued over this step
+        // predictor: the last step's collocation polynomial continued over this step, less
+        // its error extrapolated from the last steps' (at this dt)
+        let mut continued = std::mem::take(&mut self.continued);
+        continued.clear();
         let mut z = match &self.last {
             Some((z, h)) if z.len() == 2 * n => {
                 let mut next = std::mem::take(&mut self.spare);
                 continued_stages(z, dt / h, &mut next);
+                if *h != dt {
+                    self.predictor_errors.reset();
+                }
+                continued.extend_from_slice(&next);
+                self.predictor_errors.correct(&mut next);
                 next
             }
-            _ => vec![0.0; 2 * n],
+            _ => {
+                self.predictor_errors.reset();
+                vec![0.0; 2 * n]
+            }
         };
         let mut stage_x = std::mem::take(&mut self.stage_x);
         stage_x.resize(n, 0.0);
@@ -416,6 +435,11 @@ impl GaussLegendre4 {
                         .sum::<f64>()
             })
             .collect();
+        if !continued.is_empty() {
+            self.predictor_errors
+                .learn(&continued, &z, |i| sys.hessian_diagonal()[i / 2]);
+        }
+        self.continued = continued;
         if let Some((old, _)) = self.last.replace((z, dt)) {
             self.spare = old;
         }

@@ -5,6 +5,7 @@ mod chord;
 pub mod gauss;
 mod midpoint;
 mod newton_matrix;
+mod predictor_error;
 
 pub use gauss::GaussLegendre4;
 pub use midpoint::{

@@ -1,0 +1,141 @@
+//! The error of a step's predictor, extrapolated from the last steps' errors.
+//!
+//! A predictor $\hat z_n$ (for gauss4, the last step's collocation polynomial continued) has
+//! the error $e_n = \hat z_n - z_n$ against the step's solution. Where the motion is resolved
+//! by the step, $e_n$ is itself a smooth function of time, so the last steps' errors predict
+//! the next one: with the backward differences $\nabla^0 e_n = e_n$,
+//! $\nabla^{j+1} e_n = \nabla^j e_n - \nabla^j e_{n-1}$, the extrapolation of order m is
+//! $e_{n+1} \approx \sum_{j<m} \nabla^j e_n$ (order 1 repeats the last error, order 2
+//! extrapolates linearly, ...), and the predictor corrected by it has the error
+//! $e_{n+1} - \sum_{j<m} \nabla^j e_n = \nabla^m e_{n+1}$. So the table of differences, updated
+//! with each step's error, holds the error that every order would have made on that step, and
+//! the next step uses the order whose error was the smallest (order 0, the predictor alone,
+//! where the step does not resolve the motion and the differences grow with the order).
+
+/// Orders 0 to `DIFFERENCES - 1`: the differences kept per entry.
+const DIFFERENCES: usize = 5;
+
+/// The backward differences of the predictor's error per entry, and the order they choose.
+#[derive(Debug, Default, Clone)]
+pub(super) struct PredictorErrors {
+    /// $\nabla^j e_n$, j = 0..`DIFFERENCES`, per entry.
+    table: Vec<[f64; DIFFERENCES]>,
+    /// The number of steps whose errors the table holds (at most `DIFFERENCES`).
+    steps: usize,
+    /// The order for the next prediction.
+    order: usize,
+}
+
+impl PredictorErrors {
+    /// Forget the errors (a new step size, a new start).
+    pub(super) fn reset(&mut self) {
+        self.steps = 0;
+        self.order = 0;
+    }
+
+    /// The order the next prediction is corrected with (0: not corrected).
+    #[cfg(test)]
+    pub(super) fn order(&self) -> usize {
+        self.order
+    }
+
+    /// Correct the predictor `z` by the extrapolated error: $z \leftarrow z - \sum_{j<m}
+    /// \nabla^j e_n$.
+    pub(super) fn correct(&self, z: &mut [f64]) {
+        let m = self.order;
+        if m == 0 || self.table.len() != z.len() {
+            return;
+        }
+        for (zi, d) in z.iter_mut().zip(&self.table) {
+            *zi -= d[..m].iter().sum::<f64>();
+        }
+    }
+
+    /// Learn a step's error: `predicted` is the uncorrected predictor, `solved` the step's
+    /// solution, `weight(i)` the energy weight of entry i. Chooses the next order: the one
+    /// whose error on this step, $\|\nabla^m e_n\|$ in the weighted norm, was the smallest.
+    pub(super) fn learn(
+        &mut self,
+        predicted: &[f64],
+        solved: &[f64],
+        weight: impl Fn(usize) -> f64,
+    ) {
+        let n = predicted.len().min(solved.len());
+        if self.table.len() != n {
+            self.table = vec![[0.0; DIFFERENCES]; n];
+            self.steps = 0;
+        }
+        self.steps = (self.steps + 1).min(DIFFERENCES);
+        let valid = self.steps;
+        let mut norms = [0.0; DIFFERENCES];
+        for (i, row) in self.table.iter_mut().enumerate() {
+            let mut next = [0.0; DIFFERENCES];
+            next[0] = predicted[i] - solved[i];
+            for j in 1..valid {
+                next[j] = next[j - 1] - row[j - 1];
+            }
+            let w = weight(i);
+            for j in 0..valid {
+                norms[j] += w * next[j] * next[j];
+            }
+            *row = next;
+        }
+        // (a non-finite norm is never the smallest: the order falls back to one that is)
+        self.order = (0..valid)
+            .filter(|&m| norms[m].is_finite())
+            .min_by(|&a, &b| norms[a].total_cmp(&norms[b]))
+            .unwrap_or(0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A predictor whose error is a polynomial of degree d in the step number is corrected
+    /// exactly from order d + 1 on (the higher differences vanish too, to rounding), and such
+    /// an order is chosen once the table holds d + 2 steps.
+    #[test]
+    fn polynomial_errors_are_extrapolated_exactly() {
+        for degree in 0..4usize {
+            let error = |n: usize, i: usize| {
+                let t = n as f64 * 0.1 + i as f64;
+                (0..=degree).map(|p| t.powi(p as i32)).sum::<f64>()
+            };
+            let mut table = PredictorErrors::default();
+            let solution = [0.3, -1.2, 4.0];
+            for n in 0..8 {
+                let predicted: Vec<f64> = (0..3).map(|i| solution[i] + error(n, i)).collect();
+                if n >= degree + 2 {
+                    assert!(table.order() > degree, "degree {degree}, step {n}");
+                    let mut z = predicted.clone();
+                    table.correct(&mut z);
+                    for (a, b) in z.iter().zip(&solution) {
+                        assert!(
+                            (a - b).abs() < 1e-9 * error(n, 2),
+                            "degree {degree}: {a} vs {b}"
+                        );
+                    }
+                }
+                table.learn(&predicted, &solution, |_| 1.0);
+            }
+        }
+    }
+
+    /// An error that alternates in sign from step to step (a mode the step does not resolve)
+    /// grows under every extrapolation: the predictor stays uncorrected.
+    #[test]
+    fn alternating_errors_keep_the_predictor() {
+        let mut table = PredictorErrors::default();
+        for n in 0..10 {
+            let e = if n % 2 == 0 { 1.0 } else { -1.0 };
+            table.learn(&[e, 2.0 * e], &[0.0, 0.0], |_| 1.0);
+            assert_eq!(table.order(), 0, "step {n}");
+        }
+        table.reset();
+        assert_eq!(table.order(), 0);
+        let mut z = [5.0];
+        table.correct(&mut z);
+        assert_eq!(z, [5.0]);
+    }
+}
