@@ -507,16 +507,19 @@ pub fn read_table(
     column: Option<&str>,
     path: &str,
 ) -> Result<(Vec<f64>, Vec<f64>), SignalError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let text = table_text(text);
     let err = |line: usize, reason: String| SignalError::Table {
         path: path.to_string(),
         line,
         reason,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let headers = reader.headers().map_err(|e| err(1, e.to_string()))?.clone();
+    let mut reader = table_reader(text);
+    let header_line = header_line(text);
+    let err_at_header = |reason: String| err(header_line, reason);
+    let headers = reader
+        .headers()
+        .map_err(|e| err_at_header(csv_message(&e)))?
+        .clone();
     let ti = headers.iter().position(|h| h == "time_s").ok_or_else(|| {
         err(
             1,
@@ -528,17 +531,14 @@ pub fn read_table(
     })?;
     let vi = match column {
         Some(c) => headers.iter().position(|h| h == c).ok_or_else(|| {
-            err(
-                1,
-                format!(
-                    "missing column `{c}` (columns: {})",
-                    headers.iter().collect::<Vec<_>>().join(", ")
-                ),
-            )
+            err_at_header(format!(
+                "missing column `{c}` (columns: {})",
+                headers.iter().collect::<Vec<_>>().join(", ")
+            ))
         })?,
         None => (0..headers.len())
             .find(|&i| i != ti)
-            .ok_or_else(|| err(1, "needs a value column besides `time_s`".into()))?,
+            .ok_or_else(|| err_at_header("needs a value column besides `time_s`".into()))?,
     };
     let (mut ts, mut vs) = (Vec::new(), Vec::new());
     for rec in reader.records() {
@@ -571,9 +571,46 @@ pub fn read_table(
         vs.push(v);
     }
     if ts.is_empty() {
-        return Err(err(0, "no data rows".into()));
+        return Err(err_at_header("no data rows after the header".into()));
     }
     Ok((ts, vs))
+}
+
+/// A measured table's text without a leading byte-order mark (spreadsheet exports).
+pub(crate) fn table_text(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
+/// The 1-based line of a table's header: the first that is neither blank nor a `#` comment.
+pub(crate) fn header_line(text: &str) -> usize {
+    text.lines()
+        .position(|l| {
+            let l = l.trim();
+            !l.is_empty() && !l.starts_with('#')
+        })
+        .map_or(1, |i| i + 1)
+}
+
+/// A reader of a measured table (after [`table_text`]): fields trimmed, lines that start with
+/// `#` skipped as comments, and the delimiter taken from the header line: a semicolon or a
+/// tab when the header has one and no comma (spreadsheets in locales with a decimal comma,
+/// instrument exports), a comma otherwise.
+pub(crate) fn table_reader(text: &str) -> csv::Reader<&[u8]> {
+    let header = text.lines().nth(header_line(text) - 1).unwrap_or("");
+    let delimiter = if header.contains(',') {
+        b','
+    } else if header.contains(';') {
+        b';'
+    } else if header.contains('\t') {
+        b'\t'
+    } else {
+        b','
+    };
+    csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .delimiter(delimiter)
+        .from_reader(text.as_bytes())
 }
 
 /// A CSV reader's error without its own position (the caller names the line).
@@ -701,6 +738,12 @@ mod tests {
             ("time_s,volts\n0,1\n1,abc\n", "line 3", "not a number"),
             ("t,volts\n0,1\n", "line 1", "missing column `time_s`"),
             ("time_s,volts\n0,1\n1\n", "line 3", ""),
+            (
+                "# drive\ntime_s;volts\n0;1\n1;x\n",
+                "line 4",
+                "not a number",
+            ),
+            ("# drive\ntime_s,volts\n", "line 2", "no data rows"),
         ];
         for (text, line, reason) in cases {
             let e = read_table(text, None, "v.csv").unwrap_err().to_string();
@@ -713,5 +756,13 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("missing column `amps`"), "{e}");
+        // comments, and a tab between the fields
+        let (t, v) = read_table(
+            "# from the scope\ntime_s\tvolts\n0\t1\n# held\n2\t5\n",
+            None,
+            "v.csv",
+        )
+        .unwrap();
+        assert_eq!((t, v), (vec![0.0, 2.0], vec![1.0, 5.0]));
     }
 }

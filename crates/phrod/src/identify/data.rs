@@ -1,7 +1,9 @@
 //! Measured data: a CSV with `time_s` and one or more signals named `tip_x`, `tip_y`,
-//! `piezo_x`, `piezo_y` with a length unit suffix (`_m`, `_mm`, `_um`), e.g. `tip_x_um`.
+//! `piezo_x`, `piezo_y` with a length unit suffix (`_m`, `_mm`, `_um`), e.g. `tip_x_um`;
+//! lines starting with `#` are comments, the delimiter is a comma, a semicolon or a tab (taken
+//! from the header line).
 
-use crate::signal::{csv_message, record_line};
+use crate::signal::{csv_message, header_line, record_line, table_reader, table_text};
 
 /// A measured quantity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -139,31 +141,39 @@ impl DataSet {
 
 /// Parse a measured CSV.
 pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
-    // a byte-order mark (spreadsheet exports) is not part of the first column's name
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // (a byte-order mark is not part of the first column's name; comments and the
+    // delimiter as in every measured table)
+    let text = table_text(text);
     let err = |line: usize, reason: String| DataError {
         path: path.to_string(),
         line,
         reason,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let headers = reader.headers().map_err(|e| err(1, e.to_string()))?.clone();
-    let ti = headers
-        .iter()
-        .position(|h| h == "time_s")
-        .ok_or_else(|| err(1, "missing column `time_s`".into()))?;
+    let mut reader = table_reader(text);
+    let header = header_line(text);
+    let headers = reader
+        .headers()
+        .map_err(|e| err(header, csv_message(&e)))?
+        .clone();
+    let ti = headers.iter().position(|h| h == "time_s").ok_or_else(|| {
+        err(
+            header,
+            format!(
+                "missing column `time_s` (columns: {})",
+                headers.iter().collect::<Vec<_>>().join(", ")
+            ),
+        )
+    })?;
     let mut columns = Vec::new();
     for (i, h) in headers.iter().enumerate() {
         if i == ti {
             continue;
         }
-        let (quantity, scale) = column_quantity(h).map_err(|reason| err(1, reason))?;
+        let (quantity, scale) = column_quantity(h).map_err(|reason| err(header, reason))?;
         columns.push((i, quantity, scale));
     }
     if columns.is_empty() {
-        return Err(err(1, "no measured signal besides `time_s`".into()));
+        return Err(err(header, "no measured signal besides `time_s`".into()));
     }
     let mut time = Vec::new();
     let mut signals: Vec<Measured> = columns
@@ -199,7 +209,10 @@ pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
         }
     }
     if time.len() < 2 {
-        return Err(err(0, "fewer than two data rows".into()));
+        return Err(err(
+            header,
+            "fewer than two data rows after the header".into(),
+        ));
     }
     Ok(DataSet { time, signals })
 }
@@ -216,6 +229,20 @@ mod tests {
         // a byte-order mark and Windows line ends, as spreadsheets export them
         let bom = read_data("\u{feff}time_s,tip_x_um\r\n0,1\r\n1,3\r\n", "d.csv").unwrap();
         assert_eq!(bom.time, vec![0.0, 1.0]);
+        // comment lines (before the header and between rows), semicolons or tabs between
+        // the fields (spreadsheets in locales with a decimal comma, instrument exports)
+        for text in [
+            "# bench 3, 2026-12-21\n# tip from the PSD\ntime_s,tip_x_um\n0,1\n# gap\n1,3\n",
+            "time_s;tip_x_um\n0;1\n1;3\n",
+            "time_s\ttip_x_um\n0\t1\n1\t3\n",
+        ] {
+            let d = read_data(text, "d.csv").unwrap();
+            assert_eq!(
+                (d.time.clone(), d.signals[0].values.clone()),
+                (vec![0.0, 1.0], vec![1e-6, 3e-6]),
+                "{text}"
+            );
+        }
         let cases = [
             ("time_s,tip_x_um\n0,1\n1,nan\n", "line 3"),
             ("time_s,tip_x_um\n0,1\n0,2\n", "does not increase"),
@@ -228,6 +255,16 @@ mod tests {
             (
                 "time_s,tip_x_um\n\n0,1\n1,2,3\n",
                 "line 4: 3 fields where the header has 2",
+            ),
+            // lines counted past the comments, the header's own line named
+            ("# a\n# b\ntime_s,tip_x_um\n0,1\n1,nan\n", "line 5"),
+            (
+                "# a\nt,tip_x_um\n0,1\n",
+                "line 2: missing column `time_s` (columns: t, tip_x_um)",
+            ),
+            (
+                "# a\ntime_s,tip_x_um\n0,1\n",
+                "line 2: fewer than two data rows",
             ),
         ];
         for (text, needle) in cases {
