@@ -453,5 +453,5 @@ fn message(e: &anyhow::Error) -> String {
             parts.push(text);
         }
     }
-    parts.join(": ").replace('\n', " ")
+    phrod::message::compact_numbers(&parts.join(": ").replace('\n', " "))
 }

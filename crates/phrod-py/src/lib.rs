@@ -31,7 +31,7 @@ pyo3::create_exception!(
 );
 
 fn bad(e: impl std::fmt::Display) -> PyErr {
-    PhrodError::new_err(e.to_string())
+    PhrodError::new_err(phrod::message::compact_numbers(&e.to_string()))
 }
 
 /// Run `f`, turning a panic (a bug of phrod) into a RuntimeError.
@@ -381,19 +381,15 @@ impl PySimulation {
     /// to run Python's signal handlers: Ctrl-C stops it); returns the steps taken.
     fn run_until(&mut self, py: Python<'_>, t: f64) -> PyResult<u64> {
         guarded(|| {
-            if !t.is_finite() {
-                return Err(bad(format!("t = {t}: expected a finite time in s")));
-            }
-            let target = (t / self.inner.dt()).round();
+            let mut left = self.inner.steps_to(t).map_err(sim_err)?;
             let start = self.inner.steps();
-            while (self.inner.steps() as f64) < target {
-                let chunk_end = (self.inner.steps() as f64 + 1000.0).min(target) * self.inner.dt();
+            while left > 0 {
+                let chunk = left.min(1000);
                 let inner = &mut self.inner;
-                let taken = py.detach(|| inner.run_until(chunk_end)).map_err(sim_err)?;
+                py.detach(|| (0..chunk).try_for_each(|_| inner.step().map(|_| ())))
+                    .map_err(sim_err)?;
+                left -= chunk;
                 py.check_signals()?;
-                if taken == 0 {
-                    break;
-                }
             }
             Ok(self.inner.steps() - start)
         })

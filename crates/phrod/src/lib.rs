@@ -17,6 +17,7 @@ pub mod integrate;
 pub mod linear;
 pub mod margins;
 pub mod math;
+pub mod message;
 pub mod ph;
 pub mod reduced;
 pub mod rod;

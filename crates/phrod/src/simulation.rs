@@ -572,17 +572,32 @@ impl Simulation {
         Ok(self.now.last)
     }
 
-    /// Step to the step nearest `t_end` (s); returns the steps taken.
-    pub fn run_until(&mut self, t_end: f64) -> Result<u64, SimulationError> {
+    /// The steps from now to the step nearest `t_end` (s): an error for a time that is not
+    /// finite or more than [`crate::scenario::MAX_STEPS`] steps ahead (as in a scenario's
+    /// run: a typo such as 1e308 is an error, not a run that does not end); 0 for a time
+    /// already passed.
+    pub fn steps_to(&self, t_end: f64) -> Result<u64, SimulationError> {
         if !t_end.is_finite() {
             return Err(input_err("t_end", &[t_end], "must be a finite time in s"));
         }
-        let target = (t_end / self.scenario.dt).round();
-        let start = self.now.steps;
-        while (self.now.steps as f64) < target {
+        let ahead = (t_end / self.scenario.dt).round() - self.now.steps as f64;
+        if ahead > crate::scenario::MAX_STEPS as f64 {
+            return Err(input_err(
+                "t_end",
+                &[t_end],
+                "is more than 10^7 time steps ahead: step to it in several calls",
+            ));
+        }
+        Ok(ahead.max(0.0) as u64)
+    }
+
+    /// Step to the step nearest `t_end` (s) ([`Self::steps_to`]); returns the steps taken.
+    pub fn run_until(&mut self, t_end: f64) -> Result<u64, SimulationError> {
+        let steps = self.steps_to(t_end)?;
+        for _ in 0..steps {
             self.step()?;
         }
-        Ok(self.now.steps - start)
+        Ok(steps)
     }
 
     /// The input vector of the step starting at `t`: voltages (program, controller or signals,
@@ -723,7 +738,7 @@ fn input_err(name: &str, values: &[f64], reason: &'static str) -> SimulationErro
             "[{}]",
             values
                 .iter()
-                .map(|v| v.to_string())
+                .map(|v| crate::message::compact_numbers(&v.to_string()))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),

@@ -201,6 +201,17 @@ fn bad_inputs_and_states_are_errors_that_name_them() {
     s.cells = 0;
     let e = Simulation::new(&s).unwrap_err().to_string();
     assert!(e.contains("cells"), "{e}");
+    // a time out of reach is an error (the value in scientific notation), not an endless run
+    for t_end in [f64::NAN, 1e308, 1e3] {
+        let e = sim.run_until(t_end).unwrap_err().to_string();
+        assert!(e.contains("t_end") && e.len() < 200, "{e}");
+    }
+    assert!(sim
+        .run_until(1e308)
+        .unwrap_err()
+        .to_string()
+        .contains("1e308"));
+    assert_eq!(sim.run_until(-1.0).unwrap(), 0);
 }
 
 /// set_state starts the ledger anew: the energy of the state set, and a balance of zero.

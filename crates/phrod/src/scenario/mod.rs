@@ -248,7 +248,7 @@ fn key_at(text: &str, at: usize) -> Option<String> {
 fn field_err(field: &str, value: impl std::fmt::Display, reason: &'static str) -> ScenarioError {
     ScenarioError::Field {
         field: field.to_string(),
-        value: value.to_string(),
+        value: crate::message::compact_numbers(&value.to_string()),
         reason,
     }
 }
