@@ -144,7 +144,7 @@ fn gauss4_keeps_the_converged_solution() {
     keeps_the_converged_solution_with(gauss4, |dt| example_at(sine, &edits, dt), 1e-4, 1.2, 0.0);
     keeps_the_converged_solution_with(gauss4, |dt| timed(FIBER, dt, 0.05), 2e-4, 3.1, 0.1);
     let damped = format!("{FIBER}\n[rod.damping]\nfirst_mode_damping_ratio = 0.005\n");
-    keeps_the_converged_solution_with(gauss4, |dt| timed(&damped, dt, 0.5), 2e-4, 1.5, 0.5);
+    keeps_the_converged_solution_with(gauss4, |dt| timed(&damped, dt, 0.5), 2e-4, 1.5, 0.4);
 }
 
 /// The paper's Fig. 3 steel rod released from a large deflection (0.5 N at the tip).
@@ -229,4 +229,36 @@ fn a_decaying_release_refreshes_its_drifted_jacobian() {
     assert!(solves <= 1.2, "{solves}");
     assert!(summary.factorizations <= 5, "{}", summary.factorizations);
     assert!(summary.energy.balance_max_rel_error < 1e-11);
+}
+
+/// gauss4 at a long step on a resonant scanner's large motion (the endoscope spiral at
+/// 2e-5 s, five times its own step, into the spiral's ramp): its simplified Newton iteration
+/// contracts by no better than the stages' spread of the Jacobian, which a refresh does not
+/// remove, so the matrix is kept (549 factorizations in the 2500 steps with the midpoint
+/// rule's refresh threshold, 7 with gauss4's own; the solves per step unchanged, 3.7 and 3.5).
+#[test]
+fn gauss4_keeps_its_matrix_on_a_large_resonant_motion() {
+    let endoscope = include_str!("../../../examples/scanning/endoscope_spiral.toml");
+    let text = example_at(
+        endoscope,
+        &[
+            ("duration_s = 0.19979763354", "duration_s = 0.05"),
+            ("frame_s = 0.0665992111799", "frame_s = 0.02"),
+            ("dt_s = 4e-6", "dt_s = 1e-4"),
+        ],
+        2e-5,
+    );
+    let (summary, _) = run(&text, "method = \"gauss4\"");
+    println!(
+        "{} steps: {} factorizations, {:.2} solves per step, balance {:.1e}",
+        summary.steps,
+        summary.factorizations,
+        solves_per_step(&summary),
+        summary.energy.balance_max_rel_error
+    );
+    assert_eq!(summary.steps, 2500);
+    // (the first, and a logarithmic number from the slow-step refresh: 64, 128, ... steps)
+    assert!(summary.factorizations <= 12, "{summary:?}");
+    assert!(solves_per_step(&summary) <= 4.0, "{summary:?}");
+    assert!(summary.energy.balance_max_rel_error < 1e-13);
 }

@@ -1,6 +1,7 @@
 //! The chord iteration's bookkeeping, shared by the midpoint and the Gauss-Legendre solvers:
 //! what a step measures of the kept Jacobian's contraction, what is remembered of it between
-//! steps, and the iterate's error estimated from it (docs/model.md, Time integration).
+//! steps, the iterate's error estimated from it (docs/model.md, Time integration), and when a
+//! kept Jacobian that makes steps slow is refreshed.
 
 /// Uses of a remembered contraction after which it is measured again (one more iteration).
 const REMEASURE_AFTER: u32 = 10;
@@ -9,6 +10,16 @@ const CONTRACTION_SAFETY: f64 = 2.0;
 /// How much the residual's first-iteration contraction may grow over the one remembered with
 /// the first correction's before the memory is not trusted.
 const RESIDUAL_RATIO_GROWTH: f64 = 4.0;
+/// Steps in a row that took two or more corrections with a kept Jacobian after which it is
+/// refreshed at the next step's start: one refresh (a Jacobian and a factorization, about 300
+/// us at 20 cells for the midpoint rule) costs about as much as 150 extra corrections (a solve
+/// and a flow, 2 us; for gauss4 about 50 of its own), so a kept matrix that has drifted from
+/// the state (a release decaying from its preload) pays for a refresh within a few hundred
+/// steps.
+const REFRESH_AFTER_SLOW_STEPS: u32 = 64;
+/// Steps taken in one correction between two such refreshes for which the first paid for
+/// itself (about its cost in corrections); if fewer were, the wait doubles.
+const REFRESH_PAYBACK_STEPS: u32 = 128;
 
 /// What one step's chord iteration measured: the energy norms of its corrections, their ratios
 /// and the residual's contraction over the first correction.
@@ -145,5 +156,60 @@ impl ContractionMemory {
             );
         }
         self.used(accepted_at);
+    }
+}
+
+/// When to refresh a kept Jacobian that still converges, but in two or more corrections per
+/// step where a fresh one would take one.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SlowStepRefresh {
+    /// Steps in a row that took two or more corrections.
+    slow: u32,
+    /// Slow steps after which to refresh (doubled when a refresh did not pay).
+    after: u32,
+    /// Steps taken in one correction since the last such refresh, if there was one.
+    fast_since_refresh: Option<u32>,
+}
+
+impl Default for SlowStepRefresh {
+    fn default() -> Self {
+        Self {
+            slow: 0,
+            after: REFRESH_AFTER_SLOW_STEPS,
+            fast_since_refresh: None,
+        }
+    }
+}
+
+impl SlowStepRefresh {
+    /// Whether the next step should start with a fresh Jacobian (and counts it as done).
+    pub(super) fn due(&mut self) -> bool {
+        if self.slow < self.after {
+            return false;
+        }
+        self.slow = 0;
+        if self
+            .fast_since_refresh
+            .is_some_and(|fast| fast < REFRESH_PAYBACK_STEPS)
+        {
+            // the last refresh did not pay for itself: wait twice as long from now on
+            self.after = self.after.saturating_mul(2);
+        }
+        self.fast_since_refresh = Some(0);
+        true
+    }
+    /// Count a step: `corrections` taken, `refreshed_in_loop` whether it refreshed itself,
+    /// `estimated` whether the Newton error test was on (without it every step takes two or
+    /// more corrections, and a refresh cannot change that).
+    pub(super) fn record(&mut self, corrections: usize, refreshed_in_loop: bool, estimated: bool) {
+        let fast = corrections <= 1;
+        self.slow = if fast || refreshed_in_loop || !estimated {
+            0
+        } else {
+            self.slow + 1
+        };
+        if let Some(n) = self.fast_since_refresh.as_mut().filter(|_| fast) {
+            *n = n.saturating_add(1);
+        }
     }
 }

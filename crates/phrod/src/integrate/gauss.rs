@@ -24,7 +24,7 @@
 //! and not amplifying the residual on stiff components). The inputs are held over the step,
 //! as with the midpoint rule.
 
-use super::chord::{ChordStep, ContractionMemory};
+use super::chord::{ChordStep, ContractionMemory, SlowStepRefresh};
 use super::midpoint::{check_step, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
 use super::predictor_error::PredictorErrors;
@@ -34,6 +34,12 @@ use crate::math::BandedMatrix;
 use crate::ph::{PortHamiltonian, StepEnergy};
 
 const SQRT3: f64 = 1.732_050_807_568_877_2;
+/// The residual's contraction per correction below which a kept Newton matrix is kept within a
+/// step. Looser than the midpoint rule's (0.2, then 0.05): a refresh (the Jacobian and a
+/// factorization of 24-unknown blocks) costs about 50 corrections of gauss4, and its
+/// simplified Newton iteration, one Jacobian for both stages, contracts by no better than the
+/// stages' spread of the Jacobian, which a refresh does not remove (decision 42).
+const KEPT_CONTRACTION: f64 = 0.5;
 /// The Butcher matrix.
 const A: [[f64; 2]; 2] = [[0.25, 0.25 - SQRT3 / 6.0], [0.25 + SQRT3 / 6.0, 0.25]];
 /// The nodes.
@@ -87,6 +93,8 @@ pub struct GaussLegendre4 {
     last: Option<(Vec<f64>, f64)>,
     /// The chord's contraction as last measured.
     contraction: ContractionMemory,
+    /// When a kept Newton matrix that makes steps slow is refreshed.
+    slow_refresh: SlowStepRefresh,
     /// The continued polynomial's errors on the last steps, which correct the next one.
     predictor_errors: PredictorErrors,
     /// Buffers kept between steps: the start state, a stage state, the predictor's, the
@@ -172,6 +180,7 @@ impl GaussLegendre4 {
         self.last = None;
         self.port_ranges = None;
         self.contraction = ContractionMemory::default();
+        self.slow_refresh = SlowStepRefresh::default();
         self.predictor_errors.reset();
     }
 
@@ -335,6 +344,13 @@ impl GaussLegendre4 {
             self.refactor(sys, &xbar(&z), u, dt, time, false)?;
             refreshed = true;
             fresh = true;
+        } else if accepted.is_none() && self.slow_refresh.due() {
+            // the kept matrix converges, but slowly: refresh it, and measure its contraction
+            // afresh
+            self.refactor(sys, &xbar(&z), u, dt, time, false)?;
+            self.contraction = ContractionMemory::default();
+            refreshed = true;
+            fresh = true;
         }
         // the error test: the iterate's error, estimated as the next correction from the
         // chord's contraction, within the residual's tolerance (the stiff components'
@@ -371,11 +387,15 @@ impl GaussLegendre4 {
             st.evaluate(sys, &x0, &z, stage_u, dt, &mut stage_x);
             (res, tol, accepted) = check(&st, &z);
             chord.corrected(correction, res);
-            let slow =
-                res.is_nan() || res > settings.kept_contraction(chord.corrections()) * previous;
+            let slow = res.is_nan() || res > KEPT_CONTRACTION * previous;
+            // (a remembered contraction is trusted only while the residual falls as a kept
+            // Jacobian's should; from the third correction on the estimate is this step's own
+            // measured contraction, which holds where the residual, inflated by omega dt on the
+            // stiff components, falls slowly: a refresh there would not buy a correction)
+            let measured = chord.corrections() >= 3 && res.is_finite();
             if accepted.is_none()
                 && estimate
-                && !slow
+                && (!slow || measured)
                 && !refreshed_in_loop
                 && chord.estimated_error(&memory).is_some_and(|e| e <= tol)
             {
@@ -402,6 +422,8 @@ impl GaussLegendre4 {
         self.contraction
             .learn(&chord, refreshed_in_loop, accepted_at);
         let iterations = chord.corrections();
+        self.slow_refresh
+            .record(iterations, refreshed_in_loop, estimate);
         if accepted_at > 0 {
             self.stats.estimate_accepts += 1;
         }

@@ -18,7 +18,7 @@
 //! scaled, $x_m \leftarrow t\,x_m$ with $t = 1 - 2\nabla H(x_m)^T r / (2\|x_m\|_E^2 + \Delta t\,D)$,
 //! and the residual evaluated again (exact for constant $R$ and $G$, a move of at most $\|r\|_E$).
 
-use super::chord::{ChordStep, ContractionMemory};
+use super::chord::{ChordStep, ContractionMemory, SlowStepRefresh};
 use super::newton_matrix::{newton_matrix, NewtonMatrix};
 use crate::math::lanes::{all_finite, dot, lane_sums};
 use crate::ph::{PortHamiltonian, StepEnergy};
@@ -202,71 +202,6 @@ pub struct SolverStats {
 
 /// Energy scalings tried per step.
 const ENERGY_CORRECTIONS: usize = 3;
-
-/// Steps in a row that took two or more corrections with a kept Jacobian after which it is
-/// refreshed at the next step's start: one refresh (a Jacobian and a factorization, about 300
-/// us at 20 cells) costs about as much as 150 extra corrections (a solve and a flow, 2 us), so
-/// a kept matrix that has drifted from the state (a release decaying from its preload) pays
-/// for a refresh within a few hundred steps.
-const REFRESH_AFTER_SLOW_STEPS: u32 = 64;
-/// Steps taken in one correction between two such refreshes for which the first paid for
-/// itself (about its cost in corrections); if fewer were, the wait doubles.
-const REFRESH_PAYBACK_STEPS: u32 = 128;
-
-/// When to refresh a kept Jacobian that still converges, but in two or more corrections per
-/// step where a fresh one would take one.
-#[derive(Debug, Clone, Copy)]
-struct SlowStepRefresh {
-    /// Steps in a row that took two or more corrections.
-    slow: u32,
-    /// Slow steps after which to refresh (doubled when a refresh did not pay).
-    after: u32,
-    /// Steps taken in one correction since the last such refresh, if there was one.
-    fast_since_refresh: Option<u32>,
-}
-
-impl Default for SlowStepRefresh {
-    fn default() -> Self {
-        Self {
-            slow: 0,
-            after: REFRESH_AFTER_SLOW_STEPS,
-            fast_since_refresh: None,
-        }
-    }
-}
-
-impl SlowStepRefresh {
-    /// Whether the next step should start with a fresh Jacobian (and counts it as done).
-    fn due(&mut self) -> bool {
-        if self.slow < self.after {
-            return false;
-        }
-        self.slow = 0;
-        if self
-            .fast_since_refresh
-            .is_some_and(|fast| fast < REFRESH_PAYBACK_STEPS)
-        {
-            // the last refresh did not pay for itself: wait twice as long from now on
-            self.after = self.after.saturating_mul(2);
-        }
-        self.fast_since_refresh = Some(0);
-        true
-    }
-    /// Count a step: `corrections` taken, `refreshed_in_loop` whether it refreshed itself,
-    /// `estimated` whether the Newton error test was on (without it every step takes two or
-    /// more corrections, and a refresh cannot change that).
-    fn record(&mut self, corrections: usize, refreshed_in_loop: bool, estimated: bool) {
-        let fast = corrections <= 1;
-        self.slow = if fast || refreshed_in_loop || !estimated {
-            0
-        } else {
-            self.slow + 1
-        };
-        if let Some(n) = self.fast_since_refresh.as_mut().filter(|_| fast) {
-            *n = n.saturating_add(1);
-        }
-    }
-}
 
 /// How far above the tolerance a stagnating residual may be accepted as round-off.
 pub const ROUND_OFF_MARGIN: f64 = 100.0;
