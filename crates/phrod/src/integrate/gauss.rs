@@ -458,8 +458,7 @@ impl GaussLegendre4 {
             })
             .collect();
         if !continued.is_empty() {
-            self.predictor_errors
-                .learn(&continued, &z, |i| sys.hessian_diagonal()[i / 2]);
+            self.predictor_errors.learn(&continued, &z, |i| q[i / 2]);
         }
         self.continued = continued;
         if let Some((old, _)) = self.last.replace((z, dt)) {
