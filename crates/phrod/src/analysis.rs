@@ -278,14 +278,15 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
     })
 }
 
-/// What the time step does to one mode: the implicit midpoint rule turns a frequency omega
-/// into $\omega_d = (2/\Delta t)\,\arctan(\omega \Delta t / 2)$ (undamped, exact for the
+/// What the time step does to one mode: the run's method turns a frequency omega into its
+/// discrete frequency (the implicit midpoint rule $\omega_d = (2/\Delta t)\,\arctan(\omega
+/// \Delta t / 2)$, gauss4 [`crate::integrate::gauss4_omega`]; undamped, exact for the
 /// linearized system).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ModeWarp {
     /// The mode's frequency, Hz.
     pub hz: f64,
-    /// The frequency the midpoint rule gives it at this step, Hz.
+    /// The frequency the run's method gives it at this step, Hz.
     pub discrete_hz: f64,
     /// (discrete - true) / true, percent (negative: the discrete mode is slow).
     pub bias_percent: f64,
@@ -318,8 +319,41 @@ pub struct StepAccuracy {
     pub warnings: Vec<String>,
 }
 
-/// Fewest steps per period of a drive or a checked mode before a warning.
+/// Fewest steps per period of a drive or a checked mode before a warning, for the implicit
+/// midpoint rule (its frequency bias there, 0.82 %, is the accuracy asked of every method:
+/// [`min_steps_per_period`]).
 pub const MIN_STEPS_PER_PERIOD: f64 = 20.0;
+
+/// Fewest steps per period of a mode, or of a drive the method takes at its own stage times,
+/// before a warning: the steps at which `method`'s frequency bias equals the midpoint rule's
+/// at [`MIN_STEPS_PER_PERIOD`] (20 for the midpoint rule, 3.9 for gauss4, whose bias is about
+/// $(\omega \Delta t)^4/720$ against $(\omega \Delta t)^2/12$).
+pub fn min_steps_per_period(method: crate::integrate::Method) -> f64 {
+    let tau = 2.0 * std::f64::consts::PI;
+    let target = frequency_bias(
+        crate::integrate::Method::Midpoint,
+        tau / MIN_STEPS_PER_PERIOD,
+    );
+    tau / omega_dt_at_bias(method, target)
+}
+
+/// The largest omega dt at which `method`'s frequency bias ([`frequency_bias`]) is at most
+/// `bias`, by bisection (the bias grows with omega dt).
+pub fn omega_dt_at_bias(method: crate::integrate::Method, bias: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 3.0f64);
+    while frequency_bias(method, hi) <= bias && hi < 1e6 {
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if frequency_bias(method, mid) <= bias {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
 /// Largest frequency bias (percent) of a checked mode before a warning.
 pub const MAX_BIAS_PERCENT: f64 = 0.5;
 
@@ -350,14 +384,31 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         })
         .collect();
     let mut warnings = Vec::new();
+    let method = scenario.solver.method;
+    let mode_steps = min_steps_per_period(method);
+    let bias_step = omega_dt_at_bias(method, MAX_BIAS_PERCENT / 100.0);
+    // gauss4 takes an open-loop voltage drive at its stage times (order 4 in the input); a
+    // reference, a compensated drive and the midpoint rule's inputs are held over the step
+    let staged = method == crate::integrate::Method::Gauss4
+        && scenario.control.is_none()
+        && scenario
+            .drive
+            .as_ref()
+            .is_some_and(|d| d.compensation.is_none());
     for d in &drives {
-        if d.steps_per_period < MIN_STEPS_PER_PERIOD {
+        let fewest = if staged && d.input.starts_with("voltage.") {
+            mode_steps
+        } else {
+            MIN_STEPS_PER_PERIOD
+        };
+        if d.steps_per_period < fewest {
             warnings.push(format!(
-                "{} at {:.4} Hz has {:.1} time steps per period (fewer than {MIN_STEPS_PER_PERIOD}): lower time.dt_s to at most {:.3e} s",
+                "{} at {:.4} Hz has {:.1} time steps per period (fewer than {}): lower time.dt_s to at most {:.3e} s",
                 d.input,
                 d.hz,
                 d.steps_per_period,
-                1.0 / (MIN_STEPS_PER_PERIOD * d.hz)
+                compact_steps(fewest),
+                1.0 / (fewest * d.hz)
             ));
         }
     }
@@ -368,17 +419,17 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         let repeated = i > 0 && (modes[i - 1].hz - m.hz).abs() <= 1e-9 * m.hz;
         if checked
             && !repeated
-            && (m.steps_per_period < MIN_STEPS_PER_PERIOD
-                || m.bias_percent.abs() > MAX_BIAS_PERCENT)
+            && (m.steps_per_period < mode_steps || m.bias_percent.abs() > MAX_BIAS_PERCENT)
         {
             warnings.push(format!(
-                "mode {} at {:.4} Hz runs at {:.4} Hz with time.dt_s = {dt:e} s ({:+.2} %, {:.1} steps per period): lower time.dt_s to at most {:.3e} s for 20 steps per period",
+                "mode {} at {:.4} Hz runs at {:.4} Hz with time.dt_s = {dt:e} s ({:+.2} %, {:.1} steps per period): lower time.dt_s to at most {:.3e} s for {} steps per period and a bias within {MAX_BIAS_PERCENT} %",
                 i + 1,
                 m.hz,
                 m.discrete_hz,
                 m.bias_percent,
                 m.steps_per_period,
-                1.0 / (MIN_STEPS_PER_PERIOD * m.hz)
+                (1.0 / (mode_steps * m.hz)).min(bias_step / (2.0 * std::f64::consts::PI * m.hz)),
+                compact_steps(mode_steps)
             ));
         }
     }
@@ -395,6 +446,16 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         modes,
         drives,
         warnings,
+    }
+}
+
+/// A number of steps per period for a message, to 0.1 (whole numbers without the decimal).
+fn compact_steps(steps: f64) -> String {
+    let tenths = (10.0 * steps).round() / 10.0;
+    if tenths.fract() == 0.0 {
+        format!("{tenths:.0}")
+    } else {
+        format!("{tenths:.1}")
     }
 }
 
@@ -535,18 +596,8 @@ pub fn auto_step(
         .ok_or_else(|| {
             AnalysisError::Failed("no mode or drive frequency to choose the step from".into())
         })?;
-    // x = omega dt with bias(x) = max_bias, by bisection (the bias grows with x)
-    let (mut lo, mut hi) = (0.0f64, 3.0f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if frequency_bias(scenario.solver.method, mid) <= max_bias {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
     let w = 2.0 * std::f64::consts::PI * hz;
-    let mut dt = (lo / w).min(scenario.duration);
+    let mut dt = (omega_dt_at_bias(scenario.solver.method, max_bias) / w).min(scenario.duration);
     // a whole number of steps per control period, or else over the run
     let span = scenario
         .control

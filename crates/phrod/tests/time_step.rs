@@ -103,3 +103,43 @@ x = { kind = "sine", amplitude = 1e-6, frequency_hz = 400.0 }
         assert!(e.contains(needle), "{bad}: {e}");
     }
 }
+
+/// The step check asks every method for the accuracy the midpoint rule has at 20 steps per
+/// period (a frequency bias of 0.82 %): gauss4, whose bias is about (omega dt)^4 / 720, needs
+/// 3.9 steps per period of a mode or of an open-loop drive it takes at its stage times, and
+/// still 20 of a drive it holds over the step (a controller's reference).
+#[test]
+fn the_step_check_asks_each_method_for_the_same_accuracy() {
+    use phrod::analysis::{frequency_bias, min_steps_per_period, step_accuracy};
+    use phrod::integrate::Method;
+    let tau = 2.0 * std::f64::consts::PI;
+    assert!((min_steps_per_period(Method::Midpoint) - 20.0).abs() < 1e-9);
+    let gauss4 = min_steps_per_period(Method::Gauss4);
+    let target = frequency_bias(Method::Midpoint, tau / 20.0);
+    assert!((frequency_bias(Method::Gauss4, tau / gauss4) - target).abs() < 1e-12);
+    assert!((3.8..4.0).contains(&gauss4), "{gauss4}");
+    // a 2 kHz tube drive at 8 steps per period, open loop and as a controller's reference
+    let base = concat!(
+        "[rod]\npreset = \"paper_fiber\"\n[discretization]\ncells = 8\n[piezo]\n",
+        "preset = \"paper\"\n[time]\nduration_s = 0.01\ndt_s = 6.25e-5\n"
+    );
+    let sine = "{ kind = \"sine\", amplitude = 1e-7, frequency_hz = 2000.0 }";
+    let open = format!("{base}[voltage]\nx = {}\n", sine.replace("1e-7", "10.0"));
+    let closed = format!(
+        "{base}[control]\nlaw = \"idapbc\"\nk_tilde = 2.0\nrate_hz = 16000\n[reference]\nx = {sine}\n"
+    );
+    let drive_warnings = |text: &str, method: &str| -> usize {
+        let text = format!("{text}\n[solver]\nmethod = \"{method}\"\n");
+        let s = Scenario::from_toml(&text, "t").unwrap();
+        let check = step_accuracy(&s);
+        check
+            .warnings
+            .iter()
+            .filter(|w| w.contains("time steps per period"))
+            .count()
+    };
+    assert_eq!(drive_warnings(&open, "midpoint"), 1);
+    assert_eq!(drive_warnings(&open, "gauss4"), 0);
+    assert_eq!(drive_warnings(&closed, "gauss4"), 1);
+    assert_eq!(drive_warnings(&closed, "midpoint"), 1);
+}
