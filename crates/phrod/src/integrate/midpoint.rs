@@ -501,10 +501,7 @@ impl ImplicitMidpoint {
         // about |E| / |x+|, stays within the tolerance Newton was held to
         let mut rescale = 1.0;
         if error.abs() > energy_tol {
-            let [after_sq] = lane_sums(n, |i| {
-                let v = 2.0 * xm[i] - x[i];
-                [q[i] * v * v]
-            });
+            let after_sq = sums.new_state_norm_sq(norm0_sq);
             let power = dot(&y, u) - sums.dissipation;
             let target = 0.5 * norm0_sq + dt * power;
             let s = (target / (0.5 * after_sq)).sqrt();
@@ -601,6 +598,19 @@ struct ResidualSums {
     r_norm_sq: f64,
     /// $\nabla H(x_m)^T r = \sum_i Q_i x_{m,i} r_i$.
     xm_dot_r: f64,
+    /// $\sum_i Q_i x_{m,i} x_{0,i}$ (with the other two norms, the energy of the new state
+    /// $2 x_m - x_0$ without a pass of its own).
+    xm_dot_x0: f64,
+}
+
+impl ResidualSums {
+    /// $\sum_i Q_i (2 x_{m,i} - x_{0,i})^2$ from the sums and $\sum_i Q_i x_{0,i}^2$
+    /// (`x0_norm_sq`): $4 \|x_m\|^2 - 4 \langle x_m, x_0 \rangle + \|x_0\|^2$, whose terms are
+    /// each at most about four times the result for a step that moves the state by less than
+    /// its size, so the rounding stays near 1e-15 of it.
+    fn new_state_norm_sq(&self, x0_norm_sq: f64) -> f64 {
+        4.0 * (self.xm_norm_sq - self.xm_dot_x0) + x0_norm_sq
+    }
 }
 
 /// $r = x_m - x_0 - \tfrac{\Delta t}{2} f(x_m, u)$ into `r`, the outputs into `y`.
@@ -626,14 +636,15 @@ fn midpoint_residual<S: PortHamiltonian>(
         *ri = a - b - 0.5 * dt * *ri;
     }
     let r = &r[..n];
-    let [xm_norm_sq, r_norm_sq, xm_dot_r] = lane_sums(n, |i| {
-        let qr = q[i] * r[i];
-        [q[i] * xm[i] * xm[i], qr * r[i], qr * xm[i]]
+    let [xm_norm_sq, r_norm_sq, xm_dot_r, xm_dot_x0] = lane_sums(n, |i| {
+        let (qr, qxm) = (q[i] * r[i], q[i] * xm[i]);
+        [qxm * xm[i], qr * r[i], qr * xm[i], qxm * x0[i]]
     });
     ResidualSums {
         dissipation,
         xm_norm_sq,
         r_norm_sq,
         xm_dot_r,
+        xm_dot_x0,
     }
 }
