@@ -34,12 +34,6 @@ use crate::math::BandedMatrix;
 use crate::ph::{PortHamiltonian, StepEnergy};
 
 const SQRT3: f64 = 1.732_050_807_568_877_2;
-/// The residual's contraction per correction below which a kept Newton matrix is kept within a
-/// step. Looser than the midpoint rule's (0.2, then 0.05): a refresh (the Jacobian and a
-/// factorization of 24-unknown blocks) costs about 50 corrections of gauss4, and its
-/// simplified Newton iteration, one Jacobian for both stages, contracts by no better than the
-/// stages' spread of the Jacobian, which a refresh does not remove (decision 42).
-const KEPT_CONTRACTION: f64 = 0.5;
 /// The Butcher matrix.
 const A: [[f64; 2]; 2] = [[0.25, 0.25 - SQRT3 / 6.0], [0.25 + SQRT3 / 6.0, 0.25]];
 /// The nodes.
@@ -387,7 +381,7 @@ impl GaussLegendre4 {
             st.evaluate(sys, &x0, &z, stage_u, dt, &mut stage_x);
             (res, tol, accepted) = check(&st, &z);
             chord.corrected(correction, res);
-            let slow = res.is_nan() || res > KEPT_CONTRACTION * previous;
+            let slow = res.is_nan() || res > settings.stage_refresh_contraction * previous;
             // (a remembered contraction is trusted only while the residual falls as a kept
             // Jacobian's should; from the third correction on the estimate is this step's own
             // measured contraction, which holds where the residual, inflated by omega dt on the

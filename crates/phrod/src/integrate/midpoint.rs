@@ -40,8 +40,15 @@ pub struct MidpointSettings {
     /// once the predictor extrapolates two earlier steps.
     pub newton_fraction: f64,
     /// Contraction factor above which a stale Jacobian is refreshed in the first three
-    /// iterations of a step (after them: the smaller of it and 0.05).
+    /// iterations of a midpoint step (after them: the smaller of it and 0.05).
     pub refresh_contraction: f64,
+    /// gauss4's: the residual's contraction per correction above which its kept Newton matrix
+    /// is refreshed within a step. Looser than the midpoint rule's: a refresh (the Jacobian and
+    /// a factorization of 24-unknown blocks) costs about 50 of its corrections, and its
+    /// simplified Newton iteration, one Jacobian for both stages, contracts by no better than
+    /// the stages' spread of the Jacobian, which a refresh does not remove (decision 42 of
+    /// docs/decisions.md).
+    pub stage_refresh_contraction: f64,
     /// The integration method ([`super::Integrator`] picks the solver by it).
     pub method: Method,
 }
@@ -118,6 +125,7 @@ impl Default for MidpointSettings {
             max_iterations: 25,
             newton_fraction: 1e-3,
             refresh_contraction: 0.2,
+            stage_refresh_contraction: 0.5,
             method: Method::Midpoint,
         }
     }
