@@ -107,6 +107,7 @@ const CIRCLE: &str = include_str!("../../../../examples/regulation/circle_50hz.t
 /// The endoscope-class scanner imaging a chart, for the cost of one frame.
 const ENDOSCOPE: &str = include_str!("../../../../examples/scanning/endoscope_spiral.toml");
 const ENDOSCOPE_FRAME: &str = "endoscope 1/15 s frame + imaging";
+const ENDOSCOPE_GAUSS4_AUTO: &str = "  the same, gauss4 at its auto step";
 /// The Fig. 9 sine at 1 Hz (with the literature-typical hysteresis and creep).
 const FIG09: &str = include_str!("../../../../examples/paper/fig09_sine_1Hz.toml");
 const SINE_LINEAR: &str = "3 s sine 1 Hz, linear tube";
@@ -130,6 +131,19 @@ fn file_case(name: &str, text: &str, duration: f64) -> Result<Case> {
     let mut scenario = Scenario::from_toml(text, name)?;
     scenario.duration = scenario.duration.min(duration);
     scenario_case(name, scenario)
+}
+
+/// One frame of the endoscope scenario `text`, imaged against itself: the cost of simulating
+/// and imaging a frame (`k`: the share of the frame simulated).
+fn endoscope_frame(text: &str, name: &str, k: f64) -> Result<Case> {
+    let mut s = Scenario::from_toml(text, name)?;
+    if let Some(i) = s.imaging.as_mut() {
+        i.frame_s *= k;
+        s.duration = i.frame_s;
+        i.frame_start_s = Some(0.0);
+        i.calibration_start_s = Some(0.0);
+    }
+    scenario_case(name, s)
 }
 
 fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
@@ -404,16 +418,14 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             scenario_case(CIRCLE_IDAPBC, s)
         })?,
         repeated(runs, || file_case(CIRCLE_REGULATOR, CIRCLE, 2.0 * k))?,
+        repeated(runs, || endoscope_frame(ENDOSCOPE, ENDOSCOPE_FRAME, k))?,
         repeated(runs, || {
-            // one frame, imaged against itself: the cost of simulating and imaging a frame
-            let mut s = Scenario::from_toml(ENDOSCOPE, ENDOSCOPE_FRAME)?;
-            if let Some(i) = s.imaging.as_mut() {
-                i.frame_s *= k;
-                s.duration = i.frame_s;
-                i.frame_start_s = Some(0.0);
-                i.calibration_start_s = Some(0.0);
-            }
-            scenario_case(ENDOSCOPE_FRAME, s)
+            // at the step that holds the lowest modes' bias to 1e-3 (decision 42)
+            let text = format!(
+                "{}\n{GAUSS4}",
+                ENDOSCOPE.replace("dt_s = 4e-6", "dt_s = \"auto\"")
+            );
+            endoscope_frame(&text, ENDOSCOPE_GAUSS4_AUTO, k)
         })?,
         repeated(runs, || {
             // what the Newton error test saves: every step converged to rtol
@@ -493,6 +505,12 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 e.dt_s,
                 e.wall_seconds
             );
+            if let Some(g) = named(ENDOSCOPE_GAUSS4_AUTO) {
+                println!(
+                    "  with gauss4 at its auto step (bias 1e-3 on the two lowest modes): {} steps of {:.2e} s, {:.2} solves each, {:.2} s of wall time",
+                    g.steps, g.dt_s, g.newton_iterations_per_step, g.wall_seconds
+                );
+            }
         }
         let kernel = |n: &str| kernels.iter().find(|k| k.operation == n);
         if let (Some(a), Some(b), Some(ka), Some(kb)) = (
