@@ -67,19 +67,40 @@ impl PredictorErrors {
         }
         self.steps = (self.steps + 1).min(DIFFERENCES);
         let valid = self.steps;
-        let mut norms = [0.0; DIFFERENCES];
-        for (i, row) in self.table.iter_mut().enumerate() {
+        // every difference is formed (those of orders the table does not hold yet, from
+        // entries not written since a reset, are not read by this step's valid differences or
+        // by later ones), and the norms are summed in two interleaved sets, even and odd
+        // entries (a sequential sum waits on each addition)
+        let (table, predicted, solved) = (&mut self.table[..n], &predicted[..n], &solved[..n]);
+        let difference = |i: usize, row: &mut [f64; DIFFERENCES]| -> [f64; DIFFERENCES] {
             let mut next = [0.0; DIFFERENCES];
             next[0] = predicted[i] - solved[i];
-            for j in 1..valid {
+            for j in 1..DIFFERENCES {
                 next[j] = next[j - 1] - row[j - 1];
             }
-            let w = weight(i);
-            for j in 0..valid {
-                norms[j] += w * next[j] * next[j];
-            }
             *row = next;
+            let w = weight(i);
+            next.map(|d| w * d * d)
+        };
+        let (mut even, mut odd) = ([0.0; DIFFERENCES], [0.0; DIFFERENCES]);
+        let mut pairs = table.chunks_exact_mut(2);
+        for (k, pair) in pairs.by_ref().enumerate() {
+            let (a, b) = (
+                difference(2 * k, &mut pair[0]),
+                difference(2 * k + 1, &mut pair[1]),
+            );
+            for j in 0..DIFFERENCES {
+                even[j] += a[j];
+                odd[j] += b[j];
+            }
         }
+        if let [row] = pairs.into_remainder() {
+            let a = difference(n - 1, row);
+            for j in 0..DIFFERENCES {
+                even[j] += a[j];
+            }
+        }
+        let norms: [f64; DIFFERENCES] = std::array::from_fn(|j| even[j] + odd[j]);
         // (a non-finite norm is never the smallest: the order falls back to one that is)
         self.order = (0..valid)
             .filter(|&m| norms[m].is_finite())
