@@ -134,10 +134,16 @@ impl Stages {
         let q = &sys.hessian_diagonal()[..n];
         self.stage_norm_sq = 0.0;
         for i in 0..2 {
-            for (k, xk) in x.iter_mut().enumerate() {
-                *xk = x0[k] + z[2 * k + i];
-            }
-            self.stage_norm_sq = self.stage_norm_sq.max(sys.energy_norm_sq(x));
+            // the stage state and its energy norm in one pass
+            let stage_norm_sq = {
+                let (x, x0) = (&mut x[..n], &x0[..n]);
+                lane_sums(n, |k| {
+                    let v = x0[k] + z[2 * k + i];
+                    x[k] = v;
+                    [q[k] * v * v]
+                })[0]
+            };
+            self.stage_norm_sq = self.stage_norm_sq.max(stage_norm_sq);
             self.f[i].resize(n, 0.0);
             self.y[i].resize(u[i].len(), 0.0);
             self.dissipation[i] = sys.flow(x, u[i], &mut self.f[i], &mut self.y[i]);
@@ -149,6 +155,7 @@ impl Stages {
                 *ri = z[2 * k + i] - dt * (A[i][0] * f1[k] + A[i][1] * f2[k]);
             }
         }
+        // (a separate pass: the closure of one that also summed was not inlined)
         let r = &self.r[..2 * n];
         self.r_norm_sq = lane_sums(n, |k| {
             [q[k] * (r[2 * k] * r[2 * k] + r[2 * k + 1] * r[2 * k + 1])]
