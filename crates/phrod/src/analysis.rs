@@ -3,6 +3,7 @@
 //! command line and the Python package both call these; each checks its sizes before it
 //! allocates and its results for non-finite numbers before it returns them.
 
+use crate::message::significant;
 use crate::ph::{frequency_response, log_frequencies, modal_analysis, Response};
 use crate::rod::statics::dead_load_input;
 use crate::rod::{reconstruct, rod_modes, BasePose, RodMode, Shape, StaticLoads};
@@ -403,12 +404,12 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         };
         if d.steps_per_period < fewest {
             warnings.push(format!(
-                "{} at {:.4} Hz has {:.1} time steps per period (fewer than {}): lower time.dt_s to at most {:.3e} s",
+                "{} at {:.4} Hz has {:.1} time steps per period (fewer than {}): lower time.dt_s to at most {} s",
                 d.input,
                 d.hz,
                 d.steps_per_period,
                 compact_steps(fewest),
-                1.0 / (fewest * d.hz)
+                significant(1.0 / (fewest * d.hz), 4)
             ));
         }
     }
@@ -422,13 +423,17 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
             && (m.steps_per_period < mode_steps || m.bias_percent.abs() > MAX_BIAS_PERCENT)
         {
             warnings.push(format!(
-                "mode {} at {:.4} Hz runs at {:.4} Hz with time.dt_s = {dt:e} s ({:+.2} %, {:.1} steps per period): lower time.dt_s to at most {:.3e} s for {} steps per period and a bias within {MAX_BIAS_PERCENT} %",
+                "mode {} at {:.4} Hz runs at {:.4} Hz with time.dt_s = {} s ({:+.2} %, {:.1} steps per period): lower time.dt_s to at most {} s for {} steps per period and a bias within {MAX_BIAS_PERCENT} %",
                 i + 1,
                 m.hz,
                 m.discrete_hz,
+                significant(dt, 5),
                 m.bias_percent,
                 m.steps_per_period,
-                (1.0 / (mode_steps * m.hz)).min(bias_step / (2.0 * std::f64::consts::PI * m.hz)),
+                significant(
+                    (1.0 / (mode_steps * m.hz)).min(bias_step / (2.0 * std::f64::consts::PI * m.hz)),
+                    4
+                ),
                 compact_steps(mode_steps)
             ));
         }
@@ -437,7 +442,13 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         let tau = tube.hysteresis.slip_time;
         if !tube.hysteresis.is_empty() && tau < dt {
             warnings.push(format!(
-                "piezo.hysteresis.slip_time_s = {tau:e} s is shorter than time.dt_s = {dt:e} s: the implicit midpoint rule rings on the slip relaxation (lower time.dt_s to at most {tau:.3e} s or lengthen the slip time)"
+                "piezo.hysteresis.slip_time_s = {tau:e} s is shorter than time.dt_s = {} s: {}; lower time.dt_s to at most {} s or lengthen the slip time",
+                significant(dt, 5),
+                match method {
+                    crate::integrate::Method::Midpoint => "the implicit midpoint rule rings on the slip relaxation, its amplification tending to -1 for a decay much faster than the step",
+                    crate::integrate::Method::Gauss4 => "gauss4 barely damps the slip relaxation, its amplification tending to +1 for a decay much faster than the step",
+                },
+                significant(tau, 4)
             ));
         }
     }

@@ -43,9 +43,31 @@ pub fn compact_numbers(text: &str) -> String {
     out
 }
 
+/// `x` in scientific notation with at most `digits` significant digits, trailing zeros
+/// dropped (`2e-3`, `1.6667e-3`): a computed value (an automatic step) in a message.
+pub fn significant(x: f64, digits: usize) -> String {
+    let full = format!("{:.*e}", digits.max(1) - 1, x);
+    match full.split_once('e') {
+        Some((mantissa, exponent)) if mantissa.contains('.') => {
+            let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+            format!("{mantissa}e{exponent}")
+        }
+        _ => full,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn computed_values_keep_a_few_significant_digits() {
+        assert_eq!(significant(2e-3, 5), "2e-3");
+        assert_eq!(significant(1.0 / 600.0, 5), "1.6667e-3");
+        assert_eq!(significant(3.529993525441696e-05, 5), "3.53e-5");
+        assert_eq!(significant(-1250.0, 3), "-1.25e3");
+        assert_eq!(significant(f64::NAN, 3), "NaN");
+    }
 
     #[test]
     fn long_numbers_are_written_with_an_exponent() {

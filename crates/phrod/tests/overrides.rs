@@ -77,6 +77,16 @@ fn bad_overrides_name_the_path() {
         assert!(e.contains(needle), "{item}: {e}");
         assert!(!e.contains('\n'));
     }
+    // a field the overrides did not name (a default that the new step or duration breaks)
+    // keeps its whole message
+    let endoscope = example("scanning/endoscope_spiral.toml");
+    let e = Scenario::load_with(&endoscope, &set(&["time.duration_s=0.07"]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("with --set time.duration_s: scenario field `imaging.calibration_start_s`"),
+        "{e}"
+    );
     for item in ["rod.length_m", "=3", "rod..x=1", "rod.length_m="] {
         let e = item.parse::<Override>().unwrap_err().to_string();
         assert!(e.contains("--set"), "{item}: {e}");

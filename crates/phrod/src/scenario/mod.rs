@@ -332,7 +332,12 @@ impl Scenario {
                     (Some(p), Some(rest)) => ScenarioError::Parse(format!("{label} {p}: {rest}")),
                     _ => {
                         let all: Vec<String> = changes.iter().map(|c| c.path.join(".")).collect();
-                        let what = msg.split_once(": ").map_or(msg.as_str(), |(_, r)| r);
+                        // (a TOML error's "line N, column M: " locates the rewritten text:
+                        // dropped; any other message is kept whole)
+                        let what = msg
+                            .split_once(": ")
+                            .filter(|(at, _)| at.starts_with("line ") && at.contains(", column "))
+                            .map_or(msg.as_str(), |(_, r)| r);
                         ScenarioError::Parse(format!("with {label} {}: {what}", all.join(", ")))
                     }
                 }
