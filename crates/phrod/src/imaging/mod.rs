@@ -85,7 +85,10 @@ impl ImagingSettings {
             return Err(err(
                 "frame_s",
                 frame,
-                format!("must be at least two time steps ({:e} s) and at most time.duration_s ({duration} s)", 2.0 * dt),
+                format!(
+                    "must be at least two time steps ({} s) and at most time.duration_s ({duration} s)",
+                    crate::message::significant(2.0 * dt, 5)
+                ),
             ));
         }
         let start = self.frame_start_s.unwrap_or((duration - frame).max(0.0));
