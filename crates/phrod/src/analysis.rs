@@ -281,7 +281,7 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
 
 /// What the time step does to one mode: the run's method turns a frequency omega into its
 /// discrete frequency (the implicit midpoint rule $\omega_d = (2/\Delta t)\,\arctan(\omega
-/// \Delta t / 2)$, gauss4 [`crate::integrate::gauss4_omega`]; undamped, exact for the
+/// \Delta t / 2)$, gauss4 [`crate::integrate::gauss::gauss4_omega`]; undamped, exact for the
 /// linearized system).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ModeWarp {
@@ -355,6 +355,7 @@ pub fn omega_dt_at_bias(method: crate::integrate::Method, bias: f64) -> f64 {
     }
     lo
 }
+
 /// Largest frequency bias (percent) of a checked mode before a warning.
 pub const MAX_BIAS_PERCENT: f64 = 0.5;
 

@@ -509,7 +509,12 @@ impl ImplicitMidpoint {
         // about |E| / |x+|, stays within the tolerance Newton was held to
         let mut rescale = 1.0;
         if error.abs() > energy_tol {
-            let after_sq = sums.new_state_norm_sq(norm0_sq);
+            let after_sq = sums.new_state_norm_sq(norm0_sq).unwrap_or_else(|| {
+                lane_sums(n, |i| {
+                    let v = 2.0 * xm[i] - x[i];
+                    [q[i] * v * v]
+                })[0]
+            });
             let power = dot(&y, u) - sums.dissipation;
             let target = 0.5 * norm0_sq + dt * power;
             let s = (target / (0.5 * after_sq)).sqrt();
@@ -615,9 +620,11 @@ impl ResidualSums {
     /// $\sum_i Q_i (2 x_{m,i} - x_{0,i})^2$ from the sums and $\sum_i Q_i x_{0,i}^2$
     /// (`x0_norm_sq`): $4 \|x_m\|^2 - 4 \langle x_m, x_0 \rangle + \|x_0\|^2$, whose terms are
     /// each at most about four times the result for a step that moves the state by less than
-    /// its size, so the rounding stays near 1e-15 of it.
-    fn new_state_norm_sq(&self, x0_norm_sq: f64) -> f64 {
-        4.0 * (self.xm_norm_sq - self.xm_dot_x0) + x0_norm_sq
+    /// its size, so the rounding stays near 1e-15 of it; `None` where the result is below a
+    /// thousandth of the terms (a new state near zero: the cancellation would cost digits).
+    fn new_state_norm_sq(&self, x0_norm_sq: f64) -> Option<f64> {
+        let result = 4.0 * (self.xm_norm_sq - self.xm_dot_x0) + x0_norm_sq;
+        (result > 1e-3 * (4.0 * self.xm_norm_sq + x0_norm_sq)).then_some(result)
     }
 }
 
@@ -654,5 +661,35 @@ fn midpoint_residual<S: PortHamiltonian>(
         r_norm_sq,
         xm_dot_r,
         xm_dot_x0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The new state's energy from the residual pass's sums equals the direct sum to rounding
+    /// for a step that moves the state by a fraction of its size, and is not used where the
+    /// new state is near zero (the terms cancel).
+    #[test]
+    fn new_state_energy_from_the_sums() {
+        let q = [2.0, 0.5, 3.0, 1.0];
+        let x0 = [0.3, -1.2, 0.7, 0.05];
+        let sums = |xm: &[f64; 4]| ResidualSums {
+            dissipation: 0.0,
+            xm_norm_sq: (0..4).map(|i| q[i] * xm[i] * xm[i]).sum(),
+            r_norm_sq: 0.0,
+            xm_dot_r: 0.0,
+            xm_dot_x0: (0..4).map(|i| q[i] * xm[i] * x0[i]).sum(),
+        };
+        let x0_norm_sq: f64 = (0..4).map(|i| q[i] * x0[i] * x0[i]).sum();
+        let direct =
+            |xm: &[f64; 4]| -> f64 { (0..4).map(|i| q[i] * (2.0 * xm[i] - x0[i]).powi(2)).sum() };
+        let moved = [0.31, -1.18, 0.69, 0.06];
+        let e = sums(&moved).new_state_norm_sq(x0_norm_sq).unwrap();
+        assert!((e - direct(&moved)).abs() <= 1e-14 * direct(&moved));
+        // x+ = 2 x_m - x0 = 1e-3 x0: left to the direct pass
+        let collapsed = x0.map(|v| 0.5 * (1.0 + 1e-3) * v);
+        assert!(sums(&collapsed).new_state_norm_sq(x0_norm_sq).is_none());
     }
 }
