@@ -235,7 +235,8 @@ fn a_decaying_release_refreshes_its_drifted_jacobian() {
 /// 2e-5 s, five times its own step, into the spiral's ramp): its simplified Newton iteration
 /// contracts by no better than the stages' spread of the Jacobian, which a refresh does not
 /// remove, so the matrix is kept (549 factorizations in the 2500 steps with the midpoint
-/// rule's refresh threshold, 7 with gauss4's own; the solves per step unchanged, 3.7 and 3.5).
+/// rule's refresh threshold, 7 with gauss4's own; the solves per step unchanged, 3.7 and 3.5;
+/// 2.99 since the predictor may follow a two-term recurrence, decision 45).
 #[test]
 fn gauss4_keeps_its_matrix_on_a_large_resonant_motion() {
     let endoscope = include_str!("../../../examples/scanning/endoscope_spiral.toml");
@@ -259,6 +260,6 @@ fn gauss4_keeps_its_matrix_on_a_large_resonant_motion() {
     assert_eq!(summary.steps, 2500);
     // (the first, and a logarithmic number from the slow-step refresh: 64, 128, ... steps)
     assert!(summary.factorizations <= 12, "{summary:?}");
-    assert!(solves_per_step(&summary) <= 4.0, "{summary:?}");
+    assert!(solves_per_step(&summary) <= 3.3, "{summary:?}");
     assert!(summary.energy.balance_max_rel_error < 1e-13);
 }

@@ -15,6 +15,8 @@ pub use newton_matrix::{newton_matrix, NewtonMatrix};
 
 /// The integrator of a run: the solver of [`MidpointSettings::method`].
 #[derive(Debug, Clone)]
+// (one per simulation: the variants' sizes do not matter)
+#[allow(clippy::large_enum_variant)]
 pub enum Integrator {
     /// The implicit midpoint rule.
     Midpoint(ImplicitMidpoint),

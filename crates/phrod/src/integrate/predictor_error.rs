@@ -24,6 +24,38 @@ pub(super) struct PredictorErrors {
     steps: usize,
     /// The order for the next prediction.
     order: usize,
+    /// Instead of an order: the two-term recurrence $e_{n+1} \approx c_1 e_n + c_2 e_{n-1}$
+    /// fitted to the last errors, when it would have predicted the last step better
+    /// (decision 45).
+    recurrence: Option<[f64; 2]>,
+}
+
+/// How much smaller (in the squared norm) the recurrence's error on the last step must be
+/// than the best order's for the next step to use it (a quarter: half the norm; both are one
+/// step's measurement, and the smaller of two noisy errors favours the luckier).
+const RECURRENCE_MARGIN_SQ: f64 = 0.25;
+
+/// The inner products $\langle e_{n-i}, e_{n-j} \rangle$, i, j = 0..3, of the last four errors.
+type Gram = [[f64; 4]; 4];
+
+/// The coefficients $(c_1, c_2)$ that fit $e_{k} \approx c_1 e_{k+1} + c_2 e_{k+2}$ (indices
+/// counting back from the newest error) by least squares, from the Gram matrix; none where
+/// the two older errors are nearly parallel (the fit is ill-posed).
+fn fit(g: &Gram, k: usize) -> Option<[f64; 2]> {
+    let (a, b, c) = (g[k + 1][k + 1], g[k + 1][k + 2], g[k + 2][k + 2]);
+    let det = a * c - b * b;
+    if det.is_nan() || det <= 1e-10 * a * c {
+        return None;
+    }
+    let (r1, r2) = (g[k][k + 1], g[k][k + 2]);
+    Some([(r1 * c - r2 * b) / det, (a * r2 - b * r1) / det])
+}
+/// $\|e_k - c_1 e_{k+1} - c_2 e_{k+2}\|^2$ from the Gram matrix.
+fn misfit_sq(g: &Gram, k: usize, [c1, c2]: [f64; 2]) -> f64 {
+    g[k][k] - 2.0 * c1 * g[k][k + 1] - 2.0 * c2 * g[k][k + 2]
+        + c1 * c1 * g[k + 1][k + 1]
+        + 2.0 * c1 * c2 * g[k + 1][k + 2]
+        + c2 * c2 * g[k + 2][k + 2]
 }
 
 impl PredictorErrors {
@@ -31,6 +63,7 @@ impl PredictorErrors {
     pub(super) fn reset(&mut self) {
         self.steps = 0;
         self.order = 0;
+        self.recurrence = None;
     }
 
     /// The order the next prediction is corrected with (0: not corrected).
@@ -42,8 +75,18 @@ impl PredictorErrors {
     /// Correct the predictor `z` by the extrapolated error: $z \leftarrow z - \sum_{j<m}
     /// \nabla^j e_n$.
     pub(super) fn correct(&self, z: &mut [f64]) {
+        if self.table.len() != z.len() {
+            return;
+        }
+        if let Some([c1, c2]) = self.recurrence {
+            // e_n = nabla^0, e_{n-1} = nabla^0 - nabla^1
+            for (zi, d) in z.iter_mut().zip(&self.table) {
+                *zi -= c1 * d[0] + c2 * (d[0] - d[1]);
+            }
+            return;
+        }
         let m = self.order;
-        if m == 0 || self.table.len() != z.len() {
+        if m == 0 {
             return;
         }
         for (zi, d) in z.iter_mut().zip(&self.table) {
@@ -72,7 +115,10 @@ impl PredictorErrors {
         // by later ones), and the norms are summed in two interleaved sets, even and odd
         // entries (a sequential sum waits on each addition)
         let (table, predicted, solved) = (&mut self.table[..n], &predicted[..n], &solved[..n]);
-        let difference = |i: usize, row: &mut [f64; DIFFERENCES]| -> [f64; DIFFERENCES] {
+        // per entry also the last four errors' weighted products (e_n, e_{n-1}, e_{n-2},
+        // e_{n-3} from the differences)
+        let mut gram: Gram = [[0.0; 4]; 4];
+        let mut difference = |i: usize, row: &mut [f64; DIFFERENCES]| -> [f64; DIFFERENCES] {
             let mut next = [0.0; DIFFERENCES];
             next[0] = predicted[i] - solved[i];
             for j in 1..DIFFERENCES {
@@ -80,15 +126,25 @@ impl PredictorErrors {
             }
             *row = next;
             let w = weight(i);
+            let [d0, d1, d2, d3, _] = next;
+            let e = [
+                d0,
+                d0 - d1,
+                d0 - 2.0 * d1 + d2,
+                d0 - 3.0 * d1 + 3.0 * d2 - d3,
+            ];
+            for a in 0..4 {
+                for b in a..4 {
+                    gram[a][b] += w * e[a] * e[b];
+                }
+            }
             next.map(|d| w * d * d)
         };
         let (mut even, mut odd) = ([0.0; DIFFERENCES], [0.0; DIFFERENCES]);
         let mut pairs = table.chunks_exact_mut(2);
         for (k, pair) in pairs.by_ref().enumerate() {
-            let (a, b) = (
-                difference(2 * k, &mut pair[0]),
-                difference(2 * k + 1, &mut pair[1]),
-            );
+            let a = difference(2 * k, &mut pair[0]);
+            let b = difference(2 * k + 1, &mut pair[1]);
             for j in 0..DIFFERENCES {
                 even[j] += a[j];
                 odd[j] += b[j];
@@ -100,12 +156,24 @@ impl PredictorErrors {
                 even[j] += a[j];
             }
         }
+        let gram: Gram = std::array::from_fn(|a| std::array::from_fn(|b| gram[a.min(b)][a.max(b)]));
         let norms: [f64; DIFFERENCES] = std::array::from_fn(|j| even[j] + odd[j]);
         // (a non-finite norm is never the smallest: the order falls back to one that is)
         self.order = (0..valid)
             .filter(|&m| norms[m].is_finite())
             .min_by(|&a, &b| norms[a].total_cmp(&norms[b]))
             .unwrap_or(0);
+        // the recurrence fitted on the three errors before the last would have predicted the
+        // last with this error; if that beats the best order, the next step uses the
+        // recurrence fitted on the newest three
+        self.recurrence = None;
+        if valid >= 4 {
+            let tested = fit(&gram, 1).map(|c| misfit_sq(&gram, 0, c));
+            if tested.is_some_and(|e| e.is_finite() && e < RECURRENCE_MARGIN_SQ * norms[self.order])
+            {
+                self.recurrence = fit(&gram, 0);
+            }
+        }
     }
 }
 
@@ -141,6 +209,36 @@ mod tests {
                 table.learn(&predicted, &solution, |_| 1.0);
             }
         }
+    }
+
+    /// An error that oscillates from step to step at a frequency the step does not resolve
+    /// well (0.9 rad per step: every order's extrapolation misses by about the error itself)
+    /// follows a two-term recurrence, e_{n+1} = 2 cos(theta) e_n - e_{n-1}: once four steps are
+    /// held the recurrence is chosen and predicts the next error to rounding.
+    #[test]
+    fn oscillating_errors_follow_their_recurrence() {
+        let theta: f64 = 0.9;
+        let error = |n: usize, i: usize| {
+            let phase = n as f64 * theta + i as f64;
+            (1.0 + i as f64) * phase.cos()
+        };
+        let mut table = PredictorErrors::default();
+        let solution = [0.3, -1.2, 4.0];
+        for n in 0..10 {
+            let predicted: Vec<f64> = (0..3).map(|i| solution[i] + error(n, i)).collect();
+            if n >= 5 {
+                let [c1, c2] = table.recurrence.expect("the recurrence");
+                assert!((c1 - 2.0 * theta.cos()).abs() < 1e-8 && (c2 + 1.0).abs() < 1e-8);
+                let mut z = predicted.clone();
+                table.correct(&mut z);
+                for (a, b) in z.iter().zip(&solution) {
+                    assert!((a - b).abs() < 1e-9, "step {n}: {a} vs {b}");
+                }
+            }
+            table.learn(&predicted, &solution, |_| 1.0);
+        }
+        table.reset();
+        assert!(table.recurrence.is_none());
     }
 
     /// An error that alternates in sign from step to step (a mode the step does not resolve)
