@@ -334,25 +334,26 @@ impl GaussLegendre4 {
                 .map(|k| x0[k] + 0.5 * (z[2 * k] + z[2 * k + 1]))
                 .collect()
         };
-        let mut refreshed = false;
-        let mut fresh = false;
         if self.lu.as_ref().is_some_and(|lu| lu.dt() != dt) {
             self.contraction = ContractionMemory::default();
         }
-        if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
-            || (accepted.is_none() && sys.jacobian_regime(&xbar(&z)) != self.regime)
-        {
-            self.refactor(sys, &xbar(&z), u, dt, time, false)?;
-            refreshed = true;
-            fresh = true;
-        } else if accepted.is_none() && self.slow_refresh.due() {
-            // the kept matrix converges, but slowly: refresh it, and measure its contraction
-            // afresh
-            self.refactor(sys, &xbar(&z), u, dt, time, false)?;
-            self.contraction = ContractionMemory::default();
-            refreshed = true;
-            fresh = true;
+        let missing = self.lu.as_ref().is_none_or(|lu| lu.dt() != dt);
+        let mut refreshed = false;
+        if missing || accepted.is_none() {
+            // no matrix for this dt, the system's piecewise Jacobian changed its piece, or the
+            // kept matrix converges but slowly (then its contraction is measured afresh)
+            let bar = xbar(&z);
+            let stale = missing || sys.jacobian_regime(&bar) != self.regime;
+            let slow = !stale && self.slow_refresh.due();
+            if slow {
+                self.contraction = ContractionMemory::default();
+            }
+            if stale || slow {
+                self.refactor(sys, &bar, u, dt, time, false)?;
+                refreshed = true;
+            }
         }
+        let mut fresh = refreshed;
         // the error test: the iterate's error, estimated as the next correction from the
         // chord's contraction, within the residual's tolerance (the stiff components'
         // residual overstates their error by about omega dt)

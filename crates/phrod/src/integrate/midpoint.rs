@@ -398,23 +398,20 @@ impl ImplicitMidpoint {
         };
         let (mut res, mut tol, mut converged) = check(&sums);
         let first_residual = res;
-        let mut refreshed = false;
-        let mut fresh_jacobian = false;
-        if self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
-            || (!converged && sys.jacobian_regime(&xm) != self.regime)
-        {
-            // no matrix for this dt, or the system's piecewise Jacobian changed its piece
-            self.refactor(sys, &xm, u, dt, time, false)?;
-            refreshed = true;
-            fresh_jacobian = true;
-        } else if !converged && self.slow_refresh.due() {
-            // the kept matrix converges, but slowly: refresh it, and measure its contraction
-            // afresh
-            self.refactor(sys, &xm, u, dt, time, false)?;
+        // no matrix for this dt, the system's piecewise Jacobian changed its piece, or the kept
+        // matrix converges but slowly (then its contraction is measured afresh)
+        let stale = self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
+            || (!converged && sys.jacobian_regime(&xm) != self.regime);
+        let slow = !stale && !converged && self.slow_refresh.due();
+        if slow {
             self.contraction = ContractionMemory::default();
-            refreshed = true;
-            fresh_jacobian = true;
         }
+        let mut refreshed = false;
+        if stale || slow {
+            self.refactor(sys, &xm, u, dt, time, false)?;
+            refreshed = true;
+        }
+        let mut fresh_jacobian = refreshed;
         // the Newton error test: corrections' energy norms and the contractions measured
         let newton_fraction = if extrapolated {
             settings.newton_fraction

@@ -11,6 +11,10 @@
 //! with each step's error, holds the error that every order would have made on that step, and
 //! the next step uses the order whose error was the smallest (order 0, the predictor alone,
 //! where the step does not resolve the motion and the differences grow with the order).
+//! An error that oscillates at a frequency the step barely resolves defeats every order; it
+//! follows a two-term recurrence $e_{n+1} = c_1 e_n + c_2 e_{n-1}$ instead (one mode:
+//! $c_1 = 2\cos\theta$, $c_2 = -1$), fitted by least squares and used when it would have
+//! predicted the last step clearly better than the best order.
 
 /// Orders 0 to `DIFFERENCES - 1`: the differences kept per entry.
 const DIFFERENCES: usize = 5;
@@ -35,7 +39,8 @@ pub(super) struct PredictorErrors {
 /// step's measurement, and the smaller of two noisy errors favours the luckier).
 const RECURRENCE_MARGIN_SQ: f64 = 0.25;
 
-/// The inner products $\langle e_{n-i}, e_{n-j} \rangle$, i, j = 0..3, of the last four errors.
+/// The inner products $\langle e_{n-i}, e_{n-j} \rangle$, 0 <= i <= j <= 3, of the last four
+/// errors (the upper triangle: [`fit`] and [`misfit_sq`] read no other).
 type Gram = [[f64; 4]; 4];
 
 /// The coefficients $(c_1, c_2)$ that fit $e_{k} \approx c_1 e_{k+1} + c_2 e_{k+2}$ (indices
@@ -73,7 +78,7 @@ impl PredictorErrors {
     }
 
     /// Correct the predictor `z` by the extrapolated error: $z \leftarrow z - \sum_{j<m}
-    /// \nabla^j e_n$.
+    /// \nabla^j e_n$, or by the recurrence's, $z \leftarrow z - (c_1 e_n + c_2 e_{n-1})$.
     pub(super) fn correct(&self, z: &mut [f64]) {
         if self.table.len() != z.len() {
             return;
@@ -156,7 +161,6 @@ impl PredictorErrors {
                 even[j] += a[j];
             }
         }
-        let gram: Gram = std::array::from_fn(|a| std::array::from_fn(|b| gram[a.min(b)][a.max(b)]));
         let norms: [f64; DIFFERENCES] = std::array::from_fn(|j| even[j] + odd[j]);
         // (a non-finite norm is never the smallest: the order falls back to one that is)
         self.order = (0..valid)
