@@ -100,25 +100,26 @@ impl CsvObserver {
     }
 }
 
-fn num(v: f64) -> String {
-    format!("{v:.12e}")
+/// A number as the shortest text that reads back as the same double (`NaN`, `inf`, `-inf`
+/// for the non-finite), without allocating.
+fn num(buf: &mut ryu::Buffer, v: f64) -> &str {
+    buf.format(v)
 }
 
 impl Observer for CsvObserver {
     fn on_sample(&mut self, s: &Sample) -> ControlFlow<()> {
-        let row: Vec<String> = s
-            .row(self.rest_tip)
-            .into_iter()
-            .enumerate()
-            .map(|(i, v)| {
+        let mut buf = ryu::Buffer::new();
+        let mut res = Ok(());
+        for (i, v) in s.row(self.rest_tip).into_iter().enumerate() {
+            res = res.and_then(|()| {
                 if Some(i) == self.count_column {
-                    format!("{v}")
+                    self.trajectory.write_field(format!("{v}"))
                 } else {
-                    num(v)
+                    self.trajectory.write_field(num(&mut buf, v))
                 }
-            })
-            .collect();
-        let res = self.trajectory.write_record(&row);
+            });
+        }
+        let res = res.and_then(|()| self.trajectory.write_record(None::<&[u8]>));
         self.samples.push(s.clone());
         self.keep(res)
     }
@@ -126,14 +127,17 @@ impl Observer for CsvObserver {
     fn on_shape(&mut self, time: f64, shape: &Shape) -> ControlFlow<()> {
         let mut pts = Vec::with_capacity(shape.positions.len());
         for (i, (s, p)) in shape.s.iter().zip(&shape.positions).enumerate() {
-            let res = self.shapes.write_record([
-                num(time),
-                i.to_string(),
-                num(*s),
-                num(p.x),
-                num(p.y),
-                num(p.z),
-            ]);
+            let mut buf = ryu::Buffer::new();
+            let w = &mut self.shapes;
+            let res = w
+                .write_field(num(&mut buf, time))
+                .and_then(|()| w.write_field(i.to_string()))
+                .and_then(|()| {
+                    [*s, p.x, p.y, p.z]
+                        .into_iter()
+                        .try_for_each(|v| w.write_field(num(&mut buf, v)))
+                })
+                .and_then(|()| w.write_record(None::<&[u8]>));
             if self.keep(res).is_break() {
                 return ControlFlow::Break(());
             }

@@ -57,9 +57,8 @@ def test_run_equals_the_cli_csv_and_summary(tmp_path):
     for j, name in enumerate(header):
         column = r.trajectory[name]
         assert column.shape == (len(body),)
-        # the CSV holds 13 significant digits, correctly rounded: the same rounding of the
-        # same double gives the same number
-        ours = [float("%.12e" % v) if name != "newton_iterations" else v for v in column]
+        # the CSV holds the shortest text that reads back as the same double
+        ours = list(column)
         theirs = [float(row[j]) for row in body]
         assert ours == theirs, name
     summary = json.loads((out / "summary.json").read_text())

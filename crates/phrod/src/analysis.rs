@@ -391,12 +391,8 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let bias_step = omega_dt_at_bias(method, MAX_BIAS_PERCENT / 100.0);
     // gauss4 takes an open-loop voltage drive at its stage times (order 4 in the input); a
     // reference, a compensated drive and the midpoint rule's inputs are held over the step
-    let staged = method == crate::integrate::Method::Gauss4
-        && scenario.control.is_none()
-        && scenario
-            .drive
-            .as_ref()
-            .is_some_and(|d| d.compensation.is_none());
+    let staged =
+        method == crate::integrate::Method::Gauss4 && scenario.drive_within_step().is_some();
     for d in &drives {
         let fewest = if staged && d.input.starts_with("voltage.") {
             mode_steps

@@ -501,13 +501,11 @@ impl Simulation {
             _ => {
                 let offset = self.plant.rod_ports_offset();
                 // an open-loop drive varies within the step: gauss4 takes it at its stage
-                // times (held otherwise: control samples, the feedforward's memory, the
-                // caller's voltages)
-                let varying = self.scenario.drive.as_ref().filter(|_| {
-                    self.now.control.is_none()
-                        && self.now.compensator.is_none()
-                        && self.now.overrides.voltage.is_none()
-                });
+                // times (unless the caller has set the voltages: held over the step)
+                let varying = self
+                    .scenario
+                    .drive_within_step()
+                    .filter(|_| self.now.overrides.voltage.is_none());
                 let (u, held) = (&self.u, self.now.applied);
                 let stage_u = |c: f64| {
                     let mut v = u.clone();

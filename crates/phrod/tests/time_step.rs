@@ -138,8 +138,23 @@ fn the_step_check_asks_each_method_for_the_same_accuracy() {
             .filter(|w| w.contains("time steps per period"))
             .count()
     };
+    // the same drive through the tube's creep and its feedforward: held over the step
+    let compensated = format!(
+        "{open}[piezo.creep]\nstiffness_n_per_m = [1.4e6]\ntime_constant_s = [0.1]\n[compensation]\ncreep = \"plant\"\n"
+    );
     assert_eq!(drive_warnings(&open, "midpoint"), 1);
     assert_eq!(drive_warnings(&open, "gauss4"), 0);
     assert_eq!(drive_warnings(&closed, "gauss4"), 1);
     assert_eq!(drive_warnings(&closed, "midpoint"), 1);
+    assert_eq!(drive_warnings(&compensated, "gauss4"), 1);
+    // the step check and the step read the same rule
+    let within = |text: &str| {
+        Scenario::from_toml(text, "t")
+            .unwrap()
+            .drive_within_step()
+            .is_some()
+    };
+    assert!(within(&open));
+    assert!(!within(&closed));
+    assert!(!within(&compensated));
 }

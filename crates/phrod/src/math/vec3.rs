@@ -145,11 +145,16 @@ impl<T: Real> M3<T> {
     pub fn exp_so3(theta: V3<T>) -> Self {
         let t2 = theta.dot(theta);
         let t2r = t2.re();
-        // a = sin t / t, b = (1 - cos t) / t^2
-        let (a, b) = if t2r < 1e-8 {
+        // a = sin t / t, b = (1 - cos t) / t^2; below the switch their series to t^6, whose
+        // remainders (t^8 / 9!, t^8 / 10!: 1e-20) and their derivatives (1e-15 of a's) lie
+        // below the rounding of a and b: most cells of a bent rod turn less than 0.016 rad
+        let (a, b) = if t2r < EXP_SERIES_BELOW {
+            let t4 = t2 * t2;
+            let t6 = t4 * t2;
             (
-                T::cst(1.0) - t2.scale(1.0 / 6.0) + t2 * t2.scale(1.0 / 120.0),
-                T::cst(0.5) - t2.scale(1.0 / 24.0) + t2 * t2.scale(1.0 / 720.0),
+                T::cst(1.0) - t2.scale(1.0 / 6.0) + t4.scale(1.0 / 120.0) - t6.scale(1.0 / 5040.0),
+                T::cst(0.5) - t2.scale(1.0 / 24.0) + t4.scale(1.0 / 720.0)
+                    - t6.scale(1.0 / 40320.0),
             )
         } else {
             let t = t2.sqrt();
@@ -171,6 +176,9 @@ impl<T: Real> M3<T> {
     }
 }
 
+/// The squared angle below which [`M3::exp_so3`] takes its series.
+const EXP_SERIES_BELOW: f64 = 2.5e-4;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,7 +187,7 @@ mod tests {
     /// perpendicular vector by |theta|, on both sides of the small-angle switch.
     #[test]
     fn exponential_is_the_rotation_about_theta() {
-        for theta in [[0.3, -1.2, 0.5], [2e-5, 1e-5, -3e-5]] {
+        for theta in [[0.3, -1.2, 0.5], [2e-5, 1e-5, -3e-5], [9e-3, -6e-3, 1e-2]] {
             let angle = V3(theta).dot(V3(theta)).sqrt();
             let r = M3::exp_so3(V3(theta)).0;
             for i in 0..3 {
@@ -200,6 +208,31 @@ mod tests {
                 "{cos} vs {}",
                 angle.cos()
             );
+        }
+    }
+
+    /// Just below the switch the series gives the closed form's matrix, and its derivative
+    /// (dual numbers) the closed form's derivative, to round-off.
+    #[test]
+    fn the_series_meets_the_closed_form_at_the_switch() {
+        use crate::math::{Dual, Real};
+        let dir = [0.6, -0.48, 0.64];
+        let t = Dual::new((0.999 * EXP_SERIES_BELOW).sqrt(), 1.0);
+        // I + a K + b (theta theta^T - t^2 I), a and b in closed form
+        let (a, b) = (t.sin() / t, (Dual::cst(1.0) - t.cos()) / (t * t));
+        let th = dir.map(|d| t.scale(d));
+        let o = Dual::cst(0.0);
+        let k = [[o, -th[2], th[1]], [th[2], o, -th[0]], [-th[1], th[0], o]];
+        let series = M3::exp_so3(V3(th)).0;
+        for i in 0..3 {
+            for j in 0..3 {
+                let mut r = a * k[i][j] + b * th[i] * th[j];
+                if i == j {
+                    r = r + Dual::cst(1.0) - b * t * t;
+                }
+                assert!((series[i][j].re - r.re).abs() < 2e-16, "{i} {j}");
+                assert!((series[i][j].eps - r.eps).abs() < 2e-15, "{i} {j}");
+            }
         }
     }
 }

@@ -60,14 +60,9 @@ pub fn tip_position_row(grid: &RodGrid, x: &[f64], axis: usize) -> Vec<f64> {
     (0..x.len())
         .map(|j| {
             xd[j].eps = 1.0;
-            let mut tip = Dual::default();
-            march(grid, &xd, rest, &BasePose::default(), |i, p, _| {
-                if i == grid.cells() + 1 {
-                    tip = p.0[axis];
-                }
-            });
+            let tip = tip_from_strains(grid, &xd, rest, &BasePose::default());
             xd[j].eps = 0.0;
-            tip.eps
+            tip.0[axis].eps
         })
         .collect()
 }
@@ -150,12 +145,82 @@ pub fn reconstruct(
 
 /// The tip position alone (m), for a free tip.
 pub fn tip_position(grid: &RodGrid, x: &[f64], base: &BasePose) -> Vector3<f64> {
-    let mut tip = Vector3::zeros();
     let rest = tip_strains(grid, V3::<f64>::zero(), V3::zero());
-    march(grid, x, rest, base, |i, p, _| {
-        if i == grid.cells() + 1 {
-            tip = Vector3::from(p.0);
-        }
-    });
-    tip
+    Vector3::from(tip_from_strains(grid, x, rest, base).0)
+}
+
+/// The tip position of [`march`] without its frames, summed from the tip by Horner's rule:
+/// with $E_k = \exp(\tfrac h2 \hat u_k)$, $S_{n+1} = \ell \exp(\tfrac{\ell}{2}\hat u_{n+1})
+/// v_{n+1}$ ($\ell$ the free end's cell) and $S_k = E_k (h v_k + E_k S_{k+1})$,
+/// $p_{tip} = p_0 + \Phi_0 S_1$ (matrix-vector products only: a third of the march's work).
+fn tip_from_strains<T: Real>(
+    grid: &RodGrid,
+    x: &[T],
+    tip: (V3<T>, V3<T>),
+    base: &BasePose,
+) -> V3<T> {
+    let h = grid.spacing();
+    let rod = grid.rod();
+    let v_star = V3::<T>::cst(rod.rest_shear);
+    let u_star = V3::<T>::cst(rod.rest_curvature);
+    let (v_tip, u_tip) = tip;
+    let tip_len = grid.tip_cell_length();
+    let mut sum = M3::exp_so3(u_tip.scale(0.5 * tip_len))
+        .apply(v_tip)
+        .scale(tip_len);
+    for k in (1..=grid.cells()).rev() {
+        let b = STATES_PER_NODE * (k - 1);
+        let v = v_star + V3::load(x, b + X1);
+        let u = u_star + V3::load(x, b + X3);
+        let e_half = M3::exp_so3(u.scale(0.5 * h));
+        sum = e_half.apply(v.scale(h) + e_half.apply(sum));
+    }
+    V3::<T>::cst(base.position) + M3::<T>::cst(base.rotation).apply(sum)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ph::PortHamiltonian;
+    use crate::rod::RodBuilder;
+
+    /// Horner's sum from the tip gives the march's tip to round-off, on a rod bent, twisted
+    /// and stretched well past the small-angle series (h |u| up to 0.3 rad per cell), from a
+    /// turned and moved clamp, with a tip load's strains.
+    #[test]
+    fn the_tip_alone_is_the_marched_tip() {
+        let rod = RodBuilder::paper_fiber().build().unwrap();
+        let grid = RodGrid::new(rod, 17).unwrap();
+        let h = grid.spacing();
+        let x: Vec<f64> = (0..grid.state_dim())
+            .map(|i| {
+                let c = (0.7 * i as f64 + 0.3).sin();
+                match i % STATES_PER_NODE {
+                    j if (X3..X3 + 3).contains(&j) => 0.3 * c / h,
+                    j if (X1..X1 + 3).contains(&j) => 0.05 * c,
+                    _ => c,
+                }
+            })
+            .collect();
+        let (a, b) = (0.4f64, -1.1f64);
+        let base = BasePose {
+            position: [1e-3, -2e-3, 5e-4],
+            rotation: [
+                [a.cos(), -a.sin() * b.cos(), a.sin() * b.sin()],
+                [a.sin(), a.cos() * b.cos(), -a.cos() * b.sin()],
+                [0.0, b.sin(), b.cos()],
+            ],
+        };
+        let (force, moment) = ([1e-3, -2e-3, 3e-3], [2e-5, 1e-5, -3e-5]);
+        let marched = reconstruct(&grid, &x, force, moment, &base).tip_position();
+        let tip = tip_strains(&grid, V3(force), V3(moment));
+        let alone = Vector3::from(tip_from_strains(&grid, &x, tip, &base).0);
+        let length = grid.rod().length;
+        assert!(
+            (marched - alone).norm() < 1e-14 * length,
+            "{marched} {alone}"
+        );
+        let free = reconstruct(&grid, &x, [0.0; 3], [0.0; 3], &base).tip_position();
+        assert!((free - tip_position(&grid, &x, &base)).norm() < 1e-14 * length);
+    }
 }

@@ -704,6 +704,16 @@ impl Scenario {
         RodGrid::new(self.rod.clone(), self.cells).expect("validated on construction")
     }
 
+    /// The open-loop drive, if its voltages are scheduled functions of time that a step may
+    /// take within itself (gauss4 takes them at its stage times): none under control (the
+    /// voltages are samples, held over the step) or with a feedforward (its memory advances
+    /// once per step, so its voltages are held too).
+    pub fn drive_within_step(&self) -> Option<&Drive> {
+        self.drive
+            .as_ref()
+            .filter(|d| self.control.is_none() && d.compensation.is_none())
+    }
+
     /// Number of time steps.
     pub fn steps(&self) -> usize {
         (self.duration / self.dt).round().max(1.0) as usize
