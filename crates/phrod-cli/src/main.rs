@@ -395,6 +395,8 @@ fn main() -> ExitCode {
         } => sweep(spec, out, threads, shard, save_points, no_plots),
     };
     match result {
+        // (the warning said so: the results did not all reach stdout)
+        Ok(()) if ui::stdout_failed() => ExitCode::FAILURE,
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", message(&e));

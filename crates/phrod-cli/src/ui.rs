@@ -19,9 +19,48 @@ pub fn quiet() -> bool {
 /// A status line on stdout (not with `--quiet`).
 pub fn status(line: &str) {
     if !quiet() {
-        println!("{line}");
+        outln!("{line}");
     }
 }
+
+/// Set once stdout could not be written: later lines are dropped.
+static STDOUT_GONE: AtomicBool = AtomicBool::new(false);
+/// Set when that was a failure, not a closed pipe.
+static STDOUT_FAILED: AtomicBool = AtomicBool::new(false);
+
+/// Whether a line could not be written to stdout for another reason than a closed pipe (the
+/// command then ends with exit code 1).
+pub fn stdout_failed() -> bool {
+    STDOUT_FAILED.load(Ordering::Relaxed)
+}
+
+/// Write a line on stdout. Where stdout is gone (its reader has closed the pipe, as in
+/// `phrod modes | head`, or a write failed) the command goes on without it, so that the files
+/// it writes are complete: a closed pipe silently, any other failure with one warning and
+/// exit code 1 at the end.
+pub fn write_line(line: std::fmt::Arguments) {
+    use std::io::Write;
+    if STDOUT_GONE.load(Ordering::Relaxed) {
+        return;
+    }
+    if let Err(e) = writeln!(std::io::stdout().lock(), "{line}") {
+        STDOUT_GONE.store(true, Ordering::Relaxed);
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            STDOUT_FAILED.store(true, Ordering::Relaxed);
+            warn(&format!(
+                "cannot write to stdout ({e}): its further lines are dropped"
+            ));
+        }
+    }
+}
+
+/// `println!` through [`write_line`].
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::ui::write_line(format_args!($($arg)*))
+    };
+}
+pub(crate) use outln;
 
 /// A progress line on stderr (not with `--quiet`).
 pub fn progress_line(line: &str) {

@@ -716,3 +716,61 @@ fn drive_prints_the_virtual_electrodes_and_refuses_bad_input() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("piezo"), "{err}");
 }
+
+/// A reader that closes the pipe early (`phrod modes | head -1`) ends the output quietly
+/// (exit 0, no panic); a stdout that cannot be written (a full disk) gives one warning and
+/// exit code 1; a run's files are complete either way.
+#[test]
+fn a_closed_or_failing_stdout_is_not_a_panic() {
+    use std::process::Stdio;
+    let scenario = example("paper/fig09_sine_5Hz.toml");
+    // the read end closed before the modes are computed and printed
+    let mut child = phrod()
+        .arg("modes")
+        .arg(&scenario)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // a run's status lines into a closed pipe: the run and its files complete
+    let dir = tmp("closed-stdout");
+    std::fs::write(dir.join("s.toml"), SMALL).unwrap();
+    let mut child = phrod()
+        .args(["run", "s.toml", "--out", "out", "--no-plots"])
+        .current_dir(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = std::fs::read_to_string(dir.join("out/summary.json")).unwrap();
+    assert!(summary.contains("\"completed\""));
+    let rows = std::fs::read_to_string(dir.join("out/trajectory.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 1 + 101);
+    if let Ok(full) = std::fs::File::create("/dev/full") {
+        let out = phrod()
+            .arg("modes")
+            .arg(&scenario)
+            .stdout(full)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains("cannot write to stdout"), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}

@@ -121,3 +121,38 @@ fn damping_preset_gives_the_requested_first_mode_ratio() {
     assert!((first.damping_ratio - 0.005).abs() < 0.005 * 2e-3);
     assert_eq!(first.kind, ModeKind::Bending);
 }
+
+/// An undamped rod's modes have damping ratio 0, not the eigensolver's round-off: the real
+/// parts of the eigenvalues of the energy-coordinate Jacobian (skew for an undamped system)
+/// lie well below the floor (8 epsilon ||A||_F) under which they are reported as 0, on the
+/// straight rod, a pre-curved and twisted one and the Table II fiber.
+#[test]
+fn undamped_modes_have_zero_damping() {
+    let rods = [
+        slender(),
+        RodBuilder::paper_fiber()
+            .rest_curvature([0.0, 20.0, 50.0])
+            .build()
+            .unwrap(),
+        RodBuilder::paper_fiber().build().unwrap(),
+    ];
+    for rod in rods {
+        for cells in [5, 20] {
+            let grid = RodGrid::new(rod.clone(), cells).unwrap();
+            let (x, u) = (grid.rest_state(), grid.zero_input());
+            let a = phrod::ph::modal::linearize_energy_coordinates(&grid, &x, &u);
+            let unit = f64::EPSILON * a.norm_l2();
+            let worst = a
+                .eigenvalues()
+                .unwrap()
+                .iter()
+                .map(|l| l.re.abs() / unit)
+                .fold(0.0, f64::max);
+            println!("{cells} cells: largest |Re lambda| = {worst:.3} eps ||A||_F");
+            assert!(worst < 2.0, "{worst}");
+            let modes = rod_modes(&grid, &x, &u).unwrap();
+            assert!(modes.len() >= 4);
+            assert!(modes.iter().all(|m| m.damping_ratio == 0.0));
+        }
+    }
+}

@@ -448,9 +448,9 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
     let precision = work_precision(quick)?;
     if json {
         let all = serde_json::json!({ "cases": cases, "kernels": kernels, "sweep": sweeps, "work_precision": precision });
-        println!("{}", serde_json::to_string_pretty(&all)?);
+        crate::ui::outln!("{}", serde_json::to_string_pretty(&all)?);
     } else {
-        println!(
+        crate::ui::outln!(
             "{:<32} {:>6} {:>8} {:>8} {:>10} {:>10} {:>10} {:>10} {:>8} {:>12}",
             "case",
             "cells",
@@ -464,7 +464,7 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             "real-time x"
         );
         for c in &cases {
-            println!(
+            crate::ui::outln!(
                 "{:<32} {:>6} {:>8.0e} {:>8} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>8} {:>12.1}",
                 c.case,
                 c.cells,
@@ -480,7 +480,7 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         }
         let named = |n: &str| cases.iter().find(|c| c.case == n);
         if let (Some(a), Some(b)) = (named(SPIRAL_FULL), named(SPIRAL_REDUCED)) {
-            println!(
+            crate::ui::outln!(
                 "reduced model (3 modes per plane, {} states) on the Fig. 13 spiral: {:.1} x faster per step than the full model",
                 4 + 4 * 3,
                 a.microseconds_per_step / b.microseconds_per_step
@@ -491,14 +491,14 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             named(SINE_HYSTERESIS),
             named(SINE_COMPENSATED),
         ) {
-            println!(
+            crate::ui::outln!(
                 "hysteresis and creep (6 slip + 4 creep elements per axis) on the Fig. 9 sine: {:+.1} % per step over the linear tube, {:+.1} % with the compensation",
                 100.0 * (b.microseconds_per_step / a.microseconds_per_step - 1.0),
                 100.0 * (c.microseconds_per_step / a.microseconds_per_step - 1.0)
             );
         }
         if let Some(e) = named(ENDOSCOPE_FRAME) {
-            println!(
+            crate::ui::outln!(
                 "endoscope-class scanner: one frame of {:.1} ms ({} steps of {:.0e} s, 16 cells, tapered fiber with a lens) simulated and imaged in {:.2} s of wall time",
                 1e3 * e.dt_s * e.steps as f64,
                 e.steps,
@@ -506,7 +506,7 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 e.wall_seconds
             );
             if let Some(g) = named(ENDOSCOPE_GAUSS4_AUTO) {
-                println!(
+                crate::ui::outln!(
                     "  with gauss4 at its auto step (bias 1e-3 on the two lowest modes): {} steps of {:.2e} s, {:.2} solves each, {:.2} s of wall time",
                     g.steps, g.dt_s, g.newton_iterations_per_step, g.wall_seconds
                 );
@@ -521,7 +521,7 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         ) {
             // the whole runs differ also by their motion (20 um against IDA-PBC's 0.1 um):
             // the controller's own share is the kernels' difference per step
-            println!(
+            crate::ui::outln!(
                 "output regulator on the 50 Hz circle: {:+.1} % per step over IDA-PBC's run ({:.2} against {:.2} Newton solves per step); the regulator's own cost {:+.3} us per control sample, {:+.2} % of IDA-PBC's step",
                 100.0 * (b.microseconds_per_step / a.microseconds_per_step - 1.0),
                 b.newton_iterations_per_step,
@@ -539,14 +539,14 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 / ((b.cells as f64) / (a.cells as f64)).ln()
         };
         if let (Some(a), Some(b)) = (scaling.first(), scaling.last()) {
-            println!(
+            crate::ui::outln!(
                 "cost growth exponent in n over {}..{} cells: {:.2} (1 = linear)",
                 a.cells,
                 b.cells,
                 exponent(a, b)
             );
             if let Some(mid) = scaling.iter().find(|c| c.cells == 160) {
-                println!(
+                crate::ui::outln!(
                     "  over {}..160: {:.2}, over 160..{}: {:.2} (the factors outgrow the caches)",
                     a.cells,
                     exponent(a, mid),
@@ -555,19 +555,24 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 );
             }
         }
-        println!("\n{:<40} {:>12}", "kernel (fastest of 20 batches)", "us");
+        crate::ui::outln!("\n{:<40} {:>12}", "kernel (fastest of 20 batches)", "us");
         for k in &kernels {
-            println!("{:<40} {:>12.3}", k.operation, k.microseconds);
+            crate::ui::outln!("{:<40} {:>12.3}", k.operation, k.microseconds);
         }
-        println!(
+        crate::ui::outln!(
             "\nwork against precision: the undamped fiber released from 10 um, 0.1 s, against the Euler-Bernoulli modal solution"
         );
-        println!(
+        crate::ui::outln!(
             "{:>9} {:>6} {:>9} {:>10} {:>12} {:>14}",
-            "method", "cells", "dt_s", "fit_%", "f1_error_%", "wall_s/sim_s"
+            "method",
+            "cells",
+            "dt_s",
+            "fit_%",
+            "f1_error_%",
+            "wall_s/sim_s"
         );
         for p in &precision {
-            println!(
+            crate::ui::outln!(
                 "{:>9} {:>6} {:>9.1e} {:>10.4} {:>+12.4} {:>14.4}",
                 p.method,
                 p.cells,
@@ -587,13 +592,13 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                         .total_cmp(&b.wall_per_simulated_second)
                 })
             {
-                println!(
+                crate::ui::outln!(
                     "cheapest 99 % fit, {method}: n = {}, dt = {:.1e} s, {:.3} s of wall per simulated second",
                     best.cells, best.dt_s, best.wall_per_simulated_second
                 );
             }
         }
-        println!(
+        crate::ui::outln!(
             "\nsweep of {} short runs ({} steps each): {:.3} s on 1 thread, {:.3} s on 2 ({:.2} x); per-point overhead beyond the time loop {:.2} ms ({:.2} ms outside the point's own evaluation)",
             sweeps.points,
             sweeps.steps_per_point,

@@ -41,10 +41,10 @@ pub fn run(
     )?;
     if json {
         let v = serde_json::json!({ "circle": d, "lissajous": pair });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        crate::ui::outln!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
-    println!(
+    crate::ui::outln!(
         "{}: a {:.3} um tip circle at {} Hz (linearized at rest; response taken at {:.4} Hz, the midpoint rule's image of the drive at dt = {} s)",
         scenario.name,
         1e6 * radius,
@@ -53,16 +53,16 @@ pub fn run(
         scenario.dt
     );
     for (axis, name) in ["x", "y"].iter().enumerate() {
-        println!(
+        crate::ui::outln!(
             "{name} = {{ kind = \"sine\", amplitude = {:.6}, frequency_hz = {frequency}, phase_rad = {:.6} }}",
             d.amplitude_v[axis], d.phase_rad[axis]
         );
     }
-    println!(
+    crate::ui::outln!(
         "(the same amplitudes and phases serve an am_sine spiral drive at the same frequency)"
     );
     if let Some(p) = pair {
-        println!(
+        crate::ui::outln!(
             "Lissajous: x at {:.4} Hz and y at {:.4} Hz ({} and {} cycles) close after one frame of {:.6} s; the ideal figure visits {:.3} of the grid",
             p.x_hz, p.y_hz, p.cycles[0], p.cycles[1], p.frame_s, p.fill_factor
         );

@@ -43,9 +43,9 @@ pub fn run(scenario: &Scenario, json: bool, out: Option<&Path>) -> Result<()> {
         "convention": "loop broken at each axis' commanded voltage with the other axis open, L = -K P; K~ in N/m",
     });
     if json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::ui::outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        println!(
+        crate::ui::outln!(
             "{}: sampled loop at {} Hz, K~ = {k} N/m: spectral radius {:.6} ({})",
             scenario.name,
             1.0 / report.period_s,
@@ -56,7 +56,7 @@ pub fn run(scenario: &Scenario, json: bool, out: Option<&Path>) -> Result<()> {
             let opt = |v: Option<f64>, unit: &str| {
                 v.map_or("none".to_string(), |x| format!("{x:.4} {unit}"))
             };
-            println!(
+            crate::ui::outln!(
                 "  axis {}: gain margin {} at {}, phase margin {} at {}, sensitivity peak {:.3} at {:.3} Hz",
                 ["x", "y"][a],
                 opt(m.gain_margin_db, "dB"),
@@ -68,11 +68,11 @@ pub fn run(scenario: &Scenario, json: bool, out: Option<&Path>) -> Result<()> {
             );
         }
         match limit {
-            Some(l) => println!(
+            Some(l) => crate::ui::outln!(
                 "  the loop changes stability at K~ = {l:.6} N/m ({:.1} mN/m)",
                 1e3 * l
             ),
-            None => println!(
+            None => crate::ui::outln!(
                 "  no change of stability for K~ from {:.3e} to {:.3e} N/m",
                 ks[0],
                 ks[ks.len() - 1]

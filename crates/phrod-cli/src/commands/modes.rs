@@ -29,9 +29,9 @@ pub fn run(
         if let Some(dt) = dt {
             v = v.at_step(dt);
         }
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        crate::ui::outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        println!(
+        crate::ui::outln!(
             "{}: {} cells, linearized about the {} state",
             scenario.name,
             scenario.cells,
@@ -40,7 +40,7 @@ pub fn run(
         let discrete =
             dt.map(|dt| phrod::analysis::ModesSummary::new(scenario, &modes, count).at_step(dt));
         match &discrete {
-            Some(d) => println!(
+            Some(d) => crate::ui::outln!(
                 "{:>4} {:>14} {:>12} {:>14} {:>10} {:>14} {:>10}  kind   (at dt = {:e} s)",
                 "mode",
                 "frequency_hz",
@@ -51,9 +51,11 @@ pub fn run(
                 "bias_%",
                 d.dt_s.unwrap_or(0.0)
             ),
-            None => println!(
+            None => crate::ui::outln!(
                 "{:>4} {:>14} {:>12}  kind",
-                "mode", "frequency_hz", "damping"
+                "mode",
+                "frequency_hz",
+                "damping"
             ),
         }
         for (i, m) in modes.iter().enumerate() {
@@ -61,7 +63,7 @@ pub fn run(
                 .as_ref()
                 .and_then(|d| d.midpoint_hz.as_ref().zip(d.gauss4_hz.as_ref()))
             {
-                Some((md, gd)) => println!(
+                Some((md, gd)) => crate::ui::outln!(
                     "{:>4} {:>14.6} {:>12.3e} {:>14.6} {:>+10.4} {:>14.6} {:>+10.2e}  {:?}",
                     i + 1,
                     m.frequency_hz,
@@ -72,7 +74,7 @@ pub fn run(
                     100.0 * (gd[i] / m.frequency_hz - 1.0),
                     m.kind
                 ),
-                None => println!(
+                None => crate::ui::outln!(
                     "{:>4} {:>14.6} {:>12.3e}  {:?}",
                     i + 1,
                     m.frequency_hz,
@@ -95,7 +97,7 @@ pub fn run(
                 .collect::<Vec<_>>()
                 .join(", ")
         };
-        println!(
+        crate::ui::outln!(
             "on the tube (fiber and tube coupled): {} Hz",
             list(&coupled)
         );
@@ -105,7 +107,7 @@ pub fn run(
                 .iter()
                 .map(|f| phrod::analysis::discrete_hz(method, *f, dt))
                 .collect();
-            println!(
+            crate::ui::outln!(
                 "  as the scenario's {} method gives them at dt = {dt:e} s: {} Hz (drive a resonant scan there)",
                 method.name(),
                 list(&at)

@@ -13,20 +13,24 @@ pub fn run(scenario: &Scenario, json: bool) -> Result<()> {
         statics.loads,
     );
     if json {
-        println!("{}", serde_json::to_string_pretty(&brief)?);
+        crate::ui::outln!("{}", serde_json::to_string_pretty(&brief)?);
     } else {
-        println!(
+        crate::ui::outln!(
             "{}: static equilibrium, {} cells",
-            scenario.name, scenario.cells
+            scenario.name,
+            scenario.cells
         );
-        println!(
+        crate::ui::outln!(
             "tip position (m): [{:.9e}, {:.9e}, {:.9e}]",
-            p[0], p[1], p[2]
+            p[0],
+            p[1],
+            p[2]
         );
-        println!("tip rotation angle: {angle:.6} rad");
-        println!(
+        crate::ui::outln!("tip rotation angle: {angle:.6} rad");
+        crate::ui::outln!(
             "tip force (N): {:?}, tip moment (N m): {:?}",
-            loads.tip_force, loads.tip_moment
+            loads.tip_force,
+            loads.tip_moment
         );
     }
     Ok(())

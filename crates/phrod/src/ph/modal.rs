@@ -4,7 +4,8 @@
 //! transformed to energy coordinates $\xi = Q^{1/2} x$, where an undamped linear pH system is
 //! skew-symmetric and well scaled: $A_\xi = Q^{1/2} A Q^{-1/2}$. Its eigenvalues
 //! $\lambda = -\zeta\omega \pm i\omega\sqrt{1-\zeta^2}$ give the natural frequencies
-//! $\omega = |\lambda|$ and damping ratios $\zeta = -\mathrm{Re}\,\lambda / |\lambda|$.
+//! $\omega = |\lambda|$ and damping ratios $\zeta = -\mathrm{Re}\,\lambda / |\lambda|$ (0 where
+//! $\mathrm{Re}\,\lambda$ lies within the eigensolver's round-off).
 
 use super::PortHamiltonian;
 use faer::Mat;
@@ -42,6 +43,12 @@ pub fn linearize_energy_coordinates<S: PortHamiltonian>(sys: &S, x: &[f64], u: &
     Mat::from_fn(n, n, |i, j| s[i] * jac.get(i, j) / s[j])
 }
 
+/// Real parts of eigenvalues up to this many machine epsilons of the Frobenius norm of
+/// $A_\xi$ are reported as 0 (the QR iteration's backward error is a small multiple of
+/// $\epsilon \|A_\xi\|_F$; an undamped rod's reach 0.15 to 0.21 of it at 20 cells: test
+/// `undamped_modes_have_zero_damping`).
+const ROUND_OFF_REAL_PART: f64 = 8.0;
+
 /// Oscillatory modes of the system linearized at (x, u), sorted by frequency. Real (overdamped)
 /// eigenvalues are not modes and are left out.
 pub fn modal_analysis<S: PortHamiltonian>(
@@ -56,12 +63,17 @@ pub fn modal_analysis<S: PortHamiltonian>(
     let a = linearize_energy_coordinates(sys, x, u);
     let n = x.len();
     let s: Vec<f64> = sys.hessian_diagonal().iter().map(|q| q.sqrt()).collect();
+    // a real part within the eigensolver's backward error is round-off: an undamped mode's
+    // damping ratio is then 0, not +-1e-13
+    let floor = ROUND_OFF_REAL_PART * f64::EPSILON * a.norm_l2();
     let mut modes = Vec::new();
     let mut push = |re: f64, im: f64, vector: Option<(Vec<f64>, Vec<f64>)>| {
+        let re = if re.abs() <= floor { 0.0 } else { re };
         let mag = (re * re + im * im).sqrt();
         modes.push(Mode {
             frequency_hz: mag / (2.0 * std::f64::consts::PI),
-            damping_ratio: if mag > 0.0 { -re / mag } else { 0.0 },
+            // (+0 for a zero real part, not -0)
+            damping_ratio: if re != 0.0 { -re / mag } else { 0.0 },
             eigenvalue: (re, im),
             vector,
         });
