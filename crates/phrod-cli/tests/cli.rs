@@ -724,31 +724,28 @@ fn drive_prints_the_virtual_electrodes_and_refuses_bad_input() {
 fn a_closed_or_failing_stdout_is_not_a_panic() {
     use std::process::Stdio;
     let scenario = example("paper/fig09_sine_5Hz.toml");
-    // the read end closed before the modes are computed and printed
-    let mut child = phrod()
-        .arg("modes")
-        .arg(&scenario)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
+    // the read end closed before anything is printed
+    let closed_stdout = |cmd: &mut Command| {
+        let mut child = cmd
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        child.wait_with_output().unwrap()
+    };
+    let out = closed_stdout(phrod().arg("modes").arg(&scenario));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     // a run's status lines into a closed pipe: the run and its files complete
     let dir = tmp("closed-stdout");
     std::fs::write(dir.join("s.toml"), SMALL).unwrap();
-    let mut child = phrod()
-        .args(["run", "s.toml", "--out", "out", "--no-plots"])
-        .current_dir(&dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
+    let out = closed_stdout(
+        phrod()
+            .args(["run", "s.toml", "--out", "out", "--no-plots"])
+            .current_dir(&dir),
+    );
     assert!(
         out.status.success(),
         "{}",
