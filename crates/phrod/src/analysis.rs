@@ -316,8 +316,37 @@ pub struct StepAccuracy {
     pub modes: Vec<ModeWarp>,
     /// The periodic inputs.
     pub drives: Vec<DriveRate>,
+    /// The grid's own errors on the same modes (where they come from a modal analysis and the
+    /// rod has at least 4 cells).
+    pub grid: Option<GridAccuracy>,
     /// What makes the result unreliable, one sentence each (empty: nothing).
     pub warnings: Vec<String>,
+}
+
+/// The grid's error on one mode, estimated from the same system at about half the cells: the
+/// staggered grid is second order, $f(h) = f_0 + C h^2$, so $f(h) - f_0 = (f(h_c) - f(h)) /
+/// ((h_c/h)^2 - 1)$ (Richardson).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GridError {
+    /// The mode's frequency at the run's cells, Hz.
+    pub hz: f64,
+    /// The same mode at the coarse grid's cells, Hz.
+    pub coarse_hz: f64,
+    /// The estimated error of `hz` against the converged rod's, percent (positive: the grid
+    /// is stiff).
+    pub error_percent: f64,
+}
+
+/// The grid check: the first modes' spatial errors, estimated from a grid of about half the
+/// cells.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GridAccuracy {
+    /// The run's cells.
+    pub cells: usize,
+    /// The coarse grid's cells (half, rounded down).
+    pub coarse_cells: usize,
+    /// The modes of [`StepAccuracy::modes`], in the same order.
+    pub modes: Vec<GridError>,
 }
 
 /// Fewest steps per period of a drive or a checked mode before a warning, for the implicit
@@ -364,7 +393,9 @@ pub const MAX_BIAS_PERCENT: f64 = 0.5;
 /// The lowest two modes are checked always, higher ones when a drive reaches them.
 pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let dt = scenario.dt;
-    let hz = plant_frequencies_hz(scenario);
+    let modal = modal_frequencies_hz(scenario);
+    let grid = modal.as_deref().and_then(|hz| grid_accuracy(scenario, hz));
+    let hz = modal.unwrap_or_else(|| euler_bernoulli_hz(scenario));
     let modes: Vec<ModeWarp> = hz
         .iter()
         .map(|&f| {
@@ -415,6 +446,32 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         let checked = i < 2 || m.hz <= 1.5 * top_drive;
         // the second of a pair (the two lateral axes) says nothing new
         let repeated = i > 0 && (modes[i - 1].hz - m.hz).abs() <= 1e-9 * m.hz;
+        // the grid's error matters where a drive reaches the mode, or for the ringing of a
+        // rod left to itself (released, loaded, no piezo): the lowest two
+        let grid_checked = if drives.is_empty() {
+            scenario.drive.is_none() && i < 2
+        } else {
+            m.hz <= 1.5 * top_drive
+        };
+        if let Some((g, e)) = grid.as_ref().and_then(|g| g.modes.get(i).map(|e| (g, e))) {
+            if grid_checked && !repeated && e.error_percent.abs() > MAX_GRID_ERROR_PERCENT {
+                // cells for half the allowed error: (n + 1/2) scales as 1 / h
+                let n = scenario.cells as f64 + 0.5;
+                let wanted = (n * (e.error_percent.abs() / (0.5 * MAX_GRID_ERROR_PERCENT)).sqrt()
+                    - 0.5)
+                    .ceil();
+                warnings.push(format!(
+                    "mode {} at {:.4} Hz lies about {:+.2} % from the converged rod's with discretization.cells = {} (estimated from {} cells, the grid being second order): raise discretization.cells to at least {} for about {} %",
+                    i + 1,
+                    e.hz,
+                    e.error_percent,
+                    scenario.cells,
+                    g.coarse_cells,
+                    wanted,
+                    0.5 * MAX_GRID_ERROR_PERCENT
+                ));
+            }
+        }
         if checked
             && !repeated
             && (m.steps_per_period < mode_steps || m.bias_percent.abs() > MAX_BIAS_PERCENT)
@@ -453,6 +510,7 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         dt_s: dt,
         modes,
         drives,
+        grid,
         warnings,
     }
 }
@@ -471,26 +529,39 @@ fn compact_steps(steps: f64) -> String {
 /// for a scanner), Hz: from a modal analysis, or beyond [`MAX_MODAL_CELLS`] the
 /// Euler-Bernoulli cantilever's of each lateral axis (transfer matrix over the segments).
 pub fn plant_frequencies_hz(scenario: &Scenario) -> Vec<f64> {
-    let mut hz: Vec<f64> = if scenario.cells <= MAX_MODAL_CELLS {
-        let plant = scenario.plant();
-        let x0 = plant.rest_state();
-        let u0 = plant.zero_input();
-        modal_analysis(&plant, &x0, &u0, false)
-            .map(|m| m.iter().map(|m| m.frequency_hz).collect())
-            .unwrap_or_default()
-    } else {
-        Vec::new()
-    };
-    if hz.is_empty() {
-        // the Euler-Bernoulli frequencies of the rod as it is (segments, tip body), both axes
-        hz = (0..2)
-            .flat_map(|axis| crate::rod::reference::euler_bernoulli_omegas(&scenario.rod, axis, 3))
-            .map(|w| w / (2.0 * std::f64::consts::PI))
-            .collect();
-        hz.sort_by(f64::total_cmp);
+    modal_frequencies_hz(scenario).unwrap_or_else(|| euler_bernoulli_hz(scenario))
+}
+
+/// The Euler-Bernoulli frequencies of the rod as it is (segments, tip body), both axes, Hz.
+fn euler_bernoulli_hz(scenario: &Scenario) -> Vec<f64> {
+    let mut hz: Vec<f64> = (0..2)
+        .flat_map(|axis| crate::rod::reference::euler_bernoulli_omegas(&scenario.rod, axis, 3))
+        .map(|w| w / (2.0 * std::f64::consts::PI))
+        .collect();
+    hz.sort_by(f64::total_cmp);
+    first_resonances(hz)
+}
+
+/// The first six frequencies of the discrete system at rest from a modal analysis (none
+/// beyond [`MAX_MODAL_CELLS`] or where it fails), Hz.
+fn modal_frequencies_hz(scenario: &Scenario) -> Option<Vec<f64>> {
+    if scenario.cells > MAX_MODAL_CELLS {
+        return None;
     }
-    // (a stuck slip element or a creep element adds a non-oscillating mode: round-off
-    // frequencies far below the others, not resonances)
+    let plant = scenario.plant();
+    let x0 = plant.rest_state();
+    let u0 = plant.zero_input();
+    let hz: Vec<f64> = modal_analysis(&plant, &x0, &u0, false)
+        .ok()?
+        .iter()
+        .map(|m| m.frequency_hz)
+        .collect();
+    Some(first_resonances(hz)).filter(|hz| !hz.is_empty())
+}
+
+/// The first six of `hz` (sorted) that are resonances: a stuck slip element or a creep
+/// element adds a non-oscillating mode, round-off frequencies far below the others.
+fn first_resonances(mut hz: Vec<f64>) -> Vec<f64> {
     let top = hz
         .iter()
         .copied()
@@ -499,6 +570,46 @@ pub fn plant_frequencies_hz(scenario: &Scenario) -> Vec<f64> {
     hz.retain(|f| f.is_finite() && *f > 1e-6 * top);
     hz.truncate(6);
     hz
+}
+
+/// Largest estimated grid error (percent) of a checked mode before a warning.
+pub const MAX_GRID_ERROR_PERCENT: f64 = 0.5;
+
+/// The grid check of [`step_accuracy`]: the modes `hz` (from a modal analysis at the
+/// scenario's cells) against the same system at half the cells, each matched to the nearest
+/// coarse one in ratio. None below 4 cells.
+fn grid_accuracy(scenario: &Scenario, hz: &[f64]) -> Option<GridAccuracy> {
+    let cells = scenario.cells;
+    if !(4..=MAX_MODAL_CELLS).contains(&cells) {
+        return None;
+    }
+    let coarse = Scenario {
+        cells: cells / 2,
+        ..scenario.clone()
+    };
+    let coarse_hz = modal_frequencies_hz(&coarse)?;
+    // (h_c / h)^2: the grids' spacings, L / (n + 1/2), or L / n with a tip body
+    let ratio = (coarse.grid().spacing() / scenario.grid().spacing()).powi(2);
+    let modes = hz
+        .iter()
+        .map(|&f| {
+            let c = coarse_hz
+                .iter()
+                .copied()
+                .min_by(|a, b| (a / f).ln().abs().total_cmp(&(b / f).ln().abs()))
+                .unwrap_or(f);
+            GridError {
+                hz: f,
+                coarse_hz: c,
+                error_percent: 100.0 * (c - f) / ((ratio - 1.0) * f),
+            }
+        })
+        .collect();
+    Some(GridAccuracy {
+        cells,
+        coarse_cells: coarse.cells,
+        modes,
+    })
 }
 
 /// The sine frequencies of the scenario's voltages and references: (input, Hz).

@@ -156,3 +156,74 @@ fn undamped_modes_have_zero_damping() {
         }
     }
 }
+
+/// The grid check of a run (summary.json `step_accuracy.grid`) estimates each mode's spatial
+/// error from the same system at half the cells (Richardson, second order). On the Table II
+/// fiber at 20 and 10 cells the estimates of the first three bending frequencies' errors
+/// match the errors against the grid converged in cells (Richardson of 40 and 80 cells)
+/// within 12 % of themselves (at 10 cells the first two: the third, estimated from 5 cells,
+/// runs 36 % high), and never fall short of them by more than 1 %; a 600 Hz drive at 10 cells warns of the second bending mode's
+/// error (2 %), at 40 cells it does not.
+#[test]
+fn the_grid_check_estimates_the_grid_error() {
+    use phrod::analysis::step_accuracy;
+    use phrod::scenario::Scenario;
+    let rod = RodBuilder::paper_fiber().build().unwrap();
+    let bending = |cells: usize| -> Vec<f64> {
+        let grid = RodGrid::new(rod.clone(), cells).unwrap();
+        rod_modes(&grid, &grid.rest_state(), &grid.zero_input())
+            .unwrap()
+            .iter()
+            .filter(|m| m.kind == ModeKind::Bending)
+            .step_by(2)
+            .take(3)
+            .map(|m| m.frequency_hz)
+            .collect()
+    };
+    let (f40, f80) = (bending(40), bending(80));
+    let ratio = (40.5f64 / 80.5).powi(-2);
+    let converged: Vec<f64> = f40
+        .iter()
+        .zip(&f80)
+        .map(|(a, b)| b - (a - b) / (ratio - 1.0))
+        .collect();
+    let base =
+        "[rod]\npreset = \"paper_fiber\"\n[initial]\ntip_displacement_m = [1e-6, 0.0, 0.0]\n";
+    for cells in [20, 10] {
+        let text = format!("{base}[discretization]\ncells = {cells}\n");
+        let check = step_accuracy(&Scenario::from_toml(&text, "t").unwrap());
+        let grid = check.grid.expect("a grid check");
+        assert_eq!((grid.cells, grid.coarse_cells), (cells, cells / 2));
+        for (k, f0) in converged.iter().enumerate() {
+            let e = &grid.modes[2 * k];
+            let actual = 100.0 * (e.hz / f0 - 1.0);
+            println!(
+                "{cells} cells, bending mode {}: estimated {:+.4} %, actual {actual:+.4} %",
+                k + 1,
+                e.error_percent
+            );
+            // the coarser pair is less asymptotic: the estimate then runs high, on the safe
+            // side of a warning (the third mode on 5 cells: +6.05 % for +4.46 %)
+            if cells >= 20 || k < 2 {
+                assert!((e.error_percent - actual).abs() < 0.12 * actual.abs());
+            }
+            assert!(e.error_percent >= 0.99 * actual);
+        }
+    }
+    let driven = |cells: usize| -> Vec<String> {
+        let text = format!(
+            "[rod]\npreset = \"paper_fiber\"\n[discretization]\ncells = {cells}\n[piezo]\npreset = \"paper\"\n[voltage]\nx = {{ kind = \"sine\", amplitude = 1.0, frequency_hz = 600.0 }}\n[time]\ndt_s = 2e-6\n"
+        );
+        step_accuracy(&Scenario::from_toml(&text, "t").unwrap())
+            .warnings
+            .into_iter()
+            .filter(|w| w.contains("discretization.cells"))
+            .collect()
+    };
+    let coarse = driven(10);
+    assert!(
+        coarse.len() == 1 && coarse[0].starts_with("mode 3 "),
+        "{coarse:?}"
+    );
+    assert!(driven(40).is_empty());
+}
