@@ -332,6 +332,8 @@ pub struct GridError {
     pub hz: f64,
     /// The same mode at the coarse grid's cells, Hz.
     pub coarse_hz: f64,
+    /// The mode's damping ratio at the run's cells, 1.
+    pub damping_ratio: f64,
     /// The estimated error of `hz` against the converged rod's, percent (positive: the grid
     /// is stiff).
     pub error_percent: f64,
@@ -393,9 +395,12 @@ pub const MAX_BIAS_PERCENT: f64 = 0.5;
 /// The lowest two modes are checked always, higher ones when a drive reaches them.
 pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let dt = scenario.dt;
-    let modal = modal_frequencies_hz(scenario);
-    let grid = modal.as_deref().and_then(|hz| grid_accuracy(scenario, hz));
-    let hz = modal.unwrap_or_else(|| euler_bernoulli_hz(scenario));
+    let modal = modal_resonances(scenario);
+    let grid = modal.as_deref().and_then(|m| grid_accuracy(scenario, m));
+    let hz = match modal {
+        Some(m) => m.iter().map(|&(hz, _)| hz).collect(),
+        None => euler_bernoulli_hz(scenario),
+    };
     let modes: Vec<ModeWarp> = hz
         .iter()
         .map(|&f| {
@@ -454,22 +459,8 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
             m.hz <= 1.5 * top_drive
         };
         if let Some((g, e)) = grid.as_ref().and_then(|g| g.modes.get(i).map(|e| (g, e))) {
-            if grid_checked && !repeated && e.error_percent.abs() > MAX_GRID_ERROR_PERCENT {
-                // cells for half the allowed error: (n + 1/2) scales as 1 / h
-                let n = scenario.cells as f64 + 0.5;
-                let wanted = (n * (e.error_percent.abs() / (0.5 * MAX_GRID_ERROR_PERCENT)).sqrt()
-                    - 0.5)
-                    .ceil();
-                warnings.push(format!(
-                    "mode {} at {:.4} Hz lies about {:+.2} % from the converged rod's with discretization.cells = {} (estimated from {} cells, the grid being second order): raise discretization.cells to at least {} for about {} %",
-                    i + 1,
-                    e.hz,
-                    e.error_percent,
-                    scenario.cells,
-                    g.coarse_cells,
-                    wanted,
-                    0.5 * MAX_GRID_ERROR_PERCENT
-                ));
+            if grid_checked && !repeated {
+                warnings.extend(grid_warning(i, e, g, &drives));
             }
         }
         if checked
@@ -515,6 +506,50 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     }
 }
 
+/// The grid check's warning on mode `i` (0-based), if its estimated error exceeds what the
+/// run can bear: [`MAX_GRID_ERROR_PERCENT`], or where a drive excites the mode within its
+/// half-power band, $|f_{drive} - f| \le \zeta f$, that half-width $100\,\zeta$ percent (off
+/// by more, a drive set at the grid's resonance sits beside the converged rod's). The cells
+/// suggested bring the estimate to half the limit ($n + 1/2$ scales as $1/h$).
+fn grid_warning(
+    i: usize,
+    e: &GridError,
+    grid: &GridAccuracy,
+    drives: &[DriveRate],
+) -> Option<String> {
+    let band = e.damping_ratio * e.hz;
+    let resonant = drives
+        .iter()
+        .find(|d| band > 0.0 && (d.hz - e.hz).abs() <= band);
+    let limit = match resonant {
+        Some(_) => MAX_GRID_ERROR_PERCENT.min(100.0 * e.damping_ratio),
+        None => MAX_GRID_ERROR_PERCENT,
+    };
+    if e.error_percent.abs() <= limit {
+        return None;
+    }
+    let n = grid.cells as f64 + 0.5;
+    let wanted = (n * (e.error_percent.abs() / (0.5 * limit)).sqrt() - 0.5).ceil();
+    let at_resonance = resonant.map_or(String::new(), |d| {
+        format!(
+            ", which {} at {:.4} Hz drives within its half-power band (damping ratio {}: +-{} %),",
+            d.input,
+            d.hz,
+            significant(e.damping_ratio, 3),
+            significant(100.0 * e.damping_ratio, 3)
+        )
+    });
+    Some(format!(
+        "mode {} at {:.4} Hz{at_resonance} lies about {:+.2} % from the converged rod's with discretization.cells = {} (estimated from {} cells, the grid being second order): raise discretization.cells to at least {wanted} for about {} %",
+        i + 1,
+        e.hz,
+        e.error_percent,
+        grid.cells,
+        grid.coarse_cells,
+        significant(0.5 * limit, 3)
+    ))
+}
+
 /// A number of steps per period for a message, to 0.1 (whole numbers without the decimal).
 fn compact_steps(steps: f64) -> String {
     let tenths = (10.0 * steps).round() / 10.0;
@@ -539,37 +574,43 @@ fn euler_bernoulli_hz(scenario: &Scenario) -> Vec<f64> {
         .map(|w| w / (2.0 * std::f64::consts::PI))
         .collect();
     hz.sort_by(f64::total_cmp);
-    first_resonances(hz)
+    first_resonances(hz, |f| f)
 }
 
 /// The first six frequencies of the discrete system at rest from a modal analysis (none
 /// beyond [`MAX_MODAL_CELLS`] or where it fails), Hz.
 fn modal_frequencies_hz(scenario: &Scenario) -> Option<Vec<f64>> {
+    modal_resonances(scenario).map(|m| m.into_iter().map(|(hz, _)| hz).collect())
+}
+
+/// [`modal_frequencies_hz`] with each mode's damping ratio: (Hz, 1).
+fn modal_resonances(scenario: &Scenario) -> Option<Vec<(f64, f64)>> {
     if scenario.cells > MAX_MODAL_CELLS {
         return None;
     }
     let plant = scenario.plant();
     let x0 = plant.rest_state();
     let u0 = plant.zero_input();
-    let hz: Vec<f64> = modal_analysis(&plant, &x0, &u0, false)
+    let modes: Vec<(f64, f64)> = modal_analysis(&plant, &x0, &u0, false)
         .ok()?
         .iter()
-        .map(|m| m.frequency_hz)
+        .map(|m| (m.frequency_hz, m.damping_ratio))
         .collect();
-    Some(first_resonances(hz)).filter(|hz| !hz.is_empty())
+    Some(first_resonances(modes, |(hz, _)| hz)).filter(|r| !r.is_empty())
 }
 
-/// The first six of `hz` (sorted) that are resonances: a stuck slip element or a creep
-/// element adds a non-oscillating mode, round-off frequencies far below the others.
-fn first_resonances(mut hz: Vec<f64>) -> Vec<f64> {
-    let top = hz
+/// The first six of `modes` (sorted by their frequency `hz`) that are resonances: a stuck
+/// slip element or a creep element adds a non-oscillating mode, round-off frequencies far
+/// below the others.
+fn first_resonances<T: Copy>(mut modes: Vec<T>, hz: impl Fn(T) -> f64) -> Vec<T> {
+    let top = modes
         .iter()
-        .copied()
+        .map(|&m| hz(m))
         .filter(|f| f.is_finite())
         .fold(0.0, f64::max);
-    hz.retain(|f| f.is_finite() && *f > 1e-6 * top);
-    hz.truncate(6);
-    hz
+    modes.retain(|&m| hz(m).is_finite() && hz(m) > 1e-6 * top);
+    modes.truncate(6);
+    modes
 }
 
 /// Largest estimated grid error (percent) of a checked mode before a warning.
@@ -578,7 +619,7 @@ pub const MAX_GRID_ERROR_PERCENT: f64 = 0.5;
 /// The grid check of [`step_accuracy`]: the modes `hz` (from a modal analysis at the
 /// scenario's cells) against the same system at half the cells, each matched to the nearest
 /// coarse one in ratio. None below 4 cells.
-fn grid_accuracy(scenario: &Scenario, hz: &[f64]) -> Option<GridAccuracy> {
+fn grid_accuracy(scenario: &Scenario, modes: &[(f64, f64)]) -> Option<GridAccuracy> {
     let cells = scenario.cells;
     if !(4..=MAX_MODAL_CELLS).contains(&cells) {
         return None;
@@ -590,9 +631,9 @@ fn grid_accuracy(scenario: &Scenario, hz: &[f64]) -> Option<GridAccuracy> {
     let coarse_hz = modal_frequencies_hz(&coarse)?;
     // (h_c / h)^2: the grids' spacings, L / (n + 1/2), or L / n with a tip body
     let ratio = (coarse.grid().spacing() / scenario.grid().spacing()).powi(2);
-    let modes = hz
+    let modes = modes
         .iter()
-        .map(|&f| {
+        .map(|&(f, zeta)| {
             let c = coarse_hz
                 .iter()
                 .copied()
@@ -601,6 +642,7 @@ fn grid_accuracy(scenario: &Scenario, hz: &[f64]) -> Option<GridAccuracy> {
             GridError {
                 hz: f,
                 coarse_hz: c,
+                damping_ratio: zeta,
                 error_percent: 100.0 * (c - f) / ((ratio - 1.0) * f),
             }
         })

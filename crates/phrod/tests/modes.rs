@@ -226,4 +226,26 @@ fn the_grid_check_estimates_the_grid_error() {
         "{coarse:?}"
     );
     assert!(driven(40).is_empty());
+    // driven at its first resonance, a fiber of Q = 100 (zeta 0.005, half-power band
+    // +-0.5 %) bears the 20-cell grid's +0.10 %; one of Q = 1000 (+-0.05 %) does not
+    let resonant = |zeta: f64| -> Vec<String> {
+        let text = |hz: f64| {
+            format!(
+                "[rod]\npreset = \"paper_fiber\"\n[rod.damping]\nfirst_mode_damping_ratio = {zeta}\n[piezo]\npreset = \"paper\"\n[voltage]\nx = {{ kind = \"sine\", amplitude = 1.0, frequency_hz = {hz} }}\n[time]\ndt_s = 1e-5\n"
+            )
+        };
+        let f1 = step_accuracy(&Scenario::from_toml(&text(10.0), "t").unwrap()).modes[0].hz;
+        step_accuracy(&Scenario::from_toml(&text(f1), "t").unwrap())
+            .warnings
+            .into_iter()
+            .filter(|w| w.contains("discretization.cells"))
+            .collect()
+    };
+    assert!(resonant(0.005).is_empty());
+    let sharp = resonant(0.0005);
+    assert!(
+        sharp.len() == 1 && sharp[0].starts_with("mode 1 ") && sharp[0].contains("half-power band"),
+        "{sharp:?}"
+    );
+    println!("{}", sharp[0]);
 }
