@@ -530,6 +530,21 @@ fn grid_warning(
     }
     let n = grid.cells as f64 + 0.5;
     let wanted = (n * (e.error_percent.abs() / (0.5 * limit)).sqrt() - 0.5).ceil();
+    let advice = if wanted <= crate::scenario::MAX_CELLS as f64 {
+        format!(
+            "raise discretization.cells to at least {wanted} for about {} %",
+            significant(0.5 * limit, 3)
+        )
+    } else {
+        format!(
+            "even the largest grid, {} cells, leaves about {} %",
+            crate::scenario::MAX_CELLS,
+            significant(
+                e.error_percent.abs() * (n / (crate::scenario::MAX_CELLS as f64 + 0.5)).powi(2),
+                3
+            )
+        )
+    };
     let at_resonance = resonant.map_or(String::new(), |d| {
         format!(
             ", which {} at {:.4} Hz drives within its half-power band (damping ratio {}: +-{} %),",
@@ -540,13 +555,12 @@ fn grid_warning(
         )
     });
     Some(format!(
-        "mode {} at {:.4} Hz{at_resonance} lies about {:+.2} % from the converged rod's with discretization.cells = {} (estimated from {} cells, the grid being second order): raise discretization.cells to at least {wanted} for about {} %",
+        "mode {} at {:.4} Hz{at_resonance} lies about {:+.2} % from the converged rod's with discretization.cells = {} (estimated from {} cells, the grid being second order): {advice}",
         i + 1,
         e.hz,
         e.error_percent,
         grid.cells,
         grid.coarse_cells,
-        significant(0.5 * limit, 3)
     ))
 }
 

@@ -248,4 +248,10 @@ fn the_grid_check_estimates_the_grid_error() {
         "{sharp:?}"
     );
     println!("{}", sharp[0]);
+    // a band no grid reaches is said so, not answered with an impossible cell count
+    let beyond = resonant(1e-7);
+    assert!(
+        beyond.len() == 1 && beyond[0].contains("even the largest grid, 1000 cells"),
+        "{beyond:?}"
+    );
 }
