@@ -345,8 +345,12 @@ pub struct GridError {
 pub struct GridAccuracy {
     /// The run's cells.
     pub cells: usize,
+    /// The run's cell spacing h, m.
+    pub spacing_m: f64,
     /// The coarse grid's cells (half, rounded down).
     pub coarse_cells: usize,
+    /// Its spacing, m.
+    pub coarse_spacing_m: f64,
     /// The modes of [`StepAccuracy::modes`], in the same order.
     pub modes: Vec<GridError>,
 }
@@ -460,7 +464,7 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
         };
         if let Some((g, e)) = grid.as_ref().and_then(|g| g.modes.get(i).map(|e| (g, e))) {
             if grid_checked && !repeated {
-                warnings.extend(grid_warning(i, e, g, &drives));
+                warnings.extend(grid_warning(i, e, g, &drives, scenario.rod.length));
             }
         }
         if checked
@@ -510,12 +514,14 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
 /// run can bear: [`MAX_GRID_ERROR_PERCENT`], or where a drive excites the mode within its
 /// half-power band, $|f_{drive} - f| \le \zeta f$, that half-width $100\,\zeta$ percent (off
 /// by more, a drive set at the grid's resonance sits beside the converged rod's). The cells
-/// suggested bring the estimate to half the limit ($n + 1/2$ scales as $1/h$).
+/// suggested bring the estimate to half the limit: the error scales as $h^2$, and $L/h$
+/// (`length` the rod's) as $1/h$.
 fn grid_warning(
     i: usize,
     e: &GridError,
     grid: &GridAccuracy,
     drives: &[DriveRate],
+    length: f64,
 ) -> Option<String> {
     let band = e.damping_ratio * e.hz;
     let resonant = drives
@@ -528,8 +534,10 @@ fn grid_warning(
     if e.error_percent.abs() <= limit {
         return None;
     }
-    let n = grid.cells as f64 + 0.5;
-    let wanted = (n * (e.error_percent.abs() / (0.5 * limit)).sqrt() - 0.5).ceil();
+    // L / h = n + the free end's cell over h (1/2, or 0 with a tip body)
+    let per_spacing = length / grid.spacing_m;
+    let end_cell = per_spacing - grid.cells as f64;
+    let wanted = (per_spacing * (e.error_percent.abs() / (0.5 * limit)).sqrt() - end_cell).ceil();
     let advice = if wanted <= crate::scenario::MAX_CELLS as f64 {
         format!(
             "raise discretization.cells to at least {wanted} for about {} %",
@@ -540,7 +548,8 @@ fn grid_warning(
             "even the largest grid, {} cells, leaves about {} %",
             crate::scenario::MAX_CELLS,
             significant(
-                e.error_percent.abs() * (n / (crate::scenario::MAX_CELLS as f64 + 0.5)).powi(2),
+                e.error_percent.abs()
+                    * (per_spacing / (crate::scenario::MAX_CELLS as f64 + end_cell)).powi(2),
                 3
             )
         )
@@ -644,7 +653,8 @@ fn grid_accuracy(scenario: &Scenario, modes: &[(f64, f64)]) -> Option<GridAccura
     };
     let coarse_hz = modal_frequencies_hz(&coarse)?;
     // (h_c / h)^2: the grids' spacings, L / (n + 1/2), or L / n with a tip body
-    let ratio = (coarse.grid().spacing() / scenario.grid().spacing()).powi(2);
+    let (spacing, coarse_spacing) = (scenario.grid().spacing(), coarse.grid().spacing());
+    let ratio = (coarse_spacing / spacing).powi(2);
     let modes = modes
         .iter()
         .map(|&(f, zeta)| {
@@ -663,7 +673,9 @@ fn grid_accuracy(scenario: &Scenario, modes: &[(f64, f64)]) -> Option<GridAccura
         .collect();
     Some(GridAccuracy {
         cells,
+        spacing_m: spacing,
         coarse_cells: coarse.cells,
+        coarse_spacing_m: coarse_spacing,
         modes,
     })
 }

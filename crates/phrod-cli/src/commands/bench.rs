@@ -133,10 +133,15 @@ fn file_case(name: &str, text: &str, duration: f64) -> Result<Case> {
     scenario_case(name, scenario)
 }
 
-/// One frame of the endoscope scenario `text`, imaged against itself: the cost of simulating
-/// and imaging a frame (`k`: the share of the frame simulated).
-fn endoscope_frame(text: &str, name: &str, k: f64) -> Result<Case> {
-    let mut s = Scenario::from_toml(text, name)?;
+/// One frame of the endoscope scenario with `changes` (as `--set` gives them), imaged against
+/// itself: the cost of simulating and imaging a frame (`k`: the share of the frame simulated).
+fn endoscope_frame(changes: &[&str], name: &str, k: f64) -> Result<Case> {
+    let changes = changes
+        .iter()
+        .map(|c| c.parse())
+        .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
+    let text = phrod::scenario::overrides::apply(ENDOSCOPE, &changes)?;
+    let mut s = Scenario::from_toml(&text, name)?;
     if let Some(i) = s.imaging.as_mut() {
         i.frame_s *= k;
         s.duration = i.frame_s;
@@ -418,14 +423,14 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
             scenario_case(CIRCLE_IDAPBC, s)
         })?,
         repeated(runs, || file_case(CIRCLE_REGULATOR, CIRCLE, 2.0 * k))?,
-        repeated(runs, || endoscope_frame(ENDOSCOPE, ENDOSCOPE_FRAME, k))?,
+        repeated(runs, || endoscope_frame(&[], ENDOSCOPE_FRAME, k))?,
         repeated(runs, || {
             // at the step that holds the lowest modes' bias to 1e-3 (decision 42)
-            let text = format!(
-                "{}\n{GAUSS4}",
-                ENDOSCOPE.replace("dt_s = 4e-6", "dt_s = \"auto\"")
-            );
-            endoscope_frame(&text, ENDOSCOPE_GAUSS4_AUTO, k)
+            endoscope_frame(
+                &["time.dt_s=\"auto\"", "solver.method=\"gauss4\""],
+                ENDOSCOPE_GAUSS4_AUTO,
+                k,
+            )
         })?,
         repeated(runs, || {
             // what the Newton error test saves: every step converged to rtol
