@@ -318,6 +318,28 @@ fn kernels() -> Result<Vec<Kernel>> {
     };
     let idapbc_sample = sample_cost(controller(false));
     let regulator_sample = sample_cost(controller(true));
+    // one row of a scanner run's trajectory.csv: the numbers' text and the buffered write
+    let csv_row = {
+        use phrod::scenario::Observer;
+        let dir = std::env::temp_dir().join(format!("phrod-bench-csv-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        let sim = phrod::simulation::Simulation::new(&s)?;
+        let sample = sim.sample();
+        let mut csv = crate::output::CsvObserver::create(
+            &dir,
+            sim.rest_tip_position(),
+            1,
+            true,
+            false,
+            false,
+        )?;
+        let us = fastest_mean_us(|| {
+            let _ = std::hint::black_box(csv.on_sample(&sample));
+            csv.samples.clear();
+        });
+        let _ = std::fs::remove_dir_all(&dir);
+        us
+    };
     Ok(vec![
         kernel("scanner flow evaluation, n = 20", flow),
         kernel("block-tridiagonal LU solve, n = 20", block_solve),
@@ -328,6 +350,7 @@ fn kernels() -> Result<Vec<Kernel>> {
         kernel("pivoted banded LU factorization", banded_factor),
         kernel(CONTROL_IDAPBC, idapbc_sample),
         kernel(CONTROL_REGULATOR, regulator_sample),
+        kernel("trajectory.csv row, scanner run", csv_row),
     ])
 }
 
