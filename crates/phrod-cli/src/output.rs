@@ -1,60 +1,36 @@
-//! Writing a run to disk as it goes: trajectory and shape CSVs (flushed on every exit path, so
-//! a failed step keeps what was computed), and the samples kept for the plots.
+//! What the CLI adds to a run's files (written by `phrod::run`): progress, interruption,
+//! warnings on stderr and the samples kept for the plots; JSON files and the removal of an
+//! earlier run's plots.
 
 use anyhow::{Context, Result};
 use phrod::rod::Shape;
-use phrod::scenario::{Observer, Sample};
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use phrod::run::Observer;
+use phrod::simulation::Sample;
 use std::ops::ControlFlow;
 use std::path::Path;
 
-/// Streams samples to `trajectory.csv` and snapshots to `shapes.csv`.
-pub struct CsvObserver {
-    trajectory: csv::Writer<BufWriter<File>>,
-    shapes: csv::Writer<BufWriter<File>>,
-    rest_tip: [f64; 3],
+/// What `phrod run` watches of a run besides its files (which the library writes): progress
+/// on a terminal (a bar) or off it (a line per tenth of a long run), Ctrl-C and SIGTERM, the
+/// warnings as they come, and the samples, snapshots and images kept for the plots.
+pub struct Watch {
     /// Samples kept for plotting.
     pub samples: Vec<Sample>,
     /// Shapes kept for plotting: (time, positions).
     pub snapshots: Vec<(f64, Vec<[f64; 3]>)>,
-    /// The first write error, if any (the run stops on it).
-    pub error: Option<anyhow::Error>,
+    /// The images of the imaged frame.
+    pub images: Option<phrod::imaging::FrameImages>,
     progress: indicatif::ProgressBar,
     tenths: crate::ui::Tenths,
     /// Runs of fewer steps print no progress lines off a terminal.
     long: bool,
-    /// The column written as an integer (the Newton iteration count).
-    count_column: Option<usize>,
-    /// Where the images of an imaged frame go.
-    dir: std::path::PathBuf,
-    /// The images of the imaged frame, once written.
-    pub images: Option<phrod::imaging::FrameImages>,
+    /// A run of its own prints its progress and warnings; a sweep's point does not.
+    alone: bool,
 }
 
-impl CsvObserver {
-    /// Open the two CSV files in `dir`.
-    pub fn create(
-        dir: &Path,
-        rest_tip: [f64; 3],
-        total_steps: usize,
-        driven: bool,
-        controlled: bool,
-        progress: bool,
-    ) -> Result<Self> {
-        let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>> {
-            let path = dir.join(name);
-            let f = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-            Ok(csv::Writer::from_writer(BufWriter::new(f)))
-        };
-        let mut trajectory = open("trajectory.csv")?;
-        let header = Sample::columns(driven, controlled);
-        // the Newton iteration count is written as an integer
-        let count_column = header.iter().position(|c| *c == "newton_iterations");
-        trajectory.write_record(&header)?;
-        let mut shapes = open("shapes.csv")?;
-        shapes.write_record(["time_s", "point", "s_m", "x_m", "y_m", "z_m"])?;
-        let progress = if progress && crate::ui::interactive() {
+impl Watch {
+    /// A watch over a run of `total_steps`; `alone`: show progress and warnings.
+    pub fn new(total_steps: usize, alone: bool) -> Self {
+        let progress = if alone && crate::ui::interactive() {
             indicatif::ProgressBar::new(total_steps as u64)
         } else {
             indicatif::ProgressBar::hidden()
@@ -65,84 +41,31 @@ impl CsvObserver {
             )
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
-        Ok(Self {
-            trajectory,
-            shapes,
-            rest_tip,
+        Self {
             samples: Vec::new(),
             snapshots: Vec::new(),
-            error: None,
+            images: None,
             progress,
             tenths: Default::default(),
-            long: total_steps >= 50_000,
-            count_column,
-            dir: dir.to_path_buf(),
-            images: None,
-        })
+            long: alone && total_steps >= 50_000,
+            alone,
+        }
     }
 
-    /// Flush both files.
-    pub fn finish(&mut self) -> Result<()> {
+    /// Clear the progress bar.
+    pub fn finish(&mut self) {
         self.progress.finish_and_clear();
-        self.trajectory.flush().context("writing trajectory.csv")?;
-        self.shapes.flush().context("writing shapes.csv")?;
-        Ok(())
-    }
-
-    fn keep<T>(&mut self, r: Result<T, csv::Error>) -> ControlFlow<()> {
-        match r {
-            Ok(_) => ControlFlow::Continue(()),
-            Err(e) => {
-                self.error = Some(e.into());
-                ControlFlow::Break(())
-            }
-        }
     }
 }
 
-/// A number as the shortest text that reads back as the same double (`NaN`, `inf`, `-inf`
-/// for the non-finite), without allocating.
-fn num(buf: &mut ryu::Buffer, v: f64) -> &str {
-    buf.format(v)
-}
-
-impl Observer for CsvObserver {
+impl Observer for Watch {
     fn on_sample(&mut self, s: &Sample) -> ControlFlow<()> {
-        let mut buf = ryu::Buffer::new();
-        let mut res = Ok(());
-        for (i, v) in s.row(self.rest_tip).into_iter().enumerate() {
-            res = res.and_then(|()| {
-                if Some(i) == self.count_column {
-                    self.trajectory.write_field(format!("{v}"))
-                } else {
-                    self.trajectory.write_field(num(&mut buf, v))
-                }
-            });
-        }
-        let res = res.and_then(|()| self.trajectory.write_record(None::<&[u8]>));
         self.samples.push(s.clone());
-        self.keep(res)
+        ControlFlow::Continue(())
     }
 
     fn on_shape(&mut self, time: f64, shape: &Shape) -> ControlFlow<()> {
-        let mut pts = Vec::with_capacity(shape.positions.len());
-        for (i, (s, p)) in shape.s.iter().zip(&shape.positions).enumerate() {
-            let mut buf = ryu::Buffer::new();
-            let w = &mut self.shapes;
-            let res = w
-                .write_field(num(&mut buf, time))
-                .and_then(|()| w.write_field(i.to_string()))
-                .and_then(|()| {
-                    [*s, p.x, p.y, p.z]
-                        .into_iter()
-                        .try_for_each(|v| w.write_field(num(&mut buf, v)))
-                })
-                .and_then(|()| w.write_record(None::<&[u8]>));
-            if self.keep(res).is_break() {
-                return ControlFlow::Break(());
-            }
-            pts.push([p.x, p.y, p.z]);
-        }
+        let pts = shape.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
         self.snapshots.push((time, pts));
         ControlFlow::Continue(())
     }
@@ -152,10 +75,13 @@ impl Observer for CsvObserver {
     }
 
     fn on_images(&mut self, images: &phrod::imaging::FrameImages) {
-        if let Err(e) = write_images(&self.dir, images) {
-            self.error.get_or_insert(e);
-        }
         self.images = Some(images.clone());
+    }
+
+    fn on_warning(&mut self, warning: &str) {
+        if self.alone {
+            self.progress.suspend(|| crate::ui::warn(warning));
+        }
     }
 
     fn on_progress(&mut self, done: usize, total: usize, t: f64) {
@@ -171,27 +97,9 @@ impl Observer for CsvObserver {
     }
 }
 
-/// The pictures of an imaged frame as `imaging_*.png` in `dir`.
-pub fn write_images(dir: &Path, images: &phrod::imaging::FrameImages) -> Result<()> {
-    for (name, image) in [
-        ("imaging_target.png", &images.target),
-        ("imaging_ideal.png", &images.ideal),
-        ("imaging_calibrated.png", &images.calibrated),
-        ("imaging_error_ideal.png", &images.ideal_error),
-        ("imaging_error_calibrated.png", &images.calibrated_error),
-    ] {
-        image.write_png(&dir.join(name))?;
-    }
-    Ok(())
-}
-
-/// Write pretty JSON to `path`.
+/// Write pretty JSON and a newline to `path` (as the library writes `summary.json`).
 pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
-    let text = serde_json::to_string_pretty(value)?;
-    let mut f = File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    f.write_all(text.as_bytes())?;
-    f.write_all(b"\n")?;
-    Ok(())
+    Ok(phrod::run::files::write_json(path, value)?)
 }
 
 /// Remove the files an earlier run of the same command left in `dir`: each of `files` (full

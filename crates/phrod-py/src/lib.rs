@@ -13,8 +13,10 @@ use phrod::identify::{
     ParameterKind,
 };
 use phrod::rod::Shape;
+use phrod::run::{Observer, RunOptions, RunStatus};
 use phrod::scenario::overrides::Override;
-use phrod::scenario::{quoted, run_scenario, Observer, RunStatus, Sample, Scenario};
+use phrod::scenario::{quoted, Scenario};
+use phrod::simulation::Sample;
 use phrod::simulation::{Checkpoint, Simulation};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -205,35 +207,33 @@ impl Observer for Keep {
     }
 }
 
-/// Run a scenario (path or dict) to its end, as `phrod run` does. Returns a dict with
-/// `trajectory` (column -> array), `summary_json`, `status`, `shape_times_s`, `shape_s_m` and
-/// `shapes_m` (snapshots x points x 3).
+/// Run a scenario (path or dict) to its end, as `phrod run` does (the same summary, and with
+/// `out` the same files). Returns a dict with `trajectory` (column -> array), `summary_json`,
+/// `status`, `shape_times_s`, `shape_s_m` and `shapes_m` (snapshots x points x 3).
 #[pyfunction]
-#[pyo3(signature = (scenario, set=None))]
+#[pyo3(signature = (scenario, set=None, out=None))]
 fn run<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
     set: Option<&Bound<'py, PyDict>>,
+    out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let s = scenario_with(scenario, set)?;
         let (summary, keep) = py.detach(|| {
-            let accuracy = phrod::analysis::step_accuracy(&s);
             let mut keep = Keep::default();
-            let summary = run_scenario(&s, &mut keep).map(|mut summary| {
-                let own = std::mem::take(&mut summary.warnings);
-                summary.warnings = accuracy.warnings.clone();
-                summary.warnings.extend(own);
-                summary.step_accuracy = Some(accuracy);
-                summary
-            });
+            let options = RunOptions::default();
+            let summary = match &out {
+                Some(dir) => phrod::run::run_to(dir, &s, &mut keep, &options).map_err(bad),
+                None => phrod::run::run(&s, &mut keep, &options).map_err(bad),
+            };
             (summary, keep)
         });
         let mut keep = keep;
         if let Some(e) = keep.signal.take() {
             return Err(e);
         }
-        let summary = summary.map_err(bad)?;
+        let summary = summary?;
         let columns = Sample::columns(s.drive.is_some(), s.control.is_some());
         let rest = summary.rest_tip_position_m;
         let rows: Vec<Vec<f64>> = keep.samples.iter().map(|p| p.row(rest)).collect();

@@ -3,44 +3,19 @@
 //! command line and the Python package both call these; each checks its sizes before it
 //! allocates and its results for non-finite numbers before it returns them.
 
+use crate::integrate::{discrete_hz, min_steps_per_period, omega_dt_at_bias, MIN_STEPS_PER_PERIOD};
 use crate::message::significant;
 use crate::ph::{frequency_response, log_frequencies, modal_analysis, Response};
+use crate::plant::frequencies::{
+    euler_bernoulli_hz, modal_frequencies_hz, modal_resonances, output_rows,
+};
+pub use crate::plant::{AnalysisError, MAX_MODAL_CELLS};
 use crate::rod::statics::dead_load_input;
 use crate::rod::{reconstruct, rod_modes, BasePose, RodMode, Shape, StaticLoads};
-use crate::scenario::{preload_state, Plant, Scenario};
+use crate::scenario::Scenario;
 
-/// Most cells of a modal analysis (a dense eigenproblem of 12 n states: 150 cells take a few
-/// seconds).
-pub const MAX_MODAL_CELLS: usize = 150;
 /// Most frequencies of a frequency response.
 pub const MAX_FREQUENCIES: usize = 100_000;
-
-/// An analysis that cannot be done.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum AnalysisError {
-    /// A setting out of its range.
-    #[error("{field} = {value}: {reason}")]
-    Setting {
-        /// The setting.
-        field: &'static str,
-        /// Its value.
-        value: String,
-        /// What is expected.
-        reason: &'static str,
-    },
-    /// The computation failed.
-    #[error("{0}")]
-    Failed(String),
-    /// The result holds a non-finite number.
-    #[error("the {what} is not finite ({where_}): the model is ill-posed at these parameters")]
-    NotFinite {
-        /// Which result.
-        what: &'static str,
-        /// Where in it.
-        where_: String,
-    },
-}
 
 /// The static equilibrium of a scenario's preload on a fixed clamp.
 #[derive(Debug, Clone)]
@@ -57,8 +32,9 @@ pub fn statics(scenario: &Scenario) -> Result<Statics, AnalysisError> {
         .check()
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
     let grid = scenario.grid();
-    let (x, loads) =
-        preload_state(scenario, &grid).map_err(|e| AnalysisError::Failed(e.to_string()))?;
+    let (x, loads) = scenario
+        .initial_state(&grid)
+        .map_err(|e| AnalysisError::Failed(e.to_string()))?;
     let shape = reconstruct(&grid, &x, [0.0; 3], [0.0; 3], &BasePose::default());
     if let Some(i) = shape
         .positions
@@ -82,8 +58,9 @@ pub fn modes(scenario: &Scenario, preloaded: bool) -> Result<Vec<RodMode>, Analy
     modal_size(scenario.cells)?;
     let grid = scenario.grid();
     let (x, u) = if preloaded {
-        let (x, loads) =
-            preload_state(scenario, &grid).map_err(|e| AnalysisError::Failed(e.to_string()))?;
+        let (x, loads) = scenario
+            .initial_state(&grid)
+            .map_err(|e| AnalysisError::Failed(e.to_string()))?;
         let mut u = grid.zero_input();
         dead_load_input(&grid, &x, &loads, &mut u);
         (x, u)
@@ -129,93 +106,6 @@ pub struct Bode {
     pub coupled_modes: Vec<crate::ph::Mode>,
     /// The amplifier gain applied to the magnitudes.
     pub amplifier_gain: f64,
-}
-
-/// The (tip, tube) position rows of each voltage axis over the plant's states at `x0`.
-fn output_rows(plant: &Plant, x0: &[f64]) -> Result<[Vec<Vec<f64>>; 2], AnalysisError> {
-    let [tx, ty, px, py] = plant.position_rows(x0).ok_or(AnalysisError::Setting {
-        field: "piezo",
-        value: "none".into(),
-        reason: "a frequency response needs the piezo drive: add a [piezo] table",
-    })?;
-    Ok([vec![tx, px], vec![ty, py]])
-}
-
-/// The aligned output phases of the output regulator's oscillators (docs/model.md, Output
-/// regulation): $\phi = -\pi/2 - \arg G(i\omega)$ at each oscillator's frequency, with $G$ the
-/// regulated position (tip, or tube for the matched law) per commanded force with IDA-PBC's
-/// loop closed, linearized at rest in continuous time with the true velocity,
-/// $G = \rho P_y / (1 + \rho \tilde K P_y - \rho (K + (b - \tilde b) s) P_p)$ ($P_y$, $P_p$:
-/// regulated and tube position per force on the tube, $\rho$ the plant's over the model's force
-/// factor), times the lag $e^{-i\omega T (1/2 + d)}$ of the hold and the measurement delay.
-pub fn regulator_phases(scenario: &Scenario) -> Result<[Vec<f64>; 2], AnalysisError> {
-    use faer::c64;
-    let setting = |reason: &'static str| AnalysisError::Setting {
-        field: "control",
-        value: "none".into(),
-        reason,
-    };
-    let c = scenario
-        .control
-        .as_ref()
-        .ok_or(setting("aligned phases need a [control] table"))?;
-    let im = c
-        .internal_model
-        .as_ref()
-        .ok_or(setting("aligned phases need law = \"output_regulation\""))?;
-    let crate::control::ControllerKind::IdaPbc {
-        k_tilde,
-        b_tilde,
-        law,
-    } = c.controller
-    else {
-        return Err(setting("aligned phases need an IDA-PBC law"));
-    };
-    let drive = scenario
-        .drive
-        .as_ref()
-        .ok_or(setting("aligned phases need a [piezo] table"))?;
-    let model = c.model.as_ref().unwrap_or(&drive.tube);
-    let plant = scenario.plant();
-    let x0 = plant.rest_state();
-    let u0 = plant.zero_input();
-    let rows = output_rows(&plant, &x0)?;
-    let period = 1.0 / c.rate_hz;
-    let mut phases: [Vec<f64>; 2] = Default::default();
-    for a in 0..2 {
-        let freqs = &im.frequencies_hz[a];
-        if freqs.is_empty() {
-            continue;
-        }
-        let (plant_axis, model_axis) = if a == 0 {
-            (&drive.tube.axis1, &model.axis1)
-        } else {
-            (&drive.tube.axis2, &model.axis2)
-        };
-        let responses = frequency_response(&plant, &x0, &u0, a, &rows[a], freqs)
-            .map_err(|e| AnalysisError::Failed(format!("frequency response: {e}")))?;
-        let per_force = |r: &Response| {
-            let (s, c) = r.phase_deg.to_radians().sin_cos();
-            c64::new(c, s) * (r.magnitude / plant_axis.force_factor)
-        };
-        let rho = plant_axis.force_factor / model_axis.force_factor;
-        for (i, f) in freqs.iter().enumerate() {
-            let w = 2.0 * std::f64::consts::PI * f;
-            let (tip, tube) = (per_force(&responses[0][i]), per_force(&responses[1][i]));
-            let regulated = if law == crate::control::Law::Tip {
-                tip
-            } else {
-                tube
-            };
-            let spring = c64::new(model_axis.stiffness, w * (model_axis.damping - b_tilde));
-            let one = c64::new(1.0, 0.0);
-            let g = regulated * rho / (one + regulated * (rho * k_tilde) - spring * tube * rho);
-            let lag = -w * period * (0.5 + c.delay_samples as f64);
-            let arg = g.im.atan2(g.re) + lag;
-            phases[a].push(-std::f64::consts::FRAC_PI_2 - arg);
-        }
-    }
-    Ok(phases)
 }
 
 /// The frequency response from `from` to `to` Hz at `points` log-spaced frequencies.
@@ -281,7 +171,7 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
 
 /// What the time step does to one mode: the run's method turns a frequency omega into its
 /// discrete frequency (the implicit midpoint rule $\omega_d = (2/\Delta t)\,\arctan(\omega
-/// \Delta t / 2)$, gauss4 [`crate::integrate::gauss::gauss4_omega`]; undamped, exact for the
+/// \Delta t / 2)$, gauss4 [`crate::integrate::gauss4_omega`]; undamped, exact for the
 /// linearized system).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ModeWarp {
@@ -355,42 +245,6 @@ pub struct GridAccuracy {
     pub modes: Vec<GridError>,
 }
 
-/// Fewest steps per period of a drive or a checked mode before a warning, for the implicit
-/// midpoint rule (its frequency bias there, 0.82 %, is the accuracy asked of every method:
-/// [`min_steps_per_period`]).
-pub const MIN_STEPS_PER_PERIOD: f64 = 20.0;
-
-/// Fewest steps per period of a mode, or of a drive the method takes at its own stage times,
-/// before a warning: the steps at which `method`'s frequency bias equals the midpoint rule's
-/// at [`MIN_STEPS_PER_PERIOD`] (20 for the midpoint rule, 3.9 for gauss4, whose bias is about
-/// $(\omega \Delta t)^4/720$ against $(\omega \Delta t)^2/12$).
-pub fn min_steps_per_period(method: crate::integrate::Method) -> f64 {
-    let tau = 2.0 * std::f64::consts::PI;
-    let target = frequency_bias(
-        crate::integrate::Method::Midpoint,
-        tau / MIN_STEPS_PER_PERIOD,
-    );
-    tau / omega_dt_at_bias(method, target)
-}
-
-/// The largest omega dt at which `method`'s frequency bias ([`frequency_bias`]) is at most
-/// `bias`, by bisection (the bias grows with omega dt).
-pub fn omega_dt_at_bias(method: crate::integrate::Method, bias: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0f64, 3.0f64);
-    while frequency_bias(method, hi) <= bias && hi < 1e6 {
-        hi *= 2.0;
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if frequency_bias(method, mid) <= bias {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    lo
-}
-
 /// Largest frequency bias (percent) of a checked mode before a warning.
 pub const MAX_BIAS_PERCENT: f64 = 0.5;
 
@@ -399,11 +253,11 @@ pub const MAX_BIAS_PERCENT: f64 = 0.5;
 /// The lowest two modes are checked always, higher ones when a drive reaches them.
 pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
     let dt = scenario.dt;
-    let modal = modal_resonances(scenario);
+    let modal = modal_resonances(&scenario.plant());
     let grid = modal.as_deref().and_then(|m| grid_accuracy(scenario, m));
     let hz = match modal {
         Some(m) => m.iter().map(|&(hz, _)| hz).collect(),
-        None => euler_bernoulli_hz(scenario),
+        None => euler_bernoulli_hz(&scenario.rod),
     };
     let modes: Vec<ModeWarp> = hz
         .iter()
@@ -417,7 +271,8 @@ pub fn step_accuracy(scenario: &Scenario) -> StepAccuracy {
             }
         })
         .collect();
-    let drives: Vec<DriveRate> = drive_frequencies(scenario)
+    let drives: Vec<DriveRate> = scenario
+        .drive_frequencies()
         .into_iter()
         .map(|(input, hz)| DriveRate {
             input,
@@ -583,59 +438,6 @@ fn compact_steps(steps: f64) -> String {
     }
 }
 
-/// The first six frequencies of the simulated system at rest (the fiber on its tube, coupled,
-/// for a scanner), Hz: from a modal analysis, or beyond [`MAX_MODAL_CELLS`] the
-/// Euler-Bernoulli cantilever's of each lateral axis (transfer matrix over the segments).
-pub fn plant_frequencies_hz(scenario: &Scenario) -> Vec<f64> {
-    modal_frequencies_hz(scenario).unwrap_or_else(|| euler_bernoulli_hz(scenario))
-}
-
-/// The Euler-Bernoulli frequencies of the rod as it is (segments, tip body), both axes, Hz.
-fn euler_bernoulli_hz(scenario: &Scenario) -> Vec<f64> {
-    let mut hz: Vec<f64> = (0..2)
-        .flat_map(|axis| crate::rod::reference::euler_bernoulli_omegas(&scenario.rod, axis, 3))
-        .map(|w| w / (2.0 * std::f64::consts::PI))
-        .collect();
-    hz.sort_by(f64::total_cmp);
-    first_resonances(hz, |f| f)
-}
-
-/// The first six frequencies of the discrete system at rest from a modal analysis (none
-/// beyond [`MAX_MODAL_CELLS`] or where it fails), Hz.
-fn modal_frequencies_hz(scenario: &Scenario) -> Option<Vec<f64>> {
-    modal_resonances(scenario).map(|m| m.into_iter().map(|(hz, _)| hz).collect())
-}
-
-/// [`modal_frequencies_hz`] with each mode's damping ratio: (Hz, 1).
-fn modal_resonances(scenario: &Scenario) -> Option<Vec<(f64, f64)>> {
-    if scenario.cells > MAX_MODAL_CELLS {
-        return None;
-    }
-    let plant = scenario.plant();
-    let x0 = plant.rest_state();
-    let u0 = plant.zero_input();
-    let modes: Vec<(f64, f64)> = modal_analysis(&plant, &x0, &u0, false)
-        .ok()?
-        .iter()
-        .map(|m| (m.frequency_hz, m.damping_ratio))
-        .collect();
-    Some(first_resonances(modes, |(hz, _)| hz)).filter(|r| !r.is_empty())
-}
-
-/// The first six of `modes` (sorted by their frequency `hz`) that are resonances: a stuck
-/// slip element or a creep element adds a non-oscillating mode, round-off frequencies far
-/// below the others.
-fn first_resonances<T: Copy>(mut modes: Vec<T>, hz: impl Fn(T) -> f64) -> Vec<T> {
-    let top = modes
-        .iter()
-        .map(|&m| hz(m))
-        .filter(|f| f.is_finite())
-        .fold(0.0, f64::max);
-    modes.retain(|&m| hz(m).is_finite() && hz(m) > 1e-6 * top);
-    modes.truncate(6);
-    modes
-}
-
 /// Largest estimated grid error (percent) of a checked mode before a warning.
 pub const MAX_GRID_ERROR_PERCENT: f64 = 0.5;
 
@@ -651,7 +453,7 @@ fn grid_accuracy(scenario: &Scenario, modes: &[(f64, f64)]) -> Option<GridAccura
         cells: cells / 2,
         ..scenario.clone()
     };
-    let coarse_hz = modal_frequencies_hz(&coarse)?;
+    let coarse_hz = modal_frequencies_hz(&coarse.plant())?;
     // (h_c / h)^2: the grids' spacings, L / (n + 1/2), or L / n with a tip body
     let (spacing, coarse_spacing) = (scenario.grid().spacing(), coarse.grid().spacing());
     let ratio = (coarse_spacing / spacing).powi(2);
@@ -677,127 +479,6 @@ fn grid_accuracy(scenario: &Scenario, modes: &[(f64, f64)]) -> Option<GridAccura
         coarse_cells: coarse.cells,
         coarse_spacing_m: coarse_spacing,
         modes,
-    })
-}
-
-/// The sine frequencies of the scenario's voltages and references: (input, Hz).
-fn drive_frequencies(scenario: &Scenario) -> Vec<(String, f64)> {
-    let mut drives = Vec::new();
-    let mut add = |input: &str, signal: &crate::signal::Signal| {
-        for f in signal.frequencies_hz() {
-            if f > 0.0 {
-                drives.push((input.to_string(), f));
-            }
-        }
-    };
-    if let Some(d) = &scenario.drive {
-        add("voltage.x", &d.voltage[0]);
-        add("voltage.y", &d.voltage[1]);
-    }
-    if let Some(c) = &scenario.control {
-        if let crate::control::Reference::Axes([x, y]) = &c.reference {
-            add("reference.x", x);
-            add("reference.y", y);
-        }
-    }
-    drives
-}
-
-/// The frequency, Hz, that the implicit midpoint rule gives a linear undamped mode of
-/// frequency `hz` at step `dt`: $\omega_d = (2/\Delta t)\arctan(\omega\Delta t/2)$.
-pub fn midpoint_hz(hz: f64, dt: f64) -> f64 {
-    let half = std::f64::consts::PI * hz * dt;
-    if half == 0.0 {
-        hz
-    } else {
-        hz * half.atan() / half
-    }
-}
-
-/// The frequency, Hz, that `method` gives a linear undamped mode of frequency `hz` at step
-/// `dt` ([`crate::integrate::Method::discrete_omega`]).
-pub fn discrete_hz(method: crate::integrate::Method, hz: f64, dt: f64) -> f64 {
-    if hz == 0.0 {
-        return 0.0;
-    }
-    let w = 2.0 * std::f64::consts::PI * hz;
-    method.discrete_omega(w, dt) / (2.0 * std::f64::consts::PI)
-}
-
-/// The relative slow-down $1 - \omega_d/\omega$ of a mode under `method` at omega dt = `x`
-/// (midpoint about $x^2/12$, gauss4 about $x^4/720$).
-pub fn frequency_bias(method: crate::integrate::Method, x: f64) -> f64 {
-    match method {
-        crate::integrate::Method::Midpoint => midpoint_frequency_bias(x),
-        crate::integrate::Method::Gauss4 if x < 1e-3 => x.powi(4) / 720.0,
-        crate::integrate::Method::Gauss4 => 1.0 - method.discrete_omega(x, 1.0) / x,
-    }
-}
-
-/// The relative slow-down of a mode under the implicit midpoint rule at omega dt = `x`:
-/// $1 - \omega_d/\omega = 1 - (2/x)\arctan(x/2) \approx x^2/12$.
-pub fn midpoint_frequency_bias(x: f64) -> f64 {
-    if x < 1e-4 {
-        x * x / 12.0
-    } else {
-        1.0 - (2.0 / x) * (x / 2.0).atan()
-    }
-}
-
-/// A time step chosen from the modes and the drives (`time.dt_s = "auto"`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct AutoStep {
-    /// The chosen step, s.
-    pub dt_s: f64,
-    /// The bias allowed, relative.
-    pub max_frequency_bias: f64,
-    /// How many of the lowest modes were held to it.
-    pub modes: usize,
-    /// What set the step: `mode 2` or a drive (`voltage.x`, `reference.y`).
-    pub limiting: String,
-    /// Its frequency, Hz.
-    pub limiting_hz: f64,
-    /// The bias the run's method gives it at the chosen step, relative (<= the allowed).
-    pub predicted_bias: f64,
-}
-
-/// The largest step at which the `modes` lowest modes at rest and every sine drive keep a
-/// frequency bias of at most `max_bias` (the method's warp, [`frequency_bias`]),
-/// made a whole divisor of the control period if the scenario has a controller, of the run's
-/// duration if not.
-pub fn auto_step(
-    scenario: &Scenario,
-    max_bias: f64,
-    modes: usize,
-) -> Result<AutoStep, AnalysisError> {
-    let mut candidates: Vec<(String, f64)> = plant_frequencies_hz(scenario)
-        .into_iter()
-        .take(modes)
-        .enumerate()
-        .map(|(i, f)| (format!("mode {}", i + 1), f))
-        .collect();
-    candidates.extend(drive_frequencies(scenario));
-    let (limiting, hz) = candidates
-        .into_iter()
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .ok_or_else(|| {
-            AnalysisError::Failed("no mode or drive frequency to choose the step from".into())
-        })?;
-    let w = 2.0 * std::f64::consts::PI * hz;
-    let mut dt = (omega_dt_at_bias(scenario.solver.method, max_bias) / w).min(scenario.duration);
-    // a whole number of steps per control period, or else over the run
-    let span = scenario
-        .control
-        .as_ref()
-        .map_or(scenario.duration, |c| 1.0 / c.rate_hz);
-    dt = span / (span / dt).ceil();
-    Ok(AutoStep {
-        dt_s: dt,
-        max_frequency_bias: max_bias,
-        modes,
-        limiting,
-        limiting_hz: hz,
-        predicted_bias: frequency_bias(scenario.solver.method, w * dt),
     })
 }
 

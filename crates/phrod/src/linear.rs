@@ -17,7 +17,7 @@ use crate::analysis::AnalysisError;
 use crate::ph::PortHamiltonian;
 use crate::rod::grid::{input, STATES_PER_NODE};
 use crate::rod::RodGrid;
-use crate::scenario::{preload_state, Plant, Scenario};
+use crate::scenario::{Plant, Scenario};
 use faer::Mat;
 
 /// A named signal (state, input or output) with its unit.
@@ -150,7 +150,11 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
     let grid = scenario.grid();
     // a preload's loads stay applied: they are part of the operating point
     let rod_x = if preloaded {
-        Some(preload_state(scenario, &grid).map_err(|e| AnalysisError::Failed(e.to_string()))?)
+        Some(
+            scenario
+                .initial_state(&grid)
+                .map_err(|e| AnalysisError::Failed(e.to_string()))?,
+        )
     } else {
         None
     };

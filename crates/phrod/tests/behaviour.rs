@@ -7,7 +7,9 @@ use phrod::identify::{
     identify, synthesize, Experiment, FitParameter, FitSettings, ParameterKind, Quantity,
 };
 use phrod::rod::Shape;
-use phrod::scenario::{run_scenario, Observer, Recorder, RunStatus, Sample, Scenario};
+use phrod::run::{run, Observer, Recorder, RunOptions, RunStatus};
+use phrod::scenario::Scenario;
+use phrod::simulation::Sample;
 use phrod::simulation::Simulation;
 use std::ops::ControlFlow;
 
@@ -67,7 +69,7 @@ fn a_tip_disturbance_deflects_the_fiber_by_its_compliance() {
         "[time]\nduration_s = 2.0\ndt_s = 1e-4\n[piezo]\n[control]\nlaw = \"feedforward\"\n[[disturbance]]\ntarget = \"tip\"\nforce_n = [{f}, 0.0]\nstart_s = 0.0\n[output]\nrecord_every = 1\nshape_snapshots = 0"
     ));
     let mut keep = Recorder::default();
-    let summary = run_scenario(&s, &mut keep).unwrap();
+    let summary = run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
     assert_eq!(summary.status, RunStatus::Completed);
     let rod = &s.rod;
     let k = s.drive.as_ref().unwrap().tube.axis1.stiffness;
@@ -108,7 +110,7 @@ fn an_observer_can_stop_a_run() {
         }
     }
     let s = scenario("[time]\nduration_s = 0.01\ndt_s = 1e-5\n[output]\nshape_snapshots = 0");
-    let summary = run_scenario(&s, &mut StopAfter(10)).unwrap();
+    let summary = run(&s, &mut StopAfter(10), &RunOptions::UNCHECKED).unwrap();
     assert_eq!(summary.status, RunStatus::Stopped);
     assert_eq!(summary.steps, 9); // the sample at t = 0 and 9 steps
 }
@@ -134,7 +136,7 @@ fn progress_reports_the_simulated_time() {
         "[time]\nduration_s = 0.01\ndt_s = 1e-5\n[output]\nrecord_every = 100000\nshape_snapshots = 0",
     );
     let mut progress = Progress::default();
-    run_scenario(&s, &mut progress).unwrap();
+    run(&s, &mut progress, &RunOptions::UNCHECKED).unwrap();
     assert!(progress.0.len() >= 3);
     for &(done, total, time) in &progress.0 {
         assert_eq!(total, 1000);
@@ -155,7 +157,7 @@ fn delay_samples_delays_the_measurement_by_whole_samples() {
         "[time]\nduration_s = 0.02\ndt_s = 1e-4\n[piezo]\n[control]\nlaw = \"pd\"\nk_tilde = 0.5\nb_tilde_n_s_per_m = 0.0\nrate_hz = 10000\ndelay_samples = 3\n[reference]\nx = { kind = \"constant\", value = 5e-6 }\n[output]\nrecord_every = 1\nshape_snapshots = 0",
     );
     let mut keep = Recorder::default();
-    run_scenario(&s, &mut keep).unwrap();
+    run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
     let kf = s.drive.as_ref().unwrap().tube.axis1.force_factor;
     // sample i (i >= 1) holds the voltage chosen at the start of step i - 1, from the tip
     // measured then: the tip of sample i - 1 - 3
@@ -178,7 +180,7 @@ fn feedforward_puts_the_tube_at_the_reference() {
     );
     let tube = s.drive.as_ref().unwrap().tube.clone();
     let mut keep = Recorder::default();
-    run_scenario(&s, &mut keep).unwrap();
+    run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
     let last = keep.samples.last().unwrap();
     let v = last.voltage.unwrap();
     assert!((v[0] - tube.axis1.stiffness * 4e-6 / tube.axis1.force_factor).abs() < 1e-9);
@@ -295,7 +297,7 @@ fn youngs_modulus_and_piezo_mass_are_identified() {
 /// zeta = 0.005, still rings about it.)
 #[test]
 fn the_controllers_own_tube_model_sets_the_static_error_and_the_stability() {
-    let run = |factor: f64| {
+    let run_at = |factor: f64| {
         let s = scenario(&format!(
             r#"
 [piezo]
@@ -318,10 +320,10 @@ record_every = 10
             k = 27571.3 * factor
         ));
         let mut rec = Recorder::default();
-        let summary = run_scenario(&s, &mut rec).unwrap();
+        let summary = run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
         (summary, rec)
     };
-    let (stiff, rec) = run(1.01);
+    let (stiff, rec) = run_at(1.01);
     assert_eq!(stiff.status, RunStatus::Completed);
     let expected = 5.0 * 5e-6 / (0.01 * 27571.3 + 5.0);
     let piezo = rec.samples.last().unwrap().piezo.unwrap()[0];
@@ -331,7 +333,7 @@ record_every = 10
     );
     assert!(stiff.control.unwrap().diverging.is_none());
     // the same error the other way: a negative net stiffness
-    let (soft, _) = run(0.99);
+    let (soft, _) = run_at(0.99);
     let diverged = matches!(soft.status, RunStatus::Failed(_))
         || soft.control.as_ref().is_some_and(|c| c.diverging.is_some());
     assert!(diverged, "{:?}", soft.status);
@@ -355,7 +357,7 @@ record_every = 100
 "#,
     );
     let mut rec = Recorder::default();
-    run_scenario(&s, &mut rec).unwrap();
+    run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
     let tip = rec.samples.last().unwrap().tip[0];
     assert!((tip / 5e-6 - 1.0).abs() < 0.01, "{tip:e}");
 }
@@ -386,7 +388,7 @@ x = { kind = "sine", amplitude = 5e-6, frequency_hz = 5.0 }
 record_every = 100
 "#,
     );
-    let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
+    let summary = run(&s, &mut Recorder::default(), &RunOptions::UNCHECKED).unwrap();
     let control = summary.control.unwrap();
     let p = control.periodic[0]
         .as_ref()
@@ -431,7 +433,7 @@ dt_s = 1e-5
 record_every = 100
 "#,
     );
-    let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
+    let summary = run(&s, &mut Recorder::default(), &RunOptions::UNCHECKED).unwrap();
     assert_eq!(summary.piezo_loops.len(), 1);
     let l = &summary.piezo_loops[0];
     assert_eq!(l.axis, "x");

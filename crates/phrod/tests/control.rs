@@ -1,11 +1,13 @@
 //! Tip control (paper Section IV, docs/model.md, Control).
 
-mod common;
+use crate::common;
 
 use phrod::actuator::{FiberScanner, PiezoTube};
 use phrod::ph::PortHamiltonian;
 use phrod::rod::RodGrid;
-use phrod::scenario::{run_scenario, Recorder, Sample, Scenario};
+use phrod::run::{Recorder, RunOptions};
+use phrod::scenario::Scenario;
+use phrod::simulation::Sample;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -85,10 +87,10 @@ shape_snapshots = 0
     Scenario::from_toml(&text, "test").unwrap()
 }
 
-fn run(s: &Scenario) -> (phrod::scenario::RunSummary, Vec<Sample>) {
+fn run(s: &Scenario) -> (phrod::run::RunSummary, Vec<Sample>) {
     let mut keep = Recorder::default();
-    let summary = run_scenario(s, &mut keep).unwrap();
-    assert_eq!(summary.status, phrod::scenario::RunStatus::Completed);
+    let summary = phrod::run::run(s, &mut keep, &RunOptions::UNCHECKED).unwrap();
+    assert_eq!(summary.status, phrod::run::RunStatus::Completed);
     (summary, keep.samples)
 }
 
@@ -254,8 +256,8 @@ fn a_diverging_loop_is_reported_as_unstable() {
         1e-4,
     );
     let mut keep = Recorder::default();
-    let summary = run_scenario(&s, &mut keep).unwrap();
-    let phrod::scenario::RunStatus::Failed(error) = summary.status else {
+    let summary = phrod::run::run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
+    let phrod::run::RunStatus::Failed(error) = summary.status else {
         panic!("the loop did not diverge: {:?}", summary.status);
     };
     assert!(matches!(

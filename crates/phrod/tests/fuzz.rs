@@ -5,7 +5,7 @@
 //! reported as success.
 //!
 //! The suite runs 200 cases per property; a longer run:
-//! `PHROD_FUZZ_CASES=20000 cargo test --release -p phrod --test fuzz`.
+//! `PHROD_FUZZ_CASES=20000 cargo test --release -p phrod --test tests fuzz::`.
 
 use phrod::identify::{read_data, IdentifyConfig};
 use phrod::scenario::Scenario;
@@ -152,8 +152,8 @@ fn exercise(text: &str, dir: &Path) {
             }
             s.check().expect("still valid");
             if imaging {
-                let mut rec = phrod::scenario::Recorder::default();
-                match phrod::scenario::run_scenario(&s, &mut rec) {
+                let mut rec = phrod::run::Recorder::default();
+                match phrod::run::run(&s, &mut rec, &phrod::run::RunOptions::UNCHECKED) {
                     Ok(summary) => {
                         if let Some(i) = summary.imaging {
                             assert!(i.ideal.psnr_db.is_finite() && i.calibrated.ssim.is_finite());

@@ -3,12 +3,12 @@
 //! balance (damped, driven, closed loop), and the discrete frequency of a single mode against
 //! each method's formula.
 
-mod common;
+use crate::common;
 
 use phrod::actuator::{PiezoSystem, PiezoTube};
 use phrod::integrate::{Integrator, Method, MidpointSettings};
 use phrod::ph::PortHamiltonian;
-use phrod::scenario::{run_scenario, Recorder};
+use phrod::run::{run, Recorder, RunOptions};
 
 /// The damped fiber at 10 cells, for 10 ms.
 const FIBER10: &str = r#"
@@ -180,7 +180,7 @@ fn gauss4_energy_balance_is_exact() {
         let mut set = set.clone();
         set.push(("solver.method", "\"gauss4\""));
         let s = common::with_overrides(&text, &set).unwrap();
-        let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
+        let summary = run(&s, &mut Recorder::default(), &RunOptions::UNCHECKED).unwrap();
         let e = summary.energy.balance_max_rel_error;
         println!(
             "{file}: balance {e:e}, {} iterations, {} of {} steps scaled onto the balance",

@@ -2,12 +2,13 @@
 //! parallelogram of one elasto-plastic element, the creep chain's sum of exponentials, the
 //! compensation of both, and the scenario checks.
 
-mod common;
+use crate::common;
 
 use phrod::actuator::{Creep, Hysteresis, PiezoSystem, PiezoTube};
 use phrod::integrate::{ImplicitMidpoint, MidpointSettings};
 use phrod::ph::PortHamiltonian;
-use phrod::scenario::{run_scenario, Recorder, Scenario};
+use phrod::run::{run, Recorder, RunOptions};
+use phrod::scenario::Scenario;
 use proptest::prelude::*;
 
 /// The paper's tube with `h` and `c`.
@@ -191,7 +192,7 @@ fn compensation_closes_the_loop() {
             text.push_str("\n[compensation]\n");
         }
         let s = common::with_overrides(&text, set).unwrap();
-        let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
+        let summary = run(&s, &mut Recorder::default(), &RunOptions::UNCHECKED).unwrap();
         summary.piezo_loops[0].hysteresis_percent
     };
     let coarse = [("discretization.cells", "4"), ("time.dt_s", "2e-4")];

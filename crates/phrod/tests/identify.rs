@@ -1,7 +1,7 @@
 //! Identification from synthetic data: measurements simulated with known parameters plus 1 %
 //! Gaussian noise (seeded) are fitted back from initial guesses off by a factor of 3.
 
-mod common;
+use crate::common;
 
 use phrod::identify::{
     identify, synthesize, DataSet, Experiment, FitParameter, FitSettings, ParameterKind, Quantity,

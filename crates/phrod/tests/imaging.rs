@@ -3,10 +3,11 @@
 //! modes say, its spiral whirls into an ellipse, and the calibrated reconstruction beats the one
 //! on the commanded path.
 
-mod common;
+use crate::common;
 
-use phrod::analysis::{midpoint_hz, plant_frequencies_hz};
-use phrod::scenario::{run_scenario, Recorder, RunStatus};
+use phrod::integrate::midpoint_hz;
+use phrod::plant::frequencies::frequencies_hz;
+use phrod::run::{run, Recorder, RunOptions, RunStatus};
 
 const SPIRAL: &str = include_str!("../../../examples/scanning/endoscope_spiral.toml");
 const WHIRL: &str = include_str!("../../../examples/scanning/endoscope_whirl.toml");
@@ -14,7 +15,7 @@ const WHIRL: &str = include_str!("../../../examples/scanning/endoscope_whirl.tom
 fn imaged(text: &str) -> phrod::imaging::ImagingSummary {
     let s = common::with_overrides(text, &[("imaging.pixels", "96")]).unwrap();
     let mut rec = Recorder::default();
-    let summary = run_scenario(&s, &mut rec).unwrap();
+    let summary = run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
     assert_eq!(summary.status, RunStatus::Completed);
     assert!(summary.energy.balance_max_rel_error < 1e-11);
     summary.imaging.unwrap()
@@ -91,7 +92,7 @@ fn the_elliptical_fiber_splits_its_resonance_by_the_modal_split() {
     )
     .unwrap();
     let mut rec = Recorder::default();
-    run_scenario(&s, &mut rec).unwrap();
+    run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
     let t: Vec<f64> = rec.samples.iter().map(|p| p.time).collect();
     let end = rec.samples.last().unwrap().tip;
     let rest = rec
@@ -115,7 +116,7 @@ fn the_elliptical_fiber_splits_its_resonance_by_the_modal_split() {
             .map(|p| p.tip[1] - mean[1])
             .collect::<Vec<_>>(),
     );
-    let modes = plant_frequencies_hz(&s);
+    let modes = frequencies_hz(&s.plant());
     let (lo, hi) = (midpoint_hz(modes[0], s.dt), midpoint_hz(modes[1], s.dt));
     let (soft, stiff) = (fx.min(fy), fx.max(fy));
     println!(
@@ -150,7 +151,7 @@ fn virtual_electrodes_undo_the_whirl() {
         );
         let s = common::with_overrides(&text, &[("time.duration_s", "0.07")]).unwrap();
         let mut rec = Recorder::default();
-        run_scenario(&s, &mut rec).unwrap();
+        run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
         let rest = rec.samples[0].tip;
         let r: Vec<f64> = rec
             .samples

@@ -3,7 +3,8 @@
 //! diverge; the margins of a stable loop are positive and vanish at the limit.
 
 use phrod::margins::SampledLoop;
-use phrod::scenario::{run_scenario, Recorder, RunStatus, Scenario};
+use phrod::run::{run, Recorder, RunOptions, RunStatus};
+use phrod::scenario::Scenario;
 
 const LOOP: &str = r#"
 [rod]
@@ -79,7 +80,7 @@ fn growth_rates_match(lin: &SampledLoop, limit: f64, scenario: impl Fn(f64) -> S
         let predicted = mode.norm().ln() / 1e-4;
         let s = scenario(k);
         let mut rec = Recorder::default();
-        let summary = run_scenario(&s, &mut rec).unwrap();
+        let summary = run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
         assert_eq!(summary.status, RunStatus::Completed);
         // RMS of the sample-to-sample change of the tip (the oscillation, not the slow
         // approach) over two half seconds

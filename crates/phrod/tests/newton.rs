@@ -2,7 +2,8 @@
 //! solution as converging every step to `rtol` (to a small fraction of the method's own
 //! discretization error), and the energy balance to round-off.
 
-use phrod::scenario::{run_scenario, Recorder, RunSummary, Scenario};
+use phrod::run::{Recorder, RunOptions, RunSummary};
+use phrod::scenario::Scenario;
 
 /// The undamped fiber released from a 10 um tip deflection (linear to 1e-4).
 const FIBER: &str = r#"
@@ -40,7 +41,7 @@ fn run(text: &str, solver: &str) -> (RunSummary, Recorder) {
     let text = format!("{text}\n[solver]\n{solver}\n");
     let s = Scenario::from_toml(&text, "newton").unwrap();
     let mut rec = Recorder::default();
-    let summary = run_scenario(&s, &mut rec).unwrap();
+    let summary = phrod::run::run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
     (summary, rec)
 }
 
@@ -195,7 +196,7 @@ record_every = 1
 shape_snapshots = 0
 "#;
     let s = Scenario::from_toml(text, "driven").unwrap();
-    let summary = run_scenario(&s, &mut Recorder::default()).unwrap();
+    let summary = phrod::run::run(&s, &mut Recorder::default(), &RunOptions::UNCHECKED).unwrap();
     println!("{summary:?}");
     assert!(summary.energy_corrections > 0);
     assert!(

@@ -1,6 +1,6 @@
 //! The piezo tube and the interconnected fiber scanner (paper Section III, docs/model.md, Piezo tube).
 
-mod common;
+use crate::common;
 
 use phrod::actuator::{FiberScanner, PiezoSystem, PiezoTube};
 use phrod::integrate::ImplicitMidpoint;

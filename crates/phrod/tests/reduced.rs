@@ -3,12 +3,14 @@
 //! its frequency response converging to the full linearization's with the number of modes,
 //! and its trajectories against the full nonlinear fiber's.
 
-mod common;
+use crate::common;
 
 use phrod::integrate::ImplicitMidpoint;
 use phrod::ph::PortHamiltonian;
 use phrod::reduced::{LinearStep, ReducedScanner};
-use phrod::scenario::{run_scenario, Plant, Recorder, RunStatus, Sample, Scenario};
+use phrod::run::{Recorder, RunOptions, RunStatus};
+use phrod::scenario::{Plant, Scenario};
+use phrod::simulation::Sample;
 
 const SPIRAL: &str = include_str!("../../../examples/paper/fig13_spiral.toml");
 const SCANNER: &str = r#"
@@ -42,9 +44,9 @@ fn reduced(text: &str, modes: usize, set: &[(&str, &str)]) -> Scenario {
     with(text, &all)
 }
 
-fn run(s: &Scenario) -> (phrod::scenario::RunSummary, Vec<Sample>) {
+fn run(s: &Scenario) -> (phrod::run::RunSummary, Vec<Sample>) {
     let mut keep = Recorder::default();
-    let summary = run_scenario(s, &mut keep).unwrap();
+    let summary = phrod::run::run(s, &mut keep, &RunOptions::UNCHECKED).unwrap();
     assert_eq!(summary.status, RunStatus::Completed);
     (summary, keep.samples)
 }

@@ -1,10 +1,12 @@
 //! Output regulation (docs/model.md, Output regulation): the internal-model regulator on the
 //! full nonlinear fiber against its linearized sampled loop, the steady-state errors of the examples against IDA-PBC's, and the scenario checks.
 
-mod common;
+use crate::common;
 
 use phrod::margins::SampledLoop;
-use phrod::scenario::{run_scenario, Recorder, RunStatus, RunSummary, Sample, Scenario};
+use phrod::run::{Recorder, RunOptions, RunStatus, RunSummary};
+use phrod::scenario::Scenario;
+use phrod::simulation::Sample;
 
 const CIRCLE: &str = include_str!("../../../examples/regulation/circle_50hz.toml");
 const LISSAJOUS: &str = include_str!("../../../examples/regulation/lissajous.toml");
@@ -20,7 +22,7 @@ fn scenario(text: &str, set: &[(&str, &str)]) -> Scenario {
 
 fn run(s: &Scenario) -> (RunSummary, Vec<Sample>) {
     let mut keep = Recorder::default();
-    let summary = run_scenario(s, &mut keep).unwrap();
+    let summary = phrod::run::run(s, &mut keep, &RunOptions::UNCHECKED).unwrap();
     assert_eq!(summary.status, RunStatus::Completed);
     (summary, keep.samples)
 }

@@ -1,9 +1,9 @@
 //! Resonant scanning drives (docs/scenarios.md, `am_sine`): the spiral scan of a symmetric
 //! fiber is circular, its radius follows the envelope, and the brake stops it.
 
-mod common;
+use crate::common;
 
-use phrod::scenario::{run_scenario, Recorder, RunStatus};
+use phrod::run::{run, Recorder, RunOptions, RunStatus};
 
 const SPIRAL: &str = include_str!("../../../examples/scanning/spiral_drive.toml");
 
@@ -26,7 +26,7 @@ fn the_spiral_drive_scans_a_growing_circle_and_brakes() {
         )
         .unwrap();
         let mut rec = Recorder::default();
-        let summary = run_scenario(&s, &mut rec).unwrap();
+        let summary = run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
         assert_eq!(summary.status, RunStatus::Completed);
         assert!(summary.energy.balance_max_rel_error < 1e-11);
         rec

@@ -11,14 +11,14 @@
 //! the Cosserat rod from Euler-Bernoulli are of order (r/L)^2 < 5e-5, far below the 0.5 %
 //! asked for and below the discretization errors whose order is measured.
 
-mod common;
+use crate::common;
 
 use phrod::rod::reference::euler_bernoulli_omegas;
 use phrod::rod::{
     rod_modes, solve_statics, BasePose, ModeKind, Rod, RodBuilder, RodGrid, SegmentSpec,
     StaticLoads, StaticSettings,
 };
-use phrod::scenario::{run_scenario, Recorder, RunStatus};
+use phrod::run::{run, Recorder, RunOptions, RunStatus};
 use std::f64::consts::PI;
 
 fn silica() -> RodBuilder {
@@ -287,7 +287,7 @@ y = { kind = "sine", amplitude = 50.0, frequency_hz = 60.0, phase_rad = 1.570796
 "#;
     let s = common::with_overrides(text, &[]).unwrap();
     let mut rec = Recorder::default();
-    let summary = run_scenario(&s, &mut rec).unwrap();
+    let summary = run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
     assert_eq!(summary.status, RunStatus::Completed);
     println!(
         "balance error {:.2e}, tip at the end {:?}",

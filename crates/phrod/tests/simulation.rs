@@ -6,7 +6,8 @@ use phrod::actuator::PiezoTube;
 use phrod::integrate::ImplicitMidpoint;
 use phrod::ph::PortHamiltonian;
 use phrod::rod::{RodBuilder, StaticLoads};
-use phrod::scenario::{run_scenario, Preload, Recorder, Scenario};
+use phrod::run::{run, Recorder, RunOptions};
+use phrod::scenario::{Preload, Scenario};
 use phrod::simulation::{Simulation, SimulationBuilder, SimulationError};
 
 fn scanner(dt: f64) -> SimulationBuilder {
@@ -125,7 +126,7 @@ x = { kind = "sine", amplitude = 30.0, frequency_hz = 500.0 }
 "#;
     let scenario = Scenario::from_toml(text, "t").unwrap();
     let mut keep = Recorder::default();
-    let summary = run_scenario(&scenario, &mut keep).unwrap();
+    let summary = run(&scenario, &mut keep, &RunOptions::UNCHECKED).unwrap();
     let mut sim = Simulation::new(&scenario).unwrap();
     let mut samples = vec![sim.sample()];
     while sim.steps() < summary.steps {

@@ -2,8 +2,9 @@
 //! (2/dt) atan(omega dt/2) measured in a run, and `time.dt_s = "auto"` choosing the largest
 //! step that holds the limiting frequency to the allowed bias.
 
-use phrod::analysis::midpoint_frequency_bias;
-use phrod::scenario::{run_scenario, Recorder, Scenario};
+use phrod::integrate::midpoint_frequency_bias;
+use phrod::run::{run, Recorder, RunOptions};
+use phrod::scenario::Scenario;
 
 const FIBER: &str = r#"
 [rod]
@@ -49,7 +50,7 @@ fn the_run_oscillates_at_the_midpoint_rules_discrete_frequency() {
     );
     let f1 = auto.limiting_hz;
     let mut rec = Recorder::default();
-    run_scenario(&s, &mut rec).unwrap();
+    run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
     let measured = measured_frequency(&rec);
     let x = 2.0 * std::f64::consts::PI * f1 * s.dt;
     let predicted = f1 * (1.0 - midpoint_frequency_bias(x));
@@ -110,8 +111,9 @@ x = { kind = "sine", amplitude = 1e-6, frequency_hz = 400.0 }
 /// still 20 of a drive it holds over the step (a controller's reference).
 #[test]
 fn the_step_check_asks_each_method_for_the_same_accuracy() {
-    use phrod::analysis::{frequency_bias, min_steps_per_period, step_accuracy};
+    use phrod::analysis::step_accuracy;
     use phrod::integrate::Method;
+    use phrod::integrate::{frequency_bias, min_steps_per_period};
     let tau = 2.0 * std::f64::consts::PI;
     assert!((min_steps_per_period(Method::Midpoint) - 20.0).abs() < 1e-9);
     let gauss4 = min_steps_per_period(Method::Gauss4);

@@ -5,7 +5,8 @@ use phrod::control::Controller;
 use phrod::integrate::{newton_matrix, ImplicitMidpoint, NewtonMatrix};
 use phrod::ph::PortHamiltonian;
 use phrod::rod::grid::{X1, X3};
-use phrod::scenario::{run_scenario, Recorder, Scenario};
+use phrod::run::{Recorder, RunOptions};
+use phrod::scenario::Scenario;
 use std::time::Instant;
 
 /// The paper's fiber (with the zeta1 = 0.005 damping preset), shared by the fiber cases.
@@ -154,9 +155,9 @@ fn endoscope_frame(changes: &[&str], name: &str, k: f64) -> Result<Case> {
 fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
     let (cells, dt) = (scenario.cells, scenario.dt);
     let start = std::time::Instant::now();
-    let summary = run_scenario(&scenario, &mut Recorder::default())?;
+    let summary = phrod::run::run(&scenario, Recorder::default(), &RunOptions::UNCHECKED)?;
     let wall_seconds = start.elapsed().as_secs_f64();
-    if let phrod::scenario::RunStatus::Failed(e) = &summary.status {
+    if let phrod::run::RunStatus::Failed(e) = &summary.status {
         anyhow::bail!("bench case {name} failed: {e}");
     }
     Ok(Case {
@@ -320,22 +321,14 @@ fn kernels() -> Result<Vec<Kernel>> {
     let regulator_sample = sample_cost(controller(true));
     // one row of a scanner run's trajectory.csv: the numbers' text and the buffered write
     let csv_row = {
-        use phrod::scenario::Observer;
+        use phrod::run::Observer;
         let dir = std::env::temp_dir().join(format!("phrod-bench-csv-{}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
         let sim = phrod::simulation::Simulation::new(&s)?;
         let sample = sim.sample();
-        let mut csv = crate::output::CsvObserver::create(
-            &dir,
-            sim.rest_tip_position(),
-            1,
-            true,
-            false,
-            false,
-        )?;
+        let mut csv = phrod::run::ResultFiles::create(&dir, sim.rest_tip_position(), true, false)?;
         let us = fastest_mean_us(|| {
             let _ = std::hint::black_box(csv.on_sample(&sample));
-            csv.samples.clear();
         });
         let _ = std::fs::remove_dir_all(&dir);
         us
@@ -759,7 +752,7 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
             let mut s = scenario("work-precision", base, n, dt, 0.1)?;
             s.solver.method = method;
             let mut rec = Recorder::default();
-            let summary = run_scenario(&s, &mut rec)?;
+            let summary = phrod::run::run(&s, &mut rec, &RunOptions::UNCHECKED)?;
             let rod = &s.rod;
             let times: Vec<f64> = rec.samples.iter().map(|p| p.time).collect();
             let y: Vec<f64> = rec.samples.iter().map(|p| p.tip[0]).collect();
@@ -767,7 +760,7 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
             let ei = rod.youngs_modulus * rod.second_moments[0].min(rod.second_moments[1]);
             let force = 3.0 * ei * 10e-6 / rod.length.powi(3);
             let reference = phrod::rod::reference::cantilever_release_tip(rod, force, 10, &times);
-            let warped = phrod::analysis::discrete_hz(method, f1, dt);
+            let warped = phrod::integrate::discrete_hz(method, f1, dt);
             let f1_eb = rod.first_bending_frequency_hz();
             out.push(WorkPoint {
                 method: method.name(),

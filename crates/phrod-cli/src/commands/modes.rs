@@ -87,7 +87,7 @@ pub fn run(
     if !json && scenario.drive.is_some() {
         // the resonances a drive meets: the fiber and the tube coupled, and where the run's
         // step puts them
-        let coupled: Vec<f64> = phrod::analysis::plant_frequencies_hz(scenario)
+        let coupled: Vec<f64> = phrod::plant::frequencies::frequencies_hz(&scenario.plant())
             .into_iter()
             .take(count.min(4))
             .collect();
@@ -105,7 +105,7 @@ pub fn run(
             let method = scenario.solver.method;
             let at: Vec<f64> = coupled
                 .iter()
-                .map(|f| phrod::analysis::discrete_hz(method, *f, dt))
+                .map(|f| phrod::integrate::discrete_hz(method, *f, dt))
                 .collect();
             crate::ui::outln!(
                 "  as the scenario's {} method gives them at dt = {dt:e} s: {} Hz (drive a resonant scan there)",

@@ -1,9 +1,11 @@
 //! `phrod run`: simulate a scenario and write its outputs.
 
-use crate::output::{write_json, CsvObserver};
+use crate::output::Watch;
 use crate::plot::{self, length_unit, Plot, Series};
 use anyhow::{bail, Context, Result};
-use phrod::scenario::{run_scenario, RunStatus, RunSummary, Scenario};
+use phrod::run::{RunOptions, RunStatus, RunSummary};
+use phrod::scenario::Scenario;
+use phrod::simulation::Sample;
 use std::path::Path;
 
 /// Run `scenario_path`, writing into `out`.
@@ -44,22 +46,11 @@ pub struct RunOutput {
     /// The summary (also in summary.json).
     pub summary: RunSummary,
     /// The trajectory samples (also in trajectory.csv).
-    pub samples: Vec<phrod::scenario::Sample>,
+    pub samples: Vec<Sample>,
     /// The images of an imaged frame (also in `imaging_*.png`).
     pub images: Option<phrod::imaging::FrameImages>,
 }
 
-/// The files `phrod run` writes (and removes from an earlier run in the same folder).
-pub const FILES: [&str; 8] = [
-    "trajectory.csv",
-    "shapes.csv",
-    "summary.json",
-    "imaging_target.png",
-    "imaging_ideal.png",
-    "imaging_calibrated.png",
-    "imaging_error_ideal.png",
-    "imaging_error_calibrated.png",
-];
 /// The plots `phrod run` may write, as .png and .svg.
 pub const PLOTS: [&str; 10] = [
     "tip_displacement",
@@ -74,73 +65,28 @@ pub const PLOTS: [&str; 10] = [
     "path_xy",
 ];
 
-/// Simulate and write trajectory.csv, shapes.csv, summary.json and the plots, after removing
-/// the files of an earlier run in `out`. `alone`: a run of its own shows its progress and
-/// warnings (a point of a sweep does not; its warnings stay in its summary.json).
+/// Simulate and write trajectory.csv, shapes.csv, summary.json (by `phrod::run::run_to`) and
+/// the plots, after removing the files of an earlier run in `out`. `alone`: a run of its own
+/// shows its progress and warnings (a point of a sweep does not; its warnings stay in its
+/// summary.json).
 pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, alone: bool) -> Result<RunOutput> {
-    crate::output::clean(out, &FILES, &PLOTS)?;
-    let grid = scenario.grid();
-    let rest =
-        phrod::rod::reconstruct::tip_position(&grid, &grid.rest_state(), &Default::default());
-    let accuracy = phrod::analysis::step_accuracy(scenario);
-    let mut warnings = accuracy.warnings.clone();
-    let columns =
-        phrod::scenario::Sample::columns(scenario.drive.is_some(), scenario.control.is_some());
-    let rows = scenario.steps() / scenario.record_every + 1;
-    let megabytes = (rows * columns.len() * 20) as f64 / 1e6;
-    if megabytes > 100.0 {
-        warnings.push(format!(
-            "trajectory.csv will take about {megabytes:.0} MB ({rows} rows): raise output.record_every (now {}) to thin it",
-            scenario.record_every
-        ));
-    }
-    if alone {
-        for w in &warnings {
-            crate::ui::warn(w);
-        }
-    }
-    let mut obs = CsvObserver::create(
-        out,
-        [rest.x, rest.y, rest.z],
-        scenario.steps(),
-        scenario.drive.is_some(),
-        scenario.control.is_some(),
-        alone,
-    )?;
-    let mut summary = run_scenario(scenario, &mut obs)?;
-    if let Some(d) = summary.control.as_ref().and_then(|c| c.diverging.as_ref()) {
-        if summary.status == RunStatus::Completed {
-            let w = format!("the run completed but the loop diverges ({d})");
-            if alone {
-                crate::ui::warn(&w);
-            }
-            warnings.push(w);
-        }
-    }
-    summary.step_accuracy = Some(accuracy);
-    for w in std::mem::take(&mut summary.warnings) {
-        if alone {
-            crate::ui::warn(&w);
-        }
-        warnings.push(w);
-    }
-    summary.warnings = warnings;
-    obs.finish()?;
-    write_json(&out.join("summary.json"), &summary)?;
-    if let Some(e) = obs.error.take() {
-        return Err(e.context("writing the trajectory"));
-    }
-    if plots && !obs.samples.is_empty() {
-        write_plots(scenario, &obs, out)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::output::clean(out, &[], &PLOTS)?;
+    let mut watch = Watch::new(scenario.steps(), alone);
+    let summary = phrod::run::run_to(out, scenario, &mut watch, &RunOptions::default());
+    watch.finish();
+    let summary = summary?;
+    if plots && !watch.samples.is_empty() {
+        write_plots(scenario, &watch, out)?;
     }
     Ok(RunOutput {
         summary,
-        samples: std::mem::take(&mut obs.samples),
-        images: obs.images.take(),
+        samples: std::mem::take(&mut watch.samples),
+        images: watch.images.take(),
     })
 }
 
-fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()> {
+fn write_plots(scenario: &Scenario, obs: &Watch, out: &Path) -> Result<()> {
     let s = &obs.samples;
     let grid = scenario.grid();
     let rest =
@@ -208,7 +154,7 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
         .map(|p| p.stored.abs().max(p.dissipated.abs()).max(p.supplied.abs()))
         .fold(0.0, f64::max);
     let (ke, eu) = plot::energy_unit(top);
-    let e = |f: &dyn Fn(&phrod::scenario::Sample) -> f64| -> Vec<(f64, f64)> {
+    let e = |f: &dyn Fn(&Sample) -> f64| -> Vec<(f64, f64)> {
         s.iter().map(|p| (p.time, ke * f(p))).collect()
     };
     plot::write(
@@ -308,18 +254,14 @@ fn write_plots(scenario: &Scenario, obs: &CsvObserver, out: &Path) -> Result<()>
     Ok(())
 }
 
-fn write_control_plots(
-    scenario: &Scenario,
-    s: &[phrod::scenario::Sample],
-    out: &Path,
-) -> Result<()> {
+fn write_control_plots(scenario: &Scenario, s: &[Sample], out: &Path) -> Result<()> {
     let um = 1e6;
     let (kh, hu) = plot::energy_unit(
         s.iter()
             .map(|p| p.closed_loop_energy.unwrap_or(0.0).abs())
             .fold(0.0, f64::max),
     );
-    let r = |p: &phrod::scenario::Sample, a: usize| p.reference.map_or(0.0, |r| r[a]);
+    let r = |p: &Sample, a: usize| p.reference.map_or(0.0, |r| r[a]);
     let mut series = Vec::new();
     let mut errors = Vec::new();
     for (a, name) in [(0usize, "x"), (1, "y")] {

@@ -108,15 +108,21 @@ def _plain_set(set: Optional[Mapping[str, Any]]) -> Optional[Dict[str, Any]]:
     return dict(set) if set is not None else None
 
 
-def run(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> RunResult:
+def run(
+    scenario: ScenarioLike,
+    set: Optional[Mapping[str, Any]] = None,
+    out: Optional[Union[str, PathLike]] = None,
+) -> RunResult:
     """Run a scenario (a TOML path or a dict with its keys) to its end.
 
     ``set`` overrides keys by their dotted path, as ``phrod run --set`` does:
     ``phrod.run("fig14.toml", set={"control.k_tilde": 3000.0, "rod.length_m": 0.04})``.
-    The GIL is released while it runs. Raises :class:`PhrodError` on bad input and
+    With ``out`` (a folder), the run's files are written there as ``phrod run --no-plots``
+    writes them: ``trajectory.csv``, ``shapes.csv``, ``summary.json`` and an imaged frame's
+    pictures. The GIL is released while it runs. Raises :class:`PhrodError` on bad input and
     :class:`RunFailed` (with the partial result) when a step fails.
     """
-    raw = _run(_plain(scenario), _plain_set(set))
+    raw = _run(_plain(scenario), _plain_set(set), None if out is None else str(out))
     result = RunResult(
         trajectory=raw["trajectory"],
         summary=json.loads(raw["summary_json"]),

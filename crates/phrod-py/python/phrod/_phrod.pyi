@@ -106,7 +106,9 @@ class Simulation:
     def sample(self) -> Dict[str, float]:
         """The current values in the columns of trajectory.csv."""
 
-def run(scenario: _Scenario, set: Optional[Dict[str, Any]] = None) -> Dict[str, Any]: ...
+def run(
+    scenario: _Scenario, set: Optional[Dict[str, Any]] = None, out: Optional[str] = None
+) -> Dict[str, Any]: ...
 def modes(
     scenario: _Scenario,
     count: int = 10,

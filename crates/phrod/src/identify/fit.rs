@@ -12,7 +12,9 @@
 //! others is reported as not identifiable.
 
 use super::data::{DataSet, Measured, Quantity};
-use crate::scenario::{run_scenario, Recorder, RunStatus, Sample, Scenario};
+use crate::run::{run, Recorder, RunOptions, RunStatus};
+use crate::scenario::Scenario;
+use crate::simulation::Sample;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rayon::prelude::*;
@@ -394,10 +396,11 @@ pub fn simulate_outputs(
     // would let them jump by Newton's error where the iteration count changes)
     s.solver.newton_fraction = 0.0;
     let mut keep = Recorder::default();
-    let summary = run_scenario(&s, &mut keep).map_err(|e| IdentifyError::Simulation {
-        experiment: name.into(),
-        reason: e.to_string(),
-    })?;
+    let summary =
+        run(&s, &mut keep, &RunOptions::UNCHECKED).map_err(|e| IdentifyError::Simulation {
+            experiment: name.into(),
+            reason: e.to_string(),
+        })?;
     if let RunStatus::Failed(reason) = summary.status {
         return Err(IdentifyError::Simulation {
             experiment: name.into(),

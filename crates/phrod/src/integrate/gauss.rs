@@ -25,10 +25,11 @@
 //! as with the midpoint rule.
 
 use super::chord::{ChordStep, ContractionMemory, SlowStepRefresh};
-use super::midpoint::{check_step, ROUND_OFF_MARGIN};
 use super::newton_matrix::NewtonMatrix;
 use super::predictor_error::PredictorErrors;
-use super::{MidpointSettings, SolverStats, StepError, StepReport};
+use super::step::{
+    check_step, MidpointSettings, SolverStats, StepError, StepReport, ROUND_OFF_MARGIN,
+};
 use crate::math::lanes::{dot, lane_sums};
 use crate::math::BandedMatrix;
 use crate::ph::{PortHamiltonian, StepEnergy};
@@ -39,16 +40,6 @@ const A: [[f64; 2]; 2] = [[0.25, 0.25 - SQRT3 / 6.0], [0.25 + SQRT3 / 6.0, 0.25]
 /// The nodes.
 /// The stage times, fractions of the step.
 pub const C: [f64; 2] = [0.5 - SQRT3 / 6.0, 0.5 + SQRT3 / 6.0];
-
-/// The discrete frequency of an undamped mode of angular frequency `omega` (rad/s) under the
-/// 2-stage Gauss method at step `dt`: the phase of its stability function on the imaginary
-/// axis, $R(i\theta) = (1 + i\theta/2 - \theta^2/12)/(1 - i\theta/2 - \theta^2/12)$ with
-/// $\theta = \omega \Delta t$, per step: $\tfrac{2}{\Delta t} \operatorname{atan2}(\theta/2,
-/// 1 - \theta^2/12)$ (bias about $-\theta^4/720$).
-pub fn gauss4_omega(omega: f64, dt: f64) -> f64 {
-    let theta = omega * dt;
-    2.0 * (0.5 * theta).atan2(1.0 - theta * theta / 12.0) / dt
-}
 
 /// The Lagrange basis on the nodes $0, c_1, c_2$ (fractions of a step) at `tau`:
 /// $L_i(\tau) = \tau(\tau - c_j)/(c_i(c_i - c_j))$, $j \ne i$. The collocation polynomial of a
@@ -486,6 +477,7 @@ impl GaussLegendre4 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::gauss4_omega;
     use super::*;
 
     #[test]

@@ -6,12 +6,17 @@ pub mod gauss;
 mod midpoint;
 mod newton_matrix;
 mod predictor_error;
+mod step;
+mod warp;
 
 pub use gauss::GaussLegendre4;
-pub use midpoint::{
-    ImplicitMidpoint, Method, MidpointSettings, SolverStats, StepError, StepReport,
-};
+pub use midpoint::ImplicitMidpoint;
 pub use newton_matrix::{newton_matrix, NewtonMatrix};
+pub use step::{gauss4_omega, Method, MidpointSettings, SolverStats, StepError, StepReport};
+pub use warp::{
+    discrete_hz, frequency_bias, midpoint_frequency_bias, midpoint_hz, min_steps_per_period,
+    omega_dt_at_bias, MIN_STEPS_PER_PERIOD,
+};
 
 /// The integrator of a run: the solver of [`MidpointSettings::method`].
 #[derive(Debug, Clone)]

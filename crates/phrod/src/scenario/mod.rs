@@ -1,18 +1,11 @@
-//! Scenarios: the TOML files that describe a run, validated into domain values, and the runner
-//! that simulates them.
+//! Scenarios: the TOML files that describe a run, validated into domain values (the runner
+//! that simulates them is [`crate::run`]).
 
 pub mod overrides;
-mod plant;
-mod run;
 pub(crate) mod schema;
 mod section;
 
-pub use plant::Plant;
-
-pub use run::{
-    preload_state, run_scenario, ControlSummary, EnergySummary, Observer, Recorder, RunStatus,
-    RunSummary, Sample, TipSummary,
-};
+pub use crate::plant::{Plant, Preload};
 
 use crate::actuator::{FiberScanner, PiezoTube};
 use crate::integrate::MidpointSettings;
@@ -93,18 +86,6 @@ impl Drive {
     }
 }
 
-/// How the run starts.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Preload {
-    /// At rest, undeformed.
-    Rest,
-    /// In static equilibrium under these loads, released at t = 0.
-    Loads(StaticLoads),
-    /// In static equilibrium under the perpendicular tip force that displaces the tip by this
-    /// vector (m, global x and y), released at t = 0.
-    TipDisplacement([f64; 3]),
-}
-
 /// A validated scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -121,7 +102,7 @@ pub struct Scenario {
     /// Time step, s.
     pub dt: f64,
     /// How `dt` was chosen when `time.dt_s = "auto"`.
-    pub dt_auto: Option<crate::analysis::AutoStep>,
+    pub dt_auto: Option<crate::plant::AutoStep>,
     /// Initial state.
     pub initial: Preload,
     /// Loads during the run (global frame, dead loads evaluated at the start of each step).
@@ -650,25 +631,42 @@ impl Scenario {
                 .transpose()?,
         };
         scenario.model = Self::model_kind(raw.model.as_ref(), cells)?;
-        let aligned = scenario
-            .control
-            .as_ref()
-            .and_then(|c| c.internal_model.as_ref())
-            .is_some_and(|m| m.phase == crate::control::RegulatorPhase::Aligned);
-        if aligned {
-            let phases = crate::analysis::regulator_phases(&scenario).map_err(|e| {
-                ScenarioError::Parse(format!("control.regulator_phase = \"aligned\": {e}"))
-            })?;
-            if let Some(m) = scenario
-                .control
-                .as_mut()
-                .and_then(|c| c.internal_model.as_mut())
-            {
-                m.phases_rad = phases;
+        // (an internal model comes with [control], and [control] with [piezo])
+        if let (Some(c), Some(d)) = (&scenario.control, &scenario.drive) {
+            let aligned = c
+                .internal_model
+                .as_ref()
+                .is_some_and(|m| m.phase == crate::control::RegulatorPhase::Aligned);
+            if aligned {
+                let phases =
+                    crate::plant::frequencies::regulator_phases(&scenario.plant(), c, &d.tube)
+                        .map_err(|e| {
+                            ScenarioError::Parse(format!(
+                                "control.regulator_phase = \"aligned\": {e}"
+                            ))
+                        })?;
+                if let Some(m) = scenario
+                    .control
+                    .as_mut()
+                    .and_then(|c| c.internal_model.as_mut())
+                {
+                    m.phases_rad = phases;
+                }
             }
         }
         if auto {
-            let chosen = crate::analysis::auto_step(&scenario, max_bias, auto_modes)
+            let drives = scenario.drive_frequencies();
+            let demand = crate::plant::StepDemand {
+                plant: &scenario.plant(),
+                drives: &drives,
+                method: scenario.solver.method,
+                duration_s: scenario.duration,
+                span_s: scenario
+                    .control
+                    .as_ref()
+                    .map_or(scenario.duration, |c| 1.0 / c.rate_hz),
+            };
+            let chosen = crate::plant::frequencies::auto_step(&demand, max_bias, auto_modes)
                 .map_err(|e| ScenarioError::Parse(format!("time.dt_s = \"auto\": {e}")))?;
             scenario.dt = chosen.dt_s;
             scenario.dt_auto = Some(chosen);
@@ -699,6 +697,15 @@ impl Scenario {
         }
     }
 
+    /// The state the run starts from on `grid` (this scenario's rod, or a grid of it) and the
+    /// global tip force that holds it ([`crate::plant::initial_state`]).
+    pub fn initial_state(
+        &self,
+        grid: &RodGrid,
+    ) -> Result<(Vec<f64>, StaticLoads), crate::rod::StaticError> {
+        crate::plant::initial_state(&self.initial, grid, &self.statics)
+    }
+
     /// The discretized rod of this scenario.
     pub fn grid(&self) -> RodGrid {
         RodGrid::new(self.rod.clone(), self.cells).expect("validated on construction")
@@ -712,6 +719,29 @@ impl Scenario {
         self.drive
             .as_ref()
             .filter(|d| self.control.is_none() && d.compensation.is_none())
+    }
+
+    /// The sine frequencies of the scenario's voltages and references: (input, Hz).
+    pub fn drive_frequencies(&self) -> Vec<(String, f64)> {
+        let mut drives = Vec::new();
+        let mut add = |input: &str, signal: &crate::signal::Signal| {
+            for f in signal.frequencies_hz() {
+                if f > 0.0 {
+                    drives.push((input.to_string(), f));
+                }
+            }
+        };
+        if let Some(d) = &self.drive {
+            add("voltage.x", &d.voltage[0]);
+            add("voltage.y", &d.voltage[1]);
+        }
+        if let Some(c) = &self.control {
+            if let crate::control::Reference::Axes([x, y]) = &c.reference {
+                add("reference.x", x);
+                add("reference.y", y);
+            }
+        }
+        drives
     }
 
     /// Number of time steps.
@@ -735,7 +765,7 @@ impl Scenario {
             d.tube.validate()?;
         }
         if let ModelKind::Reduced { .. } = self.model {
-            if self.cells > crate::analysis::MAX_MODAL_CELLS || self.drive.is_none() {
+            if self.cells > crate::plant::MAX_MODAL_CELLS || self.drive.is_none() {
                 return Err(field_err(
                     "model.kind",
                     quoted("reduced"),

@@ -37,8 +37,10 @@ pub mod results;
 pub mod sample;
 pub mod spec;
 
+use crate::run::{run, Observer, RunOptions};
 use crate::scenario::overrides::{self, Override};
-use crate::scenario::{run_scenario, Observer, Sample, Scenario, ScenarioError};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::simulation::Sample;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use spec::{Spec, Task};
@@ -550,19 +552,17 @@ impl Sweep {
         let json = |v: Result<Value, serde_json::Error>| v.map_err(|e| e.to_string());
         match &self.spec.task {
             Task::Run => {
-                let mut summary =
-                    run_scenario(scenario, &mut Quiet { stop }).map_err(|e| e.to_string())?;
+                // the step check (a modal analysis) only where a metric reads it
                 let wanted = |k: &str| {
                     self.spec
                         .metrics
                         .iter()
                         .any(|m| m.steps.first() == Some(&metric::Step::Key(k.into())))
                 };
-                if wanted("step_accuracy") || wanted("warnings") {
-                    let accuracy = crate::analysis::step_accuracy(scenario);
-                    summary.warnings = accuracy.warnings.clone();
-                    summary.step_accuracy = Some(accuracy);
-                }
+                let options = RunOptions {
+                    step_check: wanted("step_accuracy") || wanted("warnings"),
+                };
+                let summary = run(scenario, Quiet { stop }, &options).map_err(|e| e.to_string())?;
                 json(serde_json::to_value(&summary))
             }
             Task::Modes { count, preloaded } => {

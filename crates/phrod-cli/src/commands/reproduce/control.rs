@@ -306,7 +306,7 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
     let dir = root.join("fig16");
     let o = run_named(FIG16, "fig16_disturbance", &dir, |_| {})?;
     let after = |t0: f64, target: f64| -> Option<f64> {
-        let tail: Vec<&phrod::scenario::Sample> =
+        let tail: Vec<&phrod::simulation::Sample> =
             o.samples.iter().filter(|s| s.time >= t0).collect();
         let last_out = tail
             .iter()
@@ -319,7 +319,7 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
         }
     };
     let settle_switch = {
-        let tail: Vec<&phrod::scenario::Sample> = o
+        let tail: Vec<&phrod::simulation::Sample> = o
             .samples
             .iter()
             .filter(|s| s.time >= 2.0 && s.time < 4.0)

@@ -52,7 +52,7 @@ pub(super) fn fig05(root: &Path) -> Result<Figure> {
     for (name, text) in FIG05 {
         let out = run_named(text, name, &dir.join(name), |_| {})?;
         // amplitude of the free fiber swing after the piezo transient (t > 50 ms)
-        let late: Vec<&phrod::scenario::Sample> =
+        let late: Vec<&phrod::simulation::Sample> =
             out.samples.iter().filter(|s| s.time > 0.05).collect();
         let amp = late.iter().map(|s| s.tip[0].abs()).fold(0.0, f64::max);
         amplitudes.push(amp);
@@ -357,7 +357,7 @@ fn last_period(
     out: &crate::commands::run::RunOutput,
     text: &str,
     name: &str,
-    value: impl Fn(&phrod::scenario::Sample) -> f64,
+    value: impl Fn(&phrod::simulation::Sample) -> f64,
 ) -> Result<Vec<(f64, f64)>> {
     let scenario = Scenario::from_toml(text, name)?;
     let period = match &scenario.drive {
@@ -425,7 +425,7 @@ pub(super) fn fig10(root: &Path) -> Result<Figure> {
     let force = tube.axis1.force_factor * volts;
     let k = tube.axis1.stiffness;
     let predicted = |t: f64| force / k + tube.creep.step_creep(force, t - at);
-    let after_step = |o: &'_ crate::commands::run::RunOutput| -> Vec<phrod::scenario::Sample> {
+    let after_step = |o: &'_ crate::commands::run::RunOutput| -> Vec<phrod::simulation::Sample> {
         o.samples
             .iter()
             .filter(|s| s.time >= at + 0.05)
@@ -433,7 +433,7 @@ pub(super) fn fig10(root: &Path) -> Result<Figure> {
             .collect()
     };
     let held = after_step(&out);
-    let position = |s: &phrod::scenario::Sample| s.piezo.map_or(0.0, |p| p[0]);
+    let position = |s: &phrod::simulation::Sample| s.piezo.map_or(0.0, |p| p[0]);
     // from 0.4 s: the fiber's 85 Hz ringing (decay time 0.37 s at zeta = 0.005) loads the
     // tube until then
     let worst = after_step(&creep_only)
@@ -450,7 +450,7 @@ pub(super) fn fig10(root: &Path) -> Result<Figure> {
     let (early, late) = (at_time(at + 0.1), at_time(scenario.duration));
     let creep = 100.0 * (late / early - 1.0);
     let decades = ((scenario.duration - at) / 0.1).log10();
-    let series = |f: &dyn Fn(&phrod::scenario::Sample) -> f64, label: &str| {
+    let series = |f: &dyn Fn(&phrod::simulation::Sample) -> f64, label: &str| {
         Series::line(
             label,
             held.iter().map(|s| (s.time - at, 1e6 * f(s))).collect(),
@@ -515,7 +515,7 @@ const LISSAJOUS: &str = include_str!("../../../../../examples/lissajous_scan.tom
 pub(super) fn lissajous(root: &Path) -> Result<Figure> {
     let dir = root.join("lissajous_scan");
     let o = run_named(LISSAJOUS, "lissajous_scan", &dir, |_| {})?;
-    let late: Vec<&phrod::scenario::Sample> = o.samples.iter().filter(|s| s.time > 0.5).collect();
+    let late: Vec<&phrod::simulation::Sample> = o.samples.iter().filter(|s| s.time > 0.5).collect();
     let ax = late.iter().map(|s| s.tip[0].abs()).fold(0.0, f64::max);
     let ay = late.iter().map(|s| s.tip[1].abs()).fold(0.0, f64::max);
     let gain = 2.0 * phrod::actuator::PiezoTube::paper().static_gain();

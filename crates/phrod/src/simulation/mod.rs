@@ -1,8 +1,8 @@
 //! A stepping simulation: one object that owns the system (fixed-clamp rod or piezo-driven
 //! fiber), its state, the implicit-midpoint solver, the time, the energy ledger and the input
 //! schedule of a [`Scenario`]. A program steps it, sets inputs by name, reads the tip, the
-//! tube and the energy, and checkpoints or restarts it. [`crate::scenario::run_scenario`] is a
-//! loop over it.
+//! tube and the energy, and checkpoints or restarts it. [`crate::run::run`] is a loop over
+//! it.
 //!
 //! ```
 //! use phrod::actuator::PiezoTube;
@@ -31,11 +31,15 @@
 use crate::actuator::PiezoTube;
 use crate::control::{closed_loop_energy, ClosedLoop, ClosedLoopRecord, ControllerKind, Law};
 use crate::integrate::{Integrator, MidpointSettings, StepError};
-use crate::ph::{equilibrium, EnergyLedger, PortHamiltonian};
+use crate::ph::{EnergyLedger, PortHamiltonian};
 use crate::rod::reconstruct::tip_position;
 use crate::rod::{BasePose, Rod, Shape, StaticLoads};
-use crate::scenario::{preload_state, Drive, Plant, Preload, Sample, Scenario, ScenarioError};
+use crate::scenario::{Drive, Plant, Preload, Scenario, ScenarioError};
+
+mod sample;
+
 use crate::signal::Signal;
+pub use sample::Sample;
 use std::time::Instant;
 
 /// Why a simulation cannot be built or stepped.
@@ -204,7 +208,9 @@ impl Simulation {
             (Some(c), Some(v)) => Some(c.settle(v)),
             _ => settle,
         };
-        let (x, preload) = initial_state(scenario, &plant, settle_at_tube)?;
+        let (x, preload) = plant
+            .initial_state(&scenario.initial, &scenario.statics, settle_at_tube)
+            .map_err(|e| SimulationError::Preload(e.to_string()))?;
         let preload_wall_seconds = start.elapsed().as_secs_f64();
         let ports: Vec<String> = plant.ports().into_iter().map(|p| p.name).collect();
         let ledger = EnergyLedger::new(ports, plant.energy(&x));
@@ -749,70 +755,6 @@ fn finite_input(name: &str, values: &[f64]) -> Result<(), SimulationError> {
         Ok(())
     } else {
         Err(input_err(name, values, "must be finite"))
-    }
-}
-
-/// The initial state of the plant and the global tip force of the preload: the rod's static
-/// preload; on the scanner, the equilibrium under the settle voltages and the `[initial]`
-/// loads (dead loads: a fixed point on the load's direction in the tip frame).
-fn initial_state(
-    scenario: &Scenario,
-    plant: &Plant,
-    volts: Option<[f64; 2]>,
-) -> Result<(Vec<f64>, StaticLoads), SimulationError> {
-    match plant {
-        Plant::Rod(grid) => {
-            preload_state(scenario, grid).map_err(|e| SimulationError::Preload(e.to_string()))
-        }
-        Plant::Scanner(_) | Plant::Reduced(_) => {
-            let rest = plant.rest_state();
-            let loads = match &scenario.initial {
-                Preload::Rest => StaticLoads::default(),
-                Preload::Loads(l) => *l,
-                Preload::TipDisplacement(_) => {
-                    return Err(SimulationError::Preload(
-                        "initial.tip_displacement_m needs a fixed clamp; on the piezo tube give initial.tip_force_n".into(),
-                    ))
-                }
-            };
-            if volts.is_none() && loads == StaticLoads::default() {
-                return Ok((rest, loads));
-            }
-            let mut u = plant.zero_input();
-            if let Some(v) = volts {
-                u[0] = v[0];
-                u[1] = v[1];
-            }
-            let grid = plant.rod();
-            let offset = plant.rod_ports_offset();
-            let mut rod_u = grid.zero_input();
-            let mut x = rest.clone();
-            for _ in 0..30 {
-                if loads != StaticLoads::default() {
-                    plant.rod_load_input(&x, &loads, &mut rod_u);
-                    u[offset..].copy_from_slice(&rod_u[crate::rod::grid::input::TIP_FORCE..]);
-                }
-                let next = equilibrium(plant, &rest, &u).map_err(|e| {
-                    let v = volts.unwrap_or([0.0; 2]);
-                    let f = loads.tip_force;
-                    SimulationError::Preload(format!(
-                        "settling under [{}, {}] V with the tip force [{}, {}, {}] N failed: {e}",
-                        v[0], v[1], f[0], f[1], f[2]
-                    ))
-                })?;
-                let change = plant
-                    .energy_norm_sq(&next.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>());
-                let scale = plant.energy_norm_sq(&next);
-                x = next;
-                if loads == StaticLoads::default() || change <= 1e-24 * scale {
-                    return Ok((x, loads));
-                }
-            }
-            Err(SimulationError::Preload(
-                "the dead-load preload on the tube did not converge in 30 fixed-point iterations"
-                    .into(),
-            ))
-        }
     }
 }
 

@@ -1,5 +1,12 @@
 //! The system a scenario simulates: the rod alone (clamp fixed), the piezo-driven fiber, or
-//! the fiber's reduced model.
+//! the fiber's reduced model; and the state it starts from ([`initial`]). It lies below the
+//! scenario that assembles it, so validation can ask it for facts without a loop of imports.
+
+pub mod frequencies;
+mod initial;
+
+pub use frequencies::{AnalysisError, AutoStep, StepDemand, MAX_MODAL_CELLS};
+pub use initial::{initial_state, Preload, PreloadError};
 
 use crate::actuator::{FiberScanner, PiezoTube};
 use crate::math::Real;

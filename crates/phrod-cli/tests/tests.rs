@@ -1,0 +1,7 @@
+//! The command-line tests, one module per subject, linked once: each runs the release binary
+//! (`CARGO_BIN_EXE_phrod`) as a user would.
+
+mod animate;
+mod cli;
+mod linear;
+mod sweep;

@@ -1,0 +1,190 @@
+//! The controller's record over a run: its commands (to tell a diverging loop) and the control
+//! samples the step and tracking metrics are computed from.
+
+use super::ControlSummary;
+use crate::control::{step_metrics, tracking_metrics, AxisMetrics, ClosedLoopSettings};
+
+/// The controller's recent commands, to tell a diverging loop from another failure.
+#[derive(Default)]
+pub(super) struct CommandHistory {
+    /// (time, commanded voltage x, y) at each new control sample, the last `KEEP`.
+    samples: std::collections::VecDeque<(f64, [f64; 2])>,
+}
+
+impl CommandHistory {
+    const KEEP: usize = 4000;
+
+    pub fn add(&mut self, t: f64, v: [f64; 2]) {
+        if self.samples.back().is_some_and(|(_, last)| *last == v) {
+            return; // the same sample, held
+        }
+        if self.samples.len() == Self::KEEP {
+            self.samples.pop_front();
+        }
+        self.samples.push_back((t, v));
+    }
+
+    /// A sentence on the loop's divergence, if the commanded voltage grew exponentially over
+    /// the last samples: four windows whose peaks grow, by 10x in all.
+    pub fn instability(&self) -> Option<String> {
+        let n = self.samples.len();
+        if n < 16 {
+            return None;
+        }
+        let axis = (0..2)
+            .max_by(|&a, &b| {
+                let peak = |k: usize| {
+                    self.samples
+                        .iter()
+                        .map(|s| s.1[k].abs())
+                        .fold(0.0, f64::max)
+                };
+                peak(a).total_cmp(&peak(b))
+            })
+            .unwrap_or(0);
+        let tail: Vec<(f64, f64)> = self
+            .samples
+            .iter()
+            .skip(n / 2)
+            .map(|(t, v)| (*t, v[axis]))
+            .collect();
+        let w = tail.len() / 4;
+        let peaks: Vec<f64> = tail
+            .chunks(w)
+            .take(4)
+            .map(|c| c.iter().map(|s| s.1.abs()).fold(0.0, f64::max))
+            .collect();
+        let growing = peaks.windows(2).all(|p| p[1] > p[0]);
+        let ratio = peaks[peaks.len() - 1] / peaks[0].max(f64::MIN_POSITIVE);
+        if !growing || ratio < 10.0 {
+            return None;
+        }
+        let span = tail[tail.len() - 1].0 - tail[0].0;
+        let rate = ratio.ln() / (span * (peaks.len() - 1) as f64 / peaks.len() as f64);
+        let mean = tail.iter().map(|s| s.1).sum::<f64>() / tail.len() as f64;
+        let crossings = tail
+            .windows(2)
+            .filter(|p| (p[0].1 - mean).signum() != (p[1].1 - mean).signum())
+            .count();
+        let frequency = crossings as f64 / (2.0 * span);
+        let peak = peaks[peaks.len() - 1];
+        Some(format!(
+            "the closed loop went unstable: the commanded voltage {} grew {ratio:.0}x in the last {span:.3e} s (growth rate {rate:.3e} 1/s, oscillating at about {frequency:.0} Hz) to a peak of {peak:.3e} V; lower control.k_tilde, check control.k_tilde_unit or use the matched law",
+            ["x", "y"][axis]
+        ))
+    }
+}
+
+/// One recorded control sample of a run.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ControlSample {
+    /// Time, s.
+    pub time: f64,
+    /// Tip position (x, y), m.
+    pub tip: [f64; 2],
+    /// Reference (x, y), m.
+    pub reference: [f64; 2],
+    /// Voltages over the last step (x, y), V.
+    pub voltage: [f64; 2],
+}
+
+/// The control samples of a run, in time order, and the summary computed from them.
+#[derive(Default)]
+pub(super) struct ControlHistory {
+    samples: Vec<ControlSample>,
+}
+
+impl ControlHistory {
+    pub fn add(&mut self, sample: ControlSample) {
+        self.samples.push(sample);
+    }
+
+    /// The controller's results: per-axis metrics, the periodic tracking of a periodic
+    /// reference, and the diagnosis of a diverging loop. `saturation_v`: the amplifier's limit.
+    pub fn summary(
+        &self,
+        settings: &ClosedLoopSettings,
+        saturation_v: f64,
+        diverging: Option<String>,
+    ) -> ControlSummary {
+        let series = [0, 1].map(|a| AxisSeries::new(&self.samples, a));
+        ControlSummary {
+            law: settings.controller,
+            internal_model: settings.internal_model.clone(),
+            estimator: settings.estimator,
+            rate_hz: settings.rate_hz,
+            axes: [0, 1].map(|a| axis_metrics(&series[a], &self.samples, a, saturation_v)),
+            periodic: [0, 1].map(|a| {
+                let freqs = match &settings.reference {
+                    crate::control::Reference::Axes(axes) => axes[a].periodic_frequencies_hz(),
+                    _ => Vec::new(),
+                };
+                if freqs.is_empty() {
+                    return None;
+                }
+                let AxisSeries { t, y, r } = &series[a];
+                crate::control::periodic_tracking(t, y, r, &freqs)
+            }),
+            diverging,
+        }
+    }
+}
+
+/// One axis of the recorded control samples: times, tip positions and references.
+struct AxisSeries {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl AxisSeries {
+    fn new(history: &[ControlSample], a: usize) -> Self {
+        AxisSeries {
+            t: history.iter().map(|h| h.time).collect(),
+            y: history.iter().map(|h| h.tip[a]).collect(),
+            r: history.iter().map(|h| h.reference[a]).collect(),
+        }
+    }
+}
+
+/// Step and tracking metrics of one axis.
+fn axis_metrics(
+    series: &AxisSeries,
+    history: &[ControlSample],
+    a: usize,
+    saturation: f64,
+) -> AxisMetrics {
+    let AxisSeries { t, y, r } = series;
+    let (rms, max) = tracking_metrics(y, r);
+    // the last jump of the reference, if it is piecewise constant there
+    let last_change = (1..r.len()).rev().find(|&i| r[i] != r[i - 1]);
+    let constant_after = last_change.is_some_and(|i| r[i..].iter().all(|v| *v == r[i]));
+    let (rise, settling, overshoot) = match last_change {
+        Some(i) if constant_after => step_metrics(t, y, t[i - 1], y[i - 1], r[i]),
+        None if !r.is_empty() && r[0] != 0.0 => step_metrics(t, y, 0.0, y[0], r[0]),
+        _ => (None, None, 0.0),
+    };
+    let tail = (y.len() / 20).max(1);
+    let sse = if y.is_empty() {
+        0.0
+    } else {
+        (0..tail)
+            .map(|k| r[r.len() - 1 - k] - y[y.len() - 1 - k])
+            .sum::<f64>()
+            / tail as f64
+    };
+    let peak = history
+        .iter()
+        .map(|h| h.voltage[a].abs())
+        .fold(0.0, f64::max);
+    AxisMetrics {
+        rise_time_s: rise,
+        settling_time_s: settling,
+        overshoot_percent: overshoot,
+        steady_state_error_m: sse,
+        rms_error_m: rms,
+        max_error_m: max,
+        peak_voltage_v: peak,
+        saturated: peak >= saturation * (1.0 - 1e-12),
+    }
+}
