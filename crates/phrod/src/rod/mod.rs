@@ -1,6 +1,8 @@
 //! The Cosserat rod: material and geometry, the staggered-grid port-Hamiltonian
 //! discretization, reconstruction of the centerline, statics and modes.
 
+mod along;
+mod builder;
 pub mod grid;
 mod model;
 pub mod modes;
@@ -11,8 +13,9 @@ pub mod statics;
 
 pub use grid::{GridError, Part, RodGrid};
 #[cfg(test)]
-pub(crate) use model::steel;
-pub use model::{Damping, Rod, RodBuilder, RodError, SegmentSpec, BETA1_L};
+pub(crate) use builder::steel;
+pub use builder::{RodBuilder, SegmentSpec};
+pub use model::{Damping, Rod, RodError, BETA1_L};
 pub use modes::{rod_modes, ModeKind, RodMode};
 pub use profile::{Section, Segment, SegmentSection, TipBody};
 pub use reconstruct::{reconstruct, BasePose, Shape};

@@ -2,7 +2,32 @@
 //! the discrete model: natural frequencies, mode shapes and the free vibration after release
 //! from a static tip-force deflection (modal superposition).
 
-use super::model::Rod;
+use super::model::{Rod, BETA1_L};
+
+impl Rod {
+    /// First clamped-free Euler-Bernoulli bending frequency about the softer axis, in rad/s:
+    /// $\omega_1 = (\beta_1 L)^2 \sqrt{E I / (\rho A L^4)}$ for a uniform rod; for segments
+    /// or a tip body the lowest root of the transfer-matrix frequency equation
+    /// ([`euler_bernoulli_omegas`]).
+    pub fn first_bending_omega(&self) -> f64 {
+        if self.is_uniform() {
+            let ei = self.youngs_modulus * self.second_moments[0].min(self.second_moments[1]);
+            BETA1_L * BETA1_L * (ei / (self.mass_per_length() * self.length.powi(4))).sqrt()
+        } else {
+            (0..2)
+                .filter_map(|axis| {
+                    euler_bernoulli_omegas(self, axis, 1)
+                        .first()
+                        .copied()
+                })
+                .fold(f64::INFINITY, f64::min)
+        }
+    }
+    /// The same in Hz.
+    pub fn first_bending_frequency_hz(&self) -> f64 {
+        self.first_bending_omega() / (2.0 * std::f64::consts::PI)
+    }
+}
 
 /// $\beta_m L$ of the first eight clamped-free modes (roots of $\cos x \cosh x = -1$).
 pub const CANTILEVER_BETA_L: [f64; 8] = [
