@@ -3,5 +3,6 @@
 
 mod animate;
 mod cli;
+mod house;
 mod linear;
 mod sweep;

@@ -78,3 +78,73 @@ fn the_net_stiffness_predicts_which_drawn_plants_the_loop_loses() {
         "the sign of the net stiffness predicted {agree} of 40"
     );
 }
+
+/// The summary without the keys that time the run (wall clock and what is derived from it).
+fn without_timing(mut v: serde_json::Value) -> serde_json::Value {
+    if let Some(m) = v.as_object_mut() {
+        for key in [
+            "wall_seconds",
+            "preload_wall_seconds",
+            "microseconds_per_step",
+            "real_time_factor",
+        ] {
+            assert!(m.remove(key).is_some(), "{key} missing");
+        }
+    }
+    v
+}
+
+/// One finished run for every front end: the summary.json that `phrod run` writes (through
+/// `run_to`), the summary Python's `phrod.run` returns (through `run`) and a one-point run
+/// sweep's summary are the same, warnings included (the step check's, a large trajectory's,
+/// a diverging loop's, the run's own), on a scenario whose step the check warns of.
+#[test]
+fn one_summary_for_every_front_end() {
+    use phrod::run::{run, run_to, Recorder, RunOptions};
+    let base = r#"
+[rod]
+preset = "paper_fiber"
+[discretization]
+cells = 8
+[piezo]
+preset = "paper"
+[voltage]
+x = { kind = "sine", amplitude = 10.0, frequency_hz = 84.0 }
+[time]
+duration_s = 0.02
+dt_s = 2e-3
+[output]
+record_every = 2
+"#;
+    let spec = r#"
+[sweep]
+base = "base.toml"
+metrics = ["warnings", "step_accuracy.dt_s"]
+[[axis]]
+key = "rod.length_m"
+values = [0.03]
+"#;
+    let sweep = Sweep::from_texts(spec, "spec.toml", base, Path::new(".")).unwrap();
+    let scenario = sweep.scenario(0).unwrap();
+    let dir = std::env::temp_dir().join(format!("phrod-one-summary-{}", std::process::id()));
+    let written = run_to(&dir, &scenario, Recorder::default(), &RunOptions::default()).unwrap();
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let returned = run(&scenario, Recorder::default(), &RunOptions::default()).unwrap();
+    let swept = sweep.summarize(&scenario, None).unwrap();
+    assert!(
+        !returned.warnings.is_empty(),
+        "the step check should warn of dt = 2 ms at 84 Hz"
+    );
+    let file = without_timing(file);
+    assert_eq!(
+        without_timing(serde_json::to_value(&written).unwrap()),
+        file
+    );
+    assert_eq!(
+        without_timing(serde_json::to_value(&returned).unwrap()),
+        file
+    );
+    assert_eq!(without_timing(swept), file);
+}

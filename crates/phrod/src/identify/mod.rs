@@ -32,12 +32,17 @@
 
 pub mod config;
 pub mod data;
+mod experiment;
 mod fit;
+mod parameter;
+mod simulate;
 
 pub use config::{ConfigError, IdentifyConfig};
 pub use data::{read_data, DataError, DataSet, Measured, Quantity};
+pub use experiment::{Experiment, IdentifyError};
 pub use fit::{
-    fit_percent, identify, identify_with_hooks, identify_with_progress, simulate_outputs, spread,
-    synthesize, Experiment, ExperimentFit, FitParameter, FitReport, FitSettings, IdentifyError,
-    ParameterKind, ParameterResult,
+    identify, identify_with_hooks, identify_with_progress, ExperimentFit, FitReport, FitSettings,
+    ParameterResult,
 };
+pub use parameter::{FitParameter, ParameterKind};
+pub use simulate::{fit_percent, simulate_outputs, spread, synthesize};

@@ -11,10 +11,10 @@ pub mod reconstruct;
 pub mod reference;
 pub mod statics;
 
-pub use grid::{GridError, Part, RodGrid};
 #[cfg(test)]
 pub(crate) use builder::steel;
 pub use builder::{RodBuilder, SegmentSpec};
+pub use grid::{GridError, Part, RodGrid};
 pub use model::{Damping, Rod, RodError, BETA1_L};
 pub use modes::{rod_modes, ModeKind, RodMode};
 pub use profile::{Section, Segment, SegmentSection, TipBody};

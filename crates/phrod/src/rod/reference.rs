@@ -15,11 +15,7 @@ impl Rod {
             BETA1_L * BETA1_L * (ei / (self.mass_per_length() * self.length.powi(4))).sqrt()
         } else {
             (0..2)
-                .filter_map(|axis| {
-                    euler_bernoulli_omegas(self, axis, 1)
-                        .first()
-                        .copied()
-                })
+                .filter_map(|axis| euler_bernoulli_omegas(self, axis, 1).first().copied())
                 .fold(f64::INFINITY, f64::min)
         }
     }

@@ -1,6 +1,6 @@
 //! The raw TOML schema of a scenario file. Every key is documented in `docs/scenarios.md`;
 //! unknown keys are rejected by name (`deny_unknown_fields`). Validation into domain types
-//! happens in [`super::Scenario::from_raw`].
+//! happens in [`super::Scenario::from_raw (in `validate`)`].
 
 use serde::Deserialize;
 

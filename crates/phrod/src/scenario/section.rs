@@ -3,8 +3,9 @@
 //! `[[disturbance]]` into the loop's settings. Every error is a [`ScenarioError`] that names the
 //! dotted field, the value and what is expected.
 
+use super::field::{count, field_err, finite3, positive};
 use super::schema::{self, RawRod};
-use super::{count, field_err, finite3, positive, quoted, ScenarioError};
+use super::{quoted, ScenarioError};
 use crate::actuator::{PiezoError, PiezoTube};
 use crate::rod::{Damping, Rod, RodBuilder, RodError, SegmentSpec};
 use crate::signal::Signal;

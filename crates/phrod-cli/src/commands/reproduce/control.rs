@@ -51,12 +51,23 @@ fn tip_series(out: &RunOutput, label: &str, axis: usize) -> Series {
 }
 
 pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
-    let mut figures = Vec::new();
-    // Fig. 12
+    let (fig14, ida) = fig14(root)?;
+    Ok(vec![
+        fig12(root)?,
+        fig13(root)?,
+        fig14,
+        fig15(root, &ida)?,
+        fig16(root)?,
+        fig17(root)?,
+    ])
+}
+
+/// Fig. 12: IDA-PBC to a 2D set point, settling time.
+fn fig12(root: &Path) -> Result<Figure> {
     let dir = root.join("fig12");
     let o = run_named(FIG12, "fig12_setpoint_2d", &dir, |_| {})?;
     let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
-    figures.push(Figure {
+    Ok(Figure {
         id: "fig12".into(),
         title: "Fig. 12: IDA-PBC to the set point (10, -10) um".into(),
         plots: vec!["fig12/tracking.png".into(), "fig12/tracking_error.png".into()],
@@ -68,8 +79,11 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
             note: "with K~ = 2000 read in mN/m and b~ = 1 N s/m the continuous-time time constant is b~/K~ = 0.5 s; the 10 kHz zero-order hold of the spring cancellation K p adds a damping K T / 2 = 1.38 N s/m (test sampled_loop_time_constant_matches_the_zoh_estimate), so tau = 1.19 s".into(),
         }],
         energy_balance_rel_error: vec![("fig12".into(), o.summary.energy.balance_max_rel_error)],
-    });
-    // Fig. 13
+    })
+}
+
+/// Fig. 13: the spiral of eq. 44, and the same with hysteresis and creep in the tube, present and compensated.
+fn fig13(root: &Path) -> Result<Figure> {
     let dir = root.join("fig13");
     let o = run_named(FIG13, "fig13_spiral", &dir, |_| {})?;
     let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
@@ -136,7 +150,7 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
         },
         &dir.join("path_xy_hysteresis"),
     )?;
-    figures.push(Figure {
+    Ok(Figure {
         id: "fig13".into(),
         title: "Fig. 13: spiral of eq. 44 (100 points, 0 to 5 um, 0 to 6 pi, 45 s)".into(),
         plots: vec![
@@ -165,8 +179,11 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
             ("fig13_hysteresis".into(), present.summary.energy.balance_max_rel_error),
             ("fig13_compensated".into(), compensated.summary.energy.balance_max_rel_error),
         ],
-    });
-    // Fig. 14
+    })
+}
+
+/// Fig. 14: 5 um steps at four K~, and K~ = 2000 read literally in N/m; also the K~ = 2000 run, which Fig. 15 compares against.
+fn fig14(root: &Path) -> Result<(Figure, RunOutput)> {
     let dir = root.join("fig14");
     let mut series = Vec::new();
     let mut settle = Vec::new();
@@ -231,7 +248,7 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
         }
         Err(e) => format!("read literally in N/m, K~ = 2000 N/m, the loop is unstable: the state grows until a step cannot be solved ({e})"),
     };
-    figures.push(Figure {
+    let figure = Figure {
         id: "fig14".into(),
         title: "Fig. 14: IDA-PBC with different K~".into(),
         plots: vec!["fig14/fig14_ktilde.png".into()],
@@ -247,11 +264,15 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
             },
         ],
         energy_balance_rel_error: energy,
-    });
-    // Fig. 15
+    };
+    let ida = outs.swap_remove(2);
+    Ok((figure, ida))
+}
+
+/// Fig. 15: PD against IDA-PBC (`ida`, the K~ = 2000 run of Fig. 14) with the same gains.
+fn fig15(root: &Path, ida: &RunOutput) -> Result<Figure> {
     let dir = root.join("fig15");
     let pd = run_named(FIG15, "fig15_pd", &dir, |_| {})?;
-    let ida = &outs[2];
     let mut s15 = vec![
         tip_series(ida, "IDA-PBC, K~ = 2000, b~ = 1", 0),
         tip_series(&pd, "PD, K~ = 2000, b~ = 1", 0),
@@ -285,7 +306,7 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
     };
     let end = pd.summary.simulated_seconds;
     let growth = envelope(end - 1.0, end + 1.0) / envelope(0.0, 1.0).max(1e-300);
-    figures.push(Figure {
+    Ok(Figure {
         id: "fig15".into(),
         title: "Fig. 15: IDA-PBC against PD".into(),
         plots: vec!["fig15/fig15_idapbc_vs_pd.png".into()],
@@ -301,8 +322,11 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
             note: "PD keeps the tube's own spring (K = 2.8e4 N/m) in the loop, so its steady state is K~ p*/(K + K~) = 0.4 nm, and derivative feedback on the non-collocated tip destabilizes the fiber's second bending mode (the growing oscillation is at 504 Hz); IDA-PBC cancels the spring with K p_pzt".into(),
         }],
         energy_balance_rel_error: vec![("fig15_pd".into(), pd.summary.energy.balance_max_rel_error)],
-    });
-    // Fig. 16
+    })
+}
+
+/// Fig. 16: a set point switch and a disturbance on the tube.
+fn fig16(root: &Path) -> Result<Figure> {
     let dir = root.join("fig16");
     let o = run_named(FIG16, "fig16_disturbance", &dir, |_| {})?;
     let after = |t0: f64, target: f64| -> Option<f64> {
@@ -329,7 +353,7 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
             .map(|s| s.time - 2.0)
     };
     let recover = after(4.0, 5e-6);
-    figures.push(Figure {
+    Ok(Figure {
         id: "fig16".into(),
         title: "Fig. 16: set point 6 um then 5 um, disturbance at t = 4 s".into(),
         plots: vec!["fig16/tracking.png".into()],
@@ -338,8 +362,11 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
             Claim { claim: "the tip returns after the disturbance by about t = 6 s".into(), paper: "about 2 s".into(), ours: format!("back within 20 nm of 5 um {} after t = 4 s (2 uN for 0.2 s on the tube)", secs(recover)), agree: recover.is_some_and(|t| t < 2.5), note: "the disturbance of the paper (a table movement) is not specified; ours is a force pulse on the tube".into() },
         ],
         energy_balance_rel_error: vec![("fig16".into(), o.summary.energy.balance_max_rel_error)],
-    });
-    // Fig. 17
+    })
+}
+
+/// Fig. 17: ramp tracking.
+fn fig17(root: &Path) -> Result<Figure> {
     let dir = root.join("fig17");
     let o = run_named(FIG17, "fig17_ramp", &dir, |_| {})?;
     let ramp_err = o
@@ -348,7 +375,7 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
         .filter(|s| s.time > 2.0 && s.time <= 10.0)
         .map(|s| (s.reference.map_or(0.0, |r| r[0]) - s.tip[0]).abs())
         .fold(0.0, f64::max);
-    figures.push(Figure {
+    Ok(Figure {
         id: "fig17".into(),
         title: "Fig. 17: ramp tracking".into(),
         plots: vec![
@@ -366,6 +393,5 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
             note: "a type-0 loop lags a ramp by slope x tau = 0.5 um/s x 1.19 s = 0.6 um".into(),
         }],
         energy_balance_rel_error: vec![("fig17".into(), o.summary.energy.balance_max_rel_error)],
-    });
-    Ok(figures)
+    })
 }
