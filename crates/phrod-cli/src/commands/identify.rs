@@ -77,8 +77,19 @@ pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
         &serde_json::json!({ "status": "completed", "report": &report, "wall_seconds": seconds }),
     )?;
     std::fs::write(out.join("identified.toml"), &report.toml_fragment)?;
-    // measured against model for every experiment and signal
-    for e in &experiments {
+    write_fit_plots(&experiments, &params, &report, out)?;
+    print_report(&report, seconds, out);
+    Ok(report)
+}
+
+/// Measured against the identified model, for every experiment and signal.
+fn write_fit_plots(
+    experiments: &[phrod::identify::Experiment],
+    params: &[phrod::identify::FitParameter],
+    report: &FitReport,
+    out: &Path,
+) -> Result<()> {
+    for e in experiments {
         let mut s = e.scenario.clone();
         for (p, r) in params.iter().zip(&report.parameters) {
             p.kind.apply(&mut s, r.value);
@@ -121,6 +132,11 @@ pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
             )?;
         }
     }
+    Ok(())
+}
+
+/// The identified parameters, each experiment's fit and how the fit ended, on stderr.
+fn print_report(report: &FitReport, seconds: f64, out: &Path) {
     crate::ui::status(&format!(
         "{:<36} {:>14} {:>14} {:>12}  identifiable",
         "parameter", "initial", "identified", "rel. std"
@@ -155,7 +171,6 @@ pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
         report.simulations,
         out.display()
     ));
-    Ok(report)
 }
 
 /// Remove what an earlier identification left in `out`: its report, its TOML fragment and its

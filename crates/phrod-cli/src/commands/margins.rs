@@ -45,109 +45,133 @@ pub fn run(scenario: &Scenario, json: bool, out: Option<&Path>) -> Result<()> {
     if json {
         crate::ui::outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
+        print_margins(scenario, &report, k, limit, &ks);
+    }
+    if let Some(dir) = out {
+        write_files(dir, scenario, &summary, k, &ks, &radii, &locus)?;
+    }
+    Ok(())
+}
+
+/// The loop's margins on stdout, a line per axis, and where it changes stability.
+fn print_margins(
+    scenario: &Scenario,
+    report: &phrod::margins::LoopReport,
+    k: f64,
+    limit: Option<f64>,
+    ks: &[f64],
+) {
+    crate::ui::outln!(
+        "{}: sampled loop at {} Hz, K~ = {k} N/m: spectral radius {:.6} ({})",
+        scenario.name,
+        1.0 / report.period_s,
+        report.spectral_radius,
+        if report.stable { "stable" } else { "unstable" }
+    );
+    for (a, m) in report.axes.iter().enumerate() {
+        let opt =
+            |v: Option<f64>, unit: &str| v.map_or("none".to_string(), |x| format!("{x:.4} {unit}"));
         crate::ui::outln!(
-            "{}: sampled loop at {} Hz, K~ = {k} N/m: spectral radius {:.6} ({})",
-            scenario.name,
-            1.0 / report.period_s,
-            report.spectral_radius,
-            if report.stable { "stable" } else { "unstable" }
+            "  axis {}: gain margin {} at {}, phase margin {} at {}, sensitivity peak {:.3} at {:.3} Hz",
+            ["x", "y"][a],
+            opt(m.gain_margin_db, "dB"),
+            opt(m.gain_margin_hz, "Hz"),
+            opt(m.phase_margin_deg, "deg"),
+            opt(m.phase_margin_hz, "Hz"),
+            m.sensitivity_peak,
+            m.sensitivity_peak_hz
         );
-        for (a, m) in report.axes.iter().enumerate() {
-            let opt = |v: Option<f64>, unit: &str| {
-                v.map_or("none".to_string(), |x| format!("{x:.4} {unit}"))
-            };
-            crate::ui::outln!(
-                "  axis {}: gain margin {} at {}, phase margin {} at {}, sensitivity peak {:.3} at {:.3} Hz",
-                ["x", "y"][a],
-                opt(m.gain_margin_db, "dB"),
-                opt(m.gain_margin_hz, "Hz"),
-                opt(m.phase_margin_deg, "deg"),
-                opt(m.phase_margin_hz, "Hz"),
-                m.sensitivity_peak,
-                m.sensitivity_peak_hz
-            );
-        }
-        match limit {
-            Some(l) => crate::ui::outln!(
-                "  the loop changes stability at K~ = {l:.6} N/m ({:.1} mN/m)",
-                1e3 * l
+    }
+    match limit {
+        Some(l) => crate::ui::outln!(
+            "  the loop changes stability at K~ = {l:.6} N/m ({:.1} mN/m)",
+            1e3 * l
+        ),
+        None => crate::ui::outln!(
+            "  no change of stability for K~ from {:.3e} to {:.3e} N/m",
+            ks[0],
+            ks[ks.len() - 1]
+        ),
+    }
+}
+
+/// margins.json and the plots of the spectral radius and of the eigenvalues against K~.
+fn write_files(
+    dir: &Path,
+    scenario: &Scenario,
+    summary: &serde_json::Value,
+    k: f64,
+    ks: &[f64],
+    radii: &[(f64, f64)],
+    locus: &[(f64, Vec<faer::c64>)],
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    crate::output::clean(dir, &["margins.json"], &["spectral_radius", "eigenvalues"])?;
+    write_json(&dir.join("margins.json"), summary)?;
+    let mut series = vec![
+        Series {
+            markers: true,
+            ..Series::line("spectral radius", radii.to_vec())
+        },
+        Series::line(
+            "stability limit (1)",
+            vec![(ks[0], 1.0), (ks[ks.len() - 1], 1.0)],
+        ),
+    ];
+    if k > 0.0 {
+        series.push(Series::line(
+            "scenario's K~",
+            vec![
+                (k, radii.iter().map(|r| r.1).fold(f64::INFINITY, f64::min)),
+                (k, radii.iter().map(|r| r.1).fold(0.0, f64::max)),
+            ],
+        ));
+    }
+    plot::write(
+        &Plot {
+            title: format!(
+                "{}: largest closed-loop eigenvalue modulus against K~",
+                scenario.name
             ),
-            None => crate::ui::outln!(
-                "  no change of stability for K~ from {:.3e} to {:.3e} N/m",
+            x_label: "K~ (N/m)".into(),
+            y_label: "spectral radius (1)".into(),
+            series,
+            equal_axes: false,
+            log: (true, false),
+        },
+        &dir.join("spectral_radius"),
+    )?;
+    let circle: Vec<(f64, f64)> = (0..=360)
+        .map(|d| {
+            let t = (d as f64).to_radians();
+            (t.cos(), t.sin())
+        })
+        .collect();
+    let mut pts = Vec::new();
+    for (_, vals) in locus {
+        pts.extend(vals.iter().take(12).map(|z| (z.re, z.im)));
+    }
+    plot::write(
+        &Plot {
+            title: format!(
+                "{}: dominant closed-loop eigenvalues, K~ from {:.2e} to {:.2e} N/m",
+                scenario.name,
                 ks[0],
                 ks[ks.len() - 1]
             ),
-        }
-    }
-    if let Some(dir) = out {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        crate::output::clean(dir, &["margins.json"], &["spectral_radius", "eigenvalues"])?;
-        write_json(&dir.join("margins.json"), &summary)?;
-        let mut series = vec![
-            Series {
-                markers: true,
-                ..Series::line("spectral radius", radii.clone())
-            },
-            Series::line(
-                "stability limit (1)",
-                vec![(ks[0], 1.0), (ks[ks.len() - 1], 1.0)],
-            ),
-        ];
-        if k > 0.0 {
-            series.push(Series::line(
-                "scenario's K~",
-                vec![
-                    (k, radii.iter().map(|r| r.1).fold(f64::INFINITY, f64::min)),
-                    (k, radii.iter().map(|r| r.1).fold(0.0, f64::max)),
-                ],
-            ));
-        }
-        plot::write(
-            &Plot {
-                title: format!(
-                    "{}: largest closed-loop eigenvalue modulus against K~",
-                    scenario.name
-                ),
-                x_label: "K~ (N/m)".into(),
-                y_label: "spectral radius (1)".into(),
-                series,
-                equal_axes: false,
-                log: (true, false),
-            },
-            &dir.join("spectral_radius"),
-        )?;
-        let circle: Vec<(f64, f64)> = (0..=360)
-            .map(|d| {
-                let t = (d as f64).to_radians();
-                (t.cos(), t.sin())
-            })
-            .collect();
-        let mut pts = Vec::new();
-        for (_, vals) in &locus {
-            pts.extend(vals.iter().take(12).map(|z| (z.re, z.im)));
-        }
-        plot::write(
-            &Plot {
-                title: format!(
-                    "{}: dominant closed-loop eigenvalues, K~ from {:.2e} to {:.2e} N/m",
-                    scenario.name,
-                    ks[0],
-                    ks[ks.len() - 1]
-                ),
-                x_label: "Re z".into(),
-                y_label: "Im z".into(),
-                series: vec![
-                    Series::line("unit circle", circle),
-                    Series {
-                        markers: true,
-                        ..Series::line("eigenvalues", pts)
-                    },
-                ],
-                equal_axes: true,
-                log: (false, false),
-            },
-            &dir.join("eigenvalues"),
-        )?;
-    }
+            x_label: "Re z".into(),
+            y_label: "Im z".into(),
+            series: vec![
+                Series::line("unit circle", circle),
+                Series {
+                    markers: true,
+                    ..Series::line("eigenvalues", pts)
+                },
+            ],
+            equal_axes: true,
+            log: (false, false),
+        },
+        &dir.join("eigenvalues"),
+    )?;
     Ok(())
 }

@@ -149,6 +149,36 @@ fn write_plots(scenario: &Scenario, obs: &Watch, out: &Path) -> Result<()> {
         },
         &out.join("tip_displacement"),
     )?;
+    write_energy_plots(scenario, s, out)?;
+    if s[0].reference.is_some() {
+        write_control_plots(scenario, s, out)?;
+    } else if s.iter().any(|p| p.tip[1] != rest[1]) {
+        // motion in both lateral axes: the tip's path in the x-y plane
+        plot::write(
+            &Plot {
+                title: format!("{}: tip path in the x-y plane", scenario.name),
+                x_label: format!("tip x ({unit})"),
+                y_label: format!("tip y ({unit})"),
+                series: vec![Series::line(
+                    "tip",
+                    s.iter()
+                        .map(|p| (k * (p.tip[0] - rest[0]), k * (p.tip[1] - rest[1])))
+                        .collect(),
+                )],
+                equal_axes: true,
+                log: (false, false),
+            },
+            &out.join("tip_path"),
+        )?;
+    }
+    if !obs.snapshots.is_empty() {
+        write_shapes_plot(scenario, &obs.snapshots, out)?;
+    }
+    Ok(())
+}
+
+/// The energy ledger over the run and the balance error.
+fn write_energy_plots(scenario: &Scenario, s: &[Sample], out: &Path) -> Result<()> {
     let top = s
         .iter()
         .map(|p| p.stored.abs().max(p.dissipated.abs()).max(p.supplied.abs()))
@@ -196,61 +226,45 @@ fn write_plots(scenario: &Scenario, obs: &Watch, out: &Path) -> Result<()> {
         },
         &out.join("energy_balance_error"),
     )?;
-    if s[0].reference.is_some() {
-        write_control_plots(scenario, s, out)?;
-    } else if s.iter().any(|p| p.tip[1] != rest[1]) {
-        // motion in both lateral axes: the tip's path in the x-y plane
-        plot::write(
-            &Plot {
-                title: format!("{}: tip path in the x-y plane", scenario.name),
-                x_label: format!("tip x ({unit})"),
-                y_label: format!("tip y ({unit})"),
-                series: vec![Series::line(
-                    "tip",
-                    s.iter()
-                        .map(|p| (k * (p.tip[0] - rest[0]), k * (p.tip[1] - rest[1])))
-                        .collect(),
-                )],
-                equal_axes: true,
-                log: (false, false),
-            },
-            &out.join("tip_path"),
-        )?;
-    }
-    if !obs.snapshots.is_empty() {
-        let maxd = obs
-            .snapshots
-            .iter()
-            .flat_map(|(_, pts)| pts.iter().map(|p| p[0].abs().max(p[1].abs())))
-            .fold(0.0, f64::max);
-        let (kd, ud) = length_unit(maxd);
-        let (kz, uz) = length_unit(scenario.rod.length);
-        let series = obs
-            .snapshots
-            .iter()
-            .map(|(t, pts)| {
-                // plane of largest motion: x unless y dominates
-                Series::line(
-                    format!("t = {t:.4} s"),
-                    pts.iter()
-                        .map(|p| (kz * p[2], kd * (p[0] + p[1])))
-                        .collect(),
-                )
-            })
-            .take(6)
-            .collect();
-        plot::write(
-            &Plot {
-                title: format!("{}: centerline snapshots", scenario.name),
-                x_label: format!("axial position z ({uz})"),
-                y_label: format!("lateral displacement x + y ({ud})"),
-                series,
-                equal_axes: false,
-                log: (false, false),
-            },
-            &out.join("shapes"),
-        )?;
-    }
+    Ok(())
+}
+
+/// The centerline snapshots (the first six), in the plane of largest motion.
+fn write_shapes_plot(
+    scenario: &Scenario,
+    snapshots: &[(f64, Vec<[f64; 3]>)],
+    out: &Path,
+) -> Result<()> {
+    let maxd = snapshots
+        .iter()
+        .flat_map(|(_, pts)| pts.iter().map(|p| p[0].abs().max(p[1].abs())))
+        .fold(0.0, f64::max);
+    let (kd, ud) = length_unit(maxd);
+    let (kz, uz) = length_unit(scenario.rod.length);
+    let series = snapshots
+        .iter()
+        .map(|(t, pts)| {
+            // plane of largest motion: x unless y dominates
+            Series::line(
+                format!("t = {t:.4} s"),
+                pts.iter()
+                    .map(|p| (kz * p[2], kd * (p[0] + p[1])))
+                    .collect(),
+            )
+        })
+        .take(6)
+        .collect();
+    plot::write(
+        &Plot {
+            title: format!("{}: centerline snapshots", scenario.name),
+            x_label: format!("axial position z ({uz})"),
+            y_label: format!("lateral displacement x + y ({ud})"),
+            series,
+            equal_axes: false,
+            log: (false, false),
+        },
+        &out.join("shapes"),
+    )?;
     Ok(())
 }
 

@@ -255,65 +255,8 @@ pub(super) fn fig09(root: &Path) -> Result<Figure> {
         },
         &dir.join("fig09_loops"),
     )?;
-    // the 1 Hz loop of the tube with and without the inverse-model feedforward
     let (plain, text) = one_hz.context("the 1 Hz scenario is among the Fig. 9 runs")?;
-    let name = "fig09_sine_1Hz_compensated";
-    let compensated = run_named(text, name, &dir.join(name), |s| {
-        if let Some(d) = s.drive.as_mut() {
-            d.compensation = Some(phrod::actuator::Compensator::new(
-                &d.tube,
-                d.tube.hysteresis.clone(),
-                d.tube.creep.clone(),
-            ));
-        }
-    })?;
-    energy.push((
-        name.to_string(),
-        compensated.summary.energy.balance_max_rel_error,
-    ));
-    // against the commanded (applied) voltage: with the feedforward, the tube sees another
-    let scenario = Scenario::from_toml(text, "fig09_sine_1Hz")?;
-    let drive = scenario.drive.as_ref().context("Fig. 9 drives the tube")?;
-    let tube_loop = |o: &crate::commands::run::RunOutput| {
-        let t_end = o.samples.last().map_or(0.0, |s| s.time);
-        o.samples
-            .iter()
-            .filter(|s| s.time >= t_end - 1.0)
-            .map(|s| {
-                (
-                    drive.applied(s.time)[0],
-                    1e6 * s.piezo.map_or(0.0, |p| p[0]),
-                )
-            })
-            .collect::<Vec<_>>()
-    };
-    let percent = |o: &crate::commands::run::RunOutput| {
-        o.summary
-            .piezo_loops
-            .first()
-            .map_or(f64::NAN, |l| l.hysteresis_percent)
-    };
-    let (before, after) = (percent(&plain), percent(&compensated));
-    plot::write(
-        &Plot {
-            title: "Fig. 9 at 1 Hz: tube position against the commanded voltage".into(),
-            x_label: "commanded voltage x (V)".into(),
-            y_label: "tube position x (um)".into(),
-            series: vec![
-                Series::line(
-                    format!("hysteresis and creep ({before:.1} %)"),
-                    tube_loop(&plain),
-                ),
-                Series::line(
-                    format!("compensated ({after:.2} %)"),
-                    tube_loop(&compensated),
-                ),
-            ],
-            equal_axes: false,
-            log: (false, false),
-        },
-        &dir.join("fig09_compensation"),
-    )?;
+    let (before, after) = fig09_compensation(&dir, &plain, text, &mut energy)?;
     let join = |v: &[(String, f64)], f: &dyn Fn(f64) -> String| {
         v.iter()
             .map(|(k, x)| format!("{k}: {}", f(*x)))
@@ -350,6 +293,75 @@ pub(super) fn fig09(root: &Path) -> Result<Figure> {
         ],
         energy_balance_rel_error: energy,
     })
+}
+
+/// The 1 Hz loop of the tube with and without the inverse-model feedforward (`plain`: the run
+/// of `text` without it), plotted against the commanded voltage; the runs' energy errors go
+/// to `energy`. Returns the loop widths, percent, before and after.
+fn fig09_compensation(
+    dir: &Path,
+    plain: &crate::commands::run::RunOutput,
+    text: &str,
+    energy: &mut Vec<(String, f64)>,
+) -> Result<(f64, f64)> {
+    let name = "fig09_sine_1Hz_compensated";
+    let compensated = run_named(text, name, &dir.join(name), |s| {
+        if let Some(d) = s.drive.as_mut() {
+            d.compensation = Some(phrod::actuator::Compensator::new(
+                &d.tube,
+                d.tube.hysteresis.clone(),
+                d.tube.creep.clone(),
+            ));
+        }
+    })?;
+    energy.push((
+        name.to_string(),
+        compensated.summary.energy.balance_max_rel_error,
+    ));
+    // against the commanded (applied) voltage: with the feedforward, the tube sees another
+    let scenario = Scenario::from_toml(text, "fig09_sine_1Hz")?;
+    let drive = scenario.drive.as_ref().context("Fig. 9 drives the tube")?;
+    let tube_loop = |o: &crate::commands::run::RunOutput| {
+        let t_end = o.samples.last().map_or(0.0, |s| s.time);
+        o.samples
+            .iter()
+            .filter(|s| s.time >= t_end - 1.0)
+            .map(|s| {
+                (
+                    drive.applied(s.time)[0],
+                    1e6 * s.piezo.map_or(0.0, |p| p[0]),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let percent = |o: &crate::commands::run::RunOutput| {
+        o.summary
+            .piezo_loops
+            .first()
+            .map_or(f64::NAN, |l| l.hysteresis_percent)
+    };
+    let (before, after) = (percent(plain), percent(&compensated));
+    plot::write(
+        &Plot {
+            title: "Fig. 9 at 1 Hz: tube position against the commanded voltage".into(),
+            x_label: "commanded voltage x (V)".into(),
+            y_label: "tube position x (um)".into(),
+            series: vec![
+                Series::line(
+                    format!("hysteresis and creep ({before:.1} %)"),
+                    tube_loop(plain),
+                ),
+                Series::line(
+                    format!("compensated ({after:.2} %)"),
+                    tube_loop(&compensated),
+                ),
+            ],
+            equal_axes: false,
+            log: (false, false),
+        },
+        &dir.join("fig09_compensation"),
+    )?;
+    Ok((before, after))
 }
 
 /// The samples of the last drive period of `out` as (applied voltage x, `value`).

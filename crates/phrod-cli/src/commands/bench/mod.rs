@@ -1,13 +1,15 @@
 //! `phrod bench`: the cost of a time step on the reference cases, measured on full runs.
 
-use anyhow::{Context, Result};
-use phrod::control::Controller;
-use phrod::integrate::{newton_matrix, ImplicitMidpoint, NewtonMatrix};
-use phrod::ph::PortHamiltonian;
+use anyhow::Result;
+use phrod::integrate::ImplicitMidpoint;
 use phrod::rod::grid::{X1, X3};
 use phrod::run::{Recorder, RunOptions};
 use phrod::scenario::Scenario;
 use std::time::Instant;
+
+mod kernels;
+
+use kernels::{kernels, Kernel};
 
 /// The paper's fiber (with the zeta1 = 0.005 damping preset), shared by the fiber cases.
 macro_rules! fiber_rod {
@@ -101,16 +103,16 @@ fn scenario(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Res
 }
 
 /// The paper's Fig. 13 scenario as shipped (recording included), for the spiral case.
-const FIG13: &str = include_str!("../../../../examples/paper/fig13_spiral.toml");
+const FIG13: &str = include_str!("../../../../../examples/paper/fig13_spiral.toml");
 
 /// The output regulator's 50 Hz circle, for the regulator's cost against IDA-PBC's.
-const CIRCLE: &str = include_str!("../../../../examples/regulation/circle_50hz.toml");
+const CIRCLE: &str = include_str!("../../../../../examples/regulation/circle_50hz.toml");
 /// The endoscope-class scanner imaging a chart, for the cost of one frame.
-const ENDOSCOPE: &str = include_str!("../../../../examples/scanning/endoscope_spiral.toml");
+const ENDOSCOPE: &str = include_str!("../../../../../examples/scanning/endoscope_spiral.toml");
 const ENDOSCOPE_FRAME: &str = "endoscope 1/15 s frame + imaging";
 const ENDOSCOPE_GAUSS4_AUTO: &str = "  the same, gauss4 at its auto step";
 /// The Fig. 9 sine at 1 Hz (with the literature-typical hysteresis and creep).
-const FIG09: &str = include_str!("../../../../examples/paper/fig09_sine_1Hz.toml");
+const FIG09: &str = include_str!("../../../../../examples/paper/fig09_sine_1Hz.toml");
 const SINE_LINEAR: &str = "3 s sine 1 Hz, linear tube";
 const SINE_HYSTERESIS: &str = "  the same, hysteresis and creep";
 const SINE_COMPENSATED: &str = "  the same, compensated";
@@ -213,145 +215,35 @@ fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
     })
 }
 
-/// The cost of one operation, the fastest of several batches (robust to the noise of a
-/// shared machine).
-#[derive(serde::Serialize)]
-struct Kernel {
-    operation: String,
-    microseconds: f64,
-}
-
-fn fastest_mean_us(mut f: impl FnMut()) -> f64 {
-    // batches of about 2 ms
-    let start = Instant::now();
-    f();
-    let once = start.elapsed().as_secs_f64();
-    let reps = ((2e-3 / once.max(1e-9)) as usize).clamp(1, 500);
-    let mut best = f64::INFINITY;
-    for _ in 0..20 {
-        let start = Instant::now();
-        for _ in 0..reps {
-            f();
-        }
-        best = best.min(start.elapsed().as_secs_f64() / reps as f64 * 1e6);
-    }
-    best
-}
-
-/// The building blocks of a Newton iteration for the fiber scanner at n = 20 and dt = 1e-4 s:
-/// one flow evaluation, one solve with each factorization of the (energy-scaled) Newton matrix.
-fn kernels() -> Result<Vec<Kernel>> {
-    let s = scenario("kernels", SCANNER, 20, 1e-4, 1e-4)?;
-    let phrod::scenario::Plant::Scanner(sys) = s.plant() else {
-        anyhow::bail!("the kernel case is a scanner");
-    };
-    let n = sys.state_dim();
-    let q = sys.hessian_diagonal();
-    // a state of the size of a 10 um deflection, in energy units per entry
-    let x: Vec<f64> = (0..n)
-        .map(|i| 1e-3 * (i as f64 * 0.37).sin() / q[i].sqrt())
-        .collect();
-    let u = vec![0.0; sys.input_dim()];
-    let (mut xdot, mut y) = (vec![0.0; n], vec![0.0; u.len()]);
-    let flow = fastest_mean_us(|| {
-        std::hint::black_box(sys.flow(&x, &u, &mut xdot, &mut y));
-    });
-    let dt = 1e-4;
-    let jacobian = fastest_mean_us(|| {
-        std::hint::black_box(newton_matrix(&sys, &x, &u, dt));
-    });
-    // the integrator's own factorizations of the energy-scaled Newton matrix
-    let m = newton_matrix(&sys, &x, &u, dt);
-    let factor = |pivoted| NewtonMatrix::factor(m.clone(), q, dt, pivoted);
-    let block = factor(false)?;
-    if block.is_banded() {
-        anyhow::bail!("the block LU declined the kernel case");
-    }
-    let banded = factor(true)?;
-    let block_factor = fastest_mean_us(|| {
-        std::hint::black_box(factor(false).ok());
-    });
-    let banded_factor = fastest_mean_us(|| {
-        std::hint::black_box(factor(true).ok());
-    });
-    let mut b = x.clone();
-    let mut solve = |solve: &dyn Fn(&mut [f64])| {
-        fastest_mean_us(|| {
-            b.copy_from_slice(&x);
-            solve(std::hint::black_box(&mut b));
-        })
-    };
-    let block_solve = solve(&|b| block.solve_in_place(b));
-    let portable_solve = solve(&|b| block.solve_in_place_portable(b));
-    let banded_solve = solve(&|b| banded.solve_in_place(b));
-    let kernel = |operation: &str, microseconds| Kernel {
-        operation: operation.into(),
-        microseconds,
-    };
-    // one control sample of each law (the tip reconstruction, common to both, excluded)
-    let circle = Scenario::from_toml(CIRCLE, "circle")?;
-    let settings = circle
-        .control
-        .as_ref()
-        .context("the circle is controlled")?;
-    let tube = phrod::actuator::PiezoTube::paper();
-    let period = 1.0 / settings.rate_hz;
-    let controller = |with_model: bool| {
-        let c = Controller::new(settings.controller, &tube, settings.estimator, period);
-        match (&settings.internal_model, with_model) {
-            (Some(m), true) => c.with_internal_model(m, period),
-            _ => c,
-        }
-    };
-    let sample_cost = |mut c: Controller| {
-        let mut k = 0u32;
-        fastest_mean_us(|| {
-            k = k.wrapping_add(1);
-            let p = 1e-6 * (k as f64 * 0.01).sin();
-            std::hint::black_box(c.update(
-                [p, 0.0],
-                [p, 0.0],
-                [0.0; 2],
-                [0.0; 2],
-                ([0.0; 2], [0.0; 2]),
-            ));
-        })
-    };
-    let idapbc_sample = sample_cost(controller(false));
-    let regulator_sample = sample_cost(controller(true));
-    // one row of a scanner run's trajectory.csv: the numbers' text and the buffered write
-    let csv_row = {
-        use phrod::run::Observer;
-        let dir = std::env::temp_dir().join(format!("phrod-bench-csv-{}", std::process::id()));
-        std::fs::create_dir_all(&dir)?;
-        let sim = phrod::simulation::Simulation::new(&s)?;
-        let sample = sim.sample();
-        let mut csv = phrod::run::ResultFiles::create(&dir, sim.rest_tip_position(), true, false)?;
-        let us = fastest_mean_us(|| {
-            let _ = std::hint::black_box(csv.on_sample(&sample));
-        });
-        let _ = std::fs::remove_dir_all(&dir);
-        us
-    };
-    Ok(vec![
-        kernel("scanner flow evaluation, n = 20", flow),
-        kernel("block-tridiagonal LU solve, n = 20", block_solve),
-        kernel("  the same, portable build (no AVX2)", portable_solve),
-        kernel("pivoted banded LU solve, n = 20", banded_solve),
-        kernel("Newton matrix (35 dual evaluations)", jacobian),
-        kernel("block-tridiagonal LU factorization", block_factor),
-        kernel("pivoted banded LU factorization", banded_factor),
-        kernel(CONTROL_IDAPBC, idapbc_sample),
-        kernel(CONTROL_REGULATOR, regulator_sample),
-        kernel("trajectory.csv row, scanner run", csv_row),
-    ])
-}
-
 /// Run the benchmark cases and print the table (or JSON).
 pub fn run(json: bool, quick: bool) -> Result<()> {
     let k = if quick { 0.2 } else { 1.0 };
     let runs = if quick { 1 } else { 5 };
-    let mut cases = vec![
+    let mut cases = scenario_cases(k, runs)?;
+    for n in [10, 20, 40, 80, 160, 320, 640] {
+        // at least 500 steps, so that the two Jacobian factorizations of a run amortize
+        let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max((500.0 * k) as usize);
+        cases.push(repeated(runs, || scaling_case(n, 1e-4, steps))?);
+    }
+    let kernels = kernels()?;
+    let sweeps = sweep_scaling(if quick { 50 } else { 200 })?;
+    let precision = work_precision(quick)?;
+    if json {
+        let all = serde_json::json!({ "cases": cases, "kernels": kernels, "sweep": sweeps, "work_precision": precision });
+        crate::ui::outln!("{}", serde_json::to_string_pretty(&all)?);
+    } else {
+        print_cases(&cases);
+        print_comparisons(&cases, &kernels);
+        print_kernels(&kernels);
+        print_precision(&precision);
+        print_sweeps(&sweeps);
+    }
+    Ok(())
+}
+
+/// The benchmark's scenario cases, each the fastest of `runs` (durations scaled by `k`).
+fn scenario_cases(k: f64, runs: usize) -> Result<Vec<Case>> {
+    Ok(vec![
         repeated(runs, || {
             case("fiber release, dt 1e-5", FIBER, 20, 1e-5, 0.1 * k)
         })?,
@@ -458,179 +350,186 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
                 1.0 * k,
             )
         })?,
-    ];
-    for n in [10, 20, 40, 80, 160, 320, 640] {
-        // at least 500 steps, so that the two Jacobian factorizations of a run amortize
-        let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max((500.0 * k) as usize);
-        cases.push(repeated(runs, || scaling_case(n, 1e-4, steps))?);
-    }
-    let kernels = kernels()?;
-    let sweeps = sweep_scaling(if quick { 50 } else { 200 })?;
-    let precision = work_precision(quick)?;
-    if json {
-        let all = serde_json::json!({ "cases": cases, "kernels": kernels, "sweep": sweeps, "work_precision": precision });
-        crate::ui::outln!("{}", serde_json::to_string_pretty(&all)?);
-    } else {
+    ])
+}
+
+/// The table of the cases.
+fn print_cases(cases: &[Case]) {
+    crate::ui::outln!(
+        "{:<32} {:>6} {:>8} {:>8} {:>10} {:>10} {:>10} {:>10} {:>8} {:>12}",
+        "case",
+        "cells",
+        "dt_s",
+        "steps",
+        "us/step",
+        "median",
+        "solves/st",
+        "resid./st",
+        "factor.",
+        "real-time x"
+    );
+    for c in cases {
         crate::ui::outln!(
-            "{:<32} {:>6} {:>8} {:>8} {:>10} {:>10} {:>10} {:>10} {:>8} {:>12}",
-            "case",
-            "cells",
-            "dt_s",
-            "steps",
-            "us/step",
-            "median",
-            "solves/st",
-            "resid./st",
-            "factor.",
-            "real-time x"
+            "{:<32} {:>6} {:>8.0e} {:>8} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>8} {:>12.1}",
+            c.case,
+            c.cells,
+            c.dt_s,
+            c.steps,
+            c.microseconds_per_step,
+            c.median_microseconds_per_step,
+            c.newton_iterations_per_step,
+            c.residual_evaluations_per_step,
+            c.factorizations,
+            c.real_time_factor
         );
-        for c in &cases {
+    }
+}
+
+/// What the cases say beside each other: the reduced model's speed-up, hysteresis's cost, the
+/// endoscope's frame, the regulator's cost, the growth of the cost with the cells.
+fn print_comparisons(cases: &[Case], kernels: &[Kernel]) {
+    let named = |n: &str| cases.iter().find(|c| c.case == n);
+    if let (Some(a), Some(b)) = (named(SPIRAL_FULL), named(SPIRAL_REDUCED)) {
+        crate::ui::outln!(
+            "reduced model (3 modes per plane, {} states) on the Fig. 13 spiral: {:.1} x faster per step than the full model",
+            4 + 4 * 3,
+            a.microseconds_per_step / b.microseconds_per_step
+        );
+    }
+    if let (Some(a), Some(b), Some(c)) = (
+        named(SINE_LINEAR),
+        named(SINE_HYSTERESIS),
+        named(SINE_COMPENSATED),
+    ) {
+        crate::ui::outln!(
+            "hysteresis and creep (6 slip + 4 creep elements per axis) on the Fig. 9 sine: {:+.1} % per step over the linear tube, {:+.1} % with the compensation",
+            100.0 * (b.microseconds_per_step / a.microseconds_per_step - 1.0),
+            100.0 * (c.microseconds_per_step / a.microseconds_per_step - 1.0)
+        );
+    }
+    if let Some(e) = named(ENDOSCOPE_FRAME) {
+        crate::ui::outln!(
+            "endoscope-class scanner: one frame of {:.1} ms ({} steps of {:.0e} s, 16 cells, tapered fiber with a lens) simulated and imaged in {:.2} s of wall time",
+            1e3 * e.dt_s * e.steps as f64,
+            e.steps,
+            e.dt_s,
+            e.wall_seconds
+        );
+        if let Some(g) = named(ENDOSCOPE_GAUSS4_AUTO) {
             crate::ui::outln!(
-                "{:<32} {:>6} {:>8.0e} {:>8} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>8} {:>12.1}",
-                c.case,
-                c.cells,
-                c.dt_s,
-                c.steps,
-                c.microseconds_per_step,
-                c.median_microseconds_per_step,
-                c.newton_iterations_per_step,
-                c.residual_evaluations_per_step,
-                c.factorizations,
-                c.real_time_factor
+                "  with gauss4 at its auto step (bias 1e-3 on the two lowest modes): {} steps of {:.2e} s, {:.2} solves each, {:.2} s of wall time",
+                g.steps, g.dt_s, g.newton_iterations_per_step, g.wall_seconds
             );
         }
-        let named = |n: &str| cases.iter().find(|c| c.case == n);
-        if let (Some(a), Some(b)) = (named(SPIRAL_FULL), named(SPIRAL_REDUCED)) {
+    }
+    let kernel = |n: &str| kernels.iter().find(|k| k.operation == n);
+    if let (Some(a), Some(b), Some(ka), Some(kb)) = (
+        named(CIRCLE_IDAPBC),
+        named(CIRCLE_REGULATOR),
+        kernel(CONTROL_IDAPBC),
+        kernel(CONTROL_REGULATOR),
+    ) {
+        // the whole runs differ also by their motion (20 um against IDA-PBC's 0.1 um):
+        // the controller's own share is the kernels' difference per step
+        crate::ui::outln!(
+            "output regulator on the 50 Hz circle: {:+.1} % per step over IDA-PBC's run ({:.2} against {:.2} Newton solves per step); the regulator's own cost {:+.3} us per control sample, {:+.2} % of IDA-PBC's step",
+            100.0 * (b.microseconds_per_step / a.microseconds_per_step - 1.0),
+            b.newton_iterations_per_step,
+            a.newton_iterations_per_step,
+            kb.microseconds - ka.microseconds,
+            100.0 * (kb.microseconds - ka.microseconds) / a.microseconds_per_step
+        );
+    }
+    let scaling: Vec<&Case> = cases
+        .iter()
+        .filter(|c| c.case.starts_with("fiber scaling"))
+        .collect();
+    let exponent = |a: &Case, b: &Case| {
+        (b.microseconds_per_step / a.microseconds_per_step).ln()
+            / ((b.cells as f64) / (a.cells as f64)).ln()
+    };
+    if let (Some(a), Some(b)) = (scaling.first(), scaling.last()) {
+        crate::ui::outln!(
+            "cost growth exponent in n over {}..{} cells: {:.2} (1 = linear)",
+            a.cells,
+            b.cells,
+            exponent(a, b)
+        );
+        if let Some(mid) = scaling.iter().find(|c| c.cells == 160) {
             crate::ui::outln!(
-                "reduced model (3 modes per plane, {} states) on the Fig. 13 spiral: {:.1} x faster per step than the full model",
-                4 + 4 * 3,
-                a.microseconds_per_step / b.microseconds_per_step
-            );
-        }
-        if let (Some(a), Some(b), Some(c)) = (
-            named(SINE_LINEAR),
-            named(SINE_HYSTERESIS),
-            named(SINE_COMPENSATED),
-        ) {
-            crate::ui::outln!(
-                "hysteresis and creep (6 slip + 4 creep elements per axis) on the Fig. 9 sine: {:+.1} % per step over the linear tube, {:+.1} % with the compensation",
-                100.0 * (b.microseconds_per_step / a.microseconds_per_step - 1.0),
-                100.0 * (c.microseconds_per_step / a.microseconds_per_step - 1.0)
-            );
-        }
-        if let Some(e) = named(ENDOSCOPE_FRAME) {
-            crate::ui::outln!(
-                "endoscope-class scanner: one frame of {:.1} ms ({} steps of {:.0e} s, 16 cells, tapered fiber with a lens) simulated and imaged in {:.2} s of wall time",
-                1e3 * e.dt_s * e.steps as f64,
-                e.steps,
-                e.dt_s,
-                e.wall_seconds
-            );
-            if let Some(g) = named(ENDOSCOPE_GAUSS4_AUTO) {
-                crate::ui::outln!(
-                    "  with gauss4 at its auto step (bias 1e-3 on the two lowest modes): {} steps of {:.2e} s, {:.2} solves each, {:.2} s of wall time",
-                    g.steps, g.dt_s, g.newton_iterations_per_step, g.wall_seconds
-                );
-            }
-        }
-        let kernel = |n: &str| kernels.iter().find(|k| k.operation == n);
-        if let (Some(a), Some(b), Some(ka), Some(kb)) = (
-            named(CIRCLE_IDAPBC),
-            named(CIRCLE_REGULATOR),
-            kernel(CONTROL_IDAPBC),
-            kernel(CONTROL_REGULATOR),
-        ) {
-            // the whole runs differ also by their motion (20 um against IDA-PBC's 0.1 um):
-            // the controller's own share is the kernels' difference per step
-            crate::ui::outln!(
-                "output regulator on the 50 Hz circle: {:+.1} % per step over IDA-PBC's run ({:.2} against {:.2} Newton solves per step); the regulator's own cost {:+.3} us per control sample, {:+.2} % of IDA-PBC's step",
-                100.0 * (b.microseconds_per_step / a.microseconds_per_step - 1.0),
-                b.newton_iterations_per_step,
-                a.newton_iterations_per_step,
-                kb.microseconds - ka.microseconds,
-                100.0 * (kb.microseconds - ka.microseconds) / a.microseconds_per_step
-            );
-        }
-        let scaling: Vec<&Case> = cases
-            .iter()
-            .filter(|c| c.case.starts_with("fiber scaling"))
-            .collect();
-        let exponent = |a: &Case, b: &Case| {
-            (b.microseconds_per_step / a.microseconds_per_step).ln()
-                / ((b.cells as f64) / (a.cells as f64)).ln()
-        };
-        if let (Some(a), Some(b)) = (scaling.first(), scaling.last()) {
-            crate::ui::outln!(
-                "cost growth exponent in n over {}..{} cells: {:.2} (1 = linear)",
+                "  over {}..160: {:.2}, over 160..{}: {:.2} (the factors outgrow the caches)",
                 a.cells,
+                exponent(a, mid),
                 b.cells,
-                exponent(a, b)
-            );
-            if let Some(mid) = scaling.iter().find(|c| c.cells == 160) {
-                crate::ui::outln!(
-                    "  over {}..160: {:.2}, over 160..{}: {:.2} (the factors outgrow the caches)",
-                    a.cells,
-                    exponent(a, mid),
-                    b.cells,
-                    exponent(mid, b)
-                );
-            }
-        }
-        crate::ui::outln!("\n{:<40} {:>12}", "kernel (fastest of 20 batches)", "us");
-        for k in &kernels {
-            crate::ui::outln!("{:<40} {:>12.3}", k.operation, k.microseconds);
-        }
-        crate::ui::outln!(
-            "\nwork against precision: the undamped fiber released from 10 um, 0.1 s, against the Euler-Bernoulli modal solution"
-        );
-        crate::ui::outln!(
-            "{:>9} {:>6} {:>9} {:>10} {:>12} {:>14}",
-            "method",
-            "cells",
-            "dt_s",
-            "fit_%",
-            "f1_error_%",
-            "wall_s/sim_s"
-        );
-        for p in &precision {
-            crate::ui::outln!(
-                "{:>9} {:>6} {:>9.1e} {:>10.4} {:>+12.4} {:>14.4}",
-                p.method,
-                p.cells,
-                p.dt_s,
-                p.fit_percent,
-                p.f1_error_percent,
-                p.wall_per_simulated_second
+                exponent(mid, b)
             );
         }
-        // the cheapest point of each method at a 99 % fit
-        for method in ["midpoint", "gauss4"] {
-            if let Some(best) = precision
-                .iter()
-                .filter(|p| p.method == method && p.fit_percent >= 99.0)
-                .min_by(|a, b| {
-                    a.wall_per_simulated_second
-                        .total_cmp(&b.wall_per_simulated_second)
-                })
-            {
-                crate::ui::outln!(
-                    "cheapest 99 % fit, {method}: n = {}, dt = {:.1e} s, {:.3} s of wall per simulated second",
-                    best.cells, best.dt_s, best.wall_per_simulated_second
-                );
-            }
-        }
+    }
+}
+
+/// The kernels' table.
+fn print_kernels(kernels: &[Kernel]) {
+    crate::ui::outln!("\n{:<40} {:>12}", "kernel (fastest of 20 batches)", "us");
+    for k in kernels {
+        crate::ui::outln!("{:<40} {:>12.3}", k.operation, k.microseconds);
+    }
+}
+
+/// The work-precision table and each method's cheapest 99 % fit.
+fn print_precision(precision: &[WorkPoint]) {
+    crate::ui::outln!(
+        "\nwork against precision: the undamped fiber released from 10 um, 0.1 s, against the Euler-Bernoulli modal solution"
+    );
+    crate::ui::outln!(
+        "{:>9} {:>6} {:>9} {:>10} {:>12} {:>14}",
+        "method",
+        "cells",
+        "dt_s",
+        "fit_%",
+        "f1_error_%",
+        "wall_s/sim_s"
+    );
+    for p in precision {
         crate::ui::outln!(
-            "\nsweep of {} short runs ({} steps each): {:.3} s on 1 thread, {:.3} s on 2 ({:.2} x); per-point overhead beyond the time loop {:.2} ms ({:.2} ms outside the point's own evaluation)",
-            sweeps.points,
-            sweeps.steps_per_point,
-            sweeps.wall_1_thread_s,
-            sweeps.wall_2_threads_s,
-            sweeps.speedup_2_threads,
-            1e3 * sweeps.overhead_per_point_s,
-            1e3 * sweeps.bookkeeping_per_point_s
+            "{:>9} {:>6} {:>9.1e} {:>10.4} {:>+12.4} {:>14.4}",
+            p.method,
+            p.cells,
+            p.dt_s,
+            p.fit_percent,
+            p.f1_error_percent,
+            p.wall_per_simulated_second
         );
     }
-    Ok(())
+    // the cheapest point of each method at a 99 % fit
+    for method in ["midpoint", "gauss4"] {
+        if let Some(best) = precision
+            .iter()
+            .filter(|p| p.method == method && p.fit_percent >= 99.0)
+            .min_by(|a, b| {
+                a.wall_per_simulated_second
+                    .total_cmp(&b.wall_per_simulated_second)
+            })
+        {
+            crate::ui::outln!(
+                "cheapest 99 % fit, {method}: n = {}, dt = {:.1e} s, {:.3} s of wall per simulated second",
+                best.cells, best.dt_s, best.wall_per_simulated_second
+            );
+        }
+    }
+}
+
+/// The sweep benchmark's line.
+fn print_sweeps(sweeps: &SweepBench) {
+    crate::ui::outln!(
+        "\nsweep of {} short runs ({} steps each): {:.3} s on 1 thread, {:.3} s on 2 ({:.2} x); per-point overhead beyond the time loop {:.2} ms ({:.2} ms outside the point's own evaluation)",
+        sweeps.points,
+        sweeps.steps_per_point,
+        sweeps.wall_1_thread_s,
+        sweeps.wall_2_threads_s,
+        sweeps.speedup_2_threads,
+        1e3 * sweeps.overhead_per_point_s,
+        1e3 * sweeps.bookkeeping_per_point_s
+    );
 }
 
 /// What the sweep benchmark measured.
