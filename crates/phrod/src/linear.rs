@@ -134,6 +134,142 @@ fn rows(rows: &[Vec<f64>]) -> Mat<f64> {
     Mat::from_fn(rows.len(), n, |i, j| rows[i][j])
 }
 
+/// The plant's Jacobians at its operating point, with the names of what they map.
+struct Operating {
+    states: Vec<Signal>,
+    ph_inputs: Vec<Signal>,
+    /// df/dx.
+    a: Mat<f64>,
+    /// df/du.
+    g: Mat<f64>,
+    /// The Hessian diagonal Q.
+    q: Vec<f64>,
+    /// The columns of G the inputs of the input-output form enter by.
+    input_columns: Vec<usize>,
+    /// The output rows (positions over the states).
+    output_rows: Vec<Vec<f64>>,
+    inputs: Vec<Signal>,
+    outputs: Vec<Signal>,
+    /// The amplifier gain on the inputs (1 for the rod).
+    gain: f64,
+}
+
+/// The rod on a fixed clamp about rest, or about the preload `rod_x` (its state and loads),
+/// driven by tip forces, observed at the tip.
+fn rod_operating(
+    grid: &RodGrid,
+    rod_x: Option<&(Vec<f64>, crate::rod::StaticLoads)>,
+) -> Result<Operating, AnalysisError> {
+    let mut states = Vec::new();
+    let mut ph_inputs = Vec::new();
+    let (x, u) = match rod_x {
+        Some((x, loads)) => {
+            let mut u = grid.zero_input();
+            crate::rod::statics::dead_load_input(grid, x, loads, &mut u);
+            (x.clone(), u)
+        }
+        None => (grid.rest_state(), grid.zero_input()),
+    };
+    states.extend(rod_states(grid));
+    for c in 1..=3 {
+        ph_inputs.push(signal(format!("clamp_velocity_{c}"), "m/s"));
+    }
+    for c in 1..=3 {
+        ph_inputs.push(signal(format!("clamp_angular_velocity_{c}"), "rad/s"));
+    }
+    ph_inputs.extend(rod_loads(grid));
+    let (a, g) = jacobians(grid, &x, &u);
+    let q = grid.hessian_diagonal().to_vec();
+    let c_rows = vec![
+        crate::rod::reconstruct::tip_position_row(grid, &x, 0),
+        crate::rod::reconstruct::tip_position_row(grid, &x, 1),
+    ];
+    Ok(Operating {
+        states,
+        ph_inputs,
+        a,
+        g,
+        q,
+        input_columns: vec![input::TIP_FORCE, input::TIP_FORCE + 1],
+        output_rows: c_rows,
+        inputs: vec![signal("tip_force_x", "N"), signal("tip_force_y", "N")],
+        outputs: vec![signal("tip_x", "m"), signal("tip_y", "m")],
+        gain: 1.0,
+    })
+}
+
+/// The scanner (full or reduced) about rest, driven by the commanded voltages, observed at
+/// the tip and the tube (`preloaded`: refused, with why).
+fn scanner_operating(
+    plant: &Plant,
+    scenario: &Scenario,
+    preloaded: bool,
+) -> Result<Operating, AnalysisError> {
+    let mut states = Vec::new();
+    let mut ph_inputs = Vec::new();
+    if preloaded {
+        return Err(AnalysisError::Setting {
+            field: "preloaded",
+            value: "true".into(),
+            reason: if matches!(plant, Plant::Reduced(_)) {
+                "a reduced model is linear about rest: it has no preloaded operating point"
+            } else {
+                "a scanner is linearized about rest (its preload is a settle voltage: linearize the rod alone for a preloaded fiber)"
+            },
+        });
+    }
+    let x = plant.rest_state();
+    let u = plant.zero_input();
+    match plant {
+        Plant::Reduced(_) => {
+            for k in 1..=x.len() {
+                states.push(signal(format!("z{k}"), "sqrt(J)"));
+            }
+        }
+        _ => {
+            for (name, unit) in [
+                ("tube_p1", "m"),
+                ("tube_m1", "kg m/s"),
+                ("tube_p2", "m"),
+                ("tube_m2", "kg m/s"),
+            ] {
+                states.push(signal(name, unit));
+            }
+            states.extend(rod_states(plant.rod()));
+        }
+    }
+    ph_inputs.push(signal("voltage_x", "V"));
+    ph_inputs.push(signal("voltage_y", "V"));
+    ph_inputs.extend(rod_loads(plant.rod()));
+    let (a, g) = jacobians(plant, &x, &u);
+    let q = plant.hessian_diagonal().to_vec();
+    let c_rows = plant
+        .position_rows(&x)
+        .expect("a scanner has tip and tube rows")
+        .to_vec();
+    let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
+    Ok(Operating {
+        states,
+        ph_inputs,
+        a,
+        g,
+        q,
+        input_columns: vec![0, 1],
+        output_rows: c_rows,
+        inputs: vec![
+            signal("commanded_voltage_x", "V"),
+            signal("commanded_voltage_y", "V"),
+        ],
+        outputs: vec![
+            signal("tip_x", "m"),
+            signal("tip_y", "m"),
+            signal("tube_x", "m"),
+            signal("tube_y", "m"),
+        ],
+        gain,
+    })
+}
+
 /// The scenario's plant linearized about rest, or (`preloaded`) about the static equilibrium of
 /// its `[initial]` loads. At most [`crate::analysis::MAX_MODAL_CELLS`] cells (dense matrices).
 pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, AnalysisError> {
@@ -159,105 +295,21 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
         None
     };
     let about = if preloaded { "preload" } else { "rest" };
-    let mut states = Vec::new();
-    let mut ph_inputs = Vec::new();
     let plant = scenario.plant();
-    let (a, g, q, b_cols, c_rows, inputs, outputs, gain) = match &plant {
-        Plant::Rod(grid) => {
-            let (x, u) = match &rod_x {
-                Some((x, loads)) => {
-                    let mut u = grid.zero_input();
-                    crate::rod::statics::dead_load_input(grid, x, loads, &mut u);
-                    (x.clone(), u)
-                }
-                None => (grid.rest_state(), grid.zero_input()),
-            };
-            states.extend(rod_states(grid));
-            for c in 1..=3 {
-                ph_inputs.push(signal(format!("clamp_velocity_{c}"), "m/s"));
-            }
-            for c in 1..=3 {
-                ph_inputs.push(signal(format!("clamp_angular_velocity_{c}"), "rad/s"));
-            }
-            ph_inputs.extend(rod_loads(grid));
-            let (a, g) = jacobians(grid, &x, &u);
-            let q = grid.hessian_diagonal().to_vec();
-            let c_rows = vec![
-                crate::rod::reconstruct::tip_position_row(grid, &x, 0),
-                crate::rod::reconstruct::tip_position_row(grid, &x, 1),
-            ];
-            (
-                a,
-                g,
-                q,
-                vec![input::TIP_FORCE, input::TIP_FORCE + 1],
-                c_rows,
-                vec![signal("tip_force_x", "N"), signal("tip_force_y", "N")],
-                vec![signal("tip_x", "m"), signal("tip_y", "m")],
-                1.0,
-            )
-        }
-        plant @ (Plant::Scanner(_) | Plant::Reduced(_)) => {
-            if rod_x.is_some() {
-                return Err(AnalysisError::Setting {
-                    field: "preloaded",
-                    value: "true".into(),
-                    reason: if matches!(plant, Plant::Reduced(_)) {
-                        "a reduced model is linear about rest: it has no preloaded operating point"
-                    } else {
-                        "a scanner is linearized about rest (its preload is a settle voltage: linearize the rod alone for a preloaded fiber)"
-                    },
-                });
-            }
-            let x = plant.rest_state();
-            let u = plant.zero_input();
-            match plant {
-                Plant::Reduced(_) => {
-                    for k in 1..=x.len() {
-                        states.push(signal(format!("z{k}"), "sqrt(J)"));
-                    }
-                }
-                _ => {
-                    for (name, unit) in [
-                        ("tube_p1", "m"),
-                        ("tube_m1", "kg m/s"),
-                        ("tube_p2", "m"),
-                        ("tube_m2", "kg m/s"),
-                    ] {
-                        states.push(signal(name, unit));
-                    }
-                    states.extend(rod_states(plant.rod()));
-                }
-            }
-            ph_inputs.push(signal("voltage_x", "V"));
-            ph_inputs.push(signal("voltage_y", "V"));
-            ph_inputs.extend(rod_loads(plant.rod()));
-            let (a, g) = jacobians(plant, &x, &u);
-            let q = plant.hessian_diagonal().to_vec();
-            let c_rows = plant
-                .position_rows(&x)
-                .expect("a scanner has tip and tube rows")
-                .to_vec();
-            let gain = scenario.drive.as_ref().map_or(1.0, |d| d.amplifier_gain);
-            (
-                a,
-                g,
-                q,
-                vec![0, 1],
-                c_rows,
-                vec![
-                    signal("commanded_voltage_x", "V"),
-                    signal("commanded_voltage_y", "V"),
-                ],
-                vec![
-                    signal("tip_x", "m"),
-                    signal("tip_y", "m"),
-                    signal("tube_x", "m"),
-                    signal("tube_y", "m"),
-                ],
-                gain,
-            )
-        }
+    let Operating {
+        states,
+        ph_inputs,
+        a,
+        g,
+        q,
+        input_columns: b_cols,
+        output_rows: c_rows,
+        inputs,
+        outputs,
+        gain,
+    } = match &plant {
+        Plant::Rod(grid) => rod_operating(grid, rod_x.as_ref())?,
+        plant => scanner_operating(plant, scenario, rod_x.is_some())?,
     };
     let (j, r) = split(&a, &q);
     let n = q.len();

@@ -491,6 +491,31 @@ pub fn identify_with_hooks(
         .pseudo_inverse(1e-12 * smax)
         .unwrap_or_else(|_| DMatrix::from_element(n, n, f64::INFINITY))
         * s2;
+    let results = parameter_results(params, &theta, &jac, &cov);
+    let correlation = correlation(&cov, n);
+    let fits = experiment_fits(&problem, experiments, &theta)?;
+    let toml_fragment = toml_fragment(&results, params, &experiments[0].scenario);
+    let simulations = *problem.simulations.lock().expect("no poisoning") + experiments.len();
+    Ok(FitReport {
+        parameters: results,
+        correlation,
+        experiments: fits,
+        termination: termination_text(&report.termination),
+        evaluations: report.number_of_evaluations,
+        simulations,
+        cost: r.norm_squared(),
+        toml_fragment,
+    })
+}
+
+/// Each parameter's value, standard error and identifiability from the covariance `cov` of
+/// the scaled parameters `theta` and the Jacobian `jac` at the optimum.
+fn parameter_results(
+    params: &[FitParameter],
+    theta: &DVector<f64>,
+    jac: &DMatrix<f64>,
+    cov: &DMatrix<f64>,
+) -> Vec<ParameterResult> {
     let mut results = Vec::new();
     for (j, p) in params.iter().enumerate() {
         let value = p.unscaled(theta[j]);
@@ -523,7 +548,12 @@ pub fn identify_with_hooks(
             at_bound,
         });
     }
-    let correlation: Vec<Vec<f64>> = (0..n)
+    results
+}
+
+/// The correlation matrix of the `n` parameters from their covariance.
+fn correlation(cov: &DMatrix<f64>, n: usize) -> Vec<Vec<f64>> {
+    (0..n)
         .map(|i| {
             (0..n)
                 .map(|j| {
@@ -538,11 +568,18 @@ pub fn identify_with_hooks(
                 })
                 .collect()
         })
-        .collect();
-    // fit per experiment with the identified parameters (validation ones simulated here)
+        .collect()
+}
+
+/// The fit per experiment with the identified parameters (validation ones simulated here).
+fn experiment_fits(
+    problem: &Problem,
+    experiments: &[Experiment],
+    theta: &DVector<f64>,
+) -> Result<Vec<ExperimentFit>, IdentifyError> {
     let mut fits = Vec::new();
     for e in experiments {
-        let out = simulate_outputs(&problem.scenario(e, &theta), &e.data, &e.name)?;
+        let out = simulate_outputs(&problem.scenario(e, theta), &e.data, &e.name)?;
         fits.push(ExperimentFit {
             name: e.name.clone(),
             role: if e.identification {
@@ -559,18 +596,7 @@ pub fn identify_with_hooks(
                 .collect(),
         });
     }
-    let toml_fragment = toml_fragment(&results, params, &experiments[0].scenario);
-    let simulations = *problem.simulations.lock().expect("no poisoning") + experiments.len();
-    Ok(FitReport {
-        parameters: results,
-        correlation,
-        experiments: fits,
-        termination: termination_text(&report.termination),
-        evaluations: report.number_of_evaluations,
-        simulations,
-        cost: r.norm_squared(),
-        toml_fragment,
-    })
+    Ok(fits)
 }
 
 fn toml_fragment(results: &[ParameterResult], params: &[FitParameter], base: &Scenario) -> String {

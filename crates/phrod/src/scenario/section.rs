@@ -448,11 +448,8 @@ pub(super) fn control(
     disturbances: &[schema::RawDisturbance],
     base_dir: &Path,
 ) -> Result<crate::control::ClosedLoopSettings, ScenarioError> {
-    use crate::control::{
-        ClosedLoopSettings, ControllerKind, Disturbance, DisturbanceTarget, EstimatorKind, Law,
-        Reference, SensorNoise,
-    };
-    use schema::{EstimatorChoice, LawChoice, StiffnessUnit, TargetChoice};
+    use crate::control::{ClosedLoopSettings, ControllerKind, EstimatorKind, Law, SensorNoise};
+    use schema::{EstimatorChoice, LawChoice, StiffnessUnit};
     let unit = match c.k_tilde_unit {
         None | Some(StiffnessUnit::NewtonPerMetre) => 1.0,
         Some(StiffnessUnit::MilliNewtonPerMetre) => 1e-3,
@@ -508,6 +505,56 @@ pub(super) fn control(
         seed: c.seed.unwrap_or(1),
     };
     let delay_samples = count("control.delay_samples", c.delay_samples, 0, 0)?;
+    let reference = reference_of(reference, base_dir)?;
+    let list = disturbances_of(disturbances)?;
+    let regulated = matches!(
+        c.law,
+        Some(LawChoice::OutputRegulation | LawChoice::OutputRegulationMatched)
+    );
+    let internal_model = if regulated {
+        Some(internal_model(c, &reference, rate_hz, unit, k_tilde)?)
+    } else {
+        for (key, given) in [
+            (
+                "regulator_frequencies_hz",
+                c.regulator_frequencies_hz.is_some(),
+            ),
+            ("regulator_stiffness", c.regulator_stiffness.is_some()),
+            ("regulator_phase", c.regulator_phase.is_some()),
+        ] {
+            if given {
+                return Err(field_err(
+                    &format!("control.{key}"),
+                    "a value",
+                    "needs law = \"output_regulation\" or \"output_regulation_matched\"",
+                ));
+            }
+        }
+        None
+    };
+    Ok(ClosedLoopSettings {
+        internal_model,
+        controller,
+        estimator,
+        rate_hz,
+        noise,
+        delay_samples,
+        reference,
+        disturbances: list,
+        model: c
+            .model
+            .as_ref()
+            .map(|m| control_model(plant, m))
+            .transpose()?,
+    })
+}
+
+/// `[reference]`: x/y signals, set points or a spiral (one kind at most).
+fn reference_of(
+    reference: Option<&schema::RawReference>,
+    base_dir: &Path,
+) -> Result<crate::control::Reference, ScenarioError> {
+    use crate::control::Reference;
     let r = reference.cloned().unwrap_or_default();
     let given = [
         r.x.is_some() || r.y.is_some(),
@@ -524,7 +571,7 @@ pub(super) fn control(
             "must be one of x/y signals, set_points or spiral",
         ));
     }
-    let reference = if let Some(points) = &r.set_points {
+    Ok(if let Some(points) = &r.set_points {
         if points.is_empty() {
             return Err(field_err(
                 "reference.set_points",
@@ -567,7 +614,15 @@ pub(super) fn control(
             signal_or_zero(&r.x, "reference.x", base_dir)?,
             signal_or_zero(&r.y, "reference.y", base_dir)?,
         ])
-    };
+    })
+}
+
+/// `[[disturbance]]`: forces on the tube or the tip over a window.
+fn disturbances_of(
+    disturbances: &[schema::RawDisturbance],
+) -> Result<Vec<crate::control::Disturbance>, ScenarioError> {
+    use crate::control::{Disturbance, DisturbanceTarget};
+    use schema::TargetChoice;
     let mut list = Vec::new();
     for (i, d) in disturbances.iter().enumerate() {
         let target = match d.target {
@@ -589,46 +644,7 @@ pub(super) fn control(
             duration,
         });
     }
-    let regulated = matches!(
-        c.law,
-        Some(LawChoice::OutputRegulation | LawChoice::OutputRegulationMatched)
-    );
-    let internal_model = if regulated {
-        Some(internal_model(c, &reference, rate_hz, unit, k_tilde)?)
-    } else {
-        for (key, given) in [
-            (
-                "regulator_frequencies_hz",
-                c.regulator_frequencies_hz.is_some(),
-            ),
-            ("regulator_stiffness", c.regulator_stiffness.is_some()),
-            ("regulator_phase", c.regulator_phase.is_some()),
-        ] {
-            if given {
-                return Err(field_err(
-                    &format!("control.{key}"),
-                    "a value",
-                    "needs law = \"output_regulation\" or \"output_regulation_matched\"",
-                ));
-            }
-        }
-        None
-    };
-    Ok(ClosedLoopSettings {
-        internal_model,
-        controller,
-        estimator,
-        rate_hz,
-        noise,
-        delay_samples,
-        reference,
-        disturbances: list,
-        model: c
-            .model
-            .as_ref()
-            .map(|m| control_model(plant, m))
-            .transpose()?,
-    })
+    Ok(list)
 }
 
 /// `[imaging]`: the target (read now, relative to `base_dir`), the grid and the optics; the

@@ -538,14 +538,9 @@ impl Draw {
     }
 }
 
-impl Spec {
-    /// Parse and validate the text of a sweep file (`file` names it in messages).
-    pub fn from_toml(text: &str, file: &str) -> Result<Spec, SweepError> {
-        let raw: RawSpec = toml::from_str(text).map_err(|e| SweepError::Parse {
-            file: file.to_string(),
-            message: crate::scenario::toml_message(text, &e),
-        })?;
-        let s = raw.sweep;
+impl Task {
+    /// The task of `[sweep]` and its table (`[sweep.modes]`, `[sweep.bode]`), validated.
+    fn from_raw(s: &RawSweep) -> Result<Task, SweepError> {
         let task = match s.task.unwrap_or(TaskChoice::Run) {
             TaskChoice::Run => Task::Run,
             TaskChoice::Modes => {
@@ -605,6 +600,50 @@ impl Spec {
                 return Err(field("sweep.bode.points", points, "must lie in 2..=100000"));
             }
         }
+        Ok(task)
+    }
+}
+
+impl Random {
+    /// `[random]` and its `[[random.draw]]` tables, validated.
+    fn from_raw(r: RawRandom) -> Result<Random, SweepError> {
+        if !(1..=MAX_POINTS).contains(&r.samples) {
+            return Err(field(
+                "random.samples",
+                r.samples,
+                "must lie in 1..=10000000",
+            ));
+        }
+        if r.draw.is_empty() {
+            return Err(field(
+                "random.draw",
+                "[]",
+                "is empty: add [[random.draw]] tables (key, distribution, its parameters)",
+            ));
+        }
+        let draws = r
+            .draw
+            .into_iter()
+            .enumerate()
+            .map(|(i, d)| Draw::from_raw(i, d))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Random {
+            samples: r.samples,
+            latin_hypercube: r.latin_hypercube.unwrap_or(false),
+            draws,
+        })
+    }
+}
+
+impl Spec {
+    /// Parse and validate the text of a sweep file (`file` names it in messages).
+    pub fn from_toml(text: &str, file: &str) -> Result<Spec, SweepError> {
+        let raw: RawSpec = toml::from_str(text).map_err(|e| SweepError::Parse {
+            file: file.to_string(),
+            message: crate::scenario::toml_message(text, &e),
+        })?;
+        let s = raw.sweep;
+        let task = Task::from_raw(&s)?;
         let set = s
             .set
             .iter()
@@ -636,36 +675,7 @@ impl Spec {
                 ));
             }
         }
-        let random = match raw.random {
-            None => None,
-            Some(r) => {
-                if !(1..=MAX_POINTS).contains(&r.samples) {
-                    return Err(field(
-                        "random.samples",
-                        r.samples,
-                        "must lie in 1..=10000000",
-                    ));
-                }
-                if r.draw.is_empty() {
-                    return Err(field(
-                        "random.draw",
-                        "[]",
-                        "is empty: add [[random.draw]] tables (key, distribution, its parameters)",
-                    ));
-                }
-                let draws = r
-                    .draw
-                    .into_iter()
-                    .enumerate()
-                    .map(|(i, d)| Draw::from_raw(i, d))
-                    .collect::<Result<Vec<_>, _>>()?;
-                Some(Random {
-                    samples: r.samples,
-                    latin_hypercube: r.latin_hypercube.unwrap_or(false),
-                    draws,
-                })
-            }
-        };
+        let random = raw.random.map(Random::from_raw).transpose()?;
         if axes.is_empty() && random.is_none() {
             return Err(field(
                 "axis",
