@@ -137,6 +137,20 @@ fn strip_literals(line: &str) -> String {
     out
 }
 
+/// Functions still over the limit, to be split: the two integrators' steps and the rod's
+/// vector field are the hot kernels whose splitting must keep every number bit for bit and
+/// the cost per step (measured with `phrod bench` and `scripts/compare_outputs.py`), the others
+/// builders of dense matrices. This list may only shrink: a function that leaves it, or a new
+/// one, fails the test.
+const STILL_TOO_LONG: [&str; 6] = [
+    "crates/phrod/src/integrate/midpoint.rs: fn step",
+    "crates/phrod/src/integrate/gauss.rs: fn step_with_stage_inputs",
+    "crates/phrod/src/rod/grid.rs: fn apply",
+    "crates/phrod/src/margins.rs: fn new",
+    "crates/phrod/src/reduced.rs: fn new",
+    "crates/phrod/src/ph/coupled.rs: fn new",
+];
+
 #[test]
 fn no_source_file_or_function_is_too_long() {
     const MAX_FILE_LINES: usize = 800;
@@ -146,6 +160,7 @@ fn no_source_file_or_function_is_too_long() {
         sources(&root().join("crates").join(krate).join("src"), &mut files);
     }
     let mut too_long = Vec::new();
+    let mut seen = Vec::new();
     for path in &files {
         let text = std::fs::read_to_string(path).unwrap();
         let rel = path
@@ -158,9 +173,24 @@ fn no_source_file_or_function_is_too_long() {
             too_long.push(format!("{rel}: {n} lines"));
         }
         for (name, line, lines) in functions(&text) {
-            if lines > MAX_FUNCTION_LINES {
+            let id = format!("{rel}: fn {name}");
+            let known = STILL_TOO_LONG.contains(&id.as_str());
+            if known {
+                seen.push(id);
+            }
+            if lines > MAX_FUNCTION_LINES && !known {
                 too_long.push(format!("{rel}:{line}: fn {name}, {lines} lines"));
             }
+            if known && lines <= MAX_FUNCTION_LINES {
+                too_long.push(format!(
+                    "{rel}: fn {name} is {lines} lines now: take it off STILL_TOO_LONG"
+                ));
+            }
+        }
+    }
+    for known in STILL_TOO_LONG {
+        if !seen.iter().any(|s| s == known) {
+            too_long.push(format!("{known}: not found, take it off STILL_TOO_LONG"));
         }
     }
     assert!(

@@ -2,7 +2,45 @@
 //!
 //! Energy-based (port-Hamiltonian) modeling, simulation, identification and control of slender
 //! elastic rods, built first for the piezo-tube-actuated optical fiber of scanning fiber
-//! endoscopes. See `docs/model.md` for the equations as implemented.
+//! endoscopes (Perez Ayala, Wu, Rabenorosoa, Le Gorrec, "An energy-based modeling and control
+//! of a piezo-actuated optical fiber", IEEE/ASME Trans. Mechatronics 28(1), 2023,
+//! doi:10.1109/TMECH.2022.3199566). See `docs/model.md` for the equations as implemented and
+//! `docs/architecture.md` for the layout.
+//!
+//! ## A tour, floor by floor
+//!
+//! Each module uses only the ones listed before it.
+//!
+//! - [`math`], [`signal`], [`message`]: dual numbers, rotations, banded and block LUs; input
+//!   signals of time; numbers in messages.
+//! - [`ph`]: the [`ph::PortHamiltonian`] trait, ports, power-preserving interconnection, the
+//!   energy ledger, modal and frequency analysis; [`imaging`]: the image a scan makes.
+//! - [`rod`]: the Cosserat rod, its staggered-grid discretization, statics and modes;
+//!   [`integrate`]: the implicit midpoint rule and the 2-stage Gauss method, both with an
+//!   exact discrete energy balance.
+//! - [`actuator`]: the piezo tube with hysteresis and creep; [`control`]: the laws, estimators
+//!   and references; [`reduced`]: the structure-preserving reduced scanner.
+//! - [`plant`]: the simulated system and its initial state; [`scenario`]: the TOML files,
+//!   validated.
+//! - [`analysis`]: statics, modes, Bode, the time-step check; [`simulation`]: the stepping
+//!   [`simulation::Simulation`].
+//! - [`run`]: a scenario run to its end, its summary and its files; [`linear`]: the plant
+//!   linearized; [`electrodes`]: virtual electrodes.
+//! - [`identify`], [`sweep`], [`margins`]: identification, parameter studies, the sampled
+//!   loop's margins.
+//!
+//! ```
+//! use phrod::prelude::*;
+//! let scenario = Scenario::from_toml(
+//!     "[rod]\npreset = \"paper_fiber\"\n[discretization]\ncells = 4\n\
+//!      [time]\nduration_s = 1e-3\ndt_s = 1e-4\n[initial]\ntip_force_n = [1e-4, 0, 0]",
+//!     "release",
+//! )?;
+//! let summary = run(&scenario, Recorder::default(), &RunOptions::default())?;
+//! assert_eq!(summary.status, RunStatus::Completed);
+//! assert!(summary.energy.balance_max_rel_error < 1e-10);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![warn(missing_docs)]
 // one audited exception: the AVX2 dispatch of `math::block_lu` (docs/decisions.md 21)
 #![deny(unsafe_code)]
@@ -27,3 +65,13 @@ pub mod scenario;
 pub mod signal;
 pub mod simulation;
 pub mod sweep;
+
+/// The names most programs need: a scenario, a run, a stepping simulation, a rod.
+pub mod prelude {
+    pub use crate::actuator::PiezoTube;
+    pub use crate::ph::PortHamiltonian;
+    pub use crate::rod::{RodBuilder, RodGrid};
+    pub use crate::run::{run, run_to, Observer, Recorder, RunOptions, RunStatus, RunSummary};
+    pub use crate::scenario::Scenario;
+    pub use crate::simulation::{Sample, Simulation, SimulationBuilder};
+}
