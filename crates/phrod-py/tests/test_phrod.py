@@ -66,6 +66,15 @@ def test_run_equals_the_cli_csv_and_summary(tmp_path):
     for key, value in summary.items():
         if key not in timing:
             assert r.summary[key] == value, key
+    # with out=, the library writes the same files as the CLI
+    ours = tmp_path / "python"
+    phrod.run(str(scenario), out=ours)
+    for name in ("trajectory.csv", "shapes.csv"):
+        assert (ours / name).read_bytes() == (out / name).read_bytes(), name
+    written = json.loads((ours / "summary.json").read_text())
+    for key, value in summary.items():
+        if key not in timing:
+            assert written[key] == value, key
 
 
 def test_run_from_a_dict_equals_run_from_the_file():

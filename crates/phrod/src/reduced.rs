@@ -113,6 +113,63 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
+/// The rigid motion of tube and fiber along x and y, orthonormalized in energy coordinates
+/// (`s`: the square roots of Q): displaced (tube position, no strain) and moving (tube
+/// momentum M v, fiber momentum density rho A v). With these in the basis, the static response
+/// to the voltages, a rigid displacement, lies in it exactly.
+fn rigid_motion(full: &FiberScanner, s: &[f64]) -> Vec<Vec<f64>> {
+    let n = full.state_dim();
+    let tube = full.piezo();
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    for d in [(1.0, 0.0), (0.0, 1.0)] {
+        let (a, b) = tube.to_principal(d.0, d.1);
+        let mut position = vec![0.0; n];
+        position[0] = a;
+        position[2] = b;
+        let mut moving = vec![0.0; n];
+        moving[1] = tube.mass * a;
+        moving[3] = tube.mass * b;
+        for node in 0..full.rod().cells() {
+            let at = PIEZO_STATES + node * crate::rod::grid::STATES_PER_NODE + 6;
+            let rho_a = full.rod().mass_density(node + 1);
+            moving[at] = rho_a * d.0;
+            moving[at + 1] = rho_a * d.1;
+        }
+        for v in [position, moving] {
+            let xi: Vec<f64> = v.iter().zip(s).map(|(a, si)| a * si).collect();
+            append_orthonormal(&mut basis, xi, 1e-8);
+        }
+    }
+    basis
+}
+
+/// The output rows of the reduced state: tip x, y, tube x, y and tube velocity x, y, each a
+/// full model's row through the lift from reduced to full states.
+fn output_rows(full: &FiberScanner, x0: &[f64], lift: &Mat<f64>) -> [Vec<f64>; 6] {
+    let (n, r) = (lift.nrows(), lift.ncols());
+    let over_z = |row: &[f64]| -> Vec<f64> {
+        (0..r)
+            .map(|j| (0..n).map(|i| row[i] * lift[(i, j)]).sum())
+            .collect()
+    };
+    let mass = full.piezo().mass;
+    let velocity_row = |axis: usize| {
+        let p = full.piezo_output_row(axis);
+        let mut v = vec![0.0; n];
+        v[1] = p[0] / mass;
+        v[3] = p[2] / mass;
+        v
+    };
+    [
+        over_z(&full.tip_output_row(x0, 0)),
+        over_z(&full.tip_output_row(x0, 1)),
+        over_z(&full.piezo_output_row(0)),
+        over_z(&full.piezo_output_row(1)),
+        over_z(&velocity_row(0)),
+        over_z(&velocity_row(1)),
+    ]
+}
+
 impl ReducedScanner {
     /// The reduced model of `full` with `modes_per_plane` modes in each lateral plane.
     pub fn new(full: FiberScanner, modes_per_plane: usize) -> Result<Self, ReducedError> {
@@ -175,30 +232,7 @@ impl ReducedScanner {
         {
             count += 1;
         }
-        // the rigid motion of tube and fiber along x and y: displaced (tube position, no
-        // strain), and moving (tube momentum M v, fiber momentum density rho A v); with these
-        // the static response to the voltages, a rigid displacement, lies in the basis exactly
-        let tube = full.piezo();
-        let mut basis: Vec<Vec<f64>> = Vec::new();
-        for d in [(1.0, 0.0), (0.0, 1.0)] {
-            let (a, b) = tube.to_principal(d.0, d.1);
-            let mut position = vec![0.0; n];
-            position[0] = a;
-            position[2] = b;
-            let mut moving = vec![0.0; n];
-            moving[1] = tube.mass * a;
-            moving[3] = tube.mass * b;
-            for node in 0..full.rod().cells() {
-                let at = PIEZO_STATES + node * crate::rod::grid::STATES_PER_NODE + 6;
-                let rho_a = full.rod().mass_density(node + 1);
-                moving[at] = rho_a * d.0;
-                moving[at + 1] = rho_a * d.1;
-            }
-            for v in [position, moving] {
-                let xi: Vec<f64> = v.iter().zip(&s).map(|(a, si)| a * si).collect();
-                append_orthonormal(&mut basis, xi, 1e-8);
-            }
-        }
+        let mut basis = rigid_motion(&full, &s);
         for &k in &order[..count] {
             for part in [0, 1] {
                 let mut v = vec![0.0; n];
@@ -230,27 +264,7 @@ impl ReducedScanner {
             }
         }
         let lift = Mat::from_fn(n, r, |i, j| w[(i, j)] / s[i]);
-        let over_z = |row: &[f64]| -> Vec<f64> {
-            (0..r)
-                .map(|j| (0..n).map(|i| row[i] * lift[(i, j)]).sum())
-                .collect()
-        };
-        let mass = full.piezo().mass;
-        let velocity_row = |axis: usize| {
-            let p = full.piezo_output_row(axis);
-            let mut v = vec![0.0; n];
-            v[1] = p[0] / mass;
-            v[3] = p[2] / mass;
-            v
-        };
-        let rows = [
-            over_z(&full.tip_output_row(&x0, 0)),
-            over_z(&full.tip_output_row(&x0, 1)),
-            over_z(&full.piezo_output_row(0)),
-            over_z(&full.piezo_output_row(1)),
-            over_z(&velocity_row(0)),
-            over_z(&velocity_row(1)),
-        ];
+        let rows = output_rows(&full, &x0, &lift);
         if a.iter().chain(&gt).any(|v| !v.is_finite()) {
             return Err(ReducedError::Failed(
                 "the projected matrices are not finite",

@@ -1,5 +1,5 @@
 //! The stepping `Simulation`: inputs set by name drive the same system as the index-based
-//! path, checkpoints restart bit for bit, run_scenario is a loop over it, and the preload of a
+//! path, checkpoints restart bit for bit, phrod::run::run is a loop over it, and the preload of a
 //! tip force on the piezo-driven fiber is the static equilibrium.
 
 use phrod::actuator::PiezoTube;
@@ -107,10 +107,10 @@ x = { kind = "step", at_s = 0.0, after = 5e-6 }
     assert_eq!(a.state(), b.state());
 }
 
-/// run_scenario is a loop over Simulation: the samples of a scenario with signals equal those
+/// phrod::run::run is a loop over Simulation: the samples of a scenario with signals equal those
 /// of stepping the simulation by hand.
 #[test]
-fn run_scenario_equals_stepping_the_simulation() {
+fn run_equals_stepping_the_simulation() {
     let text = r#"
 [rod]
 preset = "paper_fiber"

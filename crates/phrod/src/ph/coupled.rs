@@ -129,50 +129,9 @@ impl<A: PortHamiltonian, B: PortHamiltonian> Coupled<A, B> {
             });
         }
         if let Some(back) = &b_to_a {
-            if back.len() != da || back.iter().any(|r| r.len() != db) {
-                return Err(InterconnectionError::Shape {
-                    a: port_b.name.clone(),
-                    b: port_a.name.clone(),
-                    a_dim: db,
-                    b_dim: da,
-                    rows: back.len(),
-                    cols: back.first().map_or(0, |r| r.len()),
-                });
-            }
-            for (i, row) in back.iter().enumerate() {
-                for (j, &v) in row.iter().enumerate() {
-                    let expected = -g[j][i];
-                    if (v - expected).abs() > 1e-12 * (1.0 + expected.abs()) {
-                        return Err(InterconnectionError::NotPowerPreserving {
-                            a: port_a.name.clone(),
-                            b: port_b.name.clone(),
-                            row: i,
-                            col: j,
-                            got: v,
-                            expected,
-                        });
-                    }
-                }
-            }
+            check_return_path(&g, back, &port_a, &port_b)?;
         }
-        // no feedthrough at port a: its output must not move with its input
-        {
-            let x = vec![0.0; a.state_dim()];
-            let mut u = vec![0.0; a.input_dim()];
-            let mut xdot = vec![0.0; a.state_dim()];
-            let mut y0 = vec![0.0; a.input_dim()];
-            let mut y1 = vec![0.0; a.input_dim()];
-            a.flow(&x, &u, &mut xdot, &mut y0);
-            for i in port_a.range.clone() {
-                u[i] = 1.0;
-            }
-            a.flow(&x, &u, &mut xdot, &mut y1);
-            if port_a.range.clone().any(|i| y1[i] != y0[i]) {
-                return Err(InterconnectionError::Feedthrough {
-                    a: port_a.name.clone(),
-                });
-            }
-        }
+        check_no_feedthrough(&a, &port_a)?;
         let mut ports = Vec::new();
         let mut input_map = Vec::new();
         for (sys, list, skip) in [(0u8, &pa, a_port), (1u8, &pb, b_port)] {
@@ -243,6 +202,65 @@ impl<A: PortHamiltonian, B: PortHamiltonian> Coupled<A, B> {
     pub fn second_state<'a>(&self, x: &'a [f64]) -> &'a [f64] {
         &x[self.a.state_dim()..]
     }
+}
+
+/// The return path `back` (B to A) must be -G^T (power preserving) and of its shape.
+fn check_return_path(
+    g: &[Vec<f64>],
+    back: &[Vec<f64>],
+    port_a: &Port,
+    port_b: &Port,
+) -> Result<(), InterconnectionError> {
+    let (da, db) = (port_a.range.len(), port_b.range.len());
+    if back.len() != da || back.iter().any(|r| r.len() != db) {
+        return Err(InterconnectionError::Shape {
+            a: port_b.name.clone(),
+            b: port_a.name.clone(),
+            a_dim: db,
+            b_dim: da,
+            rows: back.len(),
+            cols: back.first().map_or(0, |r| r.len()),
+        });
+    }
+    for (i, row) in back.iter().enumerate() {
+        for (j, &v) in row.iter().enumerate() {
+            let expected = -g[j][i];
+            if (v - expected).abs() > 1e-12 * (1.0 + expected.abs()) {
+                return Err(InterconnectionError::NotPowerPreserving {
+                    a: port_a.name.clone(),
+                    b: port_b.name.clone(),
+                    row: i,
+                    col: j,
+                    got: v,
+                    expected,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// No feedthrough at port a of `a`: its output must not move with its input.
+fn check_no_feedthrough<A: PortHamiltonian>(
+    a: &A,
+    port_a: &Port,
+) -> Result<(), InterconnectionError> {
+    let x = vec![0.0; a.state_dim()];
+    let mut u = vec![0.0; a.input_dim()];
+    let mut xdot = vec![0.0; a.state_dim()];
+    let mut y0 = vec![0.0; a.input_dim()];
+    let mut y1 = vec![0.0; a.input_dim()];
+    a.flow(&x, &u, &mut xdot, &mut y0);
+    for i in port_a.range.clone() {
+        u[i] = 1.0;
+    }
+    a.flow(&x, &u, &mut xdot, &mut y1);
+    if port_a.range.clone().any(|i| y1[i] != y0[i]) {
+        return Err(InterconnectionError::Feedthrough {
+            a: port_a.name.clone(),
+        });
+    }
+    Ok(())
 }
 
 impl<A: PortHamiltonian, B: PortHamiltonian> PortHamiltonian for Coupled<A, B> {

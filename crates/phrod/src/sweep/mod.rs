@@ -456,10 +456,11 @@ impl Sweep {
         Ok(self.changes(index)?.into_iter().map(|c| c.value).collect())
     }
 
+    /// The scenario the base (with the sweep's `set`) and `changes` make: the changes are
+    /// applied once, by [`Scenario::from_toml_with`], which names a changed key in its errors.
     fn build(&self, changes: &[Override]) -> Result<Scenario, ScenarioError> {
-        let mut table = self.base_table.clone();
-        overrides::apply_to_table(&mut table, changes)?;
-        let text = toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let text =
+            toml::to_string(&self.base_table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
         Scenario::from_toml_with(&text, changes, "sweep key", &self.base_name, &self.base_dir)
     }
 
