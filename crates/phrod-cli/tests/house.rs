@@ -171,24 +171,22 @@ fn no_source_file_or_function_is_too_long() {
             too_long.push(format!("{rel}: {n} lines"));
         }
         for (name, line, lines) in functions(&text) {
+            if lines <= MAX_FUNCTION_LINES {
+                continue;
+            }
             let id = format!("{rel}: fn {name}");
-            let known = STILL_TOO_LONG.contains(&id.as_str());
-            if known {
+            if STILL_TOO_LONG.contains(&id.as_str()) {
                 seen.push(id);
-            }
-            if lines > MAX_FUNCTION_LINES && !known {
+            } else {
                 too_long.push(format!("{rel}:{line}: fn {name}, {lines} lines"));
-            }
-            if known && lines <= MAX_FUNCTION_LINES {
-                too_long.push(format!(
-                    "{rel}: fn {name} is {lines} lines now: take it off STILL_TOO_LONG"
-                ));
             }
         }
     }
     for known in STILL_TOO_LONG {
         if !seen.iter().any(|s| s == known) {
-            too_long.push(format!("{known}: not found, take it off STILL_TOO_LONG"));
+            too_long.push(format!(
+                "{known}: within {MAX_FUNCTION_LINES} lines now (or gone): take it off STILL_TOO_LONG"
+            ));
         }
     }
     assert!(
