@@ -399,7 +399,7 @@ fn main() -> ExitCode {
         Ok(()) if ui::stdout_failed() => ExitCode::FAILURE,
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", message(&e));
+            crate::ui::write_err_line(format_args!("error: {}", message(&e)));
             match interrupt::requested() {
                 Some(sig) => ExitCode::from((128 + sig) as u8),
                 None => ExitCode::FAILURE,

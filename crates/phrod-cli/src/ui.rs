@@ -62,16 +62,33 @@ macro_rules! outln {
 }
 pub(crate) use outln;
 
+/// Set once stderr could not be written: later lines are dropped.
+static STDERR_GONE: AtomicBool = AtomicBool::new(false);
+
+/// Write a line on stderr. Where stderr is gone (its reader closed the pipe, as in
+/// `phrod sweep ... 2>&1 | head -1`, or the disk is full) the line is dropped, and so are the
+/// later ones: there is nowhere left to say so, and the command goes on (`eprintln!` would
+/// panic). The exit code still tells how the command ended.
+pub fn write_err_line(line: std::fmt::Arguments) {
+    use std::io::Write;
+    if STDERR_GONE.load(Ordering::Relaxed) {
+        return;
+    }
+    if writeln!(std::io::stderr().lock(), "{line}").is_err() {
+        STDERR_GONE.store(true, Ordering::Relaxed);
+    }
+}
+
 /// A progress line on stderr (not with `--quiet`).
 pub fn progress_line(line: &str) {
     if !quiet() {
-        eprintln!("{line}");
+        write_err_line(format_args!("{line}"));
     }
 }
 
 /// A warning on stderr (always).
 pub fn warn(line: &str) {
-    eprintln!("warning: {line}");
+    write_err_line(format_args!("warning: {line}"));
 }
 
 /// Whether progress is drawn as a bar (stderr is a terminal and not `--quiet`).

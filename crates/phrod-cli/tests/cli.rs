@@ -771,3 +771,70 @@ fn a_closed_or_failing_stdout_is_not_a_panic() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// Progress, warnings and errors into a stderr whose reader has gone (`phrod sweep ... 2>&1 |
+/// head -1`) or that cannot be written (`/dev/full`) are dropped: no panic, the files
+/// complete, and the exit code still tells how the command ended (0 for a run that completed,
+/// 1 for a bad input).
+#[test]
+fn a_closed_or_full_stderr_is_not_a_panic() {
+    use std::process::Stdio;
+    let dir = tmp("closed-stderr");
+    // a step the check warns of (2 ms at the fiber's 84 Hz): a warning on stderr
+    std::fs::write(
+        dir.join("s.toml"),
+        SMALL.replace("dt_s = 1e-4", "dt_s = 1e-3"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("sweep.toml"),
+        "[sweep]\nbase = \"s.toml\"\nmetrics = [\"steps\"]\n[[axis]]\nkey = \"rod.length_m\"\nvalues = [0.029, 0.03, 0.031]\n",
+    )
+    .unwrap();
+    let closed_stderr = |args: &[&str]| {
+        let mut child = phrod()
+            .args(args)
+            .current_dir(&dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stderr.take());
+        child.wait().unwrap()
+    };
+    let full_stderr = |args: &[&str]| {
+        let full = std::fs::File::create("/dev/full").ok()?;
+        Some(
+            phrod()
+                .args(args)
+                .current_dir(&dir)
+                .stdout(Stdio::null())
+                .stderr(full)
+                .status()
+                .unwrap(),
+        )
+    };
+    for (args, code, files) in [
+        (
+            &["run", "s.toml", "--out", "run", "--no-plots"][..],
+            0,
+            "run/summary.json",
+        ),
+        (
+            &["sweep", "sweep.toml", "--out", "sweep"][..],
+            0,
+            "sweep/results.csv",
+        ),
+        (&["run", "missing.toml", "--out", "none"][..], 1, ""),
+    ] {
+        let runs: [&dyn Fn() -> Option<std::process::ExitStatus>; 2] =
+            [&|| Some(closed_stderr(args)), &|| full_stderr(args)];
+        for status in runs.iter().filter_map(|run| run()) {
+            assert_eq!(status.code(), Some(code), "{args:?}: {status:?}");
+            if !files.is_empty() {
+                assert!(dir.join(files).is_file(), "{args:?}: {files}");
+                std::fs::remove_dir_all(dir.join(files.split('/').next().unwrap())).unwrap();
+            }
+        }
+    }
+}
