@@ -460,3 +460,27 @@ values = [1000.0, 2000.0]
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("nowhere"), "{err}");
 }
+
+/// `--threads` is bounded: 0 or more than 1024 is one clear error naming the flag; a count
+/// above the points left to run starts no more workers than points (the 12-point sweep with
+/// `--threads 1000` records 12 threads and the same results as on one thread).
+#[test]
+fn the_thread_count_is_bounded() {
+    let dir = setup("threads", SPEC, BASE);
+    for bad in ["0", "10000"] {
+        let o = sweep(&dir, &format!("bad{bad}"), &["--threads", bad]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains("--threads") && err.trim().lines().count() == 1,
+            "{err}"
+        );
+    }
+    ok(&sweep(&dir, "many", &["--threads", "1000"]));
+    ok(&sweep(&dir, "one", &["--threads", "1"]));
+    assert_eq!(results(&dir, "many"), results(&dir, "one"));
+    let info: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("many").join("sweep.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(info["threads"], 12, "{info}");
+}

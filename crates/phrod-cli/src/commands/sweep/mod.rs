@@ -140,9 +140,13 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
     let threads = opts
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if threads == 0 {
-        bail!("--threads 0: expected the number of worker threads, at least 1");
+    if !(1..=MAX_THREADS).contains(&threads) {
+        bail!(
+            "--threads {threads}: expected the number of worker threads, 1 to {MAX_THREADS} (each point runs on one; more threads than cores only wait)"
+        );
     }
+    // (no more workers than points to run)
+    let threads = threads.min(todo.len().max(1));
     let in_shard = (0..sweep.len())
         .filter(|i| opts.shard.is_none_or(|s| s.holds(*i)))
         .count();
@@ -245,6 +249,9 @@ fn warn_first_point(sweep: &Sweep) {
         }
     }
 }
+
+/// Most worker threads a sweep may start (`--threads`).
+pub const MAX_THREADS: usize = 1024;
 
 /// Run `todo` on `threads` workers, appending every record to the store as it comes.
 fn execute(
