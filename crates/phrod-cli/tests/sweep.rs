@@ -484,3 +484,42 @@ fn the_thread_count_is_bounded() {
     .unwrap();
     assert_eq!(info["threads"], 12, "{info}");
 }
+
+/// A sweep killed outright (SIGKILL: an OOM kill, Slurm past its grace period, a dead node) at
+/// any moment, before its first point, during one, between two or in its final writes,
+/// resumes when run again and ends with the results.csv of an uninterrupted run, byte for
+/// byte: the sweep's identity (sweep.json) is on disk before its store, and the store keeps
+/// whole lines.
+#[test]
+fn a_sweep_killed_at_any_moment_resumes_to_the_same_results() {
+    // points of a few tens of milliseconds each, so that the kills fall within the sweep
+    let base = BASE.replace("duration_s = 0.02", "duration_s = 0.2");
+    let dir = setup("sigkill", SPEC, &base);
+    ok(&sweep(&dir, "whole", &["--threads", "1"]));
+    let whole = results(&dir, "whole");
+    let mut interrupted = 0;
+    for (k, delay_ms) in [0u64, 5, 15, 40, 80, 150, 250, 400].into_iter().enumerate() {
+        let out = format!("killed{k}");
+        let mut child = phrod()
+            .arg("sweep")
+            .arg(dir.join("spec.toml"))
+            .arg("--out")
+            .arg(dir.join(&out))
+            .args(["--no-plots", "-q", "--threads", "1"])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        let finished = child.try_wait().unwrap().is_some();
+        child.kill().ok();
+        child.wait().unwrap();
+        interrupted += usize::from(!finished);
+        ok(&sweep(&dir, &out, &["--threads", "1"]));
+        assert_eq!(results(&dir, &out), whole, "killed after {delay_ms} ms");
+    }
+    assert!(
+        interrupted >= 4,
+        "only {interrupted} of 8 kills fell within the sweep"
+    );
+}

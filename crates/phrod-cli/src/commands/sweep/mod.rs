@@ -132,11 +132,6 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     check_folder(out, &sweep)?;
     write_copies(out, &sweep)?;
-    let (mut store, mut records) = Store::open(&out.join(STORE))?;
-    let done: std::collections::HashSet<usize> = records.iter().map(|r| r.index).collect();
-    let todo: Vec<usize> = (0..sweep.len())
-        .filter(|i| opts.shard.is_none_or(|s| s.holds(*i)) && !done.contains(i))
-        .collect();
     let threads = opts
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -145,6 +140,24 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
             "--threads {threads}: expected the number of worker threads, 1 to {MAX_THREADS} (each point runs on one; more threads than cores only wait)"
         );
     }
+    let provenance = |threads: usize, wall: f64| Provenance {
+        spec_file: spec_path,
+        base_scenario: sweep.base_path().unwrap_or(Path::new(&sweep.spec.base)),
+        base_dir: sweep.base_dir(),
+        shard: opts.shard,
+        threads,
+        wall,
+    };
+    if !out.join("sweep.json").is_file() {
+        // the sweep's identity on disk before its store and its first point: a folder killed
+        // at any moment (SIGKILL, an OOM kill, a dead node) is recognized and resumed
+        finish(&sweep, out, &[], provenance(threads, 0.0), false)?;
+    }
+    let (mut store, mut records) = Store::open(&out.join(STORE))?;
+    let done: std::collections::HashSet<usize> = records.iter().map(|r| r.index).collect();
+    let todo: Vec<usize> = (0..sweep.len())
+        .filter(|i| opts.shard.is_none_or(|s| s.holds(*i)) && !done.contains(i))
+        .collect();
     // (no more workers than points to run)
     let threads = threads.min(todo.len().max(1));
     let in_shard = (0..sweep.len())
@@ -170,14 +183,7 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
         &sweep,
         out,
         &records,
-        Provenance {
-            spec_file: spec_path,
-            base_scenario: sweep.base_path().unwrap_or(Path::new(&sweep.spec.base)),
-            base_dir: sweep.base_dir(),
-            shard: opts.shard,
-            threads,
-            wall,
-        },
+        provenance(threads, wall),
         opts.plots && outcome.is_ok(),
     )?;
     outcome?;
