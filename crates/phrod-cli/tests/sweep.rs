@@ -523,3 +523,68 @@ fn a_sweep_killed_at_any_moment_resumes_to_the_same_results() {
         "only {interrupted} of 8 kills fell within the sweep"
     );
 }
+
+/// One writer per folder, and a store that holds only this sweep's points, each once: a
+/// second sweep into a folder another is writing is refused (it ran every point again and a
+/// rerun then wrote each twice), and a store edited to hold a point outside the sweep or one
+/// point twice is refused by resume and by merge, naming the point.
+#[test]
+fn a_folder_has_one_writer_and_a_store_only_its_own_points() {
+    let base = BASE.replace("duration_s = 0.02", "duration_s = 0.5");
+    let dir = setup("one-writer", SPEC, &base);
+    let mut first = phrod()
+        .arg("sweep")
+        .arg(dir.join("spec.toml"))
+        .arg("--out")
+        .arg(dir.join("shared"))
+        .args(["--no-plots", "-q", "--threads", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // wait until the first holds the folder
+    for _ in 0..200 {
+        if dir.join("shared/sweep.json").is_file() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let second = sweep(&dir, "shared", &["--threads", "1"]);
+    let running = first.try_wait().unwrap().is_none();
+    first.kill().ok();
+    first.wait().unwrap();
+    assert!(running, "the first sweep ended before the second started");
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        !second.status.success() && err.contains("another phrod sweep is writing"),
+        "{err}"
+    );
+    // the folder resumes once the first is gone
+    ok(&sweep(&dir, "shared", &["--threads", "1"]));
+    let store = dir.join("shared/points.jsonl");
+    let text = std::fs::read_to_string(&store).unwrap();
+    let first_line = text.lines().next().unwrap().to_string();
+    for (edit, needle) in [
+        (
+            first_line.replacen("\"index\":", "\"index\":9", 1),
+            "is not in the sweep",
+        ),
+        (first_line.clone(), "is stored twice"),
+    ] {
+        std::fs::write(&store, format!("{text}{edit}\n")).unwrap();
+        for o in [
+            sweep(&dir, "shared", &[]),
+            phrod()
+                .args(["sweep", "merge"])
+                .arg(dir.join("shared"))
+                .arg("--out")
+                .arg(dir.join("merged"))
+                .arg("--no-plots")
+                .output()
+                .unwrap(),
+        ] {
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(!o.status.success() && err.contains(needle), "{err}");
+        }
+    }
+}

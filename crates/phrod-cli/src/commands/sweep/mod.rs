@@ -130,6 +130,9 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
     let sweep = Sweep::load(spec_path)?;
     let out = &opts.out;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    // one writer per folder: the lock is the operating system's, released however the
+    // process ends (SIGKILL included)
+    let _lock = lock_folder(out)?;
     check_folder(out, &sweep)?;
     write_copies(out, &sweep)?;
     let threads = opts
@@ -154,6 +157,7 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
         finish(&sweep, out, &[], provenance(threads, 0.0), false)?;
     }
     let (mut store, mut records) = Store::open(&out.join(STORE))?;
+    check_store(&records, &sweep, &out.join(STORE))?;
     let done: std::collections::HashSet<usize> = records.iter().map(|r| r.index).collect();
     let todo: Vec<usize> = (0..sweep.len())
         .filter(|i| opts.shard.is_none_or(|s| s.holds(*i)) && !done.contains(i))
@@ -205,6 +209,52 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
         summary.invalid,
         out.join("results.csv").display()
     ));
+    Ok(())
+}
+
+/// Hold `out`'s lock (`.lock`, an advisory file lock) for the life of the returned file: a
+/// second `phrod sweep` into the same folder is refused instead of running every point again.
+fn lock_folder(out: &Path) -> Result<std::fs::File> {
+    let path = out.join(".lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("opening {}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => bail!(
+            "another phrod sweep is writing {}: wait for it to end, or choose another --out",
+            out.display()
+        ),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(e).with_context(|| format!("locking {}", path.display()))
+        }
+    }
+}
+
+/// Every stored point must belong to `sweep` and appear once: a store that was edited, or
+/// written by two runs at once, is refused with the line's point named.
+fn check_store(records: &[Record], sweep: &Sweep, path: &Path) -> Result<()> {
+    let mut seen = std::collections::HashSet::new();
+    for r in records {
+        if r.index >= sweep.len() {
+            bail!(
+                "{}: point {} is not in the sweep (it has {} points): the file was edited or belongs to another sweep",
+                path.display(),
+                r.index,
+                sweep.len()
+            );
+        }
+        if !seen.insert(r.index) {
+            bail!(
+                "{}: point {} is stored twice (two runs wrote the folder at once?): keep one line of it",
+                path.display(),
+                r.index
+            );
+        }
+    }
     Ok(())
 }
 
@@ -497,7 +547,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<()> {
             ),
             Some(_) => {}
         }
-        for r in results::read_store(&dir.join(STORE))? {
+        let stored = results::read_store(&dir.join(STORE))?;
+        if let Some((s, _)) = &sweep {
+            check_store(&stored, s, &dir.join(STORE))?;
+        }
+        for r in stored {
             if let Some(old) = by_index.get(&r.index) {
                 if (old.status, &old.metrics) != (r.status, &r.metrics) {
                     bail!(
