@@ -536,7 +536,7 @@ fn a_folder_has_one_writer_and_a_store_only_its_own_points() {
         .arg("sweep")
         .arg(dir.join("spec.toml"))
         .arg("--out")
-        .arg(dir.join("shared"))
+        .arg(dir.join("busy"))
         .args(["--no-plots", "-q", "--threads", "1"])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
@@ -544,12 +544,12 @@ fn a_folder_has_one_writer_and_a_store_only_its_own_points() {
         .unwrap();
     // wait until the first holds the folder
     for _ in 0..200 {
-        if dir.join("shared/sweep.json").is_file() {
+        if dir.join("busy/sweep.json").is_file() {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
-    let second = sweep(&dir, "shared", &["--threads", "1"]);
+    let second = sweep(&dir, "busy", &["--threads", "1"]);
     let running = first.try_wait().unwrap().is_none();
     first.kill().ok();
     first.wait().unwrap();
@@ -560,8 +560,8 @@ fn a_folder_has_one_writer_and_a_store_only_its_own_points() {
         "{err}"
     );
     // the folder resumes once the first is gone
-    ok(&sweep(&dir, "shared", &["--threads", "1"]));
-    let store = dir.join("shared/points.jsonl");
+    ok(&sweep(&dir, "busy", &["--threads", "1"]));
+    let store = dir.join("busy/points.jsonl");
     let text = std::fs::read_to_string(&store).unwrap();
     let first_line = text.lines().next().unwrap().to_string();
     for (edit, needle) in [
@@ -573,10 +573,10 @@ fn a_folder_has_one_writer_and_a_store_only_its_own_points() {
     ] {
         std::fs::write(&store, format!("{text}{edit}\n")).unwrap();
         for o in [
-            sweep(&dir, "shared", &[]),
+            sweep(&dir, "busy", &[]),
             phrod()
                 .args(["sweep", "merge"])
-                .arg(dir.join("shared"))
+                .arg(dir.join("busy"))
                 .arg("--out")
                 .arg(dir.join("merged"))
                 .arg("--no-plots")
