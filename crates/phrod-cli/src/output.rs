@@ -2,7 +2,7 @@
 //! warnings on stderr and the samples kept for the plots; JSON files and the removal of an
 //! earlier run's plots.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use phrod::rod::Shape;
 use phrod::run::Observer;
 use phrod::simulation::Sample;
@@ -106,17 +106,15 @@ pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
 /// names) and each of `plots` as .png and .svg, so that a folder never mixes two runs. Other
 /// files are left alone.
 pub fn clean(dir: &Path, files: &[&str], plots: &[&str]) -> Result<()> {
-    let names = files.iter().map(|f| f.to_string()).chain(
-        plots
-            .iter()
-            .flat_map(|p| [format!("{p}.png"), format!("{p}.svg")]),
-    );
-    for name in names {
-        let path = dir.join(&name);
-        if path.is_file() {
-            std::fs::remove_file(&path)
-                .with_context(|| format!("removing the earlier {}", path.display()))?;
-        }
-    }
-    Ok(())
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| f.to_string())
+        .chain(
+            plots
+                .iter()
+                .flat_map(|p| [format!("{p}.png"), format!("{p}.svg")]),
+        )
+        .collect();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    Ok(phrod::run::files::clean(dir, &names)?)
 }

@@ -82,12 +82,7 @@ fn the_net_stiffness_predicts_which_drawn_plants_the_loop_loses() {
 /// The summary without the keys that time the run (wall clock and what is derived from it).
 fn without_timing(mut v: serde_json::Value) -> serde_json::Value {
     if let Some(m) = v.as_object_mut() {
-        for key in [
-            "wall_seconds",
-            "preload_wall_seconds",
-            "microseconds_per_step",
-            "real_time_factor",
-        ] {
+        for key in phrod::run::RunSummary::TIMING_KEYS {
             assert!(m.remove(key).is_some(), "{key} missing");
         }
     }

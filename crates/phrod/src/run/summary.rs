@@ -159,6 +159,17 @@ pub struct RunSummary {
     pub warnings: Vec<String>,
 }
 
+impl RunSummary {
+    /// The keys of `summary.json` that time the run (wall clock and what is derived from
+    /// it): the ones two runs of one scenario may differ in.
+    pub const TIMING_KEYS: [&'static str; 4] = [
+        "wall_seconds",
+        "preload_wall_seconds",
+        "microseconds_per_step",
+        "real_time_factor",
+    ];
+}
+
 /// The controller's results (`summary.json` field `control`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControlSummary {

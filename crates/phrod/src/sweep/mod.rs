@@ -159,6 +159,8 @@ pub struct Sweep {
     spec_table: toml::Table,
     base_text: String,
     base_table: toml::Table,
+    /// `base_table` as text, written once: the text every point's overrides apply to.
+    base_table_text: String,
     base_name: String,
     base_dir: PathBuf,
     /// The base scenario's file, when the sweep was loaded from one.
@@ -245,10 +247,11 @@ impl Sweep {
         // the fingerprint: the parsed sweep file and base (comments and layout do not count);
         // the text parsed as a spec above, so it parses as a table
         let spec_table: toml::Table = toml::from_str(spec_text).unwrap_or_default();
+        let base_table_text = toml::to_string(&base_table).unwrap_or_default();
         let canon = format!(
             "{}\n--\n{}",
             toml::to_string(&spec_table).unwrap_or_default(),
-            toml::to_string(&base_table).unwrap_or_default()
+            base_table_text
         );
         let fingerprint = format!("{:016x}", fnv1a(canon.as_bytes()));
         let strata = match &spec.random {
@@ -277,6 +280,7 @@ impl Sweep {
             spec_table,
             base_text: base_text.to_string(),
             base_table,
+            base_table_text,
             base_name: base_name.to_string(),
             base_dir: base_dir.to_path_buf(),
             base_path: None,
@@ -459,9 +463,13 @@ impl Sweep {
     /// The scenario the base (with the sweep's `set`) and `changes` make: the changes are
     /// applied once, by [`Scenario::from_toml_with`], which names a changed key in its errors.
     fn build(&self, changes: &[Override]) -> Result<Scenario, ScenarioError> {
-        let text =
-            toml::to_string(&self.base_table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
-        Scenario::from_toml_with(&text, changes, "sweep key", &self.base_name, &self.base_dir)
+        Scenario::from_toml_with(
+            &self.base_table_text,
+            changes,
+            "sweep key",
+            &self.base_name,
+            &self.base_dir,
+        )
     }
 
     /// The scenario of point `index`.
