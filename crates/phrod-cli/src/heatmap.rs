@@ -61,9 +61,7 @@ pub fn short(v: f64) -> String {
     }
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("{e:?}")
-}
+use crate::plot::drawing_error as err;
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, map: &HeatMap) -> Result<()>
 where
@@ -173,12 +171,15 @@ pub fn write(map: &HeatMap, stem: &Path) -> Result<()> {
     crate::plot::register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
+    const SIZE: (u32, u32) = (960, 600);
+    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     draw(
-        BitMapBackend::new(&png, (960, 600)).into_drawing_area(),
+        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
         map,
     )
-    .with_context(|| format!("writing {}", png.display()))?;
-    draw(SVGBackend::new(&svg, (960, 600)).into_drawing_area(), map)
+    .with_context(|| format!("drawing {}", png.display()))?;
+    crate::plot::write_png(&png, SIZE, &rgb)?;
+    draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), map)
         .with_context(|| format!("writing {}", svg.display()))?;
     Ok(())
 }

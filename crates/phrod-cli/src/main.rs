@@ -38,7 +38,7 @@ enum Command {
         /// The scenario file (TOML; see docs/scenarios.md).
         scenario: PathBuf,
         /// Output folder (created if missing).
-        #[arg(long, default_value = "out/run")]
+        #[arg(long, short = 'o', default_value = "out/run")]
         out: PathBuf,
         /// Skip the plots.
         #[arg(long)]
@@ -119,7 +119,7 @@ enum Command {
     #[command(after_help = "Example:\n  phrod reproduce --out out")]
     Reproduce {
         /// Output folder.
-        #[arg(long, default_value = "out")]
+        #[arg(long, short = 'o', default_value = "out")]
         out: PathBuf,
     },
     /// Frequency response (Bode) of tip and piezo per volt, and the coupled modes.
@@ -130,7 +130,7 @@ enum Command {
         /// A scenario with a [piezo] table.
         scenario: PathBuf,
         /// Output folder.
-        #[arg(long, default_value = "out/bode")]
+        #[arg(long, short = 'o', default_value = "out/bode")]
         out: PathBuf,
         /// Lowest frequency, Hz.
         #[arg(long, default_value_t = 1.0)]
@@ -155,7 +155,7 @@ enum Command {
         /// The scenario file.
         scenario: PathBuf,
         /// Output folder.
-        #[arg(long, default_value = "out/linear")]
+        #[arg(long, short = 'o', default_value = "out/linear")]
         out: PathBuf,
         /// Linearize about the static equilibrium of [initial] (a rod alone) instead of rest.
         #[arg(long)]
@@ -176,7 +176,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Also write margins.json and the locus plots into this folder.
-        #[arg(long)]
+        #[arg(long, short = 'o')]
         out: Option<PathBuf>,
         /// Override a scenario key by its dotted path, as if it stood in the file (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -190,7 +190,7 @@ enum Command {
         /// A folder written by `phrod run` (shapes.csv, trajectory.csv).
         run_dir: PathBuf,
         /// The GIF to write (default: RUN_DIR/animation.gif).
-        #[arg(long)]
+        #[arg(long, short = 'o')]
         out: Option<PathBuf>,
         /// Lateral exaggeration of the side views (default: the largest deflection shows as a
         /// tenth of the length).
@@ -208,7 +208,7 @@ enum Command {
         /// The identification config (experiments, data, parameters; see docs/identify.md).
         config: PathBuf,
         /// Output folder.
-        #[arg(long, default_value = "out/identify")]
+        #[arg(long, short = 'o', default_value = "out/identify")]
         out: PathBuf,
     },
     /// Simulate a scenario and write noisy synthetic measurements (CSV) for identification.
@@ -219,7 +219,7 @@ enum Command {
         /// The scenario file.
         scenario: PathBuf,
         /// The CSV to write.
-        #[arg(long)]
+        #[arg(long, short = 'o')]
         out: PathBuf,
         /// Signals: tip_x, tip_y, piezo_x, piezo_y (comma separated).
         #[arg(long, default_value = "tip_x")]
@@ -248,7 +248,7 @@ enum Command {
         #[arg(required = true)]
         spec: Option<PathBuf>,
         /// Output folder; a rerun into the same folder skips the points already done.
-        #[arg(long, default_value = "out/sweep")]
+        #[arg(long, short = 'o', default_value = "out/sweep")]
         out: PathBuf,
         /// Worker threads (default: every core).
         #[arg(long)]
@@ -284,7 +284,7 @@ enum SweepAction {
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
         /// The merged folder.
-        #[arg(long)]
+        #[arg(long, short = 'o')]
         out: PathBuf,
         /// Skip the plots.
         #[arg(long)]
@@ -292,8 +292,19 @@ enum SweepAction {
     },
 }
 
+/// The command line, with negative numbers taken as values (`--radius -1e-5`) by every
+/// subcommand.
+fn parse() -> Cli {
+    use clap::{CommandFactory, FromArgMatches};
+    let command = Cli::command().mut_subcommands(|c| {
+        c.allow_negative_numbers(true)
+            .mut_subcommands(|c| c.allow_negative_numbers(true))
+    });
+    Cli::from_arg_matches(&command.get_matches()).unwrap_or_else(|e| e.exit())
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = parse();
     ui::set_quiet(cli.quiet);
     interrupt::install();
     let result = match cli.command {

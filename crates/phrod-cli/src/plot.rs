@@ -155,8 +155,33 @@ fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo / 1.2, hi * 1.2)
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("{e:?}")
+fn err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> anyhow::Error {
+    drawing_error(e)
+}
+
+/// A drawing's error as one line. Bitmaps are drawn into memory and written by
+/// [`write_png`], so the only backend errors left are the SVG writer's (an I/O error's text).
+pub fn drawing_error<E: std::error::Error + Send + Sync>(
+    e: DrawingAreaErrorKind<E>,
+) -> anyhow::Error {
+    match e {
+        DrawingAreaErrorKind::BackendError(b) => anyhow::anyhow!("{b}"),
+        DrawingAreaErrorKind::SharingError => anyhow::anyhow!("the drawing area is in use"),
+        DrawingAreaErrorKind::LayoutError => anyhow::anyhow!("the plot's layout does not fit"),
+    }
+}
+
+/// Write an RGB buffer of `size` (width, height) as an 8-bit PNG.
+pub fn write_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> Result<()> {
+    let context = || format!("writing {}", path.display());
+    let file = std::fs::File::create(path).with_context(context)?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().with_context(context)?;
+    writer.write_image_data(rgb).with_context(context)?;
+    writer.finish().with_context(context)?;
+    Ok(())
 }
 
 /// The corner of the plot where the fewest points lie, for the legend.
@@ -332,12 +357,14 @@ pub fn write(plot: &Plot, stem: &Path) -> Result<()> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
+    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     draw(
-        BitMapBackend::new(&png, SIZE).into_drawing_area(),
+        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
         plot,
         true,
     )
-    .with_context(|| format!("writing {}", png.display()))?;
+    .with_context(|| format!("drawing {}", png.display()))?;
+    write_png(&png, SIZE, &rgb)?;
     draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), plot, false)
         .with_context(|| format!("writing {}", svg.display()))?;
     Ok(())

@@ -838,3 +838,115 @@ fn a_closed_or_full_stderr_is_not_a_panic() {
         }
     }
 }
+
+/// Every command with both stdout and stderr closed, then both on `/dev/full`: it exits 0
+/// with its files complete or 1, never with a panic (exit code 101) or a signal. (`reproduce`
+/// is its runs' and plots', and `bench` prints through the same writer after 10 s of timing:
+/// both are left out for the suite's time.)
+#[test]
+fn every_command_survives_closed_and_full_pipes() {
+    use std::process::Stdio;
+    let dir = tmp("every-command-pipes");
+    std::fs::write(dir.join("s.toml"), SMALL).unwrap();
+    let driven = format!(
+        "{SMALL}[piezo]\npreset = \"paper\"\n[voltage]\nx = {{ kind = \"sine\", amplitude = 10.0, frequency_hz = 100.0 }}\n"
+    )
+    .replace("[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n", "");
+    std::fs::write(dir.join("d.toml"), driven).unwrap();
+    std::fs::write(
+        dir.join("sweep.toml"),
+        "[sweep]\nbase = \"s.toml\"\nmetrics = [\"steps\"]\n[[axis]]\nkey = \"rod.length_m\"\nvalues = [0.029, 0.031]\n",
+    )
+    .unwrap();
+    let control = example("paper/fig12_setpoint_2d.toml");
+    let control = control.to_str().unwrap();
+    let identify = example("identify/piezo_step.toml");
+    let identify = identify.to_str().unwrap();
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["run", "s.toml", "--out", "run"],
+            &["run/summary.json", "run/energy.png"],
+        ),
+        (&["modes", "s.toml"], &[]),
+        (&["statics", "s.toml"], &[]),
+        (
+            &["drive", "d.toml", "--frequency", "100", "--radius", "1e-6"],
+            &[],
+        ),
+        (&["bode", "d.toml", "--out", "bode"], &["bode/bode.json"]),
+        (
+            &["linearize", "d.toml", "--out", "lin"],
+            &["lin/linearization.json"],
+        ),
+        (
+            &[
+                "margins",
+                control,
+                "--set",
+                "discretization.cells=6",
+                "--out",
+                "margins",
+            ],
+            &[],
+        ),
+        (&["synthesize", "s.toml", "--out", "syn.csv"], &["syn.csv"]),
+        (
+            &["sweep", "sweep.toml", "--out", "sweep"],
+            &["sweep/results.csv"],
+        ),
+        (
+            &["identify", identify, "--out", "identify"],
+            &["identify/report.json"],
+        ),
+        (&["animate", "anim", "--out", "a.gif"], &["a.gif"]),
+    ];
+    // (animate reads a run with snapshots)
+    let o = phrod()
+        .args(["run", "s.toml", "--out", "anim", "--no-plots", "-q"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    for (args, files) in cases {
+        for mode in ["closed", "full"] {
+            let mut cmd = phrod();
+            cmd.args(*args).current_dir(&dir);
+            let status = if mode == "closed" {
+                let mut child = cmd
+                    .stdout(Stdio::piped())
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap();
+                drop(child.stdout.take());
+                drop(child.stderr.take());
+                child.wait().unwrap()
+            } else {
+                let Ok(full) = std::fs::File::create("/dev/full") else {
+                    continue;
+                };
+                cmd.stdout(full.try_clone().unwrap())
+                    .stderr(full)
+                    .status()
+                    .unwrap()
+            };
+            let code = status.code();
+            assert!(
+                matches!(code, Some(0) | Some(1)),
+                "{args:?} with {mode} pipes: {status:?}"
+            );
+            if code == Some(0) {
+                for f in *files {
+                    assert!(dir.join(f).is_file(), "{args:?} with {mode} pipes: no {f}");
+                }
+            }
+            for f in *files {
+                let top = dir.join(f.split('/').next().unwrap());
+                if top.is_dir() {
+                    std::fs::remove_dir_all(&top).unwrap();
+                } else if top.is_file() {
+                    std::fs::remove_file(&top).unwrap();
+                }
+            }
+        }
+    }
+}

@@ -13,10 +13,15 @@ use pyo3::types::PyDict;
 pub(crate) fn modes<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
-    count: usize,
+    count: i64,
     preloaded: bool,
     set: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let count = usize::try_from(count).map_err(|_| {
+        bad(format!(
+            "modes: count must be a whole number >= 0, got {count}"
+        ))
+    })?;
     guarded(|| {
         let s = scenario_with(scenario, set)?;
         let modes = py

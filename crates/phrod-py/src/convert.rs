@@ -10,9 +10,27 @@ use std::path::{Path, PathBuf};
 
 use crate::bad;
 
+/// Deepest nesting of tables and lists in a scenario given as a dict (a scenario file nests
+/// four deep; a dict that contains itself would recurse forever).
+pub(crate) const MAX_DEPTH: usize = 32;
+
 /// A Python value as a TOML value (`at` names the key for the error message).
 pub(crate) fn to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
+    to_toml_at(obj, at, 0)
+}
+
+fn to_toml_at(obj: &Bound<'_, PyAny>, at: &str, depth: usize) -> PyResult<toml::Value> {
     use toml::Value;
+    if depth > MAX_DEPTH {
+        return Err(bad(format!(
+            "scenario key `{at}`: nested more than {MAX_DEPTH} deep (does a dict or list contain itself?)"
+        )));
+    }
+    if obj.is_none() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "scenario key `{at}`: None is not a value; leave the key out to use its default"
+        )));
+    }
     if obj.is_instance_of::<PyBool>() {
         return Ok(Value::Boolean(obj.extract::<bool>()?));
     }
@@ -42,17 +60,14 @@ pub(crate) fn to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value>
             } else {
                 format!("{at}.{key}")
             };
-            if v.is_none() {
-                continue;
-            }
-            table.insert(key, to_toml(&v, &path)?);
+            table.insert(key, to_toml_at(&v, &path, depth + 1)?);
         }
         return Ok(Value::Table(table));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let mut items = Vec::new();
         for (i, v) in obj.try_iter()?.enumerate() {
-            items.push(to_toml(&v?, &format!("{at}[{i}]"))?);
+            items.push(to_toml_at(&v?, &format!("{at}[{i}]"), depth + 1)?);
         }
         return Ok(Value::Array(items));
     }
@@ -60,10 +75,10 @@ pub(crate) fn to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value>
     if obj.hasattr("tolist")? {
         let plain = obj.call_method0("tolist")?;
         if !plain.is(obj) {
-            return to_toml(&plain, at);
+            return to_toml_at(&plain, at, depth + 1);
         }
     }
-    Err(bad(format!(
+    Err(pyo3::exceptions::PyTypeError::new_err(format!(
         "scenario key `{at}`: a {} cannot be written in a scenario (use numbers, strings, lists and dicts)",
         obj.get_type().name()?
     )))
@@ -102,10 +117,11 @@ pub(crate) fn scenario_with(
 ) -> PyResult<Scenario> {
     let changes = overrides_of(set)?;
     if let Ok(d) = obj.cast::<PyDict>() {
-        let value = to_toml(d.as_any(), "")?;
-        let text = toml::to_string(&value).map_err(bad)?;
-        let text = phrod::scenario::overrides::apply(&text, &changes).map_err(bad)?;
-        return Scenario::from_toml_in(&text, "scenario", Path::new(".")).map_err(bad);
+        let toml::Value::Table(mut table) = to_toml(d.as_any(), "")? else {
+            unreachable!("a dict is a table")
+        };
+        phrod::scenario::overrides::apply_to_table(&mut table, &changes).map_err(bad)?;
+        return Scenario::from_table(&table, "scenario", Path::new(".")).map_err(bad);
     }
     let path: PathBuf = obj.extract().map_err(|_| {
         bad(format!(
@@ -116,7 +132,74 @@ pub(crate) fn scenario_with(
                 .unwrap_or_default()
         ))
     })?;
-    Scenario::load_with(&path, &changes).map_err(bad)
+    Scenario::load_with(&path, &changes).map_err(scenario_error)
+}
+
+/// A scenario's error as Python's: a missing file is a `FileNotFoundError`, anything else a
+/// `PhrodError`.
+pub(crate) fn scenario_error(e: phrod::scenario::ScenarioError) -> PyErr {
+    use phrod::scenario::ScenarioError;
+    match &e {
+        ScenarioError::Io { path, source } if source.kind() == std::io::ErrorKind::NotFound => {
+            pyo3::exceptions::PyFileNotFoundError::new_err(format!(
+                "scenario file {path} does not exist"
+            ))
+        }
+        ScenarioError::Io { path, source } => {
+            bad(format!("cannot read scenario file {path}: {source}"))
+        }
+        _ => bad(e),
+    }
+}
+
+/// `N` numbers from a Python sequence (a tuple, a list, a numpy array) named `name` in the
+/// messages: a `TypeError` for anything else, a text included (it is a sequence of letters).
+pub(crate) fn numbers<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    use pyo3::exceptions::PyTypeError;
+    let kind = || {
+        obj.get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_default()
+    };
+    let wanted = || {
+        PyTypeError::new_err(format!(
+            "{name} must be {N} numbers (a tuple, list or array), got a {}",
+            kind()
+        ))
+    };
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<pyo3::types::PyBytes>() {
+        return Err(wanted());
+    }
+    let items: Vec<Bound<'_, PyAny>> = obj
+        .try_iter()
+        .map_err(|_| wanted())?
+        .collect::<PyResult<_>>()?;
+    if items.len() != N {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be {N} numbers, got {} ({})",
+            items.len(),
+            kind()
+        )));
+    }
+    let mut out = [0.0; N];
+    for (i, item) in items.iter().enumerate() {
+        if item.is_instance_of::<PyBool>() {
+            return Err(PyTypeError::new_err(format!(
+                "{name}[{i}] must be a number, got a bool"
+            )));
+        }
+        out[i] = item.extract::<f64>().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "{name}[{i}] must be a number, got a {}",
+                item.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
+            ))
+        })?;
+    }
+    Ok(out)
 }
 
 pub(crate) fn array<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {

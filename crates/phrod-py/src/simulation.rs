@@ -1,6 +1,6 @@
 //! `phrod.Simulation` and `phrod.State`: the stepping simulation and its checkpoints.
 
-use crate::convert::{array, points, scenario_with};
+use crate::convert::{array, numbers, points, scenario_with};
 use crate::{bad, guarded};
 use numpy::PyArray1;
 use phrod::simulation::Sample;
@@ -80,9 +80,9 @@ impl PySimulation {
     #[pyo3(signature = (voltage=None, tip_force=None, piezo_force=None))]
     fn step(
         &mut self,
-        voltage: Option<[f64; 2]>,
-        tip_force: Option<[f64; 3]>,
-        piezo_force: Option<[f64; 2]>,
+        voltage: Option<&Bound<'_, PyAny>>,
+        tip_force: Option<&Bound<'_, PyAny>>,
+        piezo_force: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         guarded(|| {
             self.set(voltage, tip_force, piezo_force)?;
@@ -94,9 +94,9 @@ impl PySimulation {
     #[pyo3(signature = (voltage=None, tip_force=None, piezo_force=None))]
     fn set_inputs(
         &mut self,
-        voltage: Option<[f64; 2]>,
-        tip_force: Option<[f64; 3]>,
-        piezo_force: Option<[f64; 2]>,
+        voltage: Option<&Bound<'_, PyAny>>,
+        tip_force: Option<&Bound<'_, PyAny>>,
+        piezo_force: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         self.set(voltage, tip_force, piezo_force)
     }
@@ -261,10 +261,18 @@ impl PySimulation {
 impl PySimulation {
     fn set(
         &mut self,
-        voltage: Option<[f64; 2]>,
-        tip_force: Option<[f64; 3]>,
-        piezo_force: Option<[f64; 2]>,
+        voltage: Option<&Bound<'_, PyAny>>,
+        tip_force: Option<&Bound<'_, PyAny>>,
+        piezo_force: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
+        // (every argument read before any is set: a bad one changes nothing)
+        let voltage = voltage.map(|v| numbers::<2>(v, "voltage")).transpose()?;
+        let tip_force = tip_force
+            .map(|v| numbers::<3>(v, "tip_force"))
+            .transpose()?;
+        let piezo_force = piezo_force
+            .map(|v| numbers::<2>(v, "piezo_force"))
+            .transpose()?;
         if let Some(v) = voltage {
             self.inner.set_voltage(v).map_err(sim_err)?;
         }

@@ -151,13 +151,13 @@ def test_errors_are_python_exceptions_that_name_the_field():
         sim.step(voltage=(math.nan, 0.0))
     with pytest.raises(phrod.PhrodError, match="state has 3 entries"):
         sim.state = np.zeros(3)
-    with pytest.raises(phrod.PhrodError, match="cannot read scenario file"):
+    with pytest.raises(FileNotFoundError, match="no/such/file.toml"):
         phrod.Simulation.from_toml("no/such/file.toml")
     with pytest.raises(phrod.PhrodError, match="piezo"):
         phrod.bode({"rod": {"preset": "paper_fiber"}})
     with pytest.raises(phrod.PhrodError, match="points"):
         phrod.bode(small_scanner(), points=1)
-    with pytest.raises(phrod.PhrodError, match="set"):
+    with pytest.raises(TypeError, match="set"):
         phrod.run({"rod": {"preset": "paper_fiber"}, "thing": {1, 2}})
     fixed = phrod.Simulation.from_dict({"rod": {"preset": "paper_fiber"}})
     with pytest.raises(phrod.PhrodError, match="piezo tube"):

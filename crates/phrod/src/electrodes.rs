@@ -117,6 +117,20 @@ pub fn drive_for_tip(
         (g[1][1] * z[0] - g[0][1] * z[1]) / det,
         (g[0][0] * z[1] - g[1][0] * z[0]) / det,
     ];
+    // the amplifier clips at its saturation: a drive beyond it would not give the motion
+    let saturation = scenario
+        .drive
+        .as_ref()
+        .map_or(f64::INFINITY, |d| d.saturation_v);
+    let applied = v.map(|c| gain * c.norm());
+    let worst = applied[0].max(applied[1]);
+    if worst > saturation {
+        let axis = if applied[0] >= applied[1] { "x" } else { "y" };
+        return Err(AnalysisError::Failed(format!(
+            "the tip motion needs {worst:.4} V applied on {axis}, beyond piezo.saturation_v = {saturation} V: ask for at most {:.4} of it (the response is linear)",
+            saturation / worst
+        )));
+    }
     Ok(VirtualDrive {
         frequency_hz,
         response_frequency_hz: warped,

@@ -227,12 +227,8 @@ fn scanner_operating(
             }
         }
         _ => {
-            for (name, unit) in [
-                ("tube_p1", "m"),
-                ("tube_m1", "kg m/s"),
-                ("tube_p2", "m"),
-                ("tube_m2", "kg m/s"),
-            ] {
+            let tube = &scenario.drive.as_ref().expect("a scanner has a drive").tube;
+            for (name, unit) in tube.state_names() {
                 states.push(signal(name, unit));
             }
             states.extend(rod_states(plant.rod()));

@@ -540,21 +540,26 @@ pub fn read_table(
             .find(|&i| i != ti)
             .ok_or_else(|| err_at_header("needs a value column besides `time_s`".into()))?,
     };
+    if let Some(h) = repeated_column(&headers) {
+        return Err(err_at_header(format!("column `{h}` appears twice")));
+    }
     let (mut ts, mut vs) = (Vec::new(), Vec::new());
     for rec in reader.records() {
-        let line = record_line(text, &rec);
-        let rec = rec.map_err(|e| err(line, csv_message(&e)))?;
+        // (the line is counted only for a message: reading stays linear)
+        let byte = record_byte(&rec);
+        let line = || byte.map_or(0, |b| physical_line(text, b));
+        let rec = rec.map_err(|e| err(line(), csv_message(&e)))?;
         let parse = |i: usize, name: &str| -> Result<f64, SignalError> {
             let s = rec
                 .get(i)
-                .ok_or_else(|| err(line, format!("missing `{name}`")))?;
+                .ok_or_else(|| err(line(), format!("missing `{name}`")))?;
             let v: f64 = s
                 .parse()
-                .map_err(|_| err(line, format!("`{name}` = \"{s}\" is not a number")))?;
+                .map_err(|_| err(line(), format!("`{name}` = \"{s}\" is not a number")))?;
             if v.is_finite() {
                 Ok(v)
             } else {
-                Err(err(line, format!("`{name}` = {s} is not finite")))
+                Err(err(line(), format!("`{name}` = {s} is not finite")))
             }
         };
         let t = parse(ti, "time_s")?;
@@ -562,7 +567,7 @@ pub fn read_table(
         if let Some(&prev) = ts.last() {
             if t <= prev {
                 return Err(err(
-                    line,
+                    line(),
                     format!("time_s = {t} does not increase (previous {prev})"),
                 ));
             }
@@ -630,19 +635,23 @@ pub(crate) fn csv_message(e: &csv::Error) -> String {
     }
 }
 
-/// The physical line (1-based, blank lines counted) of a record the CSV reader returned, or of
-/// the record its error is about; 0 when the reader gives no position.
-pub(crate) fn record_line(text: &str, rec: &Result<csv::StringRecord, csv::Error>) -> usize {
-    let byte = match rec {
-        Ok(r) => r.position().map(|p| p.byte()),
-        Err(e) => e.position().map(|p| p.byte()),
-    };
-    byte.map_or(0, |b| physical_line(text, b as usize))
+/// The byte at which a record the CSV reader returned (or its error) starts.
+pub(crate) fn record_byte(rec: &Result<csv::StringRecord, csv::Error>) -> Option<usize> {
+    match rec {
+        Ok(r) => r.position().map(|p| p.byte() as usize),
+        Err(e) => e.position().map(|p| p.byte() as usize),
+    }
+}
+
+/// The first column name a header repeats, if any (a repeated column would count twice).
+pub(crate) fn repeated_column(headers: &csv::StringRecord) -> Option<&str> {
+    let mut seen = std::collections::HashSet::new();
+    headers.iter().find(|h| !seen.insert(*h))
 }
 
 /// The 1-based line of the record that starts at or after `byte`, past the blank lines the
 /// CSV reader skips.
-fn physical_line(text: &str, byte: usize) -> usize {
+pub(crate) fn physical_line(text: &str, byte: usize) -> usize {
     let bytes = text.as_bytes();
     let mut at = byte.min(bytes.len());
     while at < bytes.len() && (bytes[at] == b'\n' || bytes[at] == b'\r') {

@@ -158,3 +158,58 @@ fn every_sweep_key_is_documented() {
         .collect();
     assert!(missing.is_empty(), "undocumented sweep keys: {missing:?}");
 }
+
+/// docs/scenarios.md's table of limits holds the code's constants: a limit changed in one
+/// place and not the other fails here.
+#[test]
+fn the_limits_table_is_the_code() {
+    let doc = std::fs::read_to_string(root().join("docs/scenarios.md")).unwrap();
+    let rows: std::collections::HashMap<String, String> = doc
+        .lines()
+        .filter(|l| l.starts_with("| "))
+        .filter_map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            (cells.len() >= 4).then(|| (cells[1].to_string(), cells[2].to_string()))
+        })
+        .collect();
+    use phrod::scenario as s;
+    let expected: &[(&str, f64)] = &[
+        ("time steps (`duration_s / dt_s`)", s::MAX_STEPS as f64),
+        ("cells times steps", s::MAX_CELL_STEPS as f64),
+        ("`discretization.cells`", s::MAX_CELLS as f64),
+        (
+            "cells of a static preload of a clamped rod",
+            s::MAX_STATIC_CELLS as f64,
+        ),
+        ("`static_increments` times cells^3", s::MAX_STATIC_WORK),
+        (
+            "`solver.static_increments`",
+            s::MAX_STATIC_INCREMENTS as f64,
+        ),
+        ("`solver.max_iterations`", s::MAX_NEWTON_ITERATIONS as f64),
+        ("`solver.rtol`", s::MAX_RTOL),
+        ("`solver.energy_rtol`", s::MAX_ENERGY_RTOL),
+        ("`time.auto_modes`", s::MAX_AUTO_MODES as f64),
+        (
+            "cells of a modal analysis or frequency response",
+            phrod::plant::MAX_MODAL_CELLS as f64,
+        ),
+        ("`control.delay_samples`", s::MAX_DELAY_SAMPLES as f64),
+        (
+            "regulator frequencies per axis",
+            s::MAX_REGULATOR_FREQUENCIES as f64,
+        ),
+        ("`[[rod.segment]]` entries", phrod::rod::MAX_SEGMENTS as f64),
+        (
+            "pixels of an `imaging.target` PNG",
+            phrod::imaging::MAX_PIXELS as f64,
+        ),
+    ];
+    for (row, value) in expected {
+        let cell = rows
+            .get(*row)
+            .unwrap_or_else(|| panic!("docs/scenarios.md has no limit row `{row}`"));
+        let given: f64 = cell.parse().unwrap_or_else(|_| panic!("{row}: {cell}"));
+        assert_eq!(given, *value, "docs/scenarios.md: {row}");
+    }
+}

@@ -92,6 +92,10 @@ const VALUES: &[&str] = &[
     "idapbc",
     "\"../escaped\"",
     "[nan, 0.0, 0.0]",
+    "1e-300",
+    "[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+    "\"auto\"",
+    "4294967296",
 ];
 
 /// One mutation of `text`: replace the value of line `line`, delete or duplicate the line, or
@@ -126,7 +130,21 @@ fn mutate(text: &str, kind: usize, line: usize, value: usize) -> String {
 /// A message a user reads: one line, no Rust words.
 fn readable(msg: &str) {
     assert!(!msg.contains('\n'), "more than one line: {msg}");
-    for word in ["f64", "usize", "i64", "Some(", "None", "panicked", "unwrap"] {
+    for word in [
+        "f64",
+        "usize",
+        "i64",
+        "Some(",
+        "None",
+        "panicked",
+        "unwrap",
+        "struct ",
+        "enum ",
+        "Os {",
+        "ChunkType",
+        "IOError",
+        "kind:",
+    ] {
         assert!(!msg.contains(word), "Rust word `{word}` in: {msg}");
     }
 }
@@ -189,15 +207,87 @@ fn exercise(text: &str, dir: &Path) {
                 if let Err(e) = phrod::analysis::statics(&s) {
                     readable(&e.to_string());
                 }
-            } else if let Err(e) = phrod::analysis::bode(&s, 1.0, 1000.0, 8) {
-                readable(&e.to_string());
+            } else {
+                if let Err(e) = phrod::analysis::bode(&s, 1.0, 1000.0, 8) {
+                    readable(&e.to_string());
+                }
+                // a linear model names every one of its states
+                match phrod::linear::linearize(&s, false) {
+                    Ok(lin) => {
+                        assert_eq!(lin.states.len(), lin.a.nrows());
+                        assert!((0..lin.a.nrows()).all(|i| lin.a[(i, i)].is_finite()));
+                    }
+                    Err(e) => readable(&e.to_string()),
+                }
             }
         }
     }
 }
 
+/// A small PNG: `w` x `h` grey pixels.
+fn png_bytes(w: u32, h: u32) -> Vec<u8> {
+    let mut out = Vec::new();
+    let mut e = png::Encoder::new(&mut out, w, h);
+    e.set_color(png::ColorType::Grayscale);
+    e.set_depth(png::BitDepth::Eight);
+    let mut writer = e.write_header().unwrap();
+    let data: Vec<u8> = (0..w * h).map(|i| (i * 37 % 256) as u8).collect();
+    writer.write_image_data(&data).unwrap();
+    writer.finish().unwrap();
+    out
+}
+
+/// A PNG whose header claims a size beyond the limit (a decompression bomb: its few bytes
+/// would inflate to gigabytes) is refused from its header, before any pixel is decoded.
+#[test]
+fn a_png_bomb_is_refused_from_its_header() {
+    let mut bytes = png_bytes(4, 4);
+    // IHDR's width and height, then its CRC (the header chunk starts at byte 8)
+    bytes[16..20].copy_from_slice(&100_000u32.to_be_bytes());
+    bytes[20..24].copy_from_slice(&100_000u32.to_be_bytes());
+    let crc = png_crc(&bytes[12..29]);
+    bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+    let e = phrod::imaging::Gray::from_png(&bytes).unwrap_err();
+    assert!(e.contains("100000 x 100000"), "{e}");
+    readable(&e);
+}
+
+/// CRC-32 of PNG chunks (ISO 3309).
+fn png_crc(data: &[u8]) -> u32 {
+    let mut c = 0xffff_ffffu32;
+    for b in data {
+        c ^= *b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xedb8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Mutated PNG bytes read to an image within the size limit or a one-line error in words.
+    #[test]
+    fn mutated_pngs_never_panic(w in 1u32..40, h in 1u32..40, at in 0usize..4000, byte in 0u8..=255, cut in 0usize..4000) {
+        let mut bytes = png_bytes(w, h);
+        let n = bytes.len();
+        bytes[at % n] = byte;
+        if cut % 3 == 0 {
+            bytes.truncate(cut % n);
+        }
+        match phrod::imaging::Gray::from_png(&bytes) {
+            Ok(g) => {
+                assert!(g.width * g.height <= phrod::imaging::MAX_PIXELS);
+                assert!(g.pixels.iter().all(|p| (0.0..=1.0).contains(p)));
+            }
+            Err(e) => readable(&e),
+        }
+    }
 
     #[test]
     fn mutated_example_scenarios_never_panic(file in 0usize..64, kind in 0usize..5, line in 0usize..200, value in 0usize..64, kind2 in 0usize..5, line2 in 0usize..200, value2 in 0usize..64) {

@@ -177,3 +177,31 @@ fn virtual_electrodes_undo_the_whirl() {
     assert!(hi < 1.01 * radius && lo > 0.99 * radius, "{lo} {hi}");
     assert!(uhi - ulo > 0.1 * radius, "{ulo} {uhi}");
 }
+
+/// docs/imaging.md's measured scores of both examples (128 pixels, as they are written) are
+/// what the examples give: the doc's text holds each number as the run prints it.
+#[test]
+fn the_documented_scores_are_the_examples() {
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/imaging.md"
+    ))
+    .unwrap();
+    let doc = doc.split_whitespace().collect::<Vec<_>>().join(" ");
+    for text in [SPIRAL, WHIRL] {
+        let s = phrod::scenario::Scenario::from_toml_in(text, "example", std::path::Path::new("."))
+            .unwrap();
+        let summary = run(&s, Recorder::default(), &RunOptions::UNCHECKED).unwrap();
+        let i = summary.imaging.unwrap();
+        let (a, b) = (i.ideal, i.calibrated);
+        let (a, b) = (
+            (a.rms_position_error_px, a.psnr_db, a.ssim),
+            (b.rms_position_error_px, b.psnr_db, b.ssim),
+        );
+        let scores = format!(
+            "RMS position error {:.1} px, PSNR {:.1} dB, SSIM {:.2}; calibrated {:.3} px, {:.1} dB, {:.3}",
+            a.0, a.1, a.2, b.0, b.1, b.2
+        );
+        assert!(doc.contains(&scores), "docs/imaging.md lacks: {scores}");
+    }
+}

@@ -7,6 +7,7 @@ mod behaviour;
 mod control;
 mod coupled;
 mod docs;
+mod edges;
 mod energy;
 mod fuzz;
 mod gauss;

@@ -68,7 +68,8 @@ class RunResult:
     Attributes:
         trajectory: column name (as in ``trajectory.csv``, units in the name) to a 1-D array.
         summary: the ``summary.json`` dict.
-        status: "completed", "stopped" or "failed".
+        status: "completed", "interrupted" (Ctrl-C) or "failed" ("stopped" only for a run an
+            observer of the Rust API stopped).
         shape_times_s: times of the centerline snapshots, s.
         shape_s_m: arc length of the snapshot points, m.
         shapes_m: snapshots x points x 3 centerline positions, m.

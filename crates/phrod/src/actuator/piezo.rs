@@ -137,6 +137,23 @@ impl PiezoTube {
         }
         hash
     }
+    /// Names and units of the tube's states, in the state's order: position and momentum per
+    /// axis, then per axis its creep elongations and its slip elements' elongations.
+    pub fn state_names(&self) -> Vec<(String, &'static str)> {
+        let mut names: Vec<(String, &'static str)> = vec![
+            ("tube_p1".into(), "m"),
+            ("tube_m1".into(), "kg m/s"),
+            ("tube_p2".into(), "m"),
+            ("tube_m2".into(), "kg m/s"),
+        ];
+        for axis in 1..=2 {
+            names.extend((1..=self.creep.len()).map(|i| (format!("tube_creep{axis}_{i}"), "m")));
+            names
+                .extend((1..=self.hysteresis.len()).map(|i| (format!("tube_slip{axis}_{i}"), "m")));
+        }
+        debug_assert_eq!(names.len(), self.state_dim());
+        names
+    }
     /// Where the hysteresis elongations of `axis` (0, 1) start in the tube's state.
     fn hysteresis_offset(&self, axis: usize) -> usize {
         self.creep_offset(axis) + self.creep.len()

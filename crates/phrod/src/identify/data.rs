@@ -3,7 +3,9 @@
 //! lines starting with `#` are comments, the delimiter is a comma, a semicolon or a tab (taken
 //! from the header line).
 
-use crate::signal::{csv_message, header_line, record_line, table_reader, table_text};
+use crate::signal::{
+    csv_message, header_line, physical_line, record_byte, repeated_column, table_reader, table_text,
+};
 
 /// A measured quantity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -155,6 +157,9 @@ pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
         .headers()
         .map_err(|e| err(header, csv_message(&e)))?
         .clone();
+    if let Some(h) = repeated_column(&headers) {
+        return Err(err(header, format!("column `{h}` appears twice")));
+    }
     let ti = headers.iter().position(|h| h == "time_s").ok_or_else(|| {
         err(
             header,
@@ -170,6 +175,12 @@ pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
             continue;
         }
         let (quantity, scale) = column_quantity(h).map_err(|reason| err(header, reason))?;
+        if columns.iter().any(|(_, q, _)| *q == quantity) {
+            return Err(err(
+                header,
+                format!("two columns measure `{}`", quantity.name()),
+            ));
+        }
         columns.push((i, quantity, scale));
     }
     if columns.is_empty() {
@@ -184,24 +195,32 @@ pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
         })
         .collect();
     for rec in reader.records() {
-        let line = record_line(text, &rec);
-        let rec = rec.map_err(|e| err(line, csv_message(&e)))?;
+        // (the line is counted only for a message: reading stays linear)
+        let byte = record_byte(&rec);
+        let line = || byte.map_or(0, |b| physical_line(text, b));
+        let rec = rec.map_err(|e| err(line(), csv_message(&e)))?;
         let parse = |i: usize| -> Result<f64, DataError> {
             let s = rec
                 .get(i)
-                .ok_or_else(|| err(line, format!("missing `{}`", &headers[i])))?;
-            let v: f64 = s
-                .parse()
-                .map_err(|_| err(line, format!("`{}` = \"{s}\" is not a number", &headers[i])))?;
+                .ok_or_else(|| err(line(), format!("missing `{}`", &headers[i])))?;
+            let v: f64 = s.parse().map_err(|_| {
+                err(
+                    line(),
+                    format!("`{}` = \"{s}\" is not a number", &headers[i]),
+                )
+            })?;
             if v.is_finite() {
                 Ok(v)
             } else {
-                Err(err(line, format!("`{}` = {s} is not finite", &headers[i])))
+                Err(err(
+                    line(),
+                    format!("`{}` = {s} is not finite", &headers[i]),
+                ))
             }
         };
         let t = parse(ti)?;
         if time.last().is_some_and(|&p| t <= p) {
-            return Err(err(line, format!("time_s = {t} does not increase")));
+            return Err(err(line(), format!("time_s = {t} does not increase")));
         }
         time.push(t);
         for (j, (i, _, scale)) in columns.iter().enumerate() {

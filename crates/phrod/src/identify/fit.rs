@@ -450,7 +450,7 @@ pub fn identify_with_hooks(
                 .signals
                 .iter()
                 .map(|s| match spread(&s.values) {
-                    v if v > 0.0 => v,
+                    v if v > 0.0 && v.is_finite() => v,
                     _ => 1.0,
                 })
                 .collect()
@@ -477,7 +477,19 @@ pub fn identify_with_hooks(
     }
     let theta = problem.theta.clone();
     let r = problem.residuals_at(&theta)?;
-    let jac = problem.jacobian().ok_or_else(|| IdentifyError::Data {
+    if !r.norm_squared().is_finite() {
+        return Err(IdentifyError::Data {
+            experiment: "(all)".into(),
+            reason: "the residuals at the optimum are not finite (a measured value too large for its unit?)".into(),
+        });
+    }
+    // (an interruption or a failed simulation while the covariance's Jacobian is taken is
+    // that error, not a failed Jacobian)
+    let jac = problem.jacobian();
+    if let Some(e) = problem.failure.lock().expect("no poisoning").take() {
+        return Err(e);
+    }
+    let jac = jac.ok_or_else(|| IdentifyError::Data {
         experiment: "(all)".into(),
         reason: "Jacobian at the optimum failed".into(),
     })?;

@@ -67,8 +67,20 @@ pub fn spread(values: &[f64]) -> f64 {
         return 0.0;
     }
     let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt()
+    // (mean of v / n, then deviations divided by the largest: no overflow for |v| up to
+    // f64::MAX, whose squares are not finite)
+    let mean = values.iter().map(|v| v / n).sum::<f64>();
+    let largest = values.iter().fold(0.0f64, |m, v| m.max((v - mean).abs()));
+    if largest == 0.0 || !largest.is_finite() {
+        return largest;
+    }
+    largest
+        * (values
+            .iter()
+            .map(|v| ((v - mean) / largest).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt()
 }
 
 /// Synthetic measurements: simulate `scenario`, sample `quantities` at every time step and add

@@ -36,6 +36,26 @@ pub enum ImageError {
     },
 }
 
+/// Most pixels of a target image (16 megapixels, 4096 x 4096).
+pub const MAX_PIXELS: usize = 1 << 24;
+
+/// A PNG decoder's error in words (its format errors print the decoder's own structures).
+fn png_message(e: png::DecodingError) -> String {
+    match e {
+        png::DecodingError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            "the file ends too early (truncated)".into()
+        }
+        png::DecodingError::IoError(e) => e.to_string(),
+        png::DecodingError::Format(_) => {
+            "it is not a valid PNG (a corrupt or truncated file)".into()
+        }
+        png::DecodingError::Parameter(e) => e.to_string(),
+        png::DecodingError::LimitsExceeded => {
+            format!("it decodes to more than the {MAX_PIXELS} pixels a target may have")
+        }
+    }
+}
+
 impl Gray {
     /// A black image.
     pub fn new(width: usize, height: usize) -> Self {
@@ -63,33 +83,50 @@ impl Gray {
     }
 
     /// Read a PNG (grayscale, gray with alpha, RGB or RGBA; 8 or 16 bits; colour is turned
-    /// into luma 0.299 R + 0.587 G + 0.114 B, alpha dropped).
+    /// into luma 0.299 R + 0.587 G + 0.114 B, alpha dropped), of at most [`MAX_PIXELS`].
     pub fn read_png(path: &Path) -> Result<Self, ImageError> {
         let name = path.display().to_string();
-        let file = std::fs::File::open(path).map_err(|source| ImageError::Io {
+        let bytes = std::fs::read(path).map_err(|source| ImageError::Io {
             path: name.clone(),
             source,
         })?;
-        let format = |reason: String| ImageError::Format {
-            path: name.clone(),
-            reason,
-        };
-        let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
+        Self::from_png(&bytes).map_err(|reason| ImageError::Format { path: name, reason })
+    }
+
+    /// A PNG's bytes as an image ([`Gray::read_png`]); the error says what is wrong in words.
+    /// The size is read from the header and bounded before anything is decompressed (a few
+    /// hundred kilobytes of PNG can hold gigabytes of pixels).
+    pub fn from_png(bytes: &[u8]) -> Result<Self, String> {
+        let mut decoder = png::Decoder::new_with_limits(
+            std::io::Cursor::new(bytes),
+            png::Limits {
+                bytes: 8 * MAX_PIXELS,
+            },
+        );
         decoder.set_transformations(png::Transformations::EXPAND);
-        let mut reader = decoder.read_info().map_err(|e| format(e.to_string()))?;
-        let mut buf = vec![0; reader.output_buffer_size()];
-        let info = reader
-            .next_frame(&mut buf)
-            .map_err(|e| format(e.to_string()))?;
-        let (width, height) = (info.width as usize, info.height as usize);
-        if width == 0 || height == 0 {
-            return Err(format("it has no pixels".into()));
+        let mut reader = decoder.read_info().map_err(png_message)?;
+        let (w, h) = (reader.info().width as usize, reader.info().height as usize);
+        if w == 0 || h == 0 {
+            return Err("it has no pixels".into());
         }
+        if w.saturating_mul(h) > MAX_PIXELS {
+            return Err(format!(
+                "it is {w} x {h} pixels, more than the {MAX_PIXELS} a target may have (scale it down)"
+            ));
+        }
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).map_err(png_message)?;
+        let (width, height) = (info.width as usize, info.height as usize);
         let channels = info.color_type.samples();
         let (depth, max) = match info.bit_depth {
             png::BitDepth::Eight => (1, 255.0),
             png::BitDepth::Sixteen => (2, 65535.0),
-            other => return Err(format(format!("bit depth {other:?} after expansion"))),
+            other => {
+                return Err(format!(
+                    "its bit depth {} is not 8 or 16 after expansion",
+                    other as u8
+                ))
+            }
         };
         let sample = |i: usize| -> f64 {
             if depth == 1 {

@@ -14,9 +14,9 @@ mod lissajous;
 mod metrics;
 mod target;
 
-pub use gray::{Gray, ImageError};
+pub use gray::{Gray, ImageError, MAX_PIXELS};
 pub use lissajous::{lissajous_fill_factor, lissajous_for_fill, LissajousPair};
-pub use metrics::{psnr_db, ssim};
+pub use metrics::{psnr_db, psnr_db_over, ssim, ssim_over};
 pub use target::Target;
 
 use serde::Serialize;
@@ -235,9 +235,11 @@ pub struct Reconstruction {
     pub rms_position_error_px: f64,
     /// Largest such distance, pixels.
     pub max_position_error_px: f64,
-    /// PSNR against the target on the grid, dB.
+    /// PSNR against the target over the scanned field (the padding outside it excluded), dB;
+    /// 0 when no pixel was scanned.
     pub psnr_db: f64,
-    /// Mean SSIM against the target on the grid.
+    /// Mean SSIM against the target over the windows centred in the scanned field; 0 when no
+    /// pixel was scanned.
     pub ssim: f64,
 }
 
@@ -274,6 +276,27 @@ pub struct ImagingSummary {
     pub ideal: Reconstruction,
     /// Samples placed on the calibration frame's path.
     pub calibrated: Reconstruction,
+}
+
+/// Fewest pixels of a scanned field whose image scores mean something (an 8 x 8 patch).
+pub const MIN_FIELD_PIXELS: usize = 64;
+
+impl ImagingSummary {
+    /// The pixels of the scanned field.
+    pub fn field_pixels(&self) -> usize {
+        (self.field_share * (self.pixels * self.pixels) as f64).round() as usize
+    }
+
+    /// A warning when the scanned field is too small for its scores to mean anything.
+    pub fn warning(&self) -> Option<String> {
+        let n = self.field_pixels();
+        (n < MIN_FIELD_PIXELS).then(|| {
+            format!(
+                "the scanned field covers {n} of the grid's {} pixels (fewer than {MIN_FIELD_PIXELS}): its image and scores say little; drive the tip further or set a smaller imaging.field_of_view_m",
+                self.pixels * self.pixels
+            )
+        })
+    }
 }
 
 /// The pictures of an imaged frame.
@@ -510,8 +533,8 @@ impl ImagingSettings {
             let r = Reconstruction {
                 rms_position_error_px: rms,
                 max_position_error_px: max,
-                psnr_db: psnr_db(&image, &target),
-                ssim: ssim(&image, &target),
+                psnr_db: psnr_db_over(&image, &target, &field),
+                ssim: ssim_over(&image, &target, &field),
             };
             (r, image)
         };

@@ -86,11 +86,12 @@ impl SegmentSpec {
             }),
             (None, Some(_), _) => return Err(RodError::Missing { field: "radius_m" }),
             (None, None, None) => return Err(RodError::Missing { field: "radius_m" }),
-            (Some(_), _, Some(_)) => return Err(RodError::NotFinite {
-                field:
-                    "radius_m (give either radius_m [and radius_end_m] or the section, not both)",
-                value: f64::NAN,
-            }),
+            (Some(_), _, Some(_)) => {
+                return Err(RodError::Conflict {
+                    field: "radius_m",
+                    other: "area_m2",
+                })
+            }
         };
         let (e, g, rho) = material;
         let youngs_modulus = positive("youngs_modulus_pa", self.youngs_modulus.unwrap_or(e))?;
@@ -242,9 +243,9 @@ impl RodBuilder {
                 positive("torsion_constant_m4", j)?,
             ),
             (Some(_), Some(_)) => {
-                return Err(RodError::NotFinite {
-                    field: "radius_m (give either radius_m or the section, not both)",
-                    value: f64::NAN,
+                return Err(RodError::Conflict {
+                    field: "radius_m",
+                    other: "area_m2",
                 })
             }
             (None, None) => return Err(RodError::Missing { field: "radius_m" }),
@@ -337,6 +338,12 @@ impl RodBuilder {
             }
         }
         let specs = std::mem::take(&mut self.segments);
+        if specs.len() > MAX_SEGMENTS {
+            return Err(RodError::TooManySegments {
+                count: specs.len(),
+                max: MAX_SEGMENTS,
+            });
+        }
         let length = self.length;
         // the material and damping as for a uniform rod of a placeholder section
         let zeta = self.first_mode_damping_ratio.take();
@@ -381,9 +388,56 @@ impl RodBuilder {
     }
 }
 
+/// The physical range of each bounded rod field, in its unit: beyond these a rod's stiffness,
+/// mass or frequencies leave the floating-point range the solvers work in (an E of 1e-300 Pa
+/// made a run of NaN tips). Softest: a gel (100 Pa); stiffest: above diamond (1e13 Pa).
+pub const RANGES: &[(&str, f64, f64)] = &[
+    ("length_m", 1e-6, 1e3),
+    ("radius_m", 1e-9, 1.0),
+    ("radius_end_m", 1e-9, 1.0),
+    ("area_m2", 1e-18, 1.0),
+    ("second_moment_1_m4", 1e-36, 1.0),
+    ("second_moment_2_m4", 1e-36, 1.0),
+    ("torsion_constant_m4", 1e-36, 1.0),
+    ("youngs_modulus_pa", 1e2, 1e13),
+    ("shear_modulus_pa", 1e2, 1e13),
+    ("density_kg_m3", 1e-1, 1e5),
+    ("shear_coefficient", 1e-3, 1e3),
+    ("kelvin_voigt_shear_extension_n_s", 0.0, 1e12),
+    ("kelvin_voigt_bending_torsion_n_m2_s", 0.0, 1e6),
+    ("air_drag_n_s_per_m2", 0.0, 1e6),
+    ("first_mode_damping_ratio", 0.0, 1e3),
+    ("rest_shear", -10.0, 10.0),
+    ("rest_curvature_per_m", -1e6, 1e6),
+    ("tip_mass.mass_kg", 0.0, 1e3),
+    ("tip_mass.rotary_inertia_kg_m2", 0.0, 1e3),
+];
+
+/// Most segments a rod may have (each needs a cell of its own, and a scenario has at most
+/// [`crate::scenario::MAX_CELLS`]).
+pub const MAX_SEGMENTS: usize = 1000;
+
+/// `value` if it lies in `field`'s range of [`RANGES`] (fields without one: finite).
+fn bounded(field: &'static str, value: f64) -> Result<f64, RodError> {
+    let (min, max) = RANGES
+        .iter()
+        .find(|(f, ..)| *f == field)
+        .map_or((f64::NEG_INFINITY, f64::INFINITY), |&(_, lo, hi)| (lo, hi));
+    if value.is_finite() && value >= min && value <= max {
+        Ok(value)
+    } else {
+        Err(RodError::OutOfRange {
+            field,
+            value,
+            min,
+            max,
+        })
+    }
+}
+
 fn positive(field: &'static str, value: f64) -> Result<f64, RodError> {
     if value.is_finite() && value > 0.0 {
-        Ok(value)
+        bounded(field, value)
     } else {
         Err(RodError::NotPositive { field, value })
     }
@@ -391,7 +445,7 @@ fn positive(field: &'static str, value: f64) -> Result<f64, RodError> {
 
 fn non_negative(field: &'static str, value: f64) -> Result<f64, RodError> {
     if value.is_finite() && value >= 0.0 {
-        Ok(value)
+        bounded(field, value)
     } else {
         Err(RodError::Negative { field, value })
     }
@@ -399,7 +453,7 @@ fn non_negative(field: &'static str, value: f64) -> Result<f64, RodError> {
 
 fn finite(field: &'static str, value: f64) -> Result<f64, RodError> {
     if value.is_finite() {
-        Ok(value)
+        bounded(field, value)
     } else {
         Err(RodError::NotFinite { field, value })
     }

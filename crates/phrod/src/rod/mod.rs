@@ -13,7 +13,7 @@ pub mod statics;
 
 #[cfg(test)]
 pub(crate) use builder::steel;
-pub use builder::{RodBuilder, SegmentSpec};
+pub use builder::{RodBuilder, SegmentSpec, MAX_SEGMENTS, RANGES};
 pub use grid::{GridError, Part, RodGrid};
 pub use model::{Damping, Rod, RodError, BETA1_L};
 pub use modes::{rod_modes, ModeKind, RodMode};

@@ -35,6 +35,36 @@ pub enum RodError {
         /// The value given.
         value: f64,
     },
+    /// A quantity lies outside its physical range ([`crate::rod::RANGES`]).
+    #[error("rod field `{field}` must lie in [{min:e}, {max:e}], got {value}")]
+    OutOfRange {
+        /// Field name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// Least value allowed.
+        min: f64,
+        /// Greatest value allowed.
+        max: f64,
+    },
+    /// Two fields that describe the same thing were both given.
+    #[error(
+        "rod fields `{field}` and `{other}` cannot both be given: give the radius or the section"
+    )]
+    Conflict {
+        /// The one field.
+        field: &'static str,
+        /// The other.
+        other: &'static str,
+    },
+    /// More segments than a rod may have.
+    #[error("rod has {count} segments, more than the {max} allowed")]
+    TooManySegments {
+        /// Segments given.
+        count: usize,
+        /// The limit.
+        max: usize,
+    },
     /// The Poisson ratio is outside (-1, 0.5].
     #[error("rod field `poisson_ratio` must lie in (-1, 0.5], got {value}")]
     PoissonRatio {

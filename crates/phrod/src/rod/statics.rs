@@ -15,7 +15,7 @@ use super::grid::{input, Part, RodGrid, STATES_PER_NODE, X1, X2, X3, X4};
 use super::reconstruct::{march, reconstruct, tip_strains, BasePose};
 use crate::math::{Dual, Real, V3};
 use crate::ph::PortHamiltonian;
-use faer::prelude::*;
+use faer::linalg::solvers::Solve;
 use faer::Mat;
 
 /// Loads of a static problem, in the global frame.

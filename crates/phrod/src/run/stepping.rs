@@ -188,6 +188,7 @@ impl Records {
             (Some(settings), Some(acq)) if acq.complete() && status == RunStatus::Completed => {
                 let (summary, images) = settings.image(acq);
                 observer.on_images(&images);
+                warnings.extend(summary.warning());
                 Some(summary)
             }
             (Some(_), _) => {

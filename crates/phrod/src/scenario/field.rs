@@ -7,12 +7,12 @@ use super::ScenarioError;
 pub(super) fn field_err(
     field: &str,
     value: impl std::fmt::Display,
-    reason: &'static str,
+    reason: impl Into<std::borrow::Cow<'static, str>>,
 ) -> ScenarioError {
     ScenarioError::Field {
         field: field.to_string(),
         value: crate::message::compact_numbers(&value.to_string()),
-        reason,
+        reason: reason.into(),
     }
 }
 
@@ -34,24 +34,25 @@ pub(super) fn finite3(field: &str, v: [f64; 3]) -> Result<[f64; 3], ScenarioErro
     }
 }
 
-/// A count given as `v` (`default` if absent), at least `min` (0 or 1).
+/// A count given as `v` (`default` if absent), within `range` (every count a user gives has an
+/// upper bound: a run's work and its files grow with it).
 pub(super) fn count(
     field: &str,
     v: Option<i64>,
     default: usize,
-    min: i64,
+    range: std::ops::RangeInclusive<usize>,
 ) -> Result<usize, ScenarioError> {
     match v {
         None => Ok(default),
-        Some(c) if c >= min => Ok(c as usize),
+        Some(c) if usize::try_from(c).is_ok_and(|c| range.contains(&c)) => Ok(c as usize),
         Some(c) => Err(field_err(
             field,
             c,
-            if min == 0 {
-                "must be >= 0"
-            } else {
-                "must be >= 1"
-            },
+            format!(
+                "must be a whole number from {} to {}",
+                range.start(),
+                range.end()
+            ),
         )),
     }
 }

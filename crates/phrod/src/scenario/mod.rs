@@ -9,7 +9,7 @@ mod text;
 mod validate;
 
 pub use crate::plant::{Plant, Preload};
-pub use text::{quoted, toml_message};
+pub use text::{quoted, toml_error, toml_message, TomlError};
 
 use field::{field_err, positive};
 
@@ -32,7 +32,32 @@ pub enum ScenarioError {
         /// The cause.
         source: std::io::Error,
     },
-    /// The TOML is malformed or has an unknown key.
+    /// The TOML is malformed, has an unknown key or a value of the wrong type.
+    #[error("invalid scenario: {0}")]
+    Toml(Box<TomlError>),
+    /// An override's value is wrong: named by the override, not by a line of the rewritten
+    /// text.
+    #[error("invalid scenario: {label} {key}: {}", .error.message)]
+    Override {
+        /// What the overrides are called (`--set`, `sweep key`).
+        label: String,
+        /// The override's dotted key.
+        key: String,
+        /// The error.
+        error: Box<TomlError>,
+    },
+    /// The overrides broke a value they did not name (a default the new duration no longer
+    /// fits).
+    #[error("invalid scenario: with {label} {}: {}", .keys.join(", "), .error.detail())]
+    Overridden {
+        /// What the overrides are called.
+        label: String,
+        /// Their keys.
+        keys: Vec<String>,
+        /// The error.
+        error: Box<ScenarioError>,
+    },
+    /// A value could not be used as the scenario's part it is (its text says which).
     #[error("invalid scenario: {0}")]
     Parse(String),
     /// A field has a value that cannot be used.
@@ -43,7 +68,13 @@ pub enum ScenarioError {
         /// The value given.
         value: String,
         /// What is wrong.
-        reason: &'static str,
+        reason: std::borrow::Cow<'static, str>,
+    },
+    /// An override's path runs through a value that is not a table.
+    #[error("scenario field `{field}` is not a table: an override cannot reach below it")]
+    NotATable {
+        /// Dotted path of the value the override runs through.
+        field: String,
     },
     /// The rod is invalid.
     #[error("scenario [rod]: {0}")]
@@ -57,6 +88,27 @@ pub enum ScenarioError {
     /// A signal is invalid.
     #[error("scenario [voltage]: {0}")]
     Signal(#[from] SignalError),
+}
+
+impl ScenarioError {
+    /// The error without the "invalid scenario" its message starts with (for a message that
+    /// wraps it).
+    pub fn detail(&self) -> String {
+        match self {
+            ScenarioError::Toml(t) => t.to_string(),
+            ScenarioError::Parse(m) => m.clone(),
+            other => other.to_string(),
+        }
+    }
+
+    /// Whether the error is about a key the schema does not know (a misspelt key).
+    pub fn is_unknown_key(&self) -> bool {
+        match self {
+            ScenarioError::Toml(t) | ScenarioError::Override { error: t, .. } => t.unknown_key,
+            ScenarioError::Overridden { error, .. } => error.is_unknown_key(),
+            _ => false,
+        }
+    }
 }
 
 /// The piezo drive of a scenario: the tube, its amplifier and the commanded voltages.
@@ -159,6 +211,21 @@ pub const MAX_STATIC_CELLS: usize = 200;
 pub const MAX_STATIC_WORK: f64 = 8e7;
 /// Most load increments of the static solver.
 pub const MAX_STATIC_INCREMENTS: usize = 10_000;
+/// Most Newton iterations per time step (`solver.max_iterations`; a converging step takes 1-4).
+pub const MAX_NEWTON_ITERATIONS: usize = 1000;
+/// Loosest `solver.rtol`: at 1e-2 the fiber's release still matches the default's to 3e-11
+/// (the Newton-error test decides), at 1 the predictor passes unchecked.
+pub const MAX_RTOL: f64 = 1e-3;
+/// Loosest `solver.energy_rtol`, relative to the stored energy.
+pub const MAX_ENERGY_RTOL: f64 = 1e-6;
+/// Most modes the automatic time step resolves (`time.auto_modes`).
+pub const MAX_AUTO_MODES: usize = 20;
+/// Most sampling periods of delay in a control loop (`control.delay_samples`): the loop's
+/// linear model carries four states per period, so `phrod margins` grows as its cube.
+pub const MAX_DELAY_SAMPLES: usize = 64;
+/// Most frequencies per axis of the output regulator's internal model
+/// (`control.regulator_frequencies_hz`, or the reference's sines).
+pub const MAX_REGULATOR_FREQUENCIES: usize = 32;
 
 impl Scenario {
     /// Read and validate a scenario file.
@@ -192,31 +259,44 @@ impl Scenario {
         dir: &Path,
     ) -> Result<Self, ScenarioError> {
         let text = overrides::apply(text, changes)?;
-        Self::from_toml_in(&text, default_name, dir).map_err(|e| match e {
-            // the line numbers of a rewritten text are no use: name the override instead
-            ScenarioError::Parse(msg) if !changes.is_empty() => {
-                let culprit = changes
-                    .iter()
-                    .map(|c| c.path.join("."))
-                    .find(|p| msg.contains(&format!("`{p}`")));
-                let rest = culprit.as_ref().and_then(|p| {
-                    let key = format!("`{p}`: ");
-                    msg.find(&key).map(|i| msg[i + key.len()..].to_string())
-                });
-                match (culprit, rest) {
-                    (Some(p), Some(rest)) => ScenarioError::Parse(format!("{label} {p}: {rest}")),
-                    _ => {
-                        let all: Vec<String> = changes.iter().map(|c| c.path.join(".")).collect();
-                        // (a TOML error's "line N, column M: " locates the rewritten text:
-                        // dropped; any other message is kept whole)
-                        let what = msg
-                            .split_once(": ")
-                            .filter(|(at, _)| at.starts_with("line ") && at.contains(", column "))
-                            .map_or(msg.as_str(), |(_, r)| r);
-                        ScenarioError::Parse(format!("with {label} {}: {what}", all.join(", ")))
+        Self::from_toml_in(&text, default_name, dir).map_err(|e| {
+            let keys: Vec<String> = changes.iter().map(|c| c.path.join(".")).collect();
+            match e {
+                // the line numbers of a rewritten text are no use: name the override instead
+                ScenarioError::Toml(t) if !changes.is_empty() => {
+                    match keys.iter().find(|k| t.key.as_deref() == Some(k.as_str())) {
+                        Some(k) => ScenarioError::Override {
+                            label: label.to_string(),
+                            key: k.clone(),
+                            error: t,
+                        },
+                        None => ScenarioError::Overridden {
+                            label: label.to_string(),
+                            keys,
+                            error: Box::new(ScenarioError::Toml(Box::new(t.without_position()))),
+                        },
                     }
                 }
+                ScenarioError::Parse(_) if !changes.is_empty() => ScenarioError::Overridden {
+                    label: label.to_string(),
+                    keys,
+                    error: Box::new(e),
+                },
+                other => other,
             }
+        })
+    }
+
+    /// A scenario given as a parsed table (a Python dict, a program's own): validated as its
+    /// file would be, its errors naming keys, never a line of a text nobody wrote.
+    pub fn from_table(
+        table: &toml::Table,
+        default_name: &str,
+        base_dir: &Path,
+    ) -> Result<Self, ScenarioError> {
+        let text = toml::to_string(table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        Self::from_toml_in(&text, default_name, base_dir).map_err(|e| match e {
+            ScenarioError::Toml(t) => ScenarioError::Toml(Box::new(t.without_position())),
             other => other,
         })
     }
@@ -234,7 +314,7 @@ impl Scenario {
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
         let raw: RawScenario = toml::from_str(text)
-            .map_err(|e: toml::de::Error| ScenarioError::Parse(toml_message(text, &e)))?;
+            .map_err(|e: toml::de::Error| ScenarioError::Toml(Box::new(toml_error(text, &e))))?;
         Self::from_raw(raw, default_name, base_dir)
     }
 
@@ -312,6 +392,47 @@ impl Scenario {
         (self.duration / self.dt).round().max(1.0) as usize
     }
 
+    /// The run's steps and cell-steps within [`MAX_STEPS`] and [`MAX_CELL_STEPS`], the message
+    /// naming the knob that sets the step.
+    fn check_steps(&self) -> Result<(), ScenarioError> {
+        let steps = (self.duration / self.dt).round();
+        // with dt_s = "auto", the step follows from the bias allowed: name that knob
+        let dt = match &self.dt_auto {
+            Some(a) => format!(
+                "dt_s = \"auto\" = {:.3e} s for time.max_frequency_bias = {:e} on {} at {:.4} Hz",
+                a.dt_s, a.max_frequency_bias, a.limiting, a.limiting_hz
+            ),
+            None => format!("dt_s = {}", self.dt),
+        };
+        let remedy = if self.dt_auto.is_some() {
+            "raise time.max_frequency_bias"
+        } else {
+            "raise time.dt_s"
+        };
+        if steps > MAX_STEPS as f64 {
+            return Err(field_err(
+                "time.duration_s",
+                format!("{} (with {dt}: {steps:.3e} steps)", self.duration),
+                format!("gives more than {MAX_STEPS:.0e} time steps: shorten the run or {remedy}"),
+            ));
+        }
+        if steps * self.cells as f64 > MAX_CELL_STEPS as f64 {
+            return Err(field_err(
+                "time.duration_s",
+                format!(
+                    "{} (with {dt} and {} cells: {:.3e} cell-steps)",
+                    self.duration,
+                    self.cells,
+                    steps * self.cells as f64
+                ),
+                format!(
+                    "gives more than {MAX_CELL_STEPS:.0e} cells times steps (about 80 s of computing): shorten the run, {remedy} or use fewer cells"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Check the invariants that the fields of a scenario must keep (also after it was edited
     /// in code): sizes within [`MAX_CELLS`], [`MAX_STEPS`], [`MAX_CELL_STEPS`] and
     /// [`MAX_STATIC_INCREMENTS`], positive finite times, at most one snapshot per step.
@@ -320,7 +441,7 @@ impl Scenario {
             return Err(field_err(
                 "discretization.cells",
                 self.cells,
-                "must lie in 1..=1000",
+                format!("must be a whole number from 1 to {MAX_CELLS}"),
             ));
         }
         if let Some(d) = &self.drive {
@@ -332,7 +453,7 @@ impl Scenario {
                 return Err(field_err(
                     "model.kind",
                     quoted("reduced"),
-                    "needs a [piezo] table and at most 150 cells (it is built from dense matrices)",
+                    format!("needs a [piezo] table and at most {} cells (it is built from dense matrices)", crate::plant::MAX_MODAL_CELLS),
                 ));
             }
             if self.drive.as_ref().is_some_and(|d| !d.tube.is_linear()) {
@@ -352,30 +473,7 @@ impl Scenario {
                 "must not exceed time.duration_s",
             ));
         }
-        let steps = (self.duration / self.dt).round();
-        if steps > MAX_STEPS as f64 {
-            return Err(field_err(
-                "time.duration_s",
-                format!(
-                    "{} (with dt_s = {}: {steps:.3e} steps)",
-                    self.duration, self.dt
-                ),
-                "gives more than 10^7 time steps: shorten the run or raise time.dt_s",
-            ));
-        }
-        if steps * self.cells as f64 > MAX_CELL_STEPS as f64 {
-            return Err(field_err(
-                "time.duration_s",
-                format!(
-                    "{} (with dt_s = {} and {} cells: {:.3e} cell-steps)",
-                    self.duration,
-                    self.dt,
-                    self.cells,
-                    steps * self.cells as f64
-                ),
-                "gives more than 2e8 cells times steps (about 80 s of computing): shorten the run, raise time.dt_s or use fewer cells",
-            ));
-        }
+        self.check_steps()?;
         if self.record_every == 0 {
             return Err(field_err("output.record_every", 0, "must be >= 1"));
         }
@@ -450,8 +548,8 @@ mod tests {
                 "\n[discretization]\ncells = 9223372036854775807",
                 "discretization.cells",
             ),
-            ("\n[time]\ndt_s = 1e-30", "10^7 time steps"),
-            ("\n[time]\nduration_s = 1e9", "10^7 time steps"),
+            ("\n[time]\ndt_s = 1e-30", "1e7 time steps"),
+            ("\n[time]\nduration_s = 1e9", "1e7 time steps"),
             (
                 "\n[discretization]\ncells = 1000\n[time]\nduration_s = 10.0\ndt_s = 1e-5",
                 "cells times steps",

@@ -21,7 +21,7 @@ impl std::str::FromStr for Override {
         let bad = |reason: &'static str| ScenarioError::Field {
             field: "--set".into(),
             value: super::quoted(text),
-            reason,
+            reason: reason.into(),
         };
         let (path, value) = text
             .split_once('=')
@@ -40,10 +40,13 @@ impl std::str::FromStr for Override {
             return Err(bad("needs a dotted path of plain keys before `=`"));
         }
         let value = value.trim();
-        let parsed = toml::from_str::<toml::Table>(&format!("v = {value}"))
-            .ok()
-            .and_then(|mut t| t.remove("v"));
-        let value = match parsed {
+        let parsed = toml::from_str::<toml::Table>(&format!("v = {value}")).ok();
+        // a value that reads as more than one (`0.1\nrod.x = 2`) is refused, not cut
+        if parsed.as_ref().is_some_and(|t| t.len() > 1) || value.contains('\n') && parsed.is_none()
+        {
+            return Err(bad("must be one TOML value (it holds several lines)"));
+        }
+        let value = match parsed.and_then(|mut t| t.remove("v")) {
             Some(v) => v,
             None if !value.is_empty() => toml::Value::String(value.to_string()),
             None => return Err(bad("needs a value after `=`")),
@@ -52,16 +55,13 @@ impl std::str::FromStr for Override {
     }
 }
 
-/// The reason of the error for an override whose path passes through a value.
-pub const NOT_A_TABLE: &str = "is not a table: an override cannot reach below it";
-
 /// The scenario text with `overrides` applied in order (tables created as needed).
 pub fn apply(text: &str, overrides: &[Override]) -> Result<String, ScenarioError> {
     if overrides.is_empty() {
         return Ok(text.to_string());
     }
-    let mut table: toml::Table =
-        toml::from_str(text).map_err(|e| ScenarioError::Parse(super::toml_message(text, &e)))?;
+    let mut table: toml::Table = toml::from_str(text)
+        .map_err(|e| ScenarioError::Toml(Box::new(super::toml_error(text, &e))))?;
     apply_to_table(&mut table, overrides)?;
     toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))
 }
@@ -81,10 +81,8 @@ pub fn apply_to_table(
             at = match entry {
                 toml::Value::Table(t) => t,
                 _ => {
-                    return Err(ScenarioError::Field {
+                    return Err(ScenarioError::NotATable {
                         field: o.path[..=i].join("."),
-                        value: "a value".into(),
-                        reason: NOT_A_TABLE,
                     })
                 }
             };

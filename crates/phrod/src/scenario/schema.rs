@@ -4,6 +4,39 @@
 
 use serde::Deserialize;
 
+/// Arrays of a fixed length read exactly: a longer one is refused like a shorter one, not cut
+/// (serde's arrays stop reading after their length).
+mod exact {
+    use serde::de::{Deserializer, Error};
+    use serde::Deserialize;
+
+    fn fixed<E: Error, const N: usize>(v: Vec<f64>) -> Result<[f64; N], E> {
+        let len = v.len();
+        v.try_into()
+            .map_err(|_| E::custom(format!("expected an array of {N} numbers, got {len}")))
+    }
+
+    pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+        fixed(Vec::<f64>::deserialize(d)?)
+    }
+
+    pub fn optional<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[f64; N]>, D::Error> {
+        array(d).map(Some)
+    }
+
+    pub fn optional_rows<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<Vec<[f64; N]>>, D::Error> {
+        Vec::<Vec<f64>>::deserialize(d)?
+            .into_iter()
+            .map(fixed)
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
+    }
+}
+
 /// `rod.preset`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -215,6 +248,7 @@ pub struct RawReference {
     pub x: Option<crate::signal::SignalSpec>,
     pub y: Option<crate::signal::SignalSpec>,
     /// Rows [start_s, x_m, y_m].
+    #[serde(default, deserialize_with = "exact::optional_rows")]
     pub set_points: Option<Vec<[f64; 3]>>,
     pub spiral: Option<RawSpiral>,
 }
@@ -238,6 +272,7 @@ pub struct RawSpiral {
 #[allow(missing_docs)]
 pub struct RawDisturbance {
     pub target: TargetChoice,
+    #[serde(deserialize_with = "exact::array")]
     pub force_n: [f64; 2],
     pub start_s: f64,
     pub duration_s: Option<f64>,
@@ -251,8 +286,11 @@ pub struct RawPiezo {
     /// "paper" (default): Table III in g-mm-ms units.
     pub preset: Option<PiezoPreset>,
     pub mass_kg: Option<f64>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub stiffness_n_per_m: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub damping_n_s_per_m: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub force_factor_n_per_v: Option<[f64; 2]>,
     pub misalignment_rad: Option<f64>,
     pub damping_xy_n_s_per_m: Option<f64>,
@@ -300,6 +338,7 @@ pub struct RawRod {
     pub length_m: Option<f64>,
     pub radius_m: Option<f64>,
     pub area_m2: Option<f64>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub second_moments_m4: Option<[f64; 2]>,
     pub torsion_constant_m4: Option<f64>,
     pub youngs_modulus_pa: Option<f64>,
@@ -307,7 +346,9 @@ pub struct RawRod {
     pub poisson_ratio: Option<f64>,
     pub density_kg_m3: Option<f64>,
     pub shear_coefficient: Option<f64>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub rest_shear: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub rest_curvature_per_m: Option<[f64; 3]>,
     #[serde(default)]
     pub damping: RawDamping,
@@ -327,6 +368,7 @@ pub struct RawSegment {
     pub radius_m: Option<f64>,
     pub radius_end_m: Option<f64>,
     pub area_m2: Option<f64>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub second_moments_m4: Option<[f64; 2]>,
     pub torsion_constant_m4: Option<f64>,
     pub youngs_modulus_pa: Option<f64>,
@@ -340,6 +382,7 @@ pub struct RawSegment {
 #[allow(missing_docs)]
 pub struct RawTipMass {
     pub mass_kg: Option<f64>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub rotary_inertia_kg_m2: Option<[f64; 3]>,
 }
 
@@ -351,7 +394,9 @@ pub struct RawDamping {
     /// "none" (default) or "paper_literal".
     pub preset: Option<DampingPreset>,
     pub first_mode_damping_ratio: Option<f64>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub kelvin_voigt_shear_extension_n_s: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub kelvin_voigt_bending_torsion_n_m2_s: Option<[f64; 3]>,
     pub air_drag_n_s_per_m2: Option<f64>,
 }
@@ -389,12 +434,17 @@ pub enum DtSpec {
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct RawLoads {
+    #[serde(default, deserialize_with = "exact::optional")]
     pub tip_force_n: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub tip_moment_nm: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact::optional")]
     pub gravity_m_s2: Option<[f64; 3]>,
     /// Only in `[initial]`: find the perpendicular tip force that gives this tip displacement.
+    #[serde(default, deserialize_with = "exact::optional")]
     pub tip_displacement_m: Option<[f64; 3]>,
     /// Only in `[initial]`, with `[piezo]`: start in equilibrium under these applied voltages.
+    #[serde(default, deserialize_with = "exact::optional")]
     pub settle_voltage_v: Option<[f64; 2]>,
 }
 

@@ -415,6 +415,18 @@ fn internal_model(
             axes
         }
     };
+    for list in &frequencies_hz {
+        if list.len() > super::MAX_REGULATOR_FREQUENCIES {
+            return Err(field_err(
+                "control.regulator_frequencies_hz",
+                format!("{} frequencies on an axis", list.len()),
+                format!(
+                    "must hold at most {} distinct frequencies per axis",
+                    super::MAX_REGULATOR_FREQUENCIES
+                ),
+            ));
+        }
+    }
     // default: the shaped stiffness K~ (docs/model.md, Output regulation)
     let stiffness_n_per_m = match c.regulator_stiffness {
         Some(k) => positive("control.regulator_stiffness", k)? * unit,
@@ -504,7 +516,12 @@ pub(super) fn control(
         tip_std: nonneg("control.noise_tip_m", c.noise_tip_m.unwrap_or(0.0))?,
         seed: c.seed.unwrap_or(1),
     };
-    let delay_samples = count("control.delay_samples", c.delay_samples, 0, 0)?;
+    let delay_samples = count(
+        "control.delay_samples",
+        c.delay_samples,
+        0,
+        0..=super::MAX_DELAY_SAMPLES,
+    )?;
     let reference = reference_of(reference, base_dir)?;
     let list = disturbances_of(disturbances)?;
     let regulated = matches!(
@@ -669,10 +686,7 @@ pub(super) fn imaging(
             }
         }
     };
-    let pixels = count("imaging.pixels", raw.pixels, 128, 1)?;
-    if !(16..=2048).contains(&pixels) {
-        return Err(field_err("imaging.pixels", pixels, "must lie in 16..=2048"));
-    }
+    let pixels = count("imaging.pixels", raw.pixels, 128, 16..=2048)?;
     let optional_positive = |field: &str, v: Option<f64>| -> Result<Option<f64>, ScenarioError> {
         v.map(|v| positive(field, v)).transpose()
     };

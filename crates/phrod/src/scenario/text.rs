@@ -13,21 +13,59 @@ pub fn quoted(text: &str) -> String {
     }
 }
 
+/// A TOML error of a user's text: where (line and column, when the text is the user's own),
+/// the dotted key it is about (when known), and what is wrong in the scenario's words.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TomlError {
+    /// 1-based line and column of the error in the text.
+    pub at: Option<(usize, usize)>,
+    /// The dotted key whose value is wrong, if the error points at one.
+    pub key: Option<String>,
+    /// What is wrong.
+    pub message: String,
+    /// The key is not one the schema knows (a misspelt key).
+    pub unknown_key: bool,
+}
+
+impl std::fmt::Display for TomlError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some((line, column)) = self.at {
+            write!(f, "line {line}, column {column}: ")?;
+        }
+        if let Some(k) = &self.key {
+            write!(f, "`{k}`: ")?;
+        }
+        f.write_str(&self.message)
+    }
+}
+
+impl TomlError {
+    /// The same error without its line and column (a text the user did not write: a dict
+    /// turned into TOML, a rewritten file).
+    pub fn without_position(self) -> Self {
+        TomlError { at: None, ..self }
+    }
+}
+
 /// A TOML error as one line: where (line, column), what, and for a bare word where a
 /// string is expected, the hint to quote it.
 pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    toml_error(text, e).to_string()
+}
+
+/// A TOML error of `text` as a [`TomlError`]: serde's names of the schema's types
+/// (`struct RawRod`, `untagged enum DtSpec`) put in the scenario's words.
+pub fn toml_error(text: &str, e: &toml::de::Error) -> TomlError {
     let at = e.span().map(|span| {
         let before = &text[..span.start.min(text.len())];
         let line = before.matches('\n').count() + 1;
         let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-        let key = e
-            .span()
-            .and_then(|span| key_at(text, span.start))
-            .map(|k| format!("`{k}`: "))
-            .unwrap_or_default();
-        format!("line {line}, column {column}: {key}")
+        (line, column)
     });
+    let key = e.span().and_then(|span| key_at(text, span.start));
     let mut message: String = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    // (serde says so in its message only: read once, here, where the error is made)
+    let unknown_key = message.starts_with("unknown field");
     // the rest of the line where the error is: a bare word there is an unquoted text value
     let bare = e.span().is_some_and(|span| {
         let rest = text.get(span.start..).unwrap_or("");
@@ -42,12 +80,64 @@ pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
     if bare {
         message.push_str(" (text values are quoted: key = \"value\")");
     }
-    message = message
+    message = schema_words(&message);
+    TomlError {
+        at,
+        key,
+        message,
+        unknown_key,
+    }
+}
+
+/// serde's words for the schema's Rust types replaced by the scenario's: `struct RawRod` is a
+/// table, an untagged enum is what its variants accept.
+fn schema_words(message: &str) -> String {
+    let mut m = message
         .replace("f64", "number")
         .replace("i64", "integer")
         .replace("usize", "integer")
         .replace("u64", "integer");
-    format!("{}{message}", at.unwrap_or_default())
+    for (rust, words) in [
+        (
+            "data did not match any variant of untagged enum RawCompensated",
+            "expected \"plant\", \"none\" or a table of the model",
+        ),
+        (
+            "data did not match any variant of untagged enum DtSpec",
+            "expected a number of seconds or \"auto\"",
+        ),
+    ] {
+        m = m.replace(rust, words);
+    }
+    // `struct RawRod`, `struct SignalSpec`, ...: a table
+    while let Some(i) = m.find("struct ") {
+        let end = m[i + 7..]
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .map_or(m.len(), |j| i + 7 + j);
+        m.replace_range(i..end, "a table");
+    }
+    m = m.replace(
+        "internally tagged enum SignalSpec",
+        "a signal table with its `kind`",
+    );
+    while let Some(i) = m.find("untagged enum ") {
+        let end = m[i + 14..]
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .map_or(m.len(), |j| i + 14 + j);
+        m.replace_range(i..end, "the forms this key accepts");
+    }
+    // any other enum of the schema: one of its names
+    while let Some(i) = m.find("enum ") {
+        let end = m[i + 5..]
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .map_or(m.len(), |j| i + 5 + j);
+        let start = m[..i]
+            .rfind("internally tagged ")
+            .filter(|j| j + 18 == i)
+            .unwrap_or(i);
+        m.replace_range(start..end, "one of the names this key accepts");
+    }
+    m
 }
 
 /// The dotted key whose value holds byte `at` of a TOML text: the last `[table]` header

@@ -33,14 +33,12 @@ impl Scenario {
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
         let rod = Rod::try_from(&raw.rod)?;
-        let cells = count("discretization.cells", raw.discretization.cells, 20, 1)?;
-        if cells > MAX_CELLS {
-            return Err(field_err(
-                "discretization.cells",
-                cells,
-                "must lie in 1..=1000",
-            ));
-        }
+        let cells = count(
+            "discretization.cells",
+            raw.discretization.cells,
+            20,
+            1..=MAX_CELLS,
+        )?;
         RodGrid::new(rod.clone(), cells)?;
         let time = time_settings(&raw.time)?;
         let initial = preload(&raw.initial)?;
@@ -67,8 +65,19 @@ impl Scenario {
             loads,
             solver,
             statics,
-            record_every: count("output.record_every", raw.output.record_every, 1, 1)?,
-            shape_snapshots: count("output.shape_snapshots", raw.output.shape_snapshots, 11, 0)?,
+            record_every: count(
+                "output.record_every",
+                raw.output.record_every,
+                1,
+                // (beyond the steps only the first row is recorded: harmless)
+                1..=i64::MAX as usize,
+            )?,
+            shape_snapshots: count(
+                "output.shape_snapshots",
+                raw.output.shape_snapshots,
+                11,
+                0..=super::MAX_STEPS as usize,
+            )?,
             drive,
             control,
             model: ModelKind::Full,
@@ -173,7 +182,12 @@ fn time_settings(raw: &schema::RawTime) -> Result<TimeSettings, ScenarioError> {
         }
         b => b.unwrap_or(1e-3),
     };
-    let auto_modes = count("time.auto_modes", raw.auto_modes, 2, 1)?;
+    let auto_modes = count(
+        "time.auto_modes",
+        raw.auto_modes,
+        2,
+        1..=super::MAX_AUTO_MODES,
+    )?;
     if raw.auto_modes.is_some() && !auto {
         return Err(field_err(
             "time.auto_modes",
@@ -329,14 +343,29 @@ fn control(
     )?))
 }
 
+/// `v` if finite, > 0 and at most `max`.
+fn within(field: &str, v: f64, max: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v > 0.0 && v <= max {
+        Ok(v)
+    } else {
+        Err(field_err(
+            field,
+            v,
+            format!("must be a number > 0 and at most {max:e}"),
+        ))
+    }
+}
+
 /// `[solver]`: the time stepper's Newton settings and the static solver's increments.
 fn solver(raw: &schema::RawSolver) -> Result<(MidpointSettings, StaticSettings), ScenarioError> {
     let mut solver = MidpointSettings::default();
+    // a looser tolerance lets a step pass on its predictor, without a Newton iteration: the
+    // energy balance stays exact while the motion is wrong (a tip 100 times too small at 1)
     if let Some(v) = raw.rtol {
-        solver.rtol = positive("solver.rtol", v)?;
+        solver.rtol = within("solver.rtol", v, super::MAX_RTOL)?;
     }
     if let Some(v) = raw.energy_rtol {
-        solver.energy_rtol = positive("solver.energy_rtol", v)?;
+        solver.energy_rtol = within("solver.energy_rtol", v, super::MAX_ENERGY_RTOL)?;
     }
     if let Some(v) = raw.newton_fraction {
         if !(0.0..=0.1).contains(&v) {
@@ -355,14 +384,14 @@ fn solver(raw: &schema::RawSolver) -> Result<(MidpointSettings, StaticSettings),
         "solver.max_iterations",
         raw.max_iterations,
         solver.max_iterations,
-        1,
+        1..=super::MAX_NEWTON_ITERATIONS,
     )?;
     let mut statics = StaticSettings::default();
     statics.increments = count(
         "solver.static_increments",
         raw.static_increments,
         statics.increments,
-        1,
+        1..=super::MAX_STATIC_INCREMENTS,
     )?;
     Ok((solver, statics))
 }
@@ -384,7 +413,7 @@ fn model_kind(raw: Option<&schema::RawModel>, cells: usize) -> Result<ModelKind,
             None => Ok(ModelKind::Full),
         },
         schema::ModelChoice::Reduced => {
-            let modes = count("model.modes", raw.modes, 3, 1)?;
+            let modes = count("model.modes", raw.modes, 3, 1..=MAX_CELLS / 2)?;
             if modes > cells / 2 {
                 return Err(field_err(
                     "model.modes",

@@ -301,11 +301,8 @@ impl Sweep {
         };
         let changes = self.changes(0).map_err(base_err)?;
         match self.build(&changes) {
-            // toml names an unknown key only in its message
-            Err(ScenarioError::Parse(m)) if m.contains("unknown field") => Err(base_err(m)),
-            Err(e @ ScenarioError::Field { reason, .. }) if reason == overrides::NOT_A_TABLE => {
-                Err(base_err(e.to_string()))
-            }
+            Err(e) if e.is_unknown_key() => Err(base_err(e.detail())),
+            Err(e @ ScenarioError::NotATable { .. }) => Err(base_err(e.to_string())),
             _ => Ok(()),
         }
     }

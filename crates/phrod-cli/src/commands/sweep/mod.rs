@@ -45,7 +45,8 @@ impl Shard {
     }
 
     /// The shard of a Slurm job-array task: SLURM_ARRAY_TASK_ID counted from
-    /// SLURM_ARRAY_TASK_MIN (0 if unset), of SLURM_ARRAY_TASK_COUNT.
+    /// SLURM_ARRAY_TASK_MIN (0 if unset) in steps of SLURM_ARRAY_TASK_STEP (1 if unset: an
+    /// array `--array=0-10:2` has the ids 0, 2, .., 10), of SLURM_ARRAY_TASK_COUNT.
     pub fn from_slurm(get: impl Fn(&str) -> Option<String>) -> Result<Shard> {
         let read = |name: &str| -> Result<Option<usize>> {
             match get(name) {
@@ -64,13 +65,18 @@ impl Shard {
             bail!("--shard without K/N reads SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT, which are not set: give --shard K/N or run inside a Slurm job array");
         };
         let min = read("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        let step = read("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+        if step == 0 {
+            bail!("SLURM_ARRAY_TASK_STEP = 0: expected a step of 1 or more");
+        }
         let index = id
             .checked_sub(min)
-            .map(|i| i + 1)
-            .filter(|i| *i <= count)
+            .filter(|offset| offset % step == 0)
+            .map(|offset| offset / step + 1)
+            .filter(|i| (1..=count).contains(i))
             .ok_or_else(|| {
                 anyhow::anyhow!(
-                    "SLURM_ARRAY_TASK_ID = {id} with SLURM_ARRAY_TASK_MIN = {min} and SLURM_ARRAY_TASK_COUNT = {count}: not a task of the array (use an array of consecutive ids)"
+                    "SLURM_ARRAY_TASK_ID = {id} with SLURM_ARRAY_TASK_MIN = {min}, SLURM_ARRAY_TASK_STEP = {step} and SLURM_ARRAY_TASK_COUNT = {count}: not a task of the array (an array of evenly spaced ids, e.g. --array=0-9 or 0-18:2)"
                 )
             })?;
         Ok(Shard { index, count })
