@@ -130,22 +130,30 @@ fn report(root: &Path, figures: &[Figure], seconds: f64) -> Result<()> {
 }
 
 /// Run everything into `out`.
+/// The report's groups of figures, in the report's order. They share nothing but the output
+/// folder (each writes its own subfolders), so they run in parallel.
+type Group = fn(&Path) -> Result<Vec<Figure>>;
+const GROUPS: &[Group] = &[
+    |out| Ok(vec![rod::fig03(out)?, rod::fiber(out)?]),
+    |out| Ok(vec![scanner::fig05(out)?, scanner::fig08(out)?]),
+    |out| Ok(vec![scanner::fig09(out)?]),
+    |out| Ok(vec![scanner::fig10(out)?]),
+    control::control_figures,
+    |out| Ok(vec![identification::identification(out)?]),
+    |out| Ok(vec![scanner::lissajous(out)?]),
+    |out| Ok(vec![regulation::regulation(out)?]),
+    |out| Ok(vec![imaging::imaging(out)?]),
+];
+
 pub fn run(out: &Path) -> Result<()> {
+    use rayon::prelude::*;
     let start = Instant::now();
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut figures = vec![
-        rod::fig03(out)?,
-        rod::fiber(out)?,
-        scanner::fig05(out)?,
-        scanner::fig08(out)?,
-        scanner::fig09(out)?,
-        scanner::fig10(out)?,
-    ];
-    figures.extend(control::control_figures(out)?);
-    figures.push(identification::identification(out)?);
-    figures.push(scanner::lissajous(out)?);
-    figures.push(regulation::regulation(out)?);
-    figures.push(imaging::imaging(out)?);
+    let groups: Vec<Result<Vec<Figure>>> = GROUPS.par_iter().map(|group| group(out)).collect();
+    let mut figures = Vec::new();
+    for g in groups {
+        figures.extend(g?);
+    }
     report(out, &figures, start.elapsed().as_secs_f64())?;
     say(&format!("report: {}", out.join("report.html").display()));
     Ok(())
