@@ -119,8 +119,12 @@ fn shards_merged_equal_the_whole_sweep_byte_for_byte_on_one_and_two_threads() {
     let whole = results(&dir, "whole1");
     assert_eq!(whole, results(&dir, "whole2"), "1 against 2 threads");
     assert_eq!(whole.lines().count(), 1 + 12, "{whole}");
+    // (short runs of drawn plants: some loops diverge, and are counted warned)
     assert!(
-        whole.lines().skip(1).all(|l| l.ends_with(",ok,")),
+        whole
+            .lines()
+            .skip(1)
+            .all(|l| l.ends_with(",ok,") || l.contains(",warned,\"the closed loop went unstable")),
         "{whole}"
     );
     for k in 1..=3 {
@@ -153,7 +157,9 @@ fn shards_merged_equal_the_whole_sweep_byte_for_byte_on_one_and_two_threads() {
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("merged/sweep.json")).unwrap())
             .unwrap();
-    assert_eq!(info["ok"], 12);
+    let warned = rows.iter().filter(|r| r.contains(",warned,")).count();
+    assert_eq!(info["ok"], 12 - warned as u64);
+    assert_eq!(info["warned"], warned as u64);
     assert_eq!(info["pending"], 0);
     assert_eq!(info["spec"]["random"]["samples"], 3);
 }

@@ -272,3 +272,47 @@ fn a_diverging_loop_is_reported_as_unstable() {
     assert!(summary.simulated_seconds < 0.5);
     assert!(!keep.samples.is_empty());
 }
+
+const FIG14: &str = include_str!("../../../examples/paper/fig14_ktilde_5000.toml");
+
+/// A loop in a limit cycle completes but says so: the Fig. 14 set point at K~ = 15.1 N/m
+/// (beyond the stability limit; 6 cells, 1 s) warns and reports `control.limit_cycle`, the
+/// nominal K~ = 2 N/m does not, and a sweep over both counts the first point ok and the
+/// second warned, its reason in the record.
+#[test]
+fn a_loop_that_does_not_settle_warns_and_a_sweep_counts_it_warned() {
+    let cut = [("discretization.cells", "6"), ("time.duration_s", "1.0")];
+    let at = |k: &str| {
+        let mut set = cut.to_vec();
+        set.push(("control.k_tilde", k));
+        let s = common::with_overrides(FIG14, &set).unwrap();
+        phrod::run::run(&s, Recorder::default(), &RunOptions::UNCHECKED).unwrap()
+    };
+    let bad = at("15100");
+    let cycle = bad.control.as_ref().unwrap().limit_cycle.clone();
+    assert!(
+        cycle.as_deref().is_some_and(|c| c.contains("limit cycle")),
+        "{cycle:?}"
+    );
+    assert!(
+        bad.warnings.iter().any(|w| w.contains("does not settle")),
+        "{:?}",
+        bad.warnings
+    );
+    let good = at("2000");
+    assert_eq!(good.control.as_ref().unwrap().limit_cycle, None);
+    let spec = "[sweep]\nbase = \"base.toml\"\nmetrics = [\"control.axes[0].rms_error_m\"]\nset = [\"discretization.cells = 6\", \"time.duration_s = 1.0\"]\n[[axis]]\nkey = \"control.k_tilde\"\nvalues = [2000.0, 15100.0]\n";
+    let sweep =
+        phrod::sweep::Sweep::from_texts(spec, "spec.toml", FIG14, std::path::Path::new("."))
+            .unwrap();
+    let statuses: Vec<_> = (0..2)
+        .map(|i| sweep.evaluate(i, None).unwrap())
+        .map(|r| (r.status, r.error))
+        .collect();
+    assert_eq!(statuses[0].0, phrod::sweep::PointStatus::Ok);
+    assert_eq!(statuses[1].0, phrod::sweep::PointStatus::Warned);
+    assert!(statuses[1]
+        .1
+        .as_deref()
+        .is_some_and(|e| e.contains("limit cycle")));
+}

@@ -105,8 +105,14 @@ impl ControlHistory {
         &self,
         settings: &ClosedLoopSettings,
         saturation_v: f64,
+        length_m: f64,
         diverging: Option<String>,
     ) -> ControlSummary {
+        let limit_cycle = if diverging.is_some() {
+            None
+        } else {
+            not_settling(&self.samples, length_m, saturation_v)
+        };
         let series = [0, 1].map(|a| AxisSeries::new(&self.samples, a));
         ControlSummary {
             law: settings.controller,
@@ -126,8 +132,83 @@ impl ControlHistory {
                 crate::control::periodic_tracking(t, y, r, &freqs)
             }),
             diverging,
+            limit_cycle,
         }
     }
+}
+
+/// Share of the fiber's length beyond which a tip has left any scanner's envelope.
+const ENVELOPE: f64 = 0.1;
+
+/// A sentence on a loop that completed without settling: its tip beyond [`ENVELOPE`] of the
+/// fiber's length, its voltage at the amplifier's saturation for most of the last quarter of
+/// the run, or (a reference constant over the last half) an error whose swing does not shrink
+/// from the third quarter to the fourth (at least 0.95 of it: a slowly decaying ringing
+/// shrinks more), oscillates (crosses its mean at least four times in each) and exceeds 1 %
+/// of the reference (a limit cycle).
+fn not_settling(samples: &[ControlSample], length_m: f64, saturation_v: f64) -> Option<String> {
+    let n = samples.len();
+    if n < 8 {
+        return None;
+    }
+    let far = samples
+        .iter()
+        .map(|s| s.tip[0].hypot(s.tip[1]))
+        .fold(0.0, f64::max);
+    if far > ENVELOPE * length_m {
+        return Some(format!(
+            "the tip swung {far:.3e} m off the axis, more than a tenth of the fiber's {length_m} m: the loop does not hold it"
+        ));
+    }
+    let last = &samples[3 * n / 4..];
+    let saturated = last
+        .iter()
+        .filter(|s| {
+            s.voltage
+                .iter()
+                .any(|v| v.abs() >= saturation_v * (1.0 - 1e-9))
+        })
+        .count();
+    if saturation_v.is_finite() && 2 * saturated > last.len() {
+        return Some(format!(
+            "the voltage sat at the amplifier's saturation {saturation_v} V in {:.0} % of the last quarter of the run",
+            100.0 * saturated as f64 / last.len() as f64
+        ));
+    }
+    let half = &samples[n / 2..];
+    let constant = half.iter().all(|s| s.reference == half[0].reference);
+    let size = half[0].reference[0].hypot(half[0].reference[1]);
+    if !constant || size == 0.0 {
+        return None;
+    }
+    let swing = |part: &[ControlSample], a: usize| {
+        let e = part.iter().map(|s| s.tip[a] - s.reference[a]);
+        let (lo, hi) = e.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
+        hi - lo
+    };
+    // (an oscillation: the error crosses its mean at least twice per swing, twice over; a
+    // transient still on its way to the set point moves one way and crosses it at most once)
+    let crossings = |part: &[ControlSample], a: usize| {
+        let e: Vec<f64> = part.iter().map(|s| s.tip[a] - s.reference[a]).collect();
+        let mean = e.iter().sum::<f64>() / e.len() as f64;
+        e.windows(2)
+            .filter(|w| (w[0] - mean).signum() != (w[1] - mean).signum())
+            .count()
+    };
+    let (third, fourth) = (&samples[n / 2..3 * n / 4], last);
+    for a in 0..2 {
+        let (s3, s4) = (swing(third, a), swing(fourth, a));
+        let oscillating = crossings(third, a) >= 4 && crossings(fourth, a) >= 4;
+        if oscillating && s4 > 0.01 * size && s4 >= 0.95 * s3 {
+            return Some(format!(
+                "the tip error on {} swings {s4:.3e} m peak to peak over the last quarter of the run ({s3:.3e} m the quarter before) around a set point of {size:.3e} m: a limit cycle, not a settled loop",
+                ["x", "y"][a]
+            ));
+        }
+    }
+    None
 }
 
 /// One axis of the recorded control samples: times, tip positions and references.

@@ -105,6 +105,15 @@ pub fn run(
     if let (Some(d), RunStatus::Completed) = (diverging, &summary.status) {
         late.push(format!("the run completed but the loop diverges ({d})"));
     }
+    let cycle = summary
+        .control
+        .as_ref()
+        .and_then(|c| c.limit_cycle.as_ref());
+    if let (Some(c), RunStatus::Completed) = (cycle, &summary.status) {
+        late.push(format!(
+            "the run completed but the loop does not settle ({c})"
+        ));
+    }
     late.append(&mut summary.warnings);
     for w in late {
         observer.on_warning(&w);

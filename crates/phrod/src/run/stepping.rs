@@ -24,6 +24,7 @@ pub(super) fn time_loop(
     let steps = scenario.steps();
     let mut records = Records::new(scenario, sim.rest_tip_position());
     records.acquire(scenario, &sim);
+    records.control_sample(scenario, &sim);
     let loop_start = Instant::now();
     let mut status = RunStatus::Completed;
     if records.offer(&sim, observer, true).is_break() {
@@ -64,6 +65,8 @@ pub(super) fn time_loop(
 /// get a centerline snapshot.
 struct Records {
     rest_tip: [f64; 3],
+    /// Steps per control period (with `[control]`): a control sample is kept at each.
+    control_every: Option<usize>,
     tip: TipTrack,
     control: ControlHistory,
     commands: CommandHistory,
@@ -93,8 +96,13 @@ impl Records {
                 .ok()
                 .map(|w| Acquisition::new(w, scenario.dt))
         });
+        let control_every = scenario
+            .control
+            .as_ref()
+            .map(|c| ((1.0 / (c.rate_hz * scenario.dt)).round() as usize).max(1));
         Records {
             rest_tip,
+            control_every,
             tip: TipTrack::new(rest_tip),
             control: ControlHistory::default(),
             commands: CommandHistory::default(),
@@ -116,14 +124,6 @@ impl Records {
         if record {
             let s = sim.sample();
             self.tip.add(s.tip);
-            if let Some(reference) = s.reference {
-                self.control.add(ControlSample {
-                    time: s.time,
-                    tip: [s.tip[0], s.tip[1]],
-                    reference,
-                    voltage: s.voltage.unwrap_or([0.0; 2]),
-                });
-            }
             flow = observer.on_sample(&s);
         }
         let step = sim.steps() as usize;
@@ -147,11 +147,31 @@ impl Records {
         }
     }
 
-    /// What every step records: the controller's command, the tube's loops, the frame.
+    /// A control sample at every control period (the step and tracking metrics are computed
+    /// from all of them, whatever `output.record_every` is).
+    fn control_sample(&mut self, scenario: &Scenario, sim: &Simulation) {
+        let (Some(every), Some(c)) = (self.control_every, &scenario.control) else {
+            return;
+        };
+        if !(sim.steps() as usize).is_multiple_of(every) {
+            return;
+        }
+        let tip = sim.tip_position();
+        self.control.add(ControlSample {
+            time: sim.time(),
+            tip: [tip[0], tip[1]],
+            reference: c.reference.at(sim.time()),
+            voltage: sim.tube_voltage(),
+        });
+    }
+
+    /// What every step records: the controller's command and samples, the tube's loops, the
+    /// frame.
     fn after_step(&mut self, scenario: &Scenario, sim: &Simulation) {
         if let Some(r) = sim.control_record() {
             self.commands.add(sim.time(), r.commanded);
         }
+        self.control_sample(scenario, sim);
         // (loops are recorded only for open-loop sine drives: no work in other runs)
         if let (Some(d), false) = (&scenario.drive, self.loops.is_empty()) {
             if let Some(p) = sim.piezo() {
@@ -180,8 +200,12 @@ impl Records {
                 .drive
                 .as_ref()
                 .map_or(f64::INFINITY, |d| d.saturation_v);
-            self.control
-                .summary(c, saturation, self.commands.instability())
+            self.control.summary(
+                c,
+                saturation,
+                scenario.rod.length,
+                self.commands.instability(),
+            )
         });
         let mut warnings = Vec::new();
         let imaging = match (&scenario.imaging, &self.acquisition) {

@@ -191,6 +191,11 @@ pub struct ControlSummary {
     /// diagnosis (growth rate, frequency). The loop is then unstable even if the run
     /// completed, and the metrics above describe a transient, not a settled response.
     pub diverging: Option<String>,
+    /// If the loop completed without settling: the tip left the scanner's envelope (a tenth
+    /// of the fiber's length), the voltage sat at its saturation for most of the last quarter,
+    /// or the error swings as much at the end as before (a limit cycle). The metrics then
+    /// describe no settled response.
+    pub limit_cycle: Option<String>,
 }
 
 impl ControlSummary {

@@ -117,6 +117,10 @@ pub enum SweepError {
 pub enum PointStatus {
     /// The task completed; its metrics are collected.
     Ok,
+    /// The run completed, but its loop diverges or sits in a limit cycle (summary.json's
+    /// `control.diverging` or `control.limit_cycle`): its metrics are collected and its
+    /// message kept, but they describe no settled response.
+    Warned,
     /// The task failed (an unstable loop, a diverged step, an analysis that cannot be done);
     /// the metrics of a run that failed part way are those of the part it ran.
     Failed,
@@ -129,10 +133,20 @@ impl PointStatus {
     pub fn name(self) -> &'static str {
         match self {
             PointStatus::Ok => "ok",
+            PointStatus::Warned => "warned",
             PointStatus::Failed => "failed",
             PointStatus::Invalid => "invalid",
         }
     }
+}
+
+/// Why a completed run's result is unreliable, from its summary: a loop that diverges or
+/// sits in a limit cycle.
+fn unreliable(summary: &Value) -> Option<String> {
+    let control = summary.get("control")?;
+    ["diverging", "limit_cycle"]
+        .iter()
+        .find_map(|k| control.get(*k).and_then(Value::as_str).map(str::to_string))
 }
 
 /// What one point produced.
@@ -519,7 +533,10 @@ impl Sweep {
                     m["failed"].as_str().map(str::to_string),
                     Some(v),
                 ),
-                _ => (PointStatus::Ok, None, Some(v)),
+                _ => match unreliable(&v) {
+                    Some(why) => (PointStatus::Warned, Some(why), Some(v)),
+                    None => (PointStatus::Ok, None, Some(v)),
+                },
             },
         };
         let mut metrics = nulls;
@@ -527,7 +544,7 @@ impl Sweep {
             for (m, out) in self.spec.metrics.iter().zip(metrics.iter_mut()) {
                 match m.lookup(summary) {
                     Ok(v) => *out = v,
-                    Err(message) if status == PointStatus::Ok => {
+                    Err(message) if matches!(status, PointStatus::Ok | PointStatus::Warned) => {
                         return Err(SweepError::Metric {
                             path: m.text.clone(),
                             task: self.spec.task.name(),

@@ -118,6 +118,9 @@ struct Info {
     done: usize,
     pending: usize,
     ok: usize,
+    /// Runs that completed with a diverging loop or a limit cycle.
+    #[serde(default)]
+    warned: usize,
     failed: usize,
     invalid: usize,
     wall_s: f64,
@@ -207,10 +210,11 @@ pub fn run(spec_path: &Path, opts: &Options) -> Result<()> {
         );
     }
     crate::ui::status(&format!(
-        "{}: {} points done ({} ok, {} failed, {} invalid) in {wall:.1} s; results in {}",
+        "{}: {} points done ({} ok, {} warned, {} failed, {} invalid) in {wall:.1} s; results in {}",
         sweep.spec.name,
         summary.done,
         summary.ok,
+        summary.warned,
         summary.failed,
         summary.invalid,
         out.join("results.csv").display()
@@ -406,7 +410,7 @@ struct Progress {
     bar: indicatif::ProgressBar,
     tenths: std::sync::Mutex<crate::ui::Tenths>,
     total: usize,
-    counts: std::sync::Mutex<[usize; 3]>,
+    counts: std::sync::Mutex<[usize; 4]>,
 }
 
 impl Progress {
@@ -436,8 +440,12 @@ impl Progress {
             PointStatus::Ok => 0,
             PointStatus::Failed => 1,
             PointStatus::Invalid => 2,
+            PointStatus::Warned => 3,
         }] += 1;
-        let detail = format!("({} ok, {} failed, {} invalid)", c[0], c[1], c[2]);
+        let detail = format!(
+            "({} ok, {} warned, {} failed, {} invalid)",
+            c[0], c[3], c[1], c[2]
+        );
         self.bar.inc(1);
         self.bar.set_message(detail.clone());
         let done = c.iter().sum();
@@ -497,6 +505,7 @@ fn finish(
         done: records.len(),
         pending: sweep.len() - records.len(),
         ok: count(PointStatus::Ok),
+        warned: count(PointStatus::Warned),
         failed: count(PointStatus::Failed),
         invalid: count(PointStatus::Invalid),
         wall_s: from.wall,
@@ -603,11 +612,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<()> {
         ));
     }
     crate::ui::status(&format!(
-        "merged {} folders: {} of {} points ({} ok, {} failed, {} invalid) in {}",
+        "merged {} folders: {} of {} points ({} ok, {} warned, {} failed, {} invalid) in {}",
         dirs.len(),
         info.done,
         info.points_total,
         info.ok,
+        info.warned,
         info.failed,
         info.invalid,
         out.join("results.csv").display()
