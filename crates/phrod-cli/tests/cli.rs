@@ -717,23 +717,31 @@ fn drive_prints_the_virtual_electrodes_and_refuses_bad_input() {
     assert!(!o.status.success() && err.contains("piezo"), "{err}");
 }
 
+/// Run `cmd` with the read ends of the pipes named (`stdout`, `stderr`) closed at once.
+fn with_closed_pipes(cmd: &mut Command, stdout: bool, stderr: bool) -> std::process::Output {
+    use std::process::Stdio;
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    if stdout {
+        drop(child.stdout.take());
+    }
+    if stderr {
+        drop(child.stderr.take());
+    }
+    child.wait_with_output().unwrap()
+}
+
 /// A reader that closes the pipe early (`phrod modes | head -1`) ends the output quietly
 /// (exit 0, no panic); a stdout that cannot be written (a full disk) gives one warning and
 /// exit code 1; a run's files are complete either way.
 #[test]
 fn a_closed_or_failing_stdout_is_not_a_panic() {
-    use std::process::Stdio;
     let scenario = example("paper/fig09_sine_5Hz.toml");
     // the read end closed before anything is printed
-    let closed_stdout = |cmd: &mut Command| {
-        let mut child = cmd
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        drop(child.stdout.take());
-        child.wait_with_output().unwrap()
-    };
+    let closed_stdout = |cmd: &mut Command| with_closed_pipes(cmd, true, false);
     let out = closed_stdout(phrod().arg("modes").arg(&scenario));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
@@ -845,7 +853,6 @@ fn a_closed_or_full_stderr_is_not_a_panic() {
 /// both are left out for the suite's time.)
 #[test]
 fn every_command_survives_closed_and_full_pipes() {
-    use std::process::Stdio;
     let dir = tmp("every-command-pipes");
     std::fs::write(dir.join("s.toml"), SMALL).unwrap();
     let driven = format!(
@@ -912,14 +919,7 @@ fn every_command_survives_closed_and_full_pipes() {
             let mut cmd = phrod();
             cmd.args(*args).current_dir(&dir);
             let status = if mode == "closed" {
-                let mut child = cmd
-                    .stdout(Stdio::piped())
-                    .stderr(Stdio::piped())
-                    .spawn()
-                    .unwrap();
-                drop(child.stdout.take());
-                drop(child.stderr.take());
-                child.wait().unwrap()
+                with_closed_pipes(&mut cmd, true, true).status
             } else {
                 let Ok(full) = std::fs::File::create("/dev/full") else {
                     continue;

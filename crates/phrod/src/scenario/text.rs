@@ -106,36 +106,33 @@ fn schema_words(message: &str) -> String {
             "data did not match any variant of untagged enum DtSpec",
             "expected a number of seconds or \"auto\"",
         ),
+        (
+            "internally tagged enum SignalSpec",
+            "a signal table with its `kind`",
+        ),
     ] {
         m = m.replace(rust, words);
     }
-    // `struct RawRod`, `struct SignalSpec`, ...: a table
-    while let Some(i) = m.find("struct ") {
-        let end = m[i + 7..]
-            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-            .map_or(m.len(), |j| i + 7 + j);
-        m.replace_range(i..end, "a table");
-    }
-    m = m.replace(
-        "internally tagged enum SignalSpec",
-        "a signal table with its `kind`",
+    // `struct RawRod`, `struct SignalSpec`, ...: a table; any other enum: one of its names
+    m = replace_type_names(&m, "struct ", "a table");
+    m = replace_type_names(&m, "untagged enum ", "the forms this key accepts");
+    m = replace_type_names(
+        &m,
+        "internally tagged enum ",
+        "one of the names this key accepts",
     );
-    while let Some(i) = m.find("untagged enum ") {
-        let end = m[i + 14..]
+    replace_type_names(&m, "enum ", "one of the names this key accepts")
+}
+
+/// `message` with every `prefix` followed by a Rust type's name replaced by `words`.
+fn replace_type_names(message: &str, prefix: &str, words: &str) -> String {
+    let mut m = message.to_string();
+    while let Some(i) = m.find(prefix) {
+        let name = i + prefix.len();
+        let end = m[name..]
             .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-            .map_or(m.len(), |j| i + 14 + j);
-        m.replace_range(i..end, "the forms this key accepts");
-    }
-    // any other enum of the schema: one of its names
-    while let Some(i) = m.find("enum ") {
-        let end = m[i + 5..]
-            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-            .map_or(m.len(), |j| i + 5 + j);
-        let start = m[..i]
-            .rfind("internally tagged ")
-            .filter(|j| j + 18 == i)
-            .unwrap_or(i);
-        m.replace_range(start..end, "one of the names this key accepts");
+            .map_or(m.len(), |j| name + j);
+        m.replace_range(i..end, words);
     }
     m
 }
