@@ -146,6 +146,32 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// A scenario as FMI 2.0 / 3.0 Co-Simulation FMUs for Simulink, OpenModelica, FMPy and
+    /// other importers: NAME-fmi2.fmu and NAME-fmi3.fmu in --out (docs/fmu.md).
+    #[command(
+        after_help = "Example:\n  phrod fmu examples/paper/fig05_release_60V.toml --open-loop --out out/fmu"
+    )]
+    Fmu {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Output folder: NAME-fmi2.fmu and NAME-fmi3.fmu.
+        #[arg(long, short = 'o', default_value = "out/fmu")]
+        out: PathBuf,
+        /// FMI version: 2, 3 or both.
+        #[arg(long, default_value = "both", value_parser = ["2", "3", "both"])]
+        fmi: String,
+        /// Export the plant alone: the importer sets the commanded voltages and the scenario's
+        /// [control] law, if any, is not run.
+        #[arg(long)]
+        open_loop: bool,
+        /// The FMU's shared library (default: PHROD_FMU_LIBRARY, else libphrod_fmu next to
+        /// this executable).
+        #[arg(long)]
+        binary: Option<PathBuf>,
+        /// Override a scenario key by its dotted path, as if it stood in the file (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// The plant linearized for control design: pH matrices J, R, Q, G and the input-output
     /// form A, B, C, D with named states, inputs and outputs (.npz, .mat, .json).
     #[command(
@@ -354,6 +380,21 @@ fn main() -> ExitCode {
             points,
             set,
         } => load(&scenario, &set).and_then(|s| commands::bode::run(&s, &out, from, to, points)),
+        Command::Fmu {
+            scenario,
+            out,
+            fmi,
+            open_loop,
+            binary,
+            set,
+        } => fmu(&scenario, &set, open_loop).and_then(|unit| {
+            let versions = match fmi.as_str() {
+                "2" => vec![phrod::fmu::FmiVersion::Two],
+                "3" => vec![phrod::fmu::FmiVersion::Three],
+                _ => vec![phrod::fmu::FmiVersion::Two, phrod::fmu::FmiVersion::Three],
+            };
+            commands::fmu::run(&unit, &out, &versions, binary.as_deref()).map(|_| ())
+        }),
         Command::Linearize {
             scenario,
             out,
@@ -454,6 +495,18 @@ fn load(path: &std::path::Path, set: &[String]) -> anyhow::Result<phrod::scenari
         .map(|s| s.parse())
         .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
     Ok(phrod::scenario::Scenario::load_with(path, &overrides)?)
+}
+
+fn fmu(
+    path: &std::path::Path,
+    set: &[String],
+    open_loop: bool,
+) -> anyhow::Result<phrod::fmu::Unit> {
+    let overrides = set
+        .iter()
+        .map(|s| s.parse())
+        .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
+    Ok(phrod::fmu::Unit::from_file(path, &overrides, open_loop)?)
 }
 
 /// The error and its causes on one line, each cause once (a cause whose text its context

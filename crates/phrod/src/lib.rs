@@ -25,7 +25,8 @@
 //! - [`analysis`]: statics, modes, Bode, the time-step check; [`simulation`]: the stepping
 //!   [`simulation::Simulation`].
 //! - [`run`]: a scenario run to its end, its summary and its files; [`linear`]: the plant
-//!   linearized; [`electrodes`]: virtual electrodes.
+//!   linearized; [`electrodes`]: virtual electrodes; [`fmu`]: the scenario as an FMI
+//!   co-simulation unit.
 //! - [`identify`], [`sweep`], [`margins`]: identification, parameter studies, the sampled
 //!   loop's margins.
 //!
@@ -49,6 +50,7 @@ pub mod actuator;
 pub mod analysis;
 pub mod control;
 pub mod electrodes;
+pub mod fmu;
 pub mod identify;
 pub mod imaging;
 pub mod integrate;

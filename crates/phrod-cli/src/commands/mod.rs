@@ -4,6 +4,7 @@ pub mod animate;
 pub mod bench;
 pub mod bode;
 pub mod drive;
+pub mod fmu;
 pub mod identify;
 pub mod linearize;
 pub mod margins;

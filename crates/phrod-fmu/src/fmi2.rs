@@ -1,0 +1,351 @@
+//! FMI 2.0 Co-Simulation: the functions of `fmi2Functions.h`, in its order. Model Exchange
+//! entry points exist (importers look them up) and return fmi2Error with a logged reason.
+#![allow(non_snake_case)]
+// the FMI signatures: raw pointers checked for null before use, and every function `unsafe`
+// to call by its C contract
+#![allow(clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
+
+use crate::{
+    guarded, load_unit, log_to, resource_dir, slice, slice_mut, text, with_unit, Instance,
+    Logger as Log, Status,
+};
+use phrod::fmu::{FmuError, UnitState};
+use std::ffi::{c_char, c_int, c_void};
+
+/// `fmi2CallbackLogger`: printf-like.
+pub type Logger = Option<
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...),
+>;
+
+/// `fmi2CallbackFunctions`.
+#[repr(C)]
+pub struct CallbackFunctions {
+    /// The logger.
+    pub logger: Logger,
+    /// Memory allocation (not used: the FMU allocates its own).
+    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    /// Memory release (not used).
+    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    /// Asynchronous step end (not used: steps are synchronous).
+    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    /// The importer's environment, passed back to the logger.
+    pub component_environment: *mut c_void,
+}
+
+const CO_SIMULATION: c_int = 1;
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: *mut c_void,
+    logging_on: c_int,
+    _n: usize,
+    _categories: *const *const c_char,
+) -> c_int {
+    if c.is_null() {
+        return Status::Error as c_int;
+    }
+    // SAFETY: a live instance of ours (FMI's contract)
+    unsafe { &*(c as *const Instance) }.set_debug(logging_on != 0);
+    Status::Ok as c_int
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instance_name: *const c_char,
+    fmu_type: c_int,
+    guid: *const c_char,
+    resource_location: *const c_char,
+    functions: *const CallbackFunctions,
+    _visible: c_int,
+    logging_on: c_int,
+) -> *mut c_void {
+    guarded(std::ptr::null_mut(), || {
+        // SAFETY: FMI's contract: null or valid strings and callback struct
+        let (name, guid, location) =
+            unsafe { (text(instance_name), text(guid), text(resource_location)) };
+        let logger = match unsafe { functions.as_ref() } {
+            Some(f) => Log::Two(f.logger, f.component_environment),
+            None => Log::Silent,
+        };
+        let name = name.unwrap_or("phrod");
+        let fail = |message: String| {
+            log_to(
+                logger,
+                &crate::cstring(name),
+                Status::Error,
+                "logStatusError",
+                &format!("fmi2Instantiate: {message}"),
+            );
+            std::ptr::null_mut()
+        };
+        if fmu_type != CO_SIMULATION {
+            return fail(
+                "this FMU is for Co-Simulation only (Model Exchange is not supported)".into(),
+            );
+        }
+        let Some(location) = location else {
+            return fail("no fmuResourceLocation given".into());
+        };
+        match load_unit(&resource_dir(location), guid) {
+            Ok(unit) => Box::into_raw(Box::new(Instance::new(unit, name, logger, logging_on != 0)))
+                as *mut c_void,
+            Err(message) => fail(message),
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
+    if !c.is_null() {
+        // SAFETY: made by fmi2Instantiate, freed once (FMI's contract)
+        guarded((), || drop(unsafe { Box::from_raw(c as *mut Instance) }));
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: *mut c_void,
+    _tolerance_defined: c_int,
+    _tolerance: f64,
+    start_time: f64,
+    _stop_time_defined: c_int,
+    _stop_time: f64,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2SetupExperiment", |u| {
+            if start_time != 0.0 {
+                return Err(FmuError::TimeMismatch {
+                    t: start_time,
+                    now: u.simulation().time(),
+                });
+            }
+            Ok(Status::Ok)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2EnterInitializationMode", |u| {
+            u.enter_initialization().map(|_| Status::Ok)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2ExitInitializationMode", |u| {
+            u.exit_initialization().map(|_| Status::Ok)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Terminate(c: *mut c_void) -> c_int {
+    unsafe { with_unit(c, "fmi2Terminate", |u| u.terminate().map(|_| Status::Ok)) as c_int }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> c_int {
+    unsafe { with_unit(c, "fmi2Reset", |u| u.reset().map(|_| Status::Ok)) as c_int }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut f64,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2GetReal", |u| {
+            let (Some(vr), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
+                return Err(null_array());
+            };
+            for (r, o) in vr.iter().zip(out.iter_mut()) {
+                *o = u.get(*r)?;
+            }
+            Ok(Status::Ok)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    value: *const f64,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2SetReal", |u| {
+            let (Some(vr), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
+                return Err(null_array());
+            };
+            for (r, v) in vr.iter().zip(values) {
+                u.set(*r, *v)?;
+            }
+            Ok(Status::Ok)
+        }) as c_int
+    }
+}
+
+/// Get/set of a type the FMU has no variable of: fine for none, an error for any.
+macro_rules! no_variables_of {
+    ($($name:ident($t:ty, $kind:literal)),* $(,)?) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, nvr: usize, _value: $t) -> c_int {
+            unsafe {
+                with_unit(c, stringify!($name), |_| match nvr {
+                    0 => Ok(Status::Ok),
+                    _ => Err(FmuError::UnknownReference(slice(vr, 1).and_then(|v| v.first().copied()).unwrap_or(0))),
+                }) as c_int
+            }
+        }
+    )*};
+}
+no_variables_of!(
+    fmi2GetInteger(*mut c_int, "Integer"),
+    fmi2GetBoolean(*mut c_int, "Boolean"),
+    fmi2GetString(*mut *const c_char, "String"),
+    fmi2SetInteger(*const c_int, "Integer"),
+    fmi2SetBoolean(*const c_int, "Boolean"),
+    fmi2SetString(*const *const c_char, "String"),
+);
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2GetFMUstate", |u| {
+            let Some(slot) = state.as_mut() else {
+                return Err(null_array());
+            };
+            let saved = u.save();
+            match (*slot as *mut UnitState).as_mut() {
+                Some(existing) => *existing = saved,
+                None => *slot = Box::into_raw(Box::new(saved)) as *mut c_void,
+            }
+            Ok(Status::Ok)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2SetFMUstate", |u| {
+            let Some(saved) = (state as *const UnitState).as_ref() else {
+                return Err(null_array());
+            };
+            u.restore(saved).map(|_| Status::Ok)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_void) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2FreeFMUstate", |_| {
+            if let Some(slot) = state.as_mut() {
+                if !slot.is_null() {
+                    drop(Box::from_raw(*slot as *mut UnitState));
+                    *slot = std::ptr::null_mut();
+                }
+            }
+            Ok(Status::Ok)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DoStep(
+    c: *mut c_void,
+    current_communication_point: f64,
+    communication_step_size: f64,
+    _no_set_fmu_state_prior: c_int,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2DoStep", |u| {
+            u.step(current_communication_point, communication_step_size)
+                .map(|_| Status::Ok)
+        }) as c_int
+    }
+}
+
+const LAST_SUCCESSFUL_TIME: c_int = 2;
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: c_int, value: *mut f64) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2GetRealStatus", |u| match (kind, value.as_mut()) {
+            (LAST_SUCCESSFUL_TIME, Some(v)) => {
+                *v = u.simulation().time();
+                Ok(Status::Ok)
+            }
+            _ => Err(unsupported(
+                "fmi2GetRealStatus of a kind other than fmi2LastSuccessfulTime",
+            )),
+        }) as c_int
+    }
+}
+
+pub(crate) fn null_array() -> FmuError {
+    FmuError::Phase {
+        call: "a call with a null array",
+        phase: "(the FMI standard asks for valid pointers)",
+    }
+}
+
+pub(crate) fn unsupported(what: &'static str) -> FmuError {
+    FmuError::Phase {
+        call: what,
+        phase: "in a phrod FMU (not supported)",
+    }
+}
+
+/// Entry points the FMU has but does not support: the error status with a logged reason.
+macro_rules! unsupported {
+    ($($name:ident($($arg:ident: $t:ty),*) $why:literal;)*) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: *mut c_void, $($arg: $t),*) -> c_int {
+            $(let _ = $arg;)*
+            unsafe { with_unit(c, stringify!($name), |_| Err(unsupported($why))) as c_int }
+        }
+    )*};
+}
+
+unsupported! {
+    fmi2SerializedFMUstateSize(s: *mut c_void, size: *mut usize) "serializing the FMU state (canSerializeFMUstate is false)";
+    fmi2SerializeFMUstate(s: *mut c_void, bytes: *mut c_char, size: usize) "serializing the FMU state (canSerializeFMUstate is false)";
+    fmi2DeSerializeFMUstate(bytes: *const c_char, size: usize, s: *mut *mut c_void) "deserializing the FMU state (canSerializeFMUstate is false)";
+    fmi2GetDirectionalDerivative(u: *const u32, nu: usize, z: *const u32, nz: usize, dz: *const f64, du: *mut f64) "directional derivatives";
+    fmi2SetRealInputDerivatives(vr: *const u32, nvr: usize, order: *const c_int, value: *const f64) "input derivatives (canInterpolateInputs is false)";
+    fmi2GetRealOutputDerivatives(vr: *const u32, nvr: usize, order: *const c_int, value: *mut f64) "output derivatives (maxOutputDerivativeOrder is 0)";
+    fmi2CancelStep() "cancelling a step (steps are synchronous)";
+    fmi2GetStatus(kind: c_int, value: *mut c_int) "fmi2GetStatus (steps are synchronous)";
+    fmi2GetIntegerStatus(kind: c_int, value: *mut c_int) "fmi2GetIntegerStatus";
+    fmi2GetBooleanStatus(kind: c_int, value: *mut c_int) "fmi2GetBooleanStatus (steps are synchronous)";
+    fmi2GetStringStatus(kind: c_int, value: *mut *const c_char) "fmi2GetStringStatus (steps are synchronous)";
+    fmi2EnterEventMode() "Model Exchange";
+    fmi2NewDiscreteStates(info: *mut c_void) "Model Exchange";
+    fmi2EnterContinuousTimeMode() "Model Exchange";
+    fmi2CompletedIntegratorStep(no_prior: c_int, enter: *mut c_int, terminate: *mut c_int) "Model Exchange";
+    fmi2SetTime(time: f64) "Model Exchange";
+    fmi2SetContinuousStates(x: *const f64, nx: usize) "Model Exchange";
+    fmi2GetDerivatives(dx: *mut f64, nx: usize) "Model Exchange";
+    fmi2GetEventIndicators(z: *mut f64, nz: usize) "Model Exchange";
+    fmi2GetContinuousStates(x: *mut f64, nx: usize) "Model Exchange";
+    fmi2GetNominalsOfContinuousStates(x: *mut f64, nx: usize) "Model Exchange";
+}

@@ -1,0 +1,1 @@
+//! The FMU entry points called as an importer calls them.

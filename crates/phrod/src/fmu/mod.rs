@@ -1,0 +1,477 @@
+//! A scenario as a co-simulation unit of the Functional Mock-up Interface (FMI 2.0 and 3.0
+//! Co-Simulation): the unit the C entry points of the `phrod-fmu` crate drive, its variables
+//! and its model description. Everything here is safe Rust; the C ABI is a thin layer on top.
+//!
+//! A unit holds a [`Simulation`] of the exported scenario. Inputs are held over a
+//! communication step (zero-order hold, as [`Simulation::set_voltage`]); a communication step
+//! is a whole number of the scenario's internal steps; parameters change the scenario as
+//! `--set key=value` would and are validated the same way when initialization ends.
+
+pub mod description;
+pub mod variables;
+
+use crate::scenario::overrides::Override;
+use crate::scenario::{Scenario, ScenarioError};
+use crate::simulation::{Checkpoint, Simulation, SimulationError};
+use std::path::{Path, PathBuf};
+use variables::{Causality, Layout, Quantity, Variable};
+
+/// The model identifier: the shared library is `binaries/<platform>/phrod_fmu.so`.
+pub const MODEL_IDENTIFIER: &str = "phrod_fmu";
+/// The scenario in the unit's `resources/` folder, with every `--set` of the export applied.
+pub const SCENARIO_FILE: &str = "scenario.toml";
+/// The unit's own settings in `resources/` (`open_loop`, `name`).
+pub const SETTINGS_FILE: &str = "fmu.toml";
+
+/// The FMI version of a model description.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FmiVersion {
+    /// FMI 2.0 Co-Simulation.
+    Two,
+    /// FMI 3.0 Co-Simulation.
+    Three,
+}
+
+/// What went wrong in a unit; the C layer logs the text and returns the error status.
+#[derive(Debug, thiserror::Error)]
+pub enum FmuError {
+    /// A resource file could not be read.
+    #[error("cannot read the FMU resource {path}: {source}")]
+    Resource {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// `fmu.toml` is not what the exporter writes.
+    #[error("the FMU resource fmu.toml is not valid: {0}")]
+    Settings(String),
+    /// The scenario (or a parameter's change) does not validate.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The simulation refused an input or a step failed.
+    #[error(transparent)]
+    Simulation(#[from] SimulationError),
+    /// No variable has this value reference.
+    #[error("value reference {0} is not a variable of this FMU")]
+    UnknownReference(u32),
+    /// The variable cannot be set (an output), or not now (a parameter after initialization).
+    #[error("{name} cannot be set {when}")]
+    NotSettable {
+        /// The variable.
+        name: &'static str,
+        /// "(it is an output)", "after initialization".
+        when: &'static str,
+    },
+    /// A value that is not a finite number.
+    #[error("{name} = {value} is not a finite number")]
+    NotFinite {
+        /// The variable.
+        name: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A communication step that is not a whole number of internal steps.
+    #[error("communication step {h} s is not a whole number of internal steps dt = {dt} s (the step must be k * dt, k = 1, 2, ...)")]
+    StepNotWhole {
+        /// The communication step, s.
+        h: f64,
+        /// The internal step, s.
+        dt: f64,
+    },
+    /// The communication point is not the unit's time.
+    #[error("communication point t = {t} s is not the FMU's time {now} s")]
+    TimeMismatch {
+        /// The importer's time, s.
+        t: f64,
+        /// The unit's, s.
+        now: f64,
+    },
+    /// A call made in a phase that does not allow it.
+    #[error("{call} is not allowed {phase}")]
+    Phase {
+        /// The call.
+        call: &'static str,
+        /// "before initialization", "after terminate".
+        phase: &'static str,
+    },
+}
+
+/// Where a unit is in its life (FMI's states, as far as they change what a call may do).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Instantiated: parameters and inputs may be set.
+    Instantiated,
+    /// Between enter and exit of initialization mode.
+    Initializing,
+    /// Steps may be taken.
+    Stepping,
+    /// Terminated: only reads, reset and free.
+    Terminated,
+}
+
+/// The inputs as the importer last set them.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Inputs {
+    /// Commanded voltage (x, y), V.
+    pub command: [f64; 2],
+    /// Force at the tip, N.
+    pub tip_force: [f64; 3],
+    /// Force on the tube, N.
+    pub tube_force: [f64; 2],
+}
+
+/// A saved state of a unit (FMI's FMU state).
+#[derive(Debug, Clone)]
+pub struct UnitState {
+    checkpoint: Checkpoint,
+    inputs: Inputs,
+    phase: Phase,
+}
+
+/// A scenario as a co-simulation unit.
+#[derive(Debug, Clone)]
+pub struct Unit {
+    text: String,
+    name: String,
+    dir: PathBuf,
+    open_loop: bool,
+    changes: Vec<Override>,
+    simulation: Simulation,
+    inputs: Inputs,
+    phase: Phase,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Settings {
+    name: String,
+    open_loop: bool,
+}
+
+impl Unit {
+    /// The unit of scenario `text` (validated as `phrod run` validates it; files it names are
+    /// read relative to `dir`). `open_loop`: the importer sets the voltages and the
+    /// scenario's `[control]`, if any, is not run.
+    pub fn new(text: &str, name: &str, dir: &Path, open_loop: bool) -> Result<Self, FmuError> {
+        let scenario = Scenario::from_toml_in(text, name, dir)?;
+        let simulation = Simulation::new(&scenario)?;
+        let inputs = Inputs {
+            command: start_command(&scenario),
+            ..Inputs::default()
+        };
+        Ok(Self {
+            text: text.to_string(),
+            name: name.to_string(),
+            dir: dir.to_path_buf(),
+            open_loop,
+            changes: Vec::new(),
+            simulation,
+            inputs,
+            phase: Phase::Instantiated,
+        })
+    }
+
+    /// The unit of a scenario file with `changes` (dotted keys, as `--set` gives them)
+    /// applied: validated and named as `phrod run --set` would, and carrying the changed text.
+    pub fn from_file(path: &Path, changes: &[Override], open_loop: bool) -> Result<Self, FmuError> {
+        let scenario = Scenario::load_with(path, changes)?;
+        let text = std::fs::read_to_string(path).map_err(|source| FmuError::Resource {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let text = crate::scenario::overrides::apply(&text, changes)?;
+        let dir = path.parent().unwrap_or_else(|| Path::new("."));
+        Self::new(&text, &scenario.name, dir, open_loop)
+    }
+
+    /// The unit stored in an FMU's `resources/` folder.
+    pub fn load(resources: &Path) -> Result<Self, FmuError> {
+        let read = |file: &str| {
+            let path = resources.join(file);
+            std::fs::read_to_string(&path).map_err(|source| FmuError::Resource {
+                path: path.display().to_string(),
+                source,
+            })
+        };
+        let settings: Settings =
+            toml::from_str(&read(SETTINGS_FILE)?).map_err(|e| FmuError::Settings(e.to_string()))?;
+        Self::new(
+            &read(SCENARIO_FILE)?,
+            &settings.name,
+            resources,
+            settings.open_loop,
+        )
+    }
+
+    /// The files of `resources/` for this unit: the scenario text and the settings.
+    pub fn resources(&self) -> [(&'static str, String); 2] {
+        let settings = format!(
+            "# written by phrod fmu: the unit's settings\nname = {}\nopen_loop = {}\n",
+            toml::Value::String(self.name.clone()),
+            self.open_loop
+        );
+        [
+            (SCENARIO_FILE, self.text.clone()),
+            (SETTINGS_FILE, settings),
+        ]
+    }
+
+    /// The scenario simulated (with the parameters' changes once initialized).
+    pub fn scenario(&self) -> &Scenario {
+        self.simulation.scenario()
+    }
+    /// The simulation.
+    pub fn simulation(&self) -> &Simulation {
+        &self.simulation
+    }
+    /// Which variables the unit has.
+    pub fn layout(&self) -> Layout {
+        Layout {
+            tube: self.scenario().drive.is_some(),
+            open_loop: self.open_loop || self.scenario().control.is_none(),
+        }
+    }
+    /// Where the unit is in its life.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// A token that changes with the scenario text and the settings: the FMI 2 `guid` and the
+    /// FMI 3 `instantiationToken` (FNV-1a, 128 bits, written as a GUID).
+    pub fn token(&self) -> String {
+        let mut h: u128 = 0x6c62272e07bb014262b821756295c58d;
+        let prime: u128 = 0x0000000001000000000000000000013B;
+        for b in self
+            .text
+            .bytes()
+            .chain(self.name.bytes())
+            .chain([self.open_loop as u8])
+        {
+            h ^= b as u128;
+            h = h.wrapping_mul(prime);
+        }
+        let hex = format!("{h:032x}");
+        format!(
+            "{{{}-{}-{}-{}-{}}}",
+            &hex[0..8],
+            &hex[8..12],
+            &hex[12..16],
+            &hex[16..20],
+            &hex[20..32]
+        )
+    }
+
+    fn variable(&self, reference: u32) -> Result<Variable, FmuError> {
+        self.layout()
+            .variables()
+            .into_iter()
+            .find(|v| v.reference == reference)
+            .ok_or(FmuError::UnknownReference(reference))
+    }
+
+    /// The start value of an input or parameter (the scenario's), or an output's value now.
+    pub fn start(&self, v: &Variable) -> f64 {
+        match v.quantity {
+            Quantity::Command(i) => start_command(self.scenario())[i],
+            Quantity::TipForce(_) | Quantity::TubeForce(_) => 0.0,
+            _ => self.value(v),
+        }
+    }
+
+    /// The value of variable `reference` (time for reference 0).
+    pub fn get(&self, reference: u32) -> Result<f64, FmuError> {
+        if reference == 0 {
+            return Ok(self.simulation.time());
+        }
+        Ok(self.value(&self.variable(reference)?))
+    }
+
+    fn value(&self, v: &Variable) -> f64 {
+        let s = &self.simulation;
+        let ledger = s.ledger();
+        let tube = s.piezo().unwrap_or([0.0; 4]);
+        match v.quantity {
+            Quantity::Command(i) => self.inputs.command[i],
+            Quantity::TipForce(i) => self.inputs.tip_force[i],
+            Quantity::TubeForce(i) => self.inputs.tube_force[i],
+            Quantity::TipPosition(i) => s.tip_position()[i],
+            Quantity::TipDisplacement(i) => s.tip_displacement()[i],
+            Quantity::TipVelocity(i) => s.tip_velocity()[i],
+            Quantity::TubePosition(i) => tube[i],
+            Quantity::TubeVelocity(i) => tube[2 + i],
+            Quantity::Applied(i) => s.applied_voltage()[i],
+            Quantity::AtTube(i) => s.tube_voltage()[i],
+            Quantity::Stored => ledger.stored,
+            Quantity::Dissipated => ledger.dissipated,
+            Quantity::Supplied => ledger.total_supplied(),
+            Quantity::BalanceError => ledger.balance_error(),
+            Quantity::NewtonIterations => s.last_step().iterations as f64,
+            Quantity::NewtonResidual => s.last_step().residual,
+            Quantity::TimeStep => s.scenario().dt,
+            Quantity::AmplifierGain => s
+                .scenario()
+                .drive
+                .as_ref()
+                .map_or(1.0, |d| d.amplifier_gain),
+        }
+    }
+
+    /// Set variable `reference` to `value`: an input for the next steps, or (before
+    /// initialization ends) a parameter.
+    pub fn set(&mut self, reference: u32, value: f64) -> Result<(), FmuError> {
+        let v = self.variable(reference)?;
+        if !value.is_finite() {
+            return Err(FmuError::NotFinite {
+                name: v.name,
+                value,
+            });
+        }
+        match (v.causality, self.phase) {
+            (Causality::Output, _) => Err(FmuError::NotSettable {
+                name: v.name,
+                when: "(it is an output)",
+            }),
+            (_, Phase::Terminated) => Err(FmuError::NotSettable {
+                name: v.name,
+                when: "after terminate",
+            }),
+            (Causality::Parameter, Phase::Stepping) => Err(FmuError::NotSettable {
+                name: v.name,
+                when: "after initialization (it is a fixed parameter)",
+            }),
+            (Causality::Parameter, _) => {
+                let key = v.key().unwrap_or_default();
+                let path: Vec<String> = key.split('.').map(str::to_string).collect();
+                self.changes.retain(|c| c.path != path);
+                self.changes.push(Override {
+                    path,
+                    value: toml::Value::Float(value),
+                });
+                Ok(())
+            }
+            (Causality::Input, _) => {
+                match v.quantity {
+                    Quantity::Command(i) => self.inputs.command[i] = value,
+                    Quantity::TipForce(i) => self.inputs.tip_force[i] = value,
+                    Quantity::TubeForce(i) => self.inputs.tube_force[i] = value,
+                    _ => unreachable!("the table's inputs are commands and forces"),
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Enter initialization mode.
+    pub fn enter_initialization(&mut self) -> Result<(), FmuError> {
+        match self.phase {
+            Phase::Instantiated => {
+                self.phase = Phase::Initializing;
+                Ok(())
+            }
+            _ => Err(self.phase_error("entering initialization mode")),
+        }
+    }
+
+    /// Leave initialization mode: the parameters' changes are applied and validated as `--set`
+    /// would validate them, and the simulation starts anew from the changed scenario.
+    pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
+        if self.phase != Phase::Initializing {
+            return Err(self.phase_error("leaving initialization mode"));
+        }
+        if !self.changes.is_empty() {
+            let scenario = Scenario::from_toml_with(
+                &self.text,
+                &self.changes,
+                "FMU parameter",
+                &self.name,
+                &self.dir,
+            )?;
+            self.simulation = Simulation::new(&scenario)?;
+        }
+        self.phase = Phase::Stepping;
+        Ok(())
+    }
+
+    /// Take the communication step from `t` to `t + h`: `h / dt` internal steps with the
+    /// inputs held. On an error the state is the last good one (readable) and the error says
+    /// why.
+    pub fn step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+        if self.phase != Phase::Stepping {
+            return Err(self.phase_error("doStep"));
+        }
+        let dt = self.scenario().dt;
+        let now = self.simulation.time();
+        if !t.is_finite() || (t - now).abs() > 1e-9 * dt.max(now.abs()) {
+            return Err(FmuError::TimeMismatch { t, now });
+        }
+        let k = (h / dt).round();
+        if !h.is_finite() || k < 1.0 || (k * dt - h).abs() > 1e-9 * h.abs() {
+            return Err(FmuError::StepNotWhole { h, dt });
+        }
+        if k > crate::scenario::MAX_STEPS as f64 {
+            return Err(FmuError::StepNotWhole { h, dt });
+        }
+        let inputs = self.inputs;
+        let layout = self.layout();
+        if layout.tube && layout.open_loop {
+            self.simulation.set_voltage(inputs.command)?;
+        }
+        self.simulation.set_tip_force(inputs.tip_force)?;
+        if layout.tube {
+            self.simulation.set_piezo_force(inputs.tube_force)?;
+        }
+        for _ in 0..k as u64 {
+            self.simulation.step()?;
+        }
+        Ok(())
+    }
+
+    /// Terminate: no more steps.
+    pub fn terminate(&mut self) -> Result<(), FmuError> {
+        self.phase = Phase::Terminated;
+        Ok(())
+    }
+
+    /// Back to the state after instantiation (parameters at their start values).
+    pub fn reset(&mut self) -> Result<(), FmuError> {
+        *self = Self::new(&self.text, &self.name, &self.dir, self.open_loop)?;
+        Ok(())
+    }
+
+    /// The state to come back to ([`Self::restore`]): everything that changes in a run.
+    pub fn save(&self) -> UnitState {
+        UnitState {
+            checkpoint: self.simulation.checkpoint(),
+            inputs: self.inputs,
+            phase: self.phase,
+        }
+    }
+
+    /// Continue from a saved state of this unit: the run goes on bit for bit.
+    pub fn restore(&mut self, state: &UnitState) -> Result<(), FmuError> {
+        self.simulation.restore(&state.checkpoint)?;
+        self.inputs = state.inputs;
+        self.phase = state.phase;
+        Ok(())
+    }
+
+    fn phase_error(&self, call: &'static str) -> FmuError {
+        let phase = match self.phase {
+            Phase::Instantiated => "before initialization",
+            Phase::Initializing => "in initialization mode",
+            Phase::Stepping => "after initialization",
+            Phase::Terminated => "after terminate",
+        };
+        FmuError::Phase { call, phase }
+    }
+}
+
+/// The scenario's commanded voltages at t = 0: the start values of an open-loop unit's
+/// voltage inputs.
+fn start_command(scenario: &Scenario) -> [f64; 2] {
+    scenario
+        .drive
+        .as_ref()
+        .map_or([0.0; 2], |d| d.voltage.each_ref().map(|s| s.value(0.0)))
+}
