@@ -333,7 +333,53 @@ fn main() -> ExitCode {
     let cli = parse();
     ui::set_quiet(cli.quiet);
     interrupt::install();
-    let result = match cli.command {
+    let result = dispatch(cli.command);
+    match result {
+        // (the warning said so: the results did not all reach stdout)
+        Ok(()) if ui::stdout_failed() => ExitCode::FAILURE,
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            crate::ui::write_err_line(format_args!("error: {}", message(&e)));
+            match interrupt::requested() {
+                Some(sig) => ExitCode::from((128 + sig) as u8),
+                None => ExitCode::FAILURE,
+            }
+        }
+    }
+}
+
+/// `phrod sweep SPEC`.
+fn sweep(
+    spec: Option<PathBuf>,
+    out: PathBuf,
+    threads: Option<usize>,
+    shard: Option<String>,
+    save_points: bool,
+    no_plots: bool,
+) -> anyhow::Result<()> {
+    use commands::sweep::Shard;
+    let spec = spec.ok_or_else(|| anyhow::anyhow!("sweep: name the sweep file"))?;
+    let shard = match shard.as_deref() {
+        None => None,
+        Some("slurm") => Some(Shard::from_slurm(|k| std::env::var(k).ok())?),
+        Some(text) => Some(Shard::parse(text)?),
+    };
+    commands::sweep::run(
+        &spec,
+        &commands::sweep::Options {
+            out,
+            threads,
+            shard,
+            save_points,
+            plots: !no_plots,
+        },
+    )
+}
+
+/// A scenario file with the `--set` overrides applied.
+/// Run one subcommand.
+fn dispatch(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::Run {
             scenario,
             out,
@@ -387,14 +433,8 @@ fn main() -> ExitCode {
             open_loop,
             binary,
             set,
-        } => fmu(&scenario, &set, open_loop).and_then(|unit| {
-            let versions = match fmi.as_str() {
-                "2" => vec![phrod::fmu::FmiVersion::Two],
-                "3" => vec![phrod::fmu::FmiVersion::Three],
-                _ => vec![phrod::fmu::FmiVersion::Two, phrod::fmu::FmiVersion::Three],
-            };
-            commands::fmu::run(&unit, &out, &versions, binary.as_deref()).map(|_| ())
-        }),
+        } => fmu(&scenario, &set, open_loop)
+            .and_then(|unit| commands::fmu::run(&unit, &out, &fmi, binary.as_deref()).map(|_| ())),
         Command::Linearize {
             scenario,
             out,
@@ -445,50 +485,9 @@ fn main() -> ExitCode {
             save_points,
             no_plots,
         } => sweep(spec, out, threads, shard, save_points, no_plots),
-    };
-    match result {
-        // (the warning said so: the results did not all reach stdout)
-        Ok(()) if ui::stdout_failed() => ExitCode::FAILURE,
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            crate::ui::write_err_line(format_args!("error: {}", message(&e)));
-            match interrupt::requested() {
-                Some(sig) => ExitCode::from((128 + sig) as u8),
-                None => ExitCode::FAILURE,
-            }
-        }
     }
 }
 
-/// `phrod sweep SPEC`.
-fn sweep(
-    spec: Option<PathBuf>,
-    out: PathBuf,
-    threads: Option<usize>,
-    shard: Option<String>,
-    save_points: bool,
-    no_plots: bool,
-) -> anyhow::Result<()> {
-    use commands::sweep::Shard;
-    let spec = spec.ok_or_else(|| anyhow::anyhow!("sweep: name the sweep file"))?;
-    let shard = match shard.as_deref() {
-        None => None,
-        Some("slurm") => Some(Shard::from_slurm(|k| std::env::var(k).ok())?),
-        Some(text) => Some(Shard::parse(text)?),
-    };
-    commands::sweep::run(
-        &spec,
-        &commands::sweep::Options {
-            out,
-            threads,
-            shard,
-            save_points,
-            plots: !no_plots,
-        },
-    )
-}
-
-/// A scenario file with the `--set` overrides applied.
 fn load(path: &std::path::Path, set: &[String]) -> anyhow::Result<phrod::scenario::Scenario> {
     let overrides = set
         .iter()

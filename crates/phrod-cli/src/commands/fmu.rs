@@ -66,13 +66,14 @@ fn library(binary: Option<&Path>) -> Result<PathBuf> {
     }
 }
 
-/// Write the FMUs of `unit` for `versions` into `out`; returns their paths.
-pub fn run(
-    unit: &Unit,
-    out: &Path,
-    versions: &[FmiVersion],
-    binary: Option<&Path>,
-) -> Result<Vec<PathBuf>> {
+/// Write the FMUs of `unit` for `fmi` ("2", "3" or "both") into `out`; returns their paths.
+pub fn run(unit: &Unit, out: &Path, fmi: &str, binary: Option<&Path>) -> Result<Vec<PathBuf>> {
+    let versions: &[FmiVersion] = match fmi {
+        "2" => &[FmiVersion::Two],
+        "3" => &[FmiVersion::Three],
+        "both" => &[FmiVersion::Two, FmiVersion::Three],
+        other => bail!("--fmi {other}: expected 2, 3 or both"),
+    };
     let library = library(binary)?;
     let bytes =
         std::fs::read(&library).with_context(|| format!("reading {}", library.display()))?;
