@@ -53,6 +53,8 @@ pub(crate) fn guarded<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 #[pymodule]
 fn _phrod(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PhrodError", m.py().get_type::<PhrodError>())?;
+    // the version of the Rust crates the extension was built from
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<PySimulation>()?;
     m.add_class::<PyState>()?;
     m.add_class::<PySweep>()?;

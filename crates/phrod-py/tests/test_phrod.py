@@ -317,3 +317,13 @@ def test_compensation_changes_the_voltage_at_the_tube_not_the_command():
     stops = sum(k * min(aim, f / k) for k, f in [(5000.0, 0.005), (5000.0, 0.01)])
     assert sim.tube_voltage[0] == pytest.approx(100.0 + stops / kf, rel=1e-12)
     assert sim.tube_voltage[1] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_version_is_the_crates():
+    import pathlib
+    import re
+
+    cargo = (pathlib.Path(__file__).resolve().parents[3] / "Cargo.toml").read_text()
+    version = re.search(r'^version = "([^"]+)"', cargo, re.M).group(1)
+    assert phrod.__version__ == version
+    assert "__version__" in phrod.__all__

@@ -37,10 +37,12 @@ from ._phrod import identify as _identify
 from ._phrod import linearize as _linearize
 from ._phrod import margins as _margins
 from ._phrod import modes as _modes
+from ._phrod import __version__
 from ._phrod import run as _run
 from ._phrod import statics as _statics
 
 __all__ = [
+    "__version__",
     "PhrodError",
     "RunFailed",
     "RunResult",

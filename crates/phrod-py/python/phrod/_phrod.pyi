@@ -9,6 +9,8 @@ import numpy.typing as npt
 _Scenario = Union[str, PathLike[str], Mapping[str, Any]]
 _F64 = npt.NDArray[np.float64]
 
+__version__: str
+
 class PhrodError(ValueError):
     """Bad input to phrod, or a computation that failed on it; the message names the field
     and the value."""
