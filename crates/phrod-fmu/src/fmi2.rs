@@ -5,11 +5,12 @@
 // to call by its C contract
 #![allow(clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
+use crate::state;
 use crate::{
     guarded, load_unit, log_to, resource_dir, slice, slice_mut, text, with_unit, Instance,
     Logger as Log, Status,
 };
-use phrod::fmu::{FmuError, UnitState};
+use phrod::fmu::FmuError;
 use std::ffi::{c_char, c_int, c_void};
 
 /// `fmi2CallbackLogger`: printf-like.
@@ -226,50 +227,6 @@ no_variables_of!(
 );
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void) -> c_int {
-    unsafe {
-        with_unit(c, "fmi2GetFMUstate", |u| {
-            let Some(slot) = state.as_mut() else {
-                return Err(null_array());
-            };
-            let saved = u.save();
-            match (*slot as *mut UnitState).as_mut() {
-                Some(existing) => *existing = saved,
-                None => *slot = Box::into_raw(Box::new(saved)) as *mut c_void,
-            }
-            Ok(Status::Ok)
-        }) as c_int
-    }
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> c_int {
-    unsafe {
-        with_unit(c, "fmi2SetFMUstate", |u| {
-            let Some(saved) = (state as *const UnitState).as_ref() else {
-                return Err(null_array());
-            };
-            u.restore(saved).map(|_| Status::Ok)
-        }) as c_int
-    }
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_void) -> c_int {
-    unsafe {
-        with_unit(c, "fmi2FreeFMUstate", |_| {
-            if let Some(slot) = state.as_mut() {
-                if !slot.is_null() {
-                    drop(Box::from_raw(*slot as *mut UnitState));
-                    *slot = std::ptr::null_mut();
-                }
-            }
-            Ok(Status::Ok)
-        }) as c_int
-    }
-}
-
-#[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(
     c: *mut c_void,
     current_communication_point: f64,
@@ -315,6 +272,62 @@ pub(crate) fn unsupported(what: &'static str) -> FmuError {
     }
 }
 
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void) -> c_int {
+    unsafe { with_unit(c, "fmi2GetFMUstate", |u| state::get(u, state)) as c_int }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> c_int {
+    unsafe { with_unit(c, "fmi2SetFMUstate", |u| state::set(u, state)) as c_int }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_void) -> c_int {
+    unsafe { with_unit(c, "fmi2FreeFMUstate", |_| state::free(state)) as c_int }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: *mut c_void,
+    state: *mut c_void,
+    size: *mut usize,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2SerializedFMUstateSize", |u| {
+            state::size(u, state, size)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: *mut c_void,
+    state: *mut c_void,
+    bytes: *mut c_char,
+    size: usize,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2SerializeFMUstate", |u| {
+            state::serialize(u, state, bytes as *mut u8, size)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: *mut c_void,
+    bytes: *const c_char,
+    size: usize,
+    state: *mut *mut c_void,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi2DeSerializeFMUstate", |u| {
+            state::deserialize(u, bytes as *const u8, size, state)
+        }) as c_int
+    }
+}
+
 /// Entry points the FMU has but does not support: the error status with a logged reason.
 macro_rules! unsupported {
     ($($name:ident($($arg:ident: $t:ty),*) $why:literal;)*) => {$(
@@ -327,9 +340,6 @@ macro_rules! unsupported {
 }
 
 unsupported! {
-    fmi2SerializedFMUstateSize(s: *mut c_void, size: *mut usize) "serializing the FMU state (canSerializeFMUstate is false)";
-    fmi2SerializeFMUstate(s: *mut c_void, bytes: *mut c_char, size: usize) "serializing the FMU state (canSerializeFMUstate is false)";
-    fmi2DeSerializeFMUstate(bytes: *const c_char, size: usize, s: *mut *mut c_void) "deserializing the FMU state (canSerializeFMUstate is false)";
     fmi2GetDirectionalDerivative(u: *const u32, nu: usize, z: *const u32, nz: usize, dz: *const f64, du: *mut f64) "directional derivatives";
     fmi2SetRealInputDerivatives(vr: *const u32, nvr: usize, order: *const c_int, value: *const f64) "input derivatives (canInterpolateInputs is false)";
     fmi2GetRealOutputDerivatives(vr: *const u32, nvr: usize, order: *const c_int, value: *mut f64) "output derivatives (maxOutputDerivativeOrder is 0)";

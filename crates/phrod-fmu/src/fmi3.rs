@@ -4,10 +4,11 @@
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
+use crate::state;
 use crate::{
     guarded, load_unit, log_to, slice, slice_mut, text, with_unit, Instance, Logger as Log, Status,
 };
-use phrod::fmu::{FmuError, UnitState};
+use phrod::fmu::FmuError;
 use std::ffi::{c_char, c_int, c_void};
 
 /// `fmi3LogMessageCallback`.
@@ -304,50 +305,6 @@ no_variables_of! {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetFMUState(c: *mut c_void, state: *mut *mut c_void) -> c_int {
-    unsafe {
-        with_unit(c, "fmi3GetFMUState", |u| {
-            let Some(slot) = state.as_mut() else {
-                return Err(crate::fmi2::null_array());
-            };
-            let saved = u.save();
-            match (*slot as *mut UnitState).as_mut() {
-                Some(existing) => *existing = saved,
-                None => *slot = Box::into_raw(Box::new(saved)) as *mut c_void,
-            }
-            Ok(Status::Ok)
-        }) as c_int
-    }
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetFMUState(c: *mut c_void, state: *mut c_void) -> c_int {
-    unsafe {
-        with_unit(c, "fmi3SetFMUState", |u| {
-            let Some(saved) = (state as *const UnitState).as_ref() else {
-                return Err(crate::fmi2::null_array());
-            };
-            u.restore(saved).map(|_| Status::Ok)
-        }) as c_int
-    }
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3FreeFMUState(c: *mut c_void, state: *mut *mut c_void) -> c_int {
-    unsafe {
-        with_unit(c, "fmi3FreeFMUState", |_| {
-            if let Some(slot) = state.as_mut() {
-                if !slot.is_null() {
-                    drop(Box::from_raw(*slot as *mut UnitState));
-                    *slot = std::ptr::null_mut();
-                }
-            }
-            Ok(Status::Ok)
-        }) as c_int
-    }
-}
-
-#[no_mangle]
 pub unsafe extern "C" fn fmi3EnterStepMode(c: *mut c_void) -> c_int {
     // without event mode the unit is in step mode once initialization ends
     unsafe {
@@ -386,6 +343,62 @@ pub unsafe extern "C" fn fmi3DoStep(
     }
 }
 
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetFMUState(c: *mut c_void, state: *mut *mut c_void) -> c_int {
+    unsafe { with_unit(c, "fmi3GetFMUState", |u| state::get(u, state)) as c_int }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetFMUState(c: *mut c_void, state: *mut c_void) -> c_int {
+    unsafe { with_unit(c, "fmi3SetFMUState", |u| state::set(u, state)) as c_int }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3FreeFMUState(c: *mut c_void, state: *mut *mut c_void) -> c_int {
+    unsafe { with_unit(c, "fmi3FreeFMUState", |_| state::free(state)) as c_int }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
+    c: *mut c_void,
+    state: *mut c_void,
+    size: *mut usize,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi3SerializedFMUStateSize", |u| {
+            state::size(u, state, size)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SerializeFMUState(
+    c: *mut c_void,
+    state: *mut c_void,
+    bytes: *mut u8,
+    size: usize,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi3SerializeFMUState", |u| {
+            state::serialize(u, state, bytes, size)
+        }) as c_int
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3DeserializeFMUState(
+    c: *mut c_void,
+    bytes: *const u8,
+    size: usize,
+    state: *mut *mut c_void,
+) -> c_int {
+    unsafe {
+        with_unit(c, "fmi3DeserializeFMUState", |u| {
+            state::deserialize(u, bytes, size, state)
+        }) as c_int
+    }
+}
+
 /// Entry points the FMU has but does not support: the error status with a logged reason.
 macro_rules! unsupported {
     ($($name:ident($($arg:ident: $t:ty),*) $why:literal;)*) => {$(
@@ -401,9 +414,6 @@ unsupported! {
     fmi3EnterEventMode() "event mode (hasEventMode is false)";
     fmi3GetNumberOfVariableDependencies(vr: u32, n: *mut usize) "variable dependencies";
     fmi3GetVariableDependencies(vr: u32, ei: *mut usize, ind: *mut u32, eii: *mut usize, kinds: *mut c_int, n: usize) "variable dependencies";
-    fmi3SerializedFMUStateSize(s: *mut c_void, size: *mut usize) "serializing the FMU state (canSerializeFMUState is false)";
-    fmi3SerializeFMUState(s: *mut c_void, bytes: *mut u8, size: usize) "serializing the FMU state (canSerializeFMUState is false)";
-    fmi3DeserializeFMUState(bytes: *const u8, size: usize, s: *mut *mut c_void) "deserializing the FMU state (canSerializeFMUState is false)";
     fmi3GetDirectionalDerivative(u: *const u32, nu: usize, k: *const u32, nk: usize, seed: *const f64, ns: usize, sens: *mut f64, nsens: usize) "directional derivatives";
     fmi3GetAdjointDerivative(u: *const u32, nu: usize, k: *const u32, nk: usize, seed: *const f64, ns: usize, sens: *mut f64, nsens: usize) "adjoint derivatives";
     fmi3EnterConfigurationMode() "configuration mode (no structural parameters)";

@@ -15,6 +15,7 @@ use std::sync::Mutex;
 
 pub mod fmi2;
 pub mod fmi3;
+mod state;
 
 /// The status of a call, numbered as both FMI 2 and FMI 3 number it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

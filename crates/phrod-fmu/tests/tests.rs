@@ -296,6 +296,79 @@ fn fmi2_state_restores_bit_for_bit() {
     assert!(state.is_null());
 }
 
+/// Serialize, free, instantiate anew, deserialize: the run continues bit for bit (the state is
+/// replayed from the inputs of every step, so the solver's cache is the same too); a state of
+/// another FMU or a damaged one is refused with the reason.
+#[test]
+fn fmi2_serialized_state_continues_bit_for_bit_in_a_new_instance() {
+    let (dir, unit) = resources(SINE, true, "serial2");
+    let fmu = Fmu2::new(&dir, &unit.token()).unwrap();
+    fmu.init();
+    let dt = 1e-5;
+    let mut t = 0.0;
+    for k in 0..60 {
+        // inputs that change every few steps, runs of equal ones merged in the history
+        assert_eq!(fmu.set(1, 10.0 * (k / 7) as f64), 0);
+        assert_eq!(fmu.set(3, 1e-6 * (k % 3) as f64), 0);
+        assert_eq!(fmu.step(t, dt), 0);
+        t += dt;
+    }
+    let mut state: *mut c_void = std::ptr::null_mut();
+    let mut size = 0usize;
+    let bytes = unsafe {
+        assert_eq!(fmi2::fmi2GetFMUstate(fmu.c, &mut state), 0);
+        assert_eq!(fmi2::fmi2SerializedFMUstateSize(fmu.c, state, &mut size), 0);
+        let mut bytes = vec![0 as c_char; size];
+        assert_eq!(
+            fmi2::fmi2SerializeFMUstate(fmu.c, state, bytes.as_mut_ptr(), size),
+            0
+        );
+        assert_eq!(
+            fmi2::fmi2SerializeFMUstate(fmu.c, state, bytes.as_mut_ptr(), size - 1),
+            3
+        );
+        assert_eq!(fmi2::fmi2FreeFMUstate(fmu.c, &mut state), 0);
+        bytes
+    };
+    let continued = |f: &Fmu2, mut t: f64| {
+        for _ in 0..100 {
+            assert_eq!(f.step(t, dt), 0);
+            t += dt;
+        }
+        f.get(&outputs(&unit))
+    };
+    let first = continued(&fmu, t);
+    drop(fmu);
+    let again = Fmu2::new(&dir, &unit.token()).unwrap();
+    let mut state: *mut c_void = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(
+            fmi2::fmi2DeSerializeFMUstate(again.c, bytes.as_ptr(), size, &mut state),
+            0
+        );
+        assert_eq!(fmi2::fmi2SetFMUstate(again.c, state), 0);
+        assert_eq!(fmi2::fmi2FreeFMUstate(again.c, &mut state), 0);
+    }
+    assert_eq!(continued(&again, t), first);
+    // a damaged state, and one of another FMU
+    let mut bad = bytes.clone();
+    bad[5] = b'#' as c_char;
+    let mut state: *mut c_void = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { fmi2::fmi2DeSerializeFMUstate(again.c, bad.as_ptr(), size, &mut state) },
+        3
+    );
+    assert!(logged("the serialized FMU state cannot be read"));
+    let (other_dir, other) = resources(&SINE.replace("cells = 10", "cells = 8"), true, "serial2b");
+    let other = Fmu2::new(&other_dir, &other.token()).unwrap();
+    assert_eq!(
+        unsafe { fmi2::fmi2DeSerializeFMUstate(other.c, bytes.as_ptr(), size, &mut state) },
+        3
+    );
+    assert!(logged("not this one"));
+    assert!(state.is_null());
+}
+
 /// Bad use gets the error status and a log line, never a crash.
 #[test]
 fn fmi2_bad_use_is_an_error_with_a_reason() {
@@ -333,7 +406,7 @@ fn fmi2_bad_use_is_an_error_with_a_reason() {
         unsafe { fmi2::fmi2GetReal(std::ptr::null_mut(), &10, 1, &mut v) },
         3
     );
-    // unsupported calls
+    // a null state, an unsupported call
     let mut size = 0usize;
     assert_eq!(
         unsafe { fmi2::fmi2SerializedFMUstateSize(fmu.c, std::ptr::null_mut(), &mut size) },

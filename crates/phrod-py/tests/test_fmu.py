@@ -148,3 +148,64 @@ def test_a_step_that_is_not_a_multiple_of_dt_is_an_fmpy_error(tmp_path):
     fmus = export(tmp_path, SINE, "--open-loop", "--fmi", "2")
     with pytest.raises(Exception, match="Error|error|Failed|failed"):
         simulate_fmu(str(fmus[2]), stop_time=0.001, step_size=1.5e-5, output_interval=1.5e-5)
+
+
+def test_fmpy_serialized_state_continues_bit_for_bit_in_a_new_instance(tmp_path):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    fmus = export(tmp_path, SINE, "--open-loop")
+    dt = 1e-5
+    for version, path in fmus.items():
+        md = read_model_description(str(path))
+        unzipped = extract(str(path), unzipdir=str(tmp_path / f"unzipped{version}"))
+        slave = FMU2Slave if version == 2 else FMU3Slave
+
+        def started(name):
+            f = slave(guid=md.guid, unzipDirectory=unzipped,
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+            f.instantiate()
+            if version == 2:
+                f.setupExperiment(startTime=0.0)
+            f.enterInitializationMode()
+            f.exitInitializationMode()
+            return f
+
+        def set_voltage(f, v):
+            (f.setReal if version == 2 else f.setFloat64)([1], [v])
+
+        def tip(f):
+            return (f.getReal if version == 2 else f.getFloat64)([10, 13, 27])
+
+        a = started("a")
+        for k in range(50):
+            set_voltage(a, 5.0 * (k // 10))
+            a.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+        if version == 2:
+            state = a.getFMUstate()
+            data = a.serializeFMUstate(state)
+            a.freeFMUstate(state)
+        else:
+            state = a.getFMUState()
+            data = a.serializeFMUState(state)
+            a.freeFMUState(state)
+        for k in range(50, 80):
+            a.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+        want = tip(a)
+        a.terminate()
+        a.freeInstance()
+        b = started("b")
+        if version == 2:
+            state = b.deSerializeFMUstate(data)
+            b.setFMUstate(state)
+            b.freeFMUstate(state)
+        else:
+            state = b.deserializeFMUState(data)
+            b.setFMUState(state)
+            b.freeFMUState(state)
+        for k in range(50, 80):
+            b.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+        assert tip(b) == want, version
+        b.terminate()
+        b.freeInstance()

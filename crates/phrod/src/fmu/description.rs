@@ -27,7 +27,7 @@ pub fn model_description(unit: &Unit, version: FmiVersion) -> String {
             );
             let _ = writeln!(
                 x,
-                "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"false\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\"/>"
+                "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\"/>"
             );
         }
         FmiVersion::Three => {
@@ -37,7 +37,7 @@ pub fn model_description(unit: &Unit, version: FmiVersion) -> String {
             );
             let _ = writeln!(
                 x,
-                "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"false\" providesIntermediateUpdate=\"false\" hasEventMode=\"false\"/>"
+                "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" providesIntermediateUpdate=\"false\" hasEventMode=\"false\"/>"
             );
         }
     }

@@ -87,6 +87,9 @@ pub enum FmuError {
         /// The unit's, s.
         now: f64,
     },
+    /// A serialized state that is not one of this FMU's.
+    #[error("the serialized FMU state cannot be read: {0}")]
+    State(String),
     /// A call made in a phase that does not allow it.
     #[error("{call} is not allowed {phase}")]
     Phase {
@@ -111,7 +114,7 @@ pub enum Phase {
 }
 
 /// The inputs as the importer last set them.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Inputs {
     /// Commanded voltage (x, y), V.
     pub command: [f64; 2],
@@ -121,13 +124,40 @@ pub struct Inputs {
     pub tube_force: [f64; 2],
 }
 
-/// A saved state of a unit (FMI's FMU state).
+/// A stretch of a unit's history: `steps` internal steps taken with these inputs.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Stretch {
+    inputs: Inputs,
+    steps: u64,
+}
+
+/// A saved state of a unit (FMI's FMU state): the simulation's checkpoint, and what made it
+/// (the parameters' changes and the inputs of every step since initialization), which is its
+/// serialized form.
 #[derive(Debug, Clone)]
 pub struct UnitState {
     checkpoint: Checkpoint,
     inputs: Inputs,
     phase: Phase,
+    changes: Vec<(String, f64)>,
+    history: Vec<Stretch>,
 }
+
+/// The serialized form of a [`UnitState`]: a unit replays it from its start, bit for bit (the
+/// simulation is deterministic), so it needs no byte form of the solver's cache.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SerializedState {
+    format: String,
+    token: String,
+    phase: String,
+    changes: Vec<(String, f64)>,
+    inputs: Inputs,
+    history: Vec<Stretch>,
+}
+
+/// The `format` of a serialized state.
+const STATE_FORMAT: &str = "phrod-fmu-state 1";
 
 /// A scenario as a co-simulation unit.
 #[derive(Debug, Clone)]
@@ -140,6 +170,8 @@ pub struct Unit {
     simulation: Simulation,
     inputs: Inputs,
     phase: Phase,
+    /// The inputs of every step since initialization, runs of equal inputs merged.
+    history: Vec<Stretch>,
 }
 
 #[derive(serde::Deserialize)]
@@ -169,6 +201,7 @@ impl Unit {
             simulation,
             inputs,
             phase: Phase::Instantiated,
+            history: Vec::new(),
         })
     }
 
@@ -412,7 +445,12 @@ impl Unit {
         if k > crate::scenario::MAX_STEPS as f64 {
             return Err(FmuError::StepNotWhole { h, dt });
         }
-        let inputs = self.inputs;
+        self.advance(self.inputs, k as u64)
+    }
+
+    /// Take `steps` internal steps with `inputs` held, recording them in the history (the
+    /// steps taken before a failure too: the state is theirs).
+    fn advance(&mut self, inputs: Inputs, steps: u64) -> Result<(), FmuError> {
         let layout = self.layout();
         if layout.tube && layout.open_loop {
             self.simulation.set_voltage(inputs.command)?;
@@ -421,10 +459,24 @@ impl Unit {
         if layout.tube {
             self.simulation.set_piezo_force(inputs.tube_force)?;
         }
-        for _ in 0..k as u64 {
-            self.simulation.step()?;
+        let mut taken = 0;
+        let mut result = Ok(());
+        while taken < steps {
+            if let Err(e) = self.simulation.step() {
+                result = Err(e.into());
+                break;
+            }
+            taken += 1;
         }
-        Ok(())
+        match self.history.last_mut() {
+            Some(last) if last.inputs == inputs => last.steps += taken,
+            _ if taken > 0 => self.history.push(Stretch {
+                inputs,
+                steps: taken,
+            }),
+            _ => {}
+        }
+        result
     }
 
     /// Terminate: no more steps.
@@ -445,15 +497,91 @@ impl Unit {
             checkpoint: self.simulation.checkpoint(),
             inputs: self.inputs,
             phase: self.phase,
+            changes: self.change_list(),
+            history: self.history.clone(),
         }
     }
 
     /// Continue from a saved state of this unit: the run goes on bit for bit.
     pub fn restore(&mut self, state: &UnitState) -> Result<(), FmuError> {
+        if state.changes != self.change_list() {
+            // a state saved under other parameters: their scenario first
+            let mut fresh = Self::new(&self.text, &self.name, &self.dir, self.open_loop)?;
+            fresh.changes = to_overrides(&state.changes);
+            fresh.phase = Phase::Initializing;
+            fresh.exit_initialization()?;
+            *self = fresh;
+        }
         self.simulation.restore(&state.checkpoint)?;
         self.inputs = state.inputs;
         self.phase = state.phase;
+        self.changes = to_overrides(&state.changes);
+        self.history.clone_from(&state.history);
         Ok(())
+    }
+
+    /// The serialized form of `state` (JSON: the token, the parameters' changes, the inputs of
+    /// every step; floats written to round trip).
+    pub fn serialize(&self, state: &UnitState) -> Vec<u8> {
+        let serialized = SerializedState {
+            format: STATE_FORMAT.into(),
+            token: self.token(),
+            phase: format!("{:?}", state.phase),
+            changes: state.changes.clone(),
+            inputs: state.inputs,
+            history: state.history.clone(),
+        };
+        serde_json::to_vec(&serialized).unwrap_or_default()
+    }
+
+    /// The state serialized by [`Self::serialize`] (by this unit or another instance of the same
+    /// FMU), rebuilt by replaying its history from the start: bit for bit the state that was
+    /// saved, at a cost of the simulated time so far.
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<UnitState, FmuError> {
+        let bad = |why: String| FmuError::State(why);
+        let s: SerializedState = serde_json::from_slice(bytes)
+            .map_err(|e| bad(format!("not a phrod FMU state ({e})")))?;
+        if s.format != STATE_FORMAT {
+            return Err(bad(format!(
+                "format {:?}, expected {STATE_FORMAT:?}",
+                s.format
+            )));
+        }
+        if s.token != self.token() {
+            return Err(bad(format!(
+                "saved by the FMU {}, not this one ({})",
+                s.token,
+                self.token()
+            )));
+        }
+        let phase = match s.phase.as_str() {
+            "Instantiated" => Phase::Instantiated,
+            "Initializing" => Phase::Initializing,
+            "Stepping" => Phase::Stepping,
+            "Terminated" => Phase::Terminated,
+            other => return Err(bad(format!("phase {other:?} is not a phase of a unit"))),
+        };
+        let mut unit = Self::new(&self.text, &self.name, &self.dir, self.open_loop)?;
+        unit.changes = to_overrides(&s.changes);
+        if matches!(phase, Phase::Stepping | Phase::Terminated) {
+            unit.phase = Phase::Initializing;
+            unit.exit_initialization()?;
+            for stretch in &s.history {
+                unit.advance(stretch.inputs, stretch.steps)?;
+            }
+        } else if !s.history.is_empty() {
+            return Err(bad("steps taken before initialization".into()));
+        }
+        unit.inputs = s.inputs;
+        unit.phase = phase;
+        Ok(unit.save())
+    }
+
+    fn change_list(&self) -> Vec<(String, f64)> {
+        self.changes
+            .iter()
+            .map(|c| (c.path.join("."), c.value.as_float().unwrap_or(f64::NAN)))
+            .collect()
     }
 
     fn phase_error(&self, call: &'static str) -> FmuError {
@@ -465,6 +593,17 @@ impl Unit {
         };
         FmuError::Phase { call, phase }
     }
+}
+
+/// Parameter changes as overrides of their dotted keys.
+fn to_overrides(changes: &[(String, f64)]) -> Vec<Override> {
+    changes
+        .iter()
+        .map(|(key, value)| Override {
+            path: key.split('.').map(str::to_string).collect(),
+            value: toml::Value::Float(*value),
+        })
+        .collect()
 }
 
 /// The scenario's commanded voltages at t = 0: the start values of an open-loop unit's
