@@ -209,3 +209,25 @@ def test_fmpy_serialized_state_continues_bit_for_bit_in_a_new_instance(tmp_path)
         assert tip(b) == want, version
         b.terminate()
         b.freeInstance()
+
+
+def test_the_python_idapbc_around_the_open_loop_fmu_equals_the_built_in_law(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "closed_loop_fmpy", ROOT / "examples" / "fmu" / "closed_loop_fmpy.py")
+    example = importlib.util.module_from_spec(spec)
+    import sys
+
+    sys.modules[spec.name] = example  # dataclasses look their module up
+    spec.loader.exec_module(example)
+    text = LOOP.replace("rate_hz = 10000", 'rate_hz = 10000\nvelocity_estimator = "filtered_difference"\nestimator_cutoff_hz = 500')
+    fmus = export(tmp_path, text, "--open-loop")
+    run = phrod.run(str(tmp_path / "scenario.toml"))
+    want = run.trajectory["tip_x_m"]
+    for path in fmus.values():
+        got = example.close_loop(str(path), 0.02, example.Law(reference_m=2e-6))
+        assert len(got["tip_x_m"]) == len(want) - 1
+        for k, (g, w) in enumerate(zip(got["tip_x_m"], want)):
+            assert abs(g - w) <= 1e-12 * max(abs(w), 1e-9), (k, g, w)
+        assert got["tip_x_m"][-1] > 1e-8, "the loop moves the tip"
