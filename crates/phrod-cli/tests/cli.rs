@@ -635,6 +635,17 @@ fn bench_reports_every_case() {
         let it = c["newton_iterations_per_step"].as_f64().unwrap();
         assert!((0.5..8.0).contains(&it), "{}: {it}", c["case"]);
     }
+    // the FMU's step is the simulation's plus its bookkeeping: both measured, both finite
+    let fmu = &v["fmu"];
+    for key in [
+        "simulation_us_per_step",
+        "fmu_us_per_step",
+        "load_and_instantiate_ms",
+    ] {
+        let x = fmu[key].as_f64().unwrap_or(f64::NAN);
+        assert!(x.is_finite() && x > 0.0, "fmu.{key} = {x}");
+    }
+    assert!(fmu["overhead_us_per_step"].as_f64().unwrap().is_finite());
 }
 
 /// `phrod modes --dt` on a scanner names the coupled resonances and where the run's step puts

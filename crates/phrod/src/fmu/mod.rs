@@ -296,10 +296,11 @@ impl Unit {
     }
 
     fn variable(&self, reference: u32) -> Result<Variable, FmuError> {
-        self.layout()
-            .variables()
-            .into_iter()
-            .find(|v| v.reference == reference)
+        let layout = self.layout();
+        variables::ALL
+            .iter()
+            .find(|v| v.reference == reference && layout.has(v.quantity))
+            .copied()
             .ok_or(FmuError::UnknownReference(reference))
     }
 

@@ -389,7 +389,8 @@ impl Layout {
             .copied()
             .collect()
     }
-    fn has(&self, q: Quantity) -> bool {
+    /// Whether a unit of this layout has a variable of quantity `q`.
+    pub fn has(&self, q: Quantity) -> bool {
         match q {
             Q::Command(_) => self.tube && self.open_loop,
             Q::TubeForce(_)

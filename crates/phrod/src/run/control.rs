@@ -101,17 +101,18 @@ impl ControlHistory {
 
     /// The controller's results: per-axis metrics, the periodic tracking of a periodic
     /// reference, and the diagnosis of a diverging loop. `saturation_v`: the amplifier's limit.
+    /// `rest_xy`: the tip's rest position (x, y), m, from which its swing is measured.
     pub fn summary(
         &self,
         settings: &ClosedLoopSettings,
         saturation_v: f64,
-        length_m: f64,
+        (length_m, rest_xy): (f64, [f64; 2]),
         diverging: Option<String>,
     ) -> ControlSummary {
         let limit_cycle = if diverging.is_some() {
             None
         } else {
-            not_settling(&self.samples, length_m, saturation_v)
+            not_settling(&self.samples, (length_m, rest_xy), saturation_v)
         };
         let series = [0, 1].map(|a| AxisSeries::new(&self.samples, a));
         ControlSummary {
@@ -146,18 +147,23 @@ const ENVELOPE: f64 = 0.1;
 /// from the third quarter to the fourth (at least 0.95 of it: a slowly decaying ringing
 /// shrinks more), oscillates (crosses its mean at least four times in each) and exceeds 1 %
 /// of the reference (a limit cycle).
-fn not_settling(samples: &[ControlSample], length_m: f64, saturation_v: f64) -> Option<String> {
+fn not_settling(
+    samples: &[ControlSample],
+    (length_m, rest): (f64, [f64; 2]),
+    saturation_v: f64,
+) -> Option<String> {
     let n = samples.len();
     if n < 8 {
         return None;
     }
+    // measured from the rest position: a curved or preloaded fiber's tip rests off the axis
     let far = samples
         .iter()
-        .map(|s| s.tip[0].hypot(s.tip[1]))
+        .map(|s| (s.tip[0] - rest[0]).hypot(s.tip[1] - rest[1]))
         .fold(0.0, f64::max);
     if far > ENVELOPE * length_m {
         return Some(format!(
-            "the tip swung {far:.3e} m off the axis, more than a tenth of the fiber's {length_m} m: the loop does not hold it"
+            "the tip swung {far:.3e} m from its rest position, more than a tenth of the fiber's {length_m} m: the loop does not hold it"
         ));
     }
     let last = &samples[3 * n / 4..];
@@ -267,5 +273,42 @@ fn axis_metrics(
         max_error_m: max,
         peak_voltage_v: peak,
         saturated: peak >= saturation * (1.0 - 1e-12),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn samples(tip: impl Fn(f64) -> [f64; 2]) -> Vec<ControlSample> {
+        (0..400)
+            .map(|k| {
+                let time = k as f64 * 1e-3;
+                ControlSample {
+                    time,
+                    tip: tip(time),
+                    reference: [1e-3, 0.0],
+                    voltage: [0.0; 2],
+                }
+            })
+            .collect()
+    }
+
+    /// The envelope is measured from the tip's rest position: a tip resting 8 mm off the axis
+    /// of a 30 mm fiber (a curved fiber) and held at its set point is no runaway, while the
+    /// same 8 mm swing away from a rest on the axis is.
+    #[test]
+    fn the_envelope_is_measured_from_the_rest_position() {
+        let rest = [8e-3, 0.0];
+        let held = samples(|_| [rest[0] + 1e-3, 0.0]);
+        assert_eq!(not_settling(&held, (0.03, rest), f64::INFINITY), None);
+        let away = samples(|_| [8e-3 + 1e-3, 0.0]);
+        let warned = not_settling(&away, (0.03, [0.0; 2]), f64::INFINITY);
+        assert!(
+            warned
+                .as_deref()
+                .is_some_and(|w| w.contains("from its rest position")),
+            "{warned:?}"
+        );
     }
 }

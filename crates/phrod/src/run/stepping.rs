@@ -203,7 +203,7 @@ impl Records {
             self.control.summary(
                 c,
                 saturation,
-                scenario.rod.length,
+                (scenario.rod.length, [self.rest_tip[0], self.rest_tip[1]]),
                 self.commands.instability(),
             )
         });

@@ -7,6 +7,7 @@ use phrod::run::{Recorder, RunOptions};
 use phrod::scenario::Scenario;
 use std::time::Instant;
 
+mod fmu;
 mod kernels;
 
 use kernels::{kernels, Kernel};
@@ -228,8 +229,9 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
     let kernels = kernels()?;
     let sweeps = sweep_scaling(if quick { 50 } else { 200 })?;
     let precision = work_precision(quick)?;
+    let fmu = fmu::fmu_bench(if quick { 2000 } else { 10000 }, runs)?;
     if json {
-        let all = serde_json::json!({ "cases": cases, "kernels": kernels, "sweep": sweeps, "work_precision": precision });
+        let all = serde_json::json!({ "cases": cases, "kernels": kernels, "sweep": sweeps, "work_precision": precision, "fmu": fmu });
         crate::ui::outln!("{}", serde_json::to_string_pretty(&all)?);
     } else {
         print_cases(&cases);
@@ -237,6 +239,7 @@ pub fn run(json: bool, quick: bool) -> Result<()> {
         print_kernels(&kernels);
         print_precision(&precision);
         print_sweeps(&sweeps);
+        fmu::print_fmu(&fmu);
     }
     Ok(())
 }
