@@ -11,8 +11,5 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet "maturin>=1.9,<2" "numpy>=1.21" pytest matplotlib scipy "dask[distributed]" "fmpy>=0.3.20"
-# the FMU tests' shared library, target/release/libphrod_fmu.so (after `cargo test --release
-# --workspace` only its link is left to do: the features match, decisions.md)
-cargo build --release --quiet -p phrod-fmu
 (cd crates/phrod-py && VIRTUAL_ENV="$PWD/../../.venv" ../../.venv/bin/maturin develop --release --quiet)
 .venv/bin/python -c "import phrod; print('phrod', phrod.__name__, 'installed in .venv')"

@@ -616,6 +616,73 @@ fn synthesize_writes_measured_data_in_the_unit_asked_for() {
     expect_one_line_error(&["synthesize", "--unit", "inch"], Some(SMALL), "--unit");
 }
 
+/// `phrod fmu` writes an archive per FMI version with the model description, the shared
+/// library in its platform folder and the scenario; what cannot be exported is one line.
+#[test]
+fn fmu_writes_both_versions_and_refuses_what_cannot_travel() {
+    let dir = tmp("fmu-export");
+    let driven = format!(
+        "name = \"scanner\"\n{SMALL}[piezo]\npreset = \"paper\"\n[voltage]\nx = {{ kind = \"sine\", amplitude = 10.0, frequency_hz = 100.0 }}\n"
+    )
+    .replace("[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n", "");
+    std::fs::write(dir.join("d.toml"), &driven).unwrap();
+    let o = phrod()
+        .args([
+            "fmu",
+            "d.toml",
+            "--open-loop",
+            "--set",
+            "piezo.amplifier_gain=2",
+            "-o",
+            "out",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (version, platform) in [("2", "linux64"), ("3", "x86_64-linux")] {
+        let bytes = std::fs::read(dir.join(format!("out/scanner-fmi{version}.fmu"))).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        // a stored zip: the entries' names and the text files are readable in the archive
+        assert!(text.contains("modelDescription.xml"));
+        assert!(text.contains(&format!("binaries/{platform}/phrod_fmu.so")));
+        assert!(text.contains("resources/scenario.toml"));
+        assert!(text.contains(&format!("fmiVersion=\"{version}.0\"")));
+        assert!(
+            text.contains("name=\"voltage_x\""),
+            "open loop: the voltages are inputs"
+        );
+        assert!(
+            text.contains("amplifier_gain = 2"),
+            "the --set is in the resources"
+        );
+    }
+    expect_one_line_error(
+        &["fmu", "--binary", "/nonexistent/libphrod_fmu.so"],
+        Some(&driven),
+        "/nonexistent/libphrod_fmu.so",
+    );
+    // a drive read from a CSV beside the scenario loads here but not inside the FMU
+    let table = driven.replace(
+        "{ kind = \"sine\", amplitude = 10.0, frequency_hz = 100.0 }",
+        "{ kind = \"table\", file = \"v.csv\" }",
+    );
+    std::fs::write(dir.join("t.toml"), table).unwrap();
+    std::fs::write(dir.join("v.csv"), "time_s,voltage_v\n0,0\n1,10\n").unwrap();
+    let o = phrod()
+        .args(["fmu", "t.toml", "-o", "t"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cannot travel inside an FMU") && err.contains("v.csv"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
 /// `phrod bench --quick --json` measures every case: steps taken, finite costs, and the
 /// Newton iterations per step of a converged implicit midpoint (about 1 to 7).
 #[test]
@@ -917,6 +984,10 @@ fn every_command_survives_closed_and_full_pipes() {
             &["identify/report.json"],
         ),
         (&["animate", "anim", "--out", "a.gif"], &["a.gif"]),
+        (
+            &["fmu", "d.toml", "--open-loop", "--out", "fmu"],
+            &["fmu/d-fmi2.fmu", "fmu/d-fmi3.fmu"],
+        ),
     ];
     // (animate reads a run with snapshots)
     let o = phrod()

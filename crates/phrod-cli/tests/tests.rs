@@ -2,6 +2,7 @@
 //! (`CARGO_BIN_EXE_phrod`) as a user would.
 
 mod animate;
+mod argv;
 mod cli;
 mod house;
 mod linear;

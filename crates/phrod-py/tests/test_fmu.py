@@ -3,8 +3,8 @@ FMPy stepping them equals ``phrod.run`` of the same scenario to 1e-12 relative, 
 hysteresis (the scenario's sine given as an input table) and closed loop (the IDA-PBC inside).
 
 The FMUs are exported by the ``phrod`` executable and its ``libphrod_fmu.so``, both built by
-the README's ``cargo test --release --workspace`` into ``target/release`` (or named by
-``PHROD_CLI`` and ``PHROD_FMU_LIBRARY``).
+the README's ``cargo test --release --workspace`` (into ``target/release`` and its ``deps``,
+where ``phrod fmu`` looks), or named by ``PHROD_CLI`` and ``PHROD_FMU_LIBRARY``.
 """
 
 from __future__ import annotations
@@ -70,6 +70,22 @@ b_tilde_n_s_per_m = 1.0
 rate_hz = 10000
 [reference]
 x = { kind = "step", at_s = 0.0, after = 2e-6 }
+[output]
+record_every = 1
+shape_snapshots = 0
+"""
+
+RELEASE = """
+name = "release"
+[rod]
+preset = "paper_fiber"
+[discretization]
+cells = 10
+[time]
+duration_s = 0.005
+dt_s = 1e-5
+[initial]
+tip_displacement_m = [20e-6, 5e-6, 0.0]
 [output]
 record_every = 1
 shape_snapshots = 0
@@ -142,6 +158,17 @@ def test_fmpy_closed_idapbc_loop_equals_phrod_run(tmp_path):
                            output_interval=dt, output=list(COLUMNS))
         compare(res, run, dt)
         assert res["tip_x"][-1] - res["tip_x"][0] > 1e-8, "the loop steps the tip"
+
+
+def test_fmpy_release_of_a_clamped_fiber_equals_phrod_run(tmp_path):
+    fmus = export(tmp_path, RELEASE)
+    dt, duration = 1e-5, 0.005
+    run = phrod.run(str(tmp_path / "scenario.toml"))
+    for path in fmus.values():
+        res = simulate_fmu(str(path), start_time=0.0, stop_time=duration, step_size=dt,
+                           output_interval=dt, output=list(COLUMNS))
+        compare(res, run, dt)
+        assert abs(res["tip_x"][0] - 20e-6) < 1e-9, "it starts deflected"
 
 
 def test_a_step_that_is_not_a_multiple_of_dt_is_an_fmpy_error(tmp_path):

@@ -327,3 +327,17 @@ def test_the_version_is_the_crates():
     version = re.search(r'^version = "([^"]+)"', cargo, re.M).group(1)
     assert phrod.__version__ == version
     assert "__version__" in phrod.__all__
+
+
+def test_the_namespace_is_the_public_names_and_a_sweep_says_what_it_is():
+    assert dir(phrod) == sorted(phrod.__all__)
+    assert not {"np", "json", "Any", "Dict", "dataclass", "warnings"} & set(dir(phrod))
+    for name in phrod.__all__:
+        assert hasattr(phrod, name), name
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[3] / "examples" / "sweep" / "fig14_ktilde.toml"
+    s = phrod.Sweep(path)
+    text = repr(s)
+    assert text.startswith("Sweep('") and f"{len(s)} points" in text, text
+    assert all(c in text for c in s.parameter_columns), text

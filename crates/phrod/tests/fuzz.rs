@@ -360,7 +360,7 @@ proptest! {
                 for i in [0, point % s.len(), s.len() - 1] {
                     match s.scenario(i) {
                         Ok(sc) => sc.check().expect("a point's scenario that reads is valid"),
-                        Err(e) => readable(&e),
+                        Err(e) => readable(&e.to_string()),
                     }
                     assert_eq!(
                         s.parameters(i).map(|p| p.len()).unwrap_or(s.parameter_columns().len()),

@@ -45,7 +45,8 @@ fn version_text(version: FmiVersion) -> &'static str {
 }
 
 /// The shared library: `--binary`, else `PHROD_FMU_LIBRARY`, else next to this executable
-/// (where `cargo build --release --workspace` puts both).
+/// (where `cargo build --release --workspace` puts both) or in its `deps/` (where `cargo test
+/// --release --workspace` leaves it).
 fn library(binary: Option<&Path>) -> Result<PathBuf> {
     if let Some(b) = binary {
         return Ok(b.to_path_buf());
@@ -55,8 +56,18 @@ fn library(binary: Option<&Path>) -> Result<PathBuf> {
     }
     let exe = std::env::current_exe().context("finding the phrod executable")?;
     let dir = exe.parent().unwrap_or_else(|| Path::new("."));
-    let candidates = [dir.join(LIBRARY.0), dir.join("../lib").join(LIBRARY.0)];
-    match candidates.iter().find(|c| c.is_file()) {
+    // (deps/: where `cargo test` leaves it when only the tests were built; of several, the
+    // newest)
+    let candidates = [
+        dir.join(LIBRARY.0),
+        dir.join("../lib").join(LIBRARY.0),
+        dir.join("deps").join(LIBRARY.0),
+    ];
+    let newest = candidates
+        .iter()
+        .filter_map(|c| Some((std::fs::metadata(c).ok()?.modified().ok()?, c)))
+        .max_by_key(|(modified, _)| *modified);
+    match newest.map(|(_, c)| c) {
         Some(c) => Ok(c.clone()),
         None => bail!(
             "the FMU's shared library {} is not next to {} (build it with `cargo build --release -p phrod-fmu`, or name it with --binary or {LIBRARY_VARIABLE})",

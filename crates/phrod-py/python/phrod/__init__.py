@@ -43,6 +43,7 @@ from ._phrod import statics as _statics
 
 __all__ = [
     "__version__",
+    "ScenarioLike",
     "PhrodError",
     "RunFailed",
     "RunResult",
@@ -271,6 +272,10 @@ class Sweep:
     def __len__(self) -> int:
         return len(self._inner)
 
+    def __repr__(self) -> str:
+        return (f"Sweep('{self.name}', {len(self)} points, parameters {self.parameter_columns}, "
+                f"metrics {self.metric_columns})")
+
     def __reduce__(self):
         # a Sweep travels to other processes as its path
         return (Sweep, (self.path,))
@@ -344,3 +349,9 @@ def sweep_point(spec: Union[str, "PathLike[str]"], index: int) -> Dict[str, Any]
     if key not in _SWEEPS:
         _SWEEPS[key] = Sweep(key)
     return _SWEEPS[key].evaluate(index)
+
+
+def __dir__() -> List[str]:
+    """The package's public names only (``dir(phrod)``, tab completion): not the modules and
+    typing names it uses inside."""
+    return sorted(__all__)

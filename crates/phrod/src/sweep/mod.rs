@@ -53,6 +53,38 @@ use std::time::Instant;
 /// draw).
 pub const MAX_LATIN_SAMPLES: usize = 1_000_000;
 
+/// Why the scenario of a point cannot be built (kept in the point's [`Record`] as text).
+#[derive(Debug, thiserror::Error)]
+pub enum PointError {
+    /// The index is past the sweep's last point.
+    #[error("point {index} is not in the sweep (it has {len} points)")]
+    OutOfRange {
+        /// The index asked.
+        index: usize,
+        /// The sweep's point count.
+        len: usize,
+    },
+    /// A relative draw of a key the base scenario does not write.
+    #[error("the relative draw of `{key}` needs the key in the base scenario (a preset's value cannot be scaled): write it there")]
+    NoBaseValue {
+        /// The drawn key.
+        key: String,
+    },
+    /// A relative draw of a key that holds no number.
+    #[error(
+        "the relative draw of `{key}` needs a number or an array of numbers there, found {found}"
+    )]
+    NotANumber {
+        /// The drawn key.
+        key: String,
+        /// What the base holds there.
+        found: String,
+    },
+    /// The point's scenario does not validate.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+}
+
 /// What can go wrong with a sweep as a whole (a point's own failure is in its [`Record`]).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -313,7 +345,7 @@ impl Sweep {
             base: self.spec.base.clone(),
             message,
         };
-        let changes = self.changes(0).map_err(base_err)?;
+        let changes = self.changes(0).map_err(|e| base_err(e.to_string()))?;
         match self.build(&changes) {
             Err(e) if e.is_unknown_key() => Err(base_err(e.detail())),
             Err(e @ ScenarioError::NotATable { .. }) => Err(base_err(e.to_string())),
@@ -421,7 +453,7 @@ impl Sweep {
 
     /// The overrides that make point `index` from the base, in order: the axes' values, the
     /// draws, the seed. A relative draw whose key holds no number is an error.
-    pub fn changes(&self, index: usize) -> Result<Vec<Override>, String> {
+    pub fn changes(&self, index: usize) -> Result<Vec<Override>, PointError> {
         let g = index / self.spec.samples();
         let s = index % self.spec.samples();
         let mut changes: Vec<Override> = self
@@ -436,16 +468,16 @@ impl Sweep {
             .collect();
         if let Some(r) = &self.spec.random {
             let mut table = self.base_table.clone();
-            overrides::apply_to_table(&mut table, &changes).map_err(|e| e.to_string())?;
+            overrides::apply_to_table(&mut table, &changes)?;
             for (d, draw) in r.draws.iter().enumerate() {
                 let x = draw.distribution.quantile(self.probability(s, d));
                 let value = if draw.relative {
                     let key = draw.key.join(".");
-                    let base = overrides::get(&table, &draw.key).ok_or_else(|| {
-                        format!("the relative draw of `{key}` needs the key in the base scenario (a preset's value cannot be scaled): write it there")
-                    })?;
-                    scale(base, x).ok_or_else(|| {
-                        format!("the relative draw of `{key}` needs a number or an array of numbers there, found {base}")
+                    let base = overrides::get(&table, &draw.key)
+                        .ok_or_else(|| PointError::NoBaseValue { key: key.clone() })?;
+                    scale(base, x).ok_or_else(|| PointError::NotANumber {
+                        key,
+                        found: base.to_string(),
                     })?
                 } else {
                     toml::Value::Float(x)
@@ -467,7 +499,7 @@ impl Sweep {
 
     /// The parameter values of point `index`, as the scenario file would hold them (one per
     /// [`Sweep::parameter_columns`]).
-    pub fn parameters(&self, index: usize) -> Result<Vec<toml::Value>, String> {
+    pub fn parameters(&self, index: usize) -> Result<Vec<toml::Value>, PointError> {
         Ok(self.changes(index)?.into_iter().map(|c| c.value).collect())
     }
 
@@ -484,15 +516,15 @@ impl Sweep {
     }
 
     /// The scenario of point `index`.
-    pub fn scenario(&self, index: usize) -> Result<Scenario, String> {
+    pub fn scenario(&self, index: usize) -> Result<Scenario, PointError> {
         if index >= self.len() {
-            return Err(format!(
-                "point {index} is not in the sweep (it has {} points)",
-                self.len()
-            ));
+            return Err(PointError::OutOfRange {
+                index,
+                len: self.len(),
+            });
         }
         let changes = self.changes(index)?;
-        self.build(&changes).map_err(|e| e.to_string())
+        Ok(self.build(&changes)?)
     }
 
     /// Evaluate point `index` with the built-in task: nothing is written, only the record is
@@ -516,7 +548,7 @@ impl Sweep {
                 return Ok(Record {
                     index,
                     status: PointStatus::Invalid,
-                    error: Some(e),
+                    error: Some(e.to_string()),
                     metrics: nulls,
                     wall_s: start.elapsed().as_secs_f64(),
                 })
