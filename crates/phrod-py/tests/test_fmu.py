@@ -131,44 +131,40 @@ def test_both_fmus_validate_in_fmpy(tmp_path):
         assert validate_fmu(str(path)) == [], path
 
 
-def test_fmpy_open_loop_with_the_scenario_sine_as_input_equals_phrod_run(tmp_path):
-    fmus = export(tmp_path, SINE, "--open-loop")
-    dt, duration = 1e-5, 0.004
+def fmpy_equals_phrod_run(tmp_path, text: str, dt: float, duration: float, *args: str,
+                          table=None) -> dict:
+    """Export `text`, run it with phrod.run and step each FMU with FMPy (at dt, `table` as
+    input): every FMU output equals the run's column to 1e-12. Returns FMPy's results."""
+    fmus = export(tmp_path, text, *args)
     run = phrod.run(str(tmp_path / "scenario.toml"))
-    # the schedule holds the sine at the step's midpoint: give FMPy that value at each step
-    t = np.arange(0, round(duration / dt) + 1) * dt
-    table = np.array([(ti, 50.0 * math.sin(2 * math.pi * 200 * (ti + 0.5 * dt))) for ti in t],
-                     dtype=[("time", np.float64), ("voltage_x", np.float64)])
     results = {}
     for version, path in fmus.items():
         res = simulate_fmu(str(path), start_time=0.0, stop_time=duration, step_size=dt,
                            output_interval=dt, input=table, output=list(COLUMNS))
         compare(res, run, dt)
         results[version] = res
-    assert np.array_equal(results[2]["tip_x"], results[3]["tip_x"])
-    assert np.ptp(results[2]["tip_x"]) > 1e-6, "the sine moves the tip"
+    assert np.array_equal(results[2]["tip_x"], results[3]["tip_x"]), "FMI 2 and 3 agree"
+    return results
+
+
+def test_fmpy_open_loop_with_the_scenario_sine_as_input_equals_phrod_run(tmp_path):
+    dt, duration = 1e-5, 0.004
+    # the schedule holds the sine at the step's midpoint: give FMPy that value at each step
+    t = np.arange(0, round(duration / dt) + 1) * dt
+    table = np.array([(ti, 50.0 * math.sin(2 * math.pi * 200 * (ti + 0.5 * dt))) for ti in t],
+                     dtype=[("time", np.float64), ("voltage_x", np.float64)])
+    res = fmpy_equals_phrod_run(tmp_path, SINE, dt, duration, "--open-loop", table=table)
+    assert np.ptp(res[2]["tip_x"]) > 1e-6, "the sine moves the tip"
 
 
 def test_fmpy_closed_idapbc_loop_equals_phrod_run(tmp_path):
-    fmus = export(tmp_path, LOOP)
-    dt, duration = 1e-4, 0.02
-    run = phrod.run(str(tmp_path / "scenario.toml"))
-    for path in fmus.values():
-        res = simulate_fmu(str(path), start_time=0.0, stop_time=duration, step_size=dt,
-                           output_interval=dt, output=list(COLUMNS))
-        compare(res, run, dt)
-        assert res["tip_x"][-1] - res["tip_x"][0] > 1e-8, "the loop steps the tip"
+    res = fmpy_equals_phrod_run(tmp_path, LOOP, 1e-4, 0.02)
+    assert res[2]["tip_x"][-1] - res[2]["tip_x"][0] > 1e-8, "the loop steps the tip"
 
 
 def test_fmpy_release_of_a_clamped_fiber_equals_phrod_run(tmp_path):
-    fmus = export(tmp_path, RELEASE)
-    dt, duration = 1e-5, 0.005
-    run = phrod.run(str(tmp_path / "scenario.toml"))
-    for path in fmus.values():
-        res = simulate_fmu(str(path), start_time=0.0, stop_time=duration, step_size=dt,
-                           output_interval=dt, output=list(COLUMNS))
-        compare(res, run, dt)
-        assert abs(res["tip_x"][0] - 20e-6) < 1e-9, "it starts deflected"
+    res = fmpy_equals_phrod_run(tmp_path, RELEASE, 1e-5, 0.005)
+    assert abs(res[2]["tip_x"][0] - 20e-6) < 1e-9, "it starts deflected"
 
 
 def test_a_step_that_is_not_a_multiple_of_dt_is_an_fmpy_error(tmp_path):
