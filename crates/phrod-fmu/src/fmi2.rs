@@ -7,8 +7,8 @@
 
 use crate::state;
 use crate::{
-    guarded, load_unit, log_to, resource_dir, slice, slice_mut, text, with_unit, Instance,
-    Logger as Log, Status,
+    guarded, load_unit, log_to, null_array, resource_dir, slice, slice_mut, text, unsupported,
+    with_unit, Instance, Logger as Log, Status,
 };
 use phrod::fmu::FmuError;
 use std::ffi::{c_char, c_int, c_void};
@@ -255,20 +255,6 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: c_int, value: *
                 "fmi2GetRealStatus of a kind other than fmi2LastSuccessfulTime",
             )),
         }) as c_int
-    }
-}
-
-pub(crate) fn null_array() -> FmuError {
-    FmuError::Phase {
-        call: "a call with a null array",
-        phase: "(the FMI standard asks for valid pointers)",
-    }
-}
-
-pub(crate) fn unsupported(what: &'static str) -> FmuError {
-    FmuError::Phase {
-        call: what,
-        phase: "in a phrod FMU (not supported)",
     }
 }
 

@@ -204,7 +204,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     unsafe {
         with_unit(c, "fmi3GetFloat64", |u| {
             let (Some(vr), Some(out)) = (slice(vr, nvr), slice_mut(values, n_values)) else {
-                return Err(crate::fmi2::null_array());
+                return Err(crate::null_array());
             };
             if out.len() != vr.len() {
                 return Err(array_sizes(vr.len(), out.len()));
@@ -228,7 +228,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     unsafe {
         with_unit(c, "fmi3SetFloat64", |u| {
             let (Some(vr), Some(values)) = (slice(vr, nvr), slice(values, n_values)) else {
-                return Err(crate::fmi2::null_array());
+                return Err(crate::null_array());
             };
             if values.len() != vr.len() {
                 return Err(array_sizes(vr.len(), values.len()));
@@ -309,7 +309,7 @@ pub unsafe extern "C" fn fmi3EnterStepMode(c: *mut c_void) -> c_int {
     // without event mode the unit is in step mode once initialization ends
     unsafe {
         with_unit(c, "fmi3EnterStepMode", |_| {
-            Err(crate::fmi2::unsupported(
+            Err(crate::unsupported(
                 "fmi3EnterStepMode (there is no event mode: step mode follows initialization)",
             ))
         }) as c_int
@@ -405,7 +405,7 @@ macro_rules! unsupported {
         #[no_mangle]
         pub unsafe extern "C" fn $name(c: *mut c_void, $($arg: $t),*) -> c_int {
             $(let _ = $arg;)*
-            unsafe { with_unit(c, stringify!($name), |_| Err(crate::fmi2::unsupported($why))) as c_int }
+            unsafe { with_unit(c, stringify!($name), |_| Err(crate::unsupported($why))) as c_int }
         }
     )*};
 }

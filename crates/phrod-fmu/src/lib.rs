@@ -246,3 +246,19 @@ pub(crate) fn load_unit(resources: &std::path::Path, token: Option<&str>) -> Res
         _ => Ok(unit),
     }
 }
+
+/// The error of a call given a null pointer where an array or a state was due.
+pub(crate) fn null_array() -> FmuError {
+    FmuError::Phase {
+        call: "a call with a null array",
+        phase: "(the FMI standard asks for valid pointers)",
+    }
+}
+
+/// The error of a call the FMU has but does not support.
+pub(crate) fn unsupported(what: &'static str) -> FmuError {
+    FmuError::Phase {
+        call: what,
+        phase: "in a phrod FMU (not supported)",
+    }
+}

@@ -31,7 +31,7 @@ unsafe fn saved<'a>(state: *mut c_void) -> Result<&'a UnitState, FmuError> {
 }
 
 fn null() -> FmuError {
-    crate::fmi2::null_array()
+    crate::null_array()
 }
 
 /// getFMUState.
