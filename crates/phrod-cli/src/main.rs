@@ -65,8 +65,9 @@ enum Command {
         /// Also write the mode shapes as CSV to this file.
         #[arg(long)]
         shapes: Option<PathBuf>,
-        /// Also give the frequency each mode has under the implicit midpoint rule at this
-        /// time step, s.
+        /// Also give the frequency each mode has at this time step (s) under the implicit
+        /// midpoint rule and the 2-stage Gauss method, and the coupled modes' under the
+        /// scenario's method.
         #[arg(long)]
         dt: Option<f64>,
         /// Override a scenario key by its dotted path, as if it stood in the file (repeatable):
