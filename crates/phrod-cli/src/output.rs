@@ -23,13 +23,26 @@ pub struct Watch {
     tenths: crate::ui::Tenths,
     /// Runs of fewer steps print no progress lines off a terminal.
     long: bool,
-    /// A run of its own prints its progress and warnings; a sweep's point does not.
-    alone: bool,
+    /// Whether the run's warnings are shown.
+    warnings: bool,
+}
+
+/// What a run shows while it runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// A run of its own: its progress (a bar, or a line per tenth of a long run off a
+    /// terminal) and its warnings.
+    Alone,
+    /// A run inside a command that reports each run itself (`reproduce`): its warnings only.
+    Inner,
+    /// A sweep's point: nothing (its warnings stay in its summary.json).
+    Quiet,
 }
 
 impl Watch {
-    /// A watch over a run of `total_steps`; `alone`: show progress and warnings.
-    pub fn new(total_steps: usize, alone: bool) -> Self {
+    /// A watch over a run of `total_steps`, showing what `view` says.
+    pub fn new(total_steps: usize, view: View) -> Self {
+        let alone = view == View::Alone;
         let progress = if alone && crate::ui::interactive() {
             indicatif::ProgressBar::new(total_steps as u64)
         } else {
@@ -48,7 +61,7 @@ impl Watch {
             progress,
             tenths: Default::default(),
             long: alone && total_steps >= 50_000,
-            alone,
+            warnings: view != View::Quiet,
         }
     }
 
@@ -79,7 +92,7 @@ impl Observer for Watch {
     }
 
     fn on_warning(&mut self, warning: &str) {
-        if self.alone {
+        if self.warnings {
             self.progress.suspend(|| crate::ui::warn(warning));
         }
     }

@@ -1,6 +1,6 @@
 //! `phrod run`: simulate a scenario and write its outputs.
 
-use crate::output::Watch;
+use crate::output::{View, Watch};
 use crate::plot::{self, length_unit, Plot, Series};
 use anyhow::{bail, Context, Result};
 use phrod::run::{RunOptions, RunStatus, RunSummary};
@@ -11,7 +11,7 @@ use std::path::Path;
 /// Run `scenario_path`, writing into `out`.
 pub fn run(scenario: &Scenario, out: &Path, plots: bool) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let summary = simulate(scenario, out, plots, true)?.summary;
+    let summary = simulate(scenario, out, plots, View::Alone)?.summary;
     crate::ui::status(&format!(
         "{}: {} steps, {:.3} s simulated in {:.3} s ({:.1} us/step, {:.2} Newton iterations/step), largest energy balance error {:.2e} J ({:.2e} of the largest energy of the run, {:.2e} J); outputs in {}",
         summary.name,
@@ -66,13 +66,11 @@ pub const PLOTS: [&str; 10] = [
 ];
 
 /// Simulate and write trajectory.csv, shapes.csv, summary.json (by `phrod::run::run_to`) and
-/// the plots, after removing the files of an earlier run in `out`. `alone`: a run of its own
-/// shows its progress and warnings (a point of a sweep does not; its warnings stay in its
-/// summary.json).
-pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, alone: bool) -> Result<RunOutput> {
+/// the plots, after removing the files of an earlier run in `out`, showing what `view` says.
+pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, view: View) -> Result<RunOutput> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     crate::output::clean(out, &[], &PLOTS)?;
-    let mut watch = Watch::new(scenario.steps(), alone);
+    let mut watch = Watch::new(scenario.steps(), view);
     let summary = phrod::run::run_to(out, scenario, &mut watch, &RunOptions::default());
     watch.finish();
     let summary = summary?;

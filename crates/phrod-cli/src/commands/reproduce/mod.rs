@@ -54,7 +54,8 @@ fn run_named(
     edit(&mut scenario);
     std::fs::create_dir_all(dir)?;
     let t = Instant::now();
-    let out = simulate(&scenario, dir, true, true)?;
+    // (each run is one line of its own below, not a tenth-by-tenth progress)
+    let out = simulate(&scenario, dir, true, crate::output::View::Inner)?;
     match &out.summary.status {
         RunStatus::Failed(e) => anyhow::bail!("{name} failed: {e}"),
         RunStatus::Interrupted => anyhow::bail!(

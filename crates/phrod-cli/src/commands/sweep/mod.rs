@@ -393,8 +393,9 @@ fn evaluate(
     sweep.evaluate_with(index, |scenario| {
         std::fs::create_dir_all(&dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
         let summary = if sweep.spec.task == phrod::sweep::spec::Task::Run {
-            let out = crate::commands::run::simulate(scenario, &dir, false, false)
-                .map_err(|e| format!("{e:#}"))?;
+            let out =
+                crate::commands::run::simulate(scenario, &dir, false, crate::output::View::Quiet)
+                    .map_err(|e| format!("{e:#}"))?;
             serde_json::to_value(&out.summary).map_err(|e| e.to_string())?
         } else {
             let v = sweep.summarize(scenario, Some(stop))?;
