@@ -7,8 +7,8 @@
 
 use crate::state;
 use crate::{
-    guarded, load_unit, log_to, null_array, resource_dir, slice, slice_mut, text, unsupported,
-    with_unit, Instance, Logger as Log, Status,
+    get_reals, guarded, instantiate, no_variables_of, resource_dir, set_reals, text, unsupported,
+    unsupported_calls, with_unit, Instance, Logger as Log, Status,
 };
 use phrod::fmu::FmuError;
 use std::ffi::{c_char, c_int, c_void};
@@ -79,38 +79,27 @@ pub unsafe extern "C" fn fmi2Instantiate(
             None => Log::Silent,
         };
         let name = name.unwrap_or("phrod");
-        let fail = |message: String| {
-            log_to(
-                logger,
-                &crate::cstring(name),
-                Status::Error,
-                "logStatusError",
-                &format!("fmi2Instantiate: {message}"),
-            );
-            std::ptr::null_mut()
+        let resources = match (fmu_type, location) {
+            (CO_SIMULATION, Some(location)) => Ok(resource_dir(location)),
+            (CO_SIMULATION, None) => Err("no fmuResourceLocation given".to_string()),
+            _ => Err(
+                "this FMU is for Co-Simulation only (Model Exchange is not supported)".to_string(),
+            ),
         };
-        if fmu_type != CO_SIMULATION {
-            return fail(
-                "this FMU is for Co-Simulation only (Model Exchange is not supported)".into(),
-            );
-        }
-        let Some(location) = location else {
-            return fail("no fmuResourceLocation given".into());
-        };
-        match load_unit(&resource_dir(location), guid) {
-            Ok(unit) => Box::into_raw(Box::new(Instance::new(unit, name, logger, logging_on != 0)))
-                as *mut c_void,
-            Err(message) => fail(message),
-        }
+        instantiate(
+            "fmi2Instantiate",
+            name,
+            resources,
+            guid,
+            logger,
+            logging_on != 0,
+        )
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
-    if !c.is_null() {
-        // SAFETY: made by fmi2Instantiate, freed once (FMI's contract)
-        guarded((), || drop(unsafe { Box::from_raw(c as *mut Instance) }));
-    }
+    unsafe { crate::free(c) }
 }
 
 #[no_mangle]
@@ -170,17 +159,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut f64,
 ) -> c_int {
-    unsafe {
-        with_unit(c, "fmi2GetReal", |u| {
-            let (Some(vr), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
-                return Err(null_array());
-            };
-            for (r, o) in vr.iter().zip(out.iter_mut()) {
-                *o = u.get(*r)?;
-            }
-            Ok(Status::Ok)
-        }) as c_int
-    }
+    unsafe { with_unit(c, "fmi2GetReal", |u| get_reals(u, vr, nvr, value, nvr)) as c_int }
 }
 
 #[no_mangle]
@@ -190,41 +169,17 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const f64,
 ) -> c_int {
-    unsafe {
-        with_unit(c, "fmi2SetReal", |u| {
-            let (Some(vr), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
-                return Err(null_array());
-            };
-            for (r, v) in vr.iter().zip(values) {
-                u.set(*r, *v)?;
-            }
-            Ok(Status::Ok)
-        }) as c_int
-    }
+    unsafe { with_unit(c, "fmi2SetReal", |u| set_reals(u, vr, nvr, value, nvr)) as c_int }
 }
 
-/// Get/set of a type the FMU has no variable of: fine for none, an error for any.
-macro_rules! no_variables_of {
-    ($($name:ident($t:ty, $kind:literal)),* $(,)?) => {$(
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, nvr: usize, _value: $t) -> c_int {
-            unsafe {
-                with_unit(c, stringify!($name), |_| match nvr {
-                    0 => Ok(Status::Ok),
-                    _ => Err(FmuError::UnknownReference(slice(vr, 1).and_then(|v| v.first().copied()).unwrap_or(0))),
-                }) as c_int
-            }
-        }
-    )*};
+no_variables_of! {
+    fmi2GetInteger(value: *mut c_int);
+    fmi2GetBoolean(value: *mut c_int);
+    fmi2GetString(value: *mut *const c_char);
+    fmi2SetInteger(value: *const c_int);
+    fmi2SetBoolean(value: *const c_int);
+    fmi2SetString(value: *const *const c_char);
 }
-no_variables_of!(
-    fmi2GetInteger(*mut c_int, "Integer"),
-    fmi2GetBoolean(*mut c_int, "Boolean"),
-    fmi2GetString(*mut *const c_char, "String"),
-    fmi2SetInteger(*const c_int, "Integer"),
-    fmi2SetBoolean(*const c_int, "Boolean"),
-    fmi2SetString(*const *const c_char, "String"),
-);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(
@@ -314,18 +269,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     }
 }
 
-/// Entry points the FMU has but does not support: the error status with a logged reason.
-macro_rules! unsupported {
-    ($($name:ident($($arg:ident: $t:ty),*) $why:literal;)*) => {$(
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(c: *mut c_void, $($arg: $t),*) -> c_int {
-            $(let _ = $arg;)*
-            unsafe { with_unit(c, stringify!($name), |_| Err(unsupported($why))) as c_int }
-        }
-    )*};
-}
-
-unsupported! {
+unsupported_calls! {
     fmi2GetDirectionalDerivative(u: *const u32, nu: usize, z: *const u32, nz: usize, dz: *const f64, du: *mut f64) "directional derivatives";
     fmi2SetRealInputDerivatives(vr: *const u32, nvr: usize, order: *const c_int, value: *const f64) "input derivatives (canInterpolateInputs is false)";
     fmi2GetRealOutputDerivatives(vr: *const u32, nvr: usize, order: *const c_int, value: *mut f64) "output derivatives (maxOutputDerivativeOrder is 0)";

@@ -6,7 +6,8 @@
 
 use crate::state;
 use crate::{
-    guarded, load_unit, log_to, slice, slice_mut, text, with_unit, Instance, Logger as Log, Status,
+    get_reals, guarded, instantiate, log_to, no_variables_of, set_reals, text, unsupported_calls,
+    with_unit, Instance, Logger as Log, Status,
 };
 use phrod::fmu::FmuError;
 use std::ffi::{c_char, c_int, c_void};
@@ -60,27 +61,19 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         };
         let logger = Log::Three(log_message, instance_environment);
         let name = name.unwrap_or("phrod");
-        let fail = |message: String| {
-            log_to(
-                logger,
-                &crate::cstring(name),
-                Status::Error,
-                "logStatusError",
-                &format!("fmi3InstantiateCoSimulation: {message}"),
-            );
-            std::ptr::null_mut()
+        let resources = match (event_mode_used, path) {
+            (false, Some(path)) => Ok(std::path::PathBuf::from(path)),
+            (false, None) => Err("no resourcePath given".to_string()),
+            (true, _) => Err("event mode is not supported (hasEventMode is false)".to_string()),
         };
-        if event_mode_used {
-            return fail("event mode is not supported (hasEventMode is false)".into());
-        }
-        let Some(path) = path else {
-            return fail("no resourcePath given".into());
-        };
-        match load_unit(std::path::Path::new(path), token) {
-            Ok(unit) => Box::into_raw(Box::new(Instance::new(unit, name, logger, logging_on)))
-                as *mut c_void,
-            Err(message) => fail(message),
-        }
+        instantiate(
+            "fmi3InstantiateCoSimulation",
+            name,
+            resources,
+            token,
+            logger,
+            logging_on,
+        )
     })
 }
 
@@ -146,10 +139,7 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(c: *mut c_void) {
-    if !c.is_null() {
-        // SAFETY: made by fmi3InstantiateCoSimulation, freed once (FMI's contract)
-        guarded((), || drop(unsafe { Box::from_raw(c as *mut Instance) }));
-    }
+    unsafe { crate::free(c) }
 }
 
 #[no_mangle]
@@ -203,16 +193,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
 ) -> c_int {
     unsafe {
         with_unit(c, "fmi3GetFloat64", |u| {
-            let (Some(vr), Some(out)) = (slice(vr, nvr), slice_mut(values, n_values)) else {
-                return Err(crate::null_array());
-            };
-            if out.len() != vr.len() {
-                return Err(array_sizes(vr.len(), out.len()));
-            }
-            for (r, o) in vr.iter().zip(out.iter_mut()) {
-                *o = u.get(*r)?;
-            }
-            Ok(Status::Ok)
+            get_reals(u, vr, nvr, values, n_values)
         }) as c_int
     }
 }
@@ -227,46 +208,11 @@ pub unsafe extern "C" fn fmi3SetFloat64(
 ) -> c_int {
     unsafe {
         with_unit(c, "fmi3SetFloat64", |u| {
-            let (Some(vr), Some(values)) = (slice(vr, nvr), slice(values, n_values)) else {
-                return Err(crate::null_array());
-            };
-            if values.len() != vr.len() {
-                return Err(array_sizes(vr.len(), values.len()));
-            }
-            for (r, v) in vr.iter().zip(values) {
-                u.set(*r, *v)?;
-            }
-            Ok(Status::Ok)
+            set_reals(u, vr, nvr, values, n_values)
         }) as c_int
     }
 }
 
-fn array_sizes(nvr: usize, n: usize) -> FmuError {
-    FmuError::Phase {
-        call: if nvr > n {
-            "a call with fewer values than value references"
-        } else {
-            "a call with more values than value references"
-        },
-        phase: "(every variable is a scalar Float64)",
-    }
-}
-
-/// Get/set of a type the FMU has no variable of: fine for none, an error for any.
-macro_rules! no_variables_of {
-    ($($name:ident($($arg:ident: $t:ty),*);)*) => {$(
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, nvr: usize, $($arg: $t),*) -> c_int {
-            $(let _ = $arg;)*
-            unsafe {
-                with_unit(c, stringify!($name), |_| match nvr {
-                    0 => Ok(Status::Ok),
-                    _ => Err(FmuError::UnknownReference(slice(vr, 1).and_then(|v| v.first().copied()).unwrap_or(0))),
-                }) as c_int
-            }
-        }
-    )*};
-}
 no_variables_of! {
     fmi3GetFloat32(v: *mut f32, n: usize);
     fmi3GetInt8(v: *mut i8, n: usize);
@@ -399,18 +345,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     }
 }
 
-/// Entry points the FMU has but does not support: the error status with a logged reason.
-macro_rules! unsupported {
-    ($($name:ident($($arg:ident: $t:ty),*) $why:literal;)*) => {$(
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(c: *mut c_void, $($arg: $t),*) -> c_int {
-            $(let _ = $arg;)*
-            unsafe { with_unit(c, stringify!($name), |_| Err(crate::unsupported($why))) as c_int }
-        }
-    )*};
-}
-
-unsupported! {
+unsupported_calls! {
     fmi3EnterEventMode() "event mode (hasEventMode is false)";
     fmi3GetNumberOfVariableDependencies(vr: u32, n: *mut usize) "variable dependencies";
     fmi3GetVariableDependencies(vr: u32, ei: *mut usize, ind: *mut u32, eii: *mut usize, kinds: *mut c_int, n: usize) "variable dependencies";

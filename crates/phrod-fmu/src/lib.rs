@@ -249,16 +249,126 @@ pub(crate) fn load_unit(resources: &std::path::Path, token: Option<&str>) -> Res
 
 /// The error of a call given a null pointer where an array or a state was due.
 pub(crate) fn null_array() -> FmuError {
-    FmuError::Phase {
-        call: "a call with a null array",
-        phase: "(the FMI standard asks for valid pointers)",
-    }
+    FmuError::NullPointer
 }
 
 /// The error of a call the FMU has but does not support.
 pub(crate) fn unsupported(what: &'static str) -> FmuError {
-    FmuError::Phase {
-        call: what,
-        phase: "in a phrod FMU (not supported)",
+    FmuError::Unsupported(what)
+}
+
+/// Make an instance of the FMU whose resources are in `resources` for the importer's
+/// `token`, or log why not (as `call`) and return null.
+pub(crate) fn instantiate(
+    call: &str,
+    name: &str,
+    resources: Result<std::path::PathBuf, String>,
+    token: Option<&str>,
+    logger: Logger,
+    debug: bool,
+) -> *mut c_void {
+    match resources.and_then(|dir| load_unit(&dir, token)) {
+        Ok(unit) => {
+            Box::into_raw(Box::new(Instance::new(unit, name, logger, debug))) as *mut c_void
+        }
+        Err(message) => {
+            let line = format!("{call}: {message}");
+            log_to(
+                logger,
+                &cstring(name),
+                Status::Error,
+                "logStatusError",
+                &line,
+            );
+            std::ptr::null_mut()
+        }
     }
 }
+
+/// Free an instance made by [`instantiate`].
+///
+/// # Safety
+/// `c` is null or an instance of ours not yet freed.
+pub(crate) unsafe fn free(c: *mut c_void) {
+    if !c.is_null() {
+        // SAFETY: the caller's contract
+        guarded((), || drop(unsafe { Box::from_raw(c as *mut Instance) }));
+    }
+}
+
+/// Get `nvr` Float64 values by reference (FMI 2 `GetReal`, FMI 3 `GetFloat64`).
+///
+/// # Safety
+/// The arrays are null or hold their counts.
+pub(crate) unsafe fn get_reals(
+    u: &Unit,
+    vr: *const u32,
+    nvr: usize,
+    values: *mut f64,
+    n_values: usize,
+) -> Result<Status, FmuError> {
+    let (Some(vr), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe {
+        slice_mut(values, n_values)
+    }) else {
+        return Err(null_array());
+    };
+    u.get_many(vr, out).map(|_| Status::Ok)
+}
+
+/// Set `nvr` Float64 values by reference (FMI 2 `SetReal`, FMI 3 `SetFloat64`).
+///
+/// # Safety
+/// The arrays are null or hold their counts.
+pub(crate) unsafe fn set_reals(
+    u: &mut Unit,
+    vr: *const u32,
+    nvr: usize,
+    values: *const f64,
+    n_values: usize,
+) -> Result<Status, FmuError> {
+    let (Some(vr), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe {
+        slice(values, n_values)
+    }) else {
+        return Err(null_array());
+    };
+    u.set_many(vr, values).map(|_| Status::Ok)
+}
+
+/// A get/set of a type the FMU has no variable of: fine for no reference, an error naming
+/// the first one otherwise.
+///
+/// # Safety
+/// `vr` is null or holds `nvr` references.
+pub(crate) unsafe fn no_variables(vr: *const u32, nvr: usize) -> Result<Status, FmuError> {
+    match nvr {
+        0 => Ok(Status::Ok),
+        _ => {
+            let first = unsafe { slice(vr, 1) }.and_then(|v| v.first().copied());
+            Err(FmuError::UnknownReference(first.unwrap_or(0)))
+        }
+    }
+}
+
+/// Entry points of a type the FMU has no variable of: `name(instance, vr, nvr, the rest)`.
+macro_rules! no_variables_of {
+    ($($name:ident($($arg:ident: $t:ty),*);)*) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, nvr: usize, $($arg: $t),*) -> c_int {
+            $(let _ = $arg;)*
+            unsafe { with_unit(c, stringify!($name), |_| crate::no_variables(vr, nvr)) as c_int }
+        }
+    )*};
+}
+pub(crate) use no_variables_of;
+
+/// Entry points the FMU has but does not support: the error status with a logged reason.
+macro_rules! unsupported_calls {
+    ($($name:ident($($arg:ident: $t:ty),*) $why:literal;)*) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: *mut c_void, $($arg: $t),*) -> c_int {
+            $(let _ = $arg;)*
+            unsafe { with_unit(c, stringify!($name), |_| Err(crate::unsupported($why))) as c_int }
+        }
+    )*};
+}
+pub(crate) use unsupported_calls;

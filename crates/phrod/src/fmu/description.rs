@@ -7,15 +7,15 @@ use std::fmt::Write;
 
 /// The model description of `unit` for FMI `version`.
 pub fn model_description(unit: &Unit, version: FmiVersion) -> String {
-    let s = unit.scenario();
+    let scenario = unit.scenario();
     let variables = unit.layout().variables();
     let mut x = String::new();
     let token = unit.token();
-    let name = escape(&s.name);
-    let description = escape(if s.description.is_empty() {
+    let name = escape(&scenario.name);
+    let description = escape(if scenario.description.is_empty() {
         "phrod scenario"
     } else {
-        &s.description
+        &scenario.description
     });
     let tool = concat!("phrod ", env!("CARGO_PKG_VERSION"));
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -42,9 +42,9 @@ pub fn model_description(unit: &Unit, version: FmiVersion) -> String {
         }
     }
     x.push_str("  <UnitDefinitions>\n");
-    for (unit_name, [kg, m, s, a]) in UNITS {
+    for (unit_name, [kg, m, second, ampere]) in UNITS {
         let mut base = String::new();
-        for (symbol, e) in [("kg", kg), ("m", m), ("s", s), ("A", a)] {
+        for (symbol, e) in [("kg", kg), ("m", m), ("s", second), ("A", ampere)] {
             if e != 0 {
                 let _ = write!(base, " {symbol}=\"{e}\"");
             }
@@ -59,18 +59,14 @@ pub fn model_description(unit: &Unit, version: FmiVersion) -> String {
     let _ = writeln!(
         x,
         "  <DefaultExperiment startTime=\"0\" stopTime=\"{}\" stepSize=\"{}\"/>",
-        s.duration, s.dt
+        scenario.duration, scenario.dt
     );
     x.push_str("  <ModelVariables>\n");
     if version == FmiVersion::Three {
         x.push_str("    <Float64 name=\"time\" valueReference=\"0\" causality=\"independent\" variability=\"continuous\" unit=\"s\" description=\"simulated time\"/>\n");
     }
     for v in &variables {
-        let start = unit.start(v);
-        match version {
-            FmiVersion::Two => variable_2(&mut x, v, start),
-            FmiVersion::Three => variable_3(&mut x, v, start),
-        }
+        variable(&mut x, version, v, unit.start(v));
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
     let outputs: Vec<(usize, &Variable)> = variables
@@ -115,8 +111,9 @@ fn unit_attr(v: &Variable) -> String {
     }
 }
 
-/// `<ScalarVariable>` of FMI 2.0.
-fn variable_2(x: &mut String, v: &Variable, start: f64) {
+/// One variable: `<ScalarVariable>…<Real/>` in FMI 2.0, `<Float64/>` in FMI 3.0; the same
+/// attributes in both.
+fn variable(x: &mut String, version: FmiVersion, v: &Variable, start: f64) {
     let (causality, variability, initial) = match v.causality {
         Causality::Parameter => ("parameter", "fixed", " initial=\"exact\""),
         Causality::Input => ("input", "continuous", ""),
@@ -126,35 +123,20 @@ fn variable_2(x: &mut String, v: &Variable, start: f64) {
         Causality::Output => String::new(),
         _ => format!(" start=\"{}\"", number(start)),
     };
-    let _ = writeln!(
-        x,
-        "    <ScalarVariable name=\"{}\" valueReference=\"{}\" causality=\"{causality}\" variability=\"{variability}\"{initial} description=\"{}\"><Real{}{start}/></ScalarVariable>",
+    let attributes = format!(
+        "name=\"{}\" valueReference=\"{}\" causality=\"{causality}\" variability=\"{variability}\"{initial} description=\"{}\"",
         v.name,
         v.reference,
-        escape(v.description),
-        unit_attr(v)
+        escape(v.description)
     );
-}
-
-/// `<Float64>` of FMI 3.0.
-fn variable_3(x: &mut String, v: &Variable, start: f64) {
-    let (causality, variability, initial) = match v.causality {
-        Causality::Parameter => ("parameter", "fixed", " initial=\"exact\""),
-        Causality::Input => ("input", "continuous", ""),
-        Causality::Output => ("output", "continuous", " initial=\"calculated\""),
+    let value = format!("{}{start}", unit_attr(v));
+    let _ = match version {
+        FmiVersion::Two => writeln!(
+            x,
+            "    <ScalarVariable {attributes}><Real{value}/></ScalarVariable>"
+        ),
+        FmiVersion::Three => writeln!(x, "    <Float64 {attributes}{value}/>"),
     };
-    let start = match v.causality {
-        Causality::Output => String::new(),
-        _ => format!(" start=\"{}\"", number(start)),
-    };
-    let _ = writeln!(
-        x,
-        "    <Float64 name=\"{}\" valueReference=\"{}\" causality=\"{causality}\" variability=\"{variability}\"{initial} description=\"{}\"{}{start}/>",
-        v.name,
-        v.reference,
-        escape(v.description),
-        unit_attr(v)
-    );
 }
 
 /// A number as XML wants it: the shortest text that reads back to the same f64.

@@ -87,6 +87,20 @@ pub enum FmuError {
         /// The unit's, s.
         now: f64,
     },
+    /// A null pointer where the standard asks for an array or a state.
+    #[error("a null pointer where an array or an FMU state is due")]
+    NullPointer,
+    /// An array of values whose length is not that of the value references.
+    #[error("{values} values for {references} value references (every variable is a scalar)")]
+    ArraySizes {
+        /// Value references given.
+        references: usize,
+        /// Values given.
+        values: usize,
+    },
+    /// A function the FMU has but does not support.
+    #[error("{0} is not supported by a phrod FMU")]
+    Unsupported(&'static str),
     /// A serialized state that is not one of this FMU's.
     #[error("the serialized FMU state cannot be read: {0}")]
     State(String),
@@ -166,7 +180,8 @@ pub struct Unit {
     name: String,
     dir: PathBuf,
     open_loop: bool,
-    changes: Vec<Override>,
+    /// The parameters set by the importer: (dotted scenario key, value), each key once.
+    changes: Vec<(String, f64)>,
     simulation: Simulation,
     inputs: Inputs,
     phase: Phase,
@@ -186,7 +201,22 @@ impl Unit {
     /// read relative to `dir`). `open_loop`: the importer sets the voltages and the
     /// scenario's `[control]`, if any, is not run.
     pub fn new(text: &str, name: &str, dir: &Path, open_loop: bool) -> Result<Self, FmuError> {
-        let scenario = Scenario::from_toml_in(text, name, dir)?;
+        Self::with_scenario(
+            text,
+            Scenario::from_toml_in(text, name, dir)?,
+            dir,
+            open_loop,
+        )
+    }
+
+    /// The unit of scenario `text`, already validated as `scenario`.
+    fn with_scenario(
+        text: &str,
+        scenario: Scenario,
+        dir: &Path,
+        open_loop: bool,
+    ) -> Result<Self, FmuError> {
+        let name = scenario.name.clone();
         let simulation = Simulation::new(&scenario)?;
         let inputs = Inputs {
             command: start_command(&scenario),
@@ -194,7 +224,7 @@ impl Unit {
         };
         Ok(Self {
             text: text.to_string(),
-            name: name.to_string(),
+            name,
             dir: dir.to_path_buf(),
             open_loop,
             changes: Vec::new(),
@@ -208,14 +238,18 @@ impl Unit {
     /// The unit of a scenario file with `changes` (dotted keys, as `--set` gives them)
     /// applied: validated and named as `phrod run --set` would, and carrying the changed text.
     pub fn from_file(path: &Path, changes: &[Override], open_loop: bool) -> Result<Self, FmuError> {
-        let scenario = Scenario::load_with(path, changes)?;
         let text = std::fs::read_to_string(path).map_err(|source| FmuError::Resource {
             path: path.display().to_string(),
             source,
         })?;
-        let text = crate::scenario::overrides::apply(&text, changes)?;
+        let stem = path
+            .file_stem()
+            .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
         let dir = path.parent().unwrap_or_else(|| Path::new("."));
-        Self::new(&text, &scenario.name, dir, open_loop)
+        // validated once, its errors naming the changed keys; the unit keeps the changed text
+        let scenario = Scenario::from_toml_with(&text, changes, "--set", &stem, dir)?;
+        let text = crate::scenario::overrides::apply(&text, changes)?;
+        Self::with_scenario(&text, scenario, dir, open_loop)
     }
 
     /// The unit stored in an FMU's `resources/` folder.
@@ -309,19 +343,51 @@ impl Unit {
         match v.quantity {
             Quantity::Command(i) => start_command(self.scenario())[i],
             Quantity::TipForce(_) | Quantity::TubeForce(_) => 0.0,
-            _ => self.value(v),
+            _ => self.value(v, &std::cell::OnceCell::new()),
         }
     }
 
     /// The value of variable `reference` (time for reference 0).
     pub fn get(&self, reference: u32) -> Result<f64, FmuError> {
-        if reference == 0 {
-            return Ok(self.simulation.time());
-        }
-        Ok(self.value(&self.variable(reference)?))
+        let mut out = [0.0];
+        self.get_many(&[reference], &mut out)?;
+        Ok(out[0])
     }
 
-    fn value(&self, v: &Variable) -> f64 {
+    /// The values of `references` into `out` (of the same length). The tip's velocity, an
+    /// evaluation of the system's flow, is computed once for all its components.
+    pub fn get_many(&self, references: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
+        if references.len() != out.len() {
+            return Err(FmuError::ArraySizes {
+                references: references.len(),
+                values: out.len(),
+            });
+        }
+        let velocity = std::cell::OnceCell::new();
+        for (r, o) in references.iter().zip(out) {
+            *o = match *r {
+                0 => self.simulation.time(),
+                r => self.value(&self.variable(r)?, &velocity),
+            };
+        }
+        Ok(())
+    }
+
+    /// Set each of `references` to its value ([`Self::set`]); stops at the first refusal.
+    pub fn set_many(&mut self, references: &[u32], values: &[f64]) -> Result<(), FmuError> {
+        if references.len() != values.len() {
+            return Err(FmuError::ArraySizes {
+                references: references.len(),
+                values: values.len(),
+            });
+        }
+        references
+            .iter()
+            .zip(values)
+            .try_for_each(|(r, v)| self.set(*r, *v))
+    }
+
+    fn value(&self, v: &Variable, velocity: &std::cell::OnceCell<[f64; 3]>) -> f64 {
         let s = &self.simulation;
         let ledger = s.ledger();
         let tube = s.piezo().unwrap_or([0.0; 4]);
@@ -331,7 +397,7 @@ impl Unit {
             Quantity::TubeForce(i) => self.inputs.tube_force[i],
             Quantity::TipPosition(i) => s.tip_position()[i],
             Quantity::TipDisplacement(i) => s.tip_displacement()[i],
-            Quantity::TipVelocity(i) => s.tip_velocity()[i],
+            Quantity::TipVelocity(i) => velocity.get_or_init(|| s.tip_velocity())[i],
             Quantity::TubePosition(i) => tube[i],
             Quantity::TubeVelocity(i) => tube[2 + i],
             Quantity::Applied(i) => s.applied_voltage()[i],
@@ -376,12 +442,8 @@ impl Unit {
             }),
             (Causality::Parameter, _) => {
                 let key = v.key().unwrap_or_default();
-                let path: Vec<String> = key.split('.').map(str::to_string).collect();
-                self.changes.retain(|c| c.path != path);
-                self.changes.push(Override {
-                    path,
-                    value: toml::Value::Float(value),
-                });
+                self.changes.retain(|(k, _)| k != key);
+                self.changes.push((key.to_string(), value));
                 Ok(())
             }
             (Causality::Input, _) => {
@@ -416,7 +478,7 @@ impl Unit {
         if !self.changes.is_empty() {
             let scenario = Scenario::from_toml_with(
                 &self.text,
-                &self.changes,
+                &to_overrides(&self.changes),
                 "FMU parameter",
                 &self.name,
                 &self.dir,
@@ -440,10 +502,8 @@ impl Unit {
             return Err(FmuError::TimeMismatch { t, now });
         }
         let k = (h / dt).round();
-        if !h.is_finite() || k < 1.0 || (k * dt - h).abs() > 1e-9 * h.abs() {
-            return Err(FmuError::StepNotWhole { h, dt });
-        }
-        if k > crate::scenario::MAX_STEPS as f64 {
+        let whole = h.is_finite() && (k * dt - h).abs() <= 1e-9 * h.abs();
+        if !whole || !(1.0..=crate::scenario::MAX_STEPS as f64).contains(&k) {
             return Err(FmuError::StepNotWhole { h, dt });
         }
         self.advance(self.inputs, k as u64)
@@ -498,17 +558,17 @@ impl Unit {
             checkpoint: self.simulation.checkpoint(),
             inputs: self.inputs,
             phase: self.phase,
-            changes: self.change_list(),
+            changes: self.changes.clone(),
             history: self.history.clone(),
         }
     }
 
     /// Continue from a saved state of this unit: the run goes on bit for bit.
     pub fn restore(&mut self, state: &UnitState) -> Result<(), FmuError> {
-        if state.changes != self.change_list() {
+        if state.changes != self.changes {
             // a state saved under other parameters: their scenario first
             let mut fresh = Self::new(&self.text, &self.name, &self.dir, self.open_loop)?;
-            fresh.changes = to_overrides(&state.changes);
+            fresh.changes.clone_from(&state.changes);
             fresh.phase = Phase::Initializing;
             fresh.exit_initialization()?;
             *self = fresh;
@@ -516,7 +576,7 @@ impl Unit {
         self.simulation.restore(&state.checkpoint)?;
         self.inputs = state.inputs;
         self.phase = state.phase;
-        self.changes = to_overrides(&state.changes);
+        self.changes.clone_from(&state.changes);
         self.history.clone_from(&state.history);
         Ok(())
     }
@@ -563,7 +623,7 @@ impl Unit {
             other => return Err(bad(format!("phase {other:?} is not a phase of a unit"))),
         };
         let mut unit = Self::new(&self.text, &self.name, &self.dir, self.open_loop)?;
-        unit.changes = to_overrides(&s.changes);
+        unit.changes = s.changes;
         if matches!(phase, Phase::Stepping | Phase::Terminated) {
             unit.phase = Phase::Initializing;
             unit.exit_initialization()?;
@@ -576,13 +636,6 @@ impl Unit {
         unit.inputs = s.inputs;
         unit.phase = phase;
         Ok(unit.save())
-    }
-
-    fn change_list(&self) -> Vec<(String, f64)> {
-        self.changes
-            .iter()
-            .map(|c| (c.path.join("."), c.value.as_float().unwrap_or(f64::NAN)))
-            .collect()
     }
 
     fn phase_error(&self, call: &'static str) -> FmuError {
