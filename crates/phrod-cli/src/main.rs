@@ -205,6 +205,11 @@ enum Command {
         /// Also write margins.json and the locus plots into this folder.
         #[arg(long, short = 'o')]
         out: Option<PathBuf>,
+        /// Also check the loop over the model errors of [control.uncertainty]: the spectral
+        /// radius at the box's vertices and seeded random points, the worst named, and the
+        /// stable region over the stiffness and force-factor errors (with --out).
+        #[arg(long)]
+        uncertainty: bool,
         /// Override a scenario key by its dotted path, as if it stood in the file (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -446,8 +451,16 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             scenario,
             json,
             out,
+            uncertainty,
             set,
-        } => load(&scenario, &set).and_then(|s| commands::margins::run(&s, json, out.as_deref())),
+        } => load(&scenario, &set).and_then(|s| {
+            let check = if uncertainty {
+                Some(design_check(&scenario, &set, &s)?)
+            } else {
+                None
+            };
+            commands::margins::run(&s, json, out.as_deref(), check.as_ref())
+        }),
         Command::Animate {
             run_dir,
             out,
@@ -495,6 +508,22 @@ fn load(path: &std::path::Path, set: &[String]) -> anyhow::Result<phrod::scenari
         .map(|s| s.parse())
         .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
     Ok(phrod::scenario::Scenario::load_with(path, &overrides)?)
+}
+
+/// The design check of a scenario loaded by [`load`] from `path` with `set`.
+fn design_check(
+    path: &std::path::Path,
+    set: &[String],
+    scenario: &phrod::scenario::Scenario,
+) -> anyhow::Result<phrod::robustness::DesignCheck> {
+    let overrides = set
+        .iter()
+        .map(|s| s.parse())
+        .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
+    let text = std::fs::read_to_string(path)?;
+    let text = phrod::scenario::overrides::apply(&text, &overrides)?;
+    let dir = path.parent().unwrap_or_else(|| std::path::Path::new("."));
+    Ok(phrod::robustness::DesignCheck::new(&text, dir, scenario)?)
 }
 
 fn fmu(

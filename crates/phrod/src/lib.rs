@@ -61,6 +61,7 @@ pub mod message;
 pub mod ph;
 pub mod plant;
 pub mod reduced;
+pub mod robustness;
 pub mod rod;
 pub mod run;
 pub mod scenario;

@@ -199,7 +199,13 @@ impl LinearController {
         let ne = 2 * per_axis;
         let im = settings.internal_model.as_ref();
         let oscillators = im.map_or([0, 0], |m| [0, 1].map(|a| m.frequencies_hz[a].len()));
-        let nc = nd + ne + 2 * (oscillators[0] + oscillators[1]);
+        // the integral law's integrals of the error, one per axis, last
+        let integral_base = nd + ne + 2 * (oscillators[0] + oscillators[1]);
+        let integrals = match settings.controller {
+            ControllerKind::Integral { .. } => 2,
+            _ => 0,
+        };
+        let nc = integral_base + integrals;
         let mut ac = Mat::zeros(nc, nc);
         let mut bc = Mat::zeros(nc, MEASUREMENTS);
         let mut cc = Mat::zeros(2, nc);
@@ -346,6 +352,27 @@ impl LinearController {
                         }
                     }
                 }
+                ControllerKind::Integral {
+                    b_tilde,
+                    integral_time_s,
+                    law,
+                    ..
+                } => {
+                    let (oc, om) = if law == Law::Tip {
+                        (&zc, &zm)
+                    } else {
+                        (&pc, &pm)
+                    };
+                    add(-k_tilde, oc, om);
+                    add(axis.damping - b_tilde, &qc, &qm);
+                    // e = -p: z+ = z + T e, F += K_i z+ with K_i = (K + K~) / tau_i
+                    let z = integral_base + a;
+                    let mut rc: Vec<f64> = oc.iter().map(|x| -period * x).collect();
+                    rc[z] += 1.0;
+                    let rm: Vec<f64> = om.iter().map(|x| -period * x).collect();
+                    set_next(z, &rc, &rm);
+                    add((axis.stiffness + k_tilde) / integral_time_s, &rc, &rm);
+                }
                 ControllerKind::Pd { b_tilde, .. } => {
                     add(-k_tilde, &zc, &zm);
                     add(-b_tilde, &tc, &tm);
@@ -461,6 +488,7 @@ impl SampledLoop {
     pub fn k_tilde(&self) -> f64 {
         match self.scenario.control.as_ref().map(|c| c.controller) {
             Some(ControllerKind::IdaPbc { k_tilde, .. })
+            | Some(ControllerKind::Integral { k_tilde, .. })
             | Some(ControllerKind::Pd { k_tilde, .. }) => k_tilde,
             _ => 0.0,
         }

@@ -22,6 +22,7 @@ mod overrides;
 mod piezo;
 mod reduced;
 mod regulation;
+mod robustness;
 mod scanning;
 mod segments;
 mod simulation;

@@ -6,14 +6,24 @@ use crate::output::write_json;
 use crate::plot::{self, Plot, Series};
 use anyhow::{Context, Result};
 use phrod::margins::SampledLoop;
+use phrod::robustness::{DesignCheck, RobustnessReport, StableRegion};
 use phrod::scenario::Scenario;
 use std::path::Path;
 
 /// K~ values of the locus (six per decade over four decades).
 const LOCUS_POINTS: usize = 25;
 
-/// Print the margins (or `json`), and with `out` write margins.json and the locus plots.
-pub fn run(scenario: &Scenario, json: bool, out: Option<&Path>) -> Result<()> {
+/// Cells per side of the stable-region plot.
+const REGION_POINTS: usize = 21;
+
+/// Print the margins (or `json`), and with `out` write margins.json and the locus plots;
+/// with `check`, the design check over the uncertainty box too (and its stable region).
+pub fn run(
+    scenario: &Scenario,
+    json: bool,
+    out: Option<&Path>,
+    check: Option<&DesignCheck>,
+) -> Result<()> {
     // the eigenvalue problems are a few hundred wide: faer's threads only wait on each other
     // (1.34 s of wall against 0.86 s of CPU at 20 cells); one thread is faster
     faer::set_global_parallelism(faer::Par::Seq);
@@ -35,22 +45,127 @@ pub fn run(scenario: &Scenario, json: bool, out: Option<&Path>) -> Result<()> {
         Some(w) => lin.stability_limit(w[0].0, w[1].0)?,
         None => None,
     };
-    let summary = serde_json::json!({
+    let robustness = check.map(|c| robustness(c, out.is_some())).transpose()?;
+    let mut summary = serde_json::json!({
         "scenario": scenario.name,
         "loop": report,
         "stability_limit_k_tilde_n_per_m": limit,
         "locus": radii.iter().map(|(k, r)| serde_json::json!({"k_tilde_n_per_m": k, "spectral_radius": r})).collect::<Vec<_>>(),
         "convention": "loop broken at each axis' commanded voltage with the other axis open, L = -K P; K~ in N/m",
     });
+    if let Some((r, region)) = &robustness {
+        summary["uncertainty"] = serde_json::json!({
+            "box": scenario.control.as_ref().and_then(|c| c.uncertainty.as_ref()),
+            "report": r,
+            "stable_region": region,
+            "convention": "the plant perturbed, the controller on the nominal model; deviations relative (value / nominal - 1)",
+        });
+    }
     if json {
         crate::ui::outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         print_margins(scenario, &report, k, limit, &ks);
+        if let Some((r, _)) = &robustness {
+            print_robustness(r);
+        }
     }
     if let Some(dir) = out {
         write_files(dir, scenario, &summary, k, &ks, &radii, &locus)?;
+        if let Some((_, Some(region))) = &robustness {
+            write_region(dir, scenario, region)?;
+        }
     }
     Ok(())
+}
+
+/// The design check over the box, and its stable region if `region`; progress on stderr.
+fn robustness(
+    check: &DesignCheck,
+    region: bool,
+) -> Result<(RobustnessReport, Option<StableRegion>)> {
+    let total = check.points().len()
+        + if region {
+            REGION_POINTS * REGION_POINTS
+        } else {
+            0
+        };
+    let bar = if crate::ui::interactive() {
+        indicatif::ProgressBar::new(total as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} loops [uncertainty] {elapsed}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let tenths = std::sync::Mutex::new(crate::ui::Tenths::default());
+    let tick = || {
+        bar.inc(1);
+        let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if let Ok(mut t) = tenths.lock() {
+            t.update("uncertainty", d, total, "of the loops linearized");
+        }
+    };
+    let report = check.run(&tick)?;
+    let region = region
+        .then(|| check.stable_region(REGION_POINTS, &tick))
+        .transpose()?;
+    bar.finish_and_clear();
+    Ok((report, region))
+}
+
+/// The design check in a few lines.
+fn print_robustness(r: &RobustnessReport) {
+    let count = |kind: &str| r.points.iter().filter(|p| p.point.kind == kind).count();
+    let worst = &r.points[r.worst];
+    crate::ui::outln!(
+        "  over [control.uncertainty] ({} points: the nominal, {} vertices, {} random): {:.1} % stable{}",
+        r.points.len(),
+        count("vertex"),
+        count("random"),
+        100.0 * r.stable_fraction,
+        if r.robustly_stable { " (robustly stable)" } else { "" }
+    );
+    crate::ui::outln!(
+        "  worst point: spectral radius {:.6} ({}) at {}",
+        worst.spectral_radius,
+        if worst.stable { "stable" } else { "unstable" },
+        worst.point.describe()
+    );
+}
+
+/// stable_region.png/svg: the spectral radius over the stiffness and force-factor errors,
+/// unstable cells gray.
+fn write_region(dir: &Path, scenario: &Scenario, region: &StableRegion) -> Result<()> {
+    let unstable = region
+        .spectral_radius
+        .iter()
+        .flatten()
+        .filter(|v| **v >= 1.0)
+        .count();
+    crate::heatmap::write(
+        &crate::heatmap::HeatMap {
+            title: format!(
+                "{}: loop under plant errors (gray: unstable, {unstable} of {} cells)",
+                scenario.name,
+                region.stiffness.len() * region.force_factor.len(),
+            ),
+            x_label: "tube stiffness error dK/K (%)".into(),
+            y_label: "force-factor error dk_f/k_f (%)".into(),
+            z_label: "spectral radius (1)".into(),
+            xs: region.stiffness.iter().map(|v| 100.0 * v).collect(),
+            ys: region.force_factor.iter().map(|v| 100.0 * v).collect(),
+            z: region
+                .spectral_radius
+                .iter()
+                .map(|row| row.iter().map(|v| (*v < 1.0).then_some(*v)).collect())
+                .collect(),
+        },
+        &dir.join("stable_region"),
+    )
 }
 
 /// The loop's margins on stdout, a line per axis, and where it changes stability.
@@ -82,6 +197,16 @@ fn print_margins(
             m.sensitivity_peak_hz
         );
     }
+    if report.stable
+        && report
+            .axes
+            .iter()
+            .any(|m| m.phase_margin_deg.is_some_and(|p| p < 0.0))
+    {
+        crate::ui::outln!(
+            "  (a negative phase margin on a stable loop: |L| crosses 1 at several frequencies and the nearest crossing lies past -1 without encircling it; stability is the eigenvalues')"
+        );
+    }
     match limit {
         Some(l) => crate::ui::outln!(
             "  the loop changes stability at K~ = {l:.6} N/m ({:.1} mN/m)",
@@ -106,7 +231,11 @@ fn write_files(
     locus: &[(f64, Vec<faer::c64>)],
 ) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    crate::output::clean(dir, &["margins.json"], &["spectral_radius", "eigenvalues"])?;
+    crate::output::clean(
+        dir,
+        &["margins.json"],
+        &["spectral_radius", "eigenvalues", "stable_region"],
+    )?;
     write_json(&dir.join("margins.json"), summary)?;
     let mut series = vec![
         Series {

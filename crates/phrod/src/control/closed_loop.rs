@@ -96,6 +96,8 @@ pub struct ClosedLoopSettings {
     pub model: Option<PiezoTube>,
     /// The output regulator's internal model (with an IDA-PBC law), if any.
     pub internal_model: Option<super::InternalModel>,
+    /// The model errors the design is checked against (`phrod margins --uncertainty`).
+    pub uncertainty: Option<super::UncertaintyBox>,
 }
 
 /// What the loop did at one sample, for recording.
@@ -240,7 +242,9 @@ impl ClosedLoop {
     /// The shaped stiffness K~ of the law (0 for feedforward), N/m.
     pub fn k_tilde(&self) -> f64 {
         match self.settings.controller {
-            ControllerKind::IdaPbc { k_tilde, .. } | ControllerKind::Pd { k_tilde, .. } => k_tilde,
+            ControllerKind::IdaPbc { k_tilde, .. }
+            | ControllerKind::Integral { k_tilde, .. }
+            | ControllerKind::Pd { k_tilde, .. } => k_tilde,
             ControllerKind::Feedforward => 0.0,
         }
     }

@@ -7,6 +7,13 @@
 //!   $H_{cl} = H_{rod} + \tfrac{m^2}{2M} + \tfrac{\tilde K}{2}(p_{pzt} - p^*)^2$: the tube's spring
 //!   and damper are replaced by $\tilde K$ and $\tilde b$. With the tip position the matching holds
 //!   only when the fiber is straight; the mismatch is the force $\tilde K (p_{pzt} - p)$.
+//! - Integral (the tube's spring kept): $\beta = \tilde K e + K_i \int e\,dt + (b - \tilde b)
+//!   \dot p_{pzt}$, $e = p^* - p$, $K_i = (K + \tilde K)/\tau_i$. Nothing of the model is
+//!   cancelled, so a model error changes the loop's stiffness by a few percent instead of
+//!   swamping $\tilde K$; the integral removes the static error whatever the error of $K$ or
+//!   $k_f$. About a rigid tube the loop is $M s^3 + b_{cl} s^2 + (K + \tilde K) s + K_i$,
+//!   stable while $\tau_i > M / b_{cl}$ (Routh). Not passive: stability is the sampled loop's
+//!   (`phrod margins`).
 //! - PD on the tip error: $F = \tilde K (p^* - p) - \tilde b\,\dot p$.
 //! - Static feedforward: $V = K p^* / k_f$.
 //! - Output regulation: IDA-PBC plus the internal model's force (`internal_model.rs`) on the
@@ -37,6 +44,17 @@ pub enum ControllerKind {
         k_tilde: f64,
         /// Assigned damping b~, N s/m.
         b_tilde: f64,
+        /// Feedback position.
+        law: Law,
+    },
+    /// The tube's spring kept, K~ and integral action on the feedback position's error.
+    Integral {
+        /// Shaped stiffness K~ added to the tube's, N/m.
+        k_tilde: f64,
+        /// Assigned damping b~, N s/m.
+        b_tilde: f64,
+        /// Time constant tau_i of the integral action, s: K_i = (K + K~) / tau_i.
+        integral_time_s: f64,
         /// Feedback position.
         law: Law,
     },
@@ -74,6 +92,9 @@ pub struct Controller {
     /// Last velocity estimates (piezo x, y), m/s.
     pub last_piezo_velocity: [f64; 2],
     internal_model: Option<InternalModelState>,
+    /// The integral law's integrals of the error (x, y), m s.
+    integral: [f64; 2],
+    period: f64,
 }
 
 impl Controller {
@@ -106,6 +127,8 @@ impl Controller {
             ],
             last_piezo_velocity: [0.0; 2],
             internal_model: None,
+            integral: [0.0; 2],
+            period,
         }
     }
 
@@ -130,6 +153,7 @@ impl Controller {
         if let Some(m) = &mut self.internal_model {
             m.reset();
         }
+        self.integral = [0.0; 2];
     }
 
     /// One sample: measured piezo and tip positions, the reference, the voltages applied over
@@ -165,6 +189,22 @@ impl Controller {
                         .as_mut()
                         .map_or(0.0, |m| m.update(a, reference[a] - p));
                     k_tilde * (reference[a] - p) + k * piezo[a] + (b - b_tilde) * q + regulation
+                }
+                ControllerKind::Integral {
+                    k_tilde,
+                    b_tilde,
+                    integral_time_s,
+                    law,
+                } => {
+                    let e = reference[a]
+                        - match law {
+                            Law::Tip => tip[a],
+                            Law::Piezo => piezo[a],
+                        };
+                    // backward Euler: the integral includes this sample's error
+                    self.integral[a] += self.period * e;
+                    let k_integral = (k + k_tilde) / integral_time_s;
+                    k_tilde * e + k_integral * self.integral[a] + (b - b_tilde) * q
                 }
                 ControllerKind::Pd { k_tilde, b_tilde } => {
                     k_tilde * (reference[a] - tip[a]) - b_tilde * dtip

@@ -7,6 +7,7 @@ mod estimator;
 mod internal_model;
 mod metrics;
 mod reference;
+mod uncertainty;
 
 pub use closed_loop::{
     ClosedLoop, ClosedLoopRecord, ClosedLoopSettings, ControlError, Disturbance, DisturbanceTarget,
@@ -20,3 +21,4 @@ pub use metrics::{
     PeriodicTracking,
 };
 pub use reference::{spiral_points, Reference};
+pub use uncertainty::{Bound, Range, Uncertain, UncertaintyBox};

@@ -71,6 +71,8 @@ pub enum LawChoice {
     IdapbcMatched,
     OutputRegulation,
     OutputRegulationMatched,
+    Integral,
+    IntegralMatched,
     Pd,
     Feedforward,
 }
@@ -230,6 +232,8 @@ pub struct RawControl {
     pub noise_tip_m: Option<f64>,
     pub seed: Option<u64>,
     pub delay_samples: Option<i64>,
+    /// The integral law's time constant, s (default b~ / K~).
+    pub integral_time_s: Option<f64>,
     /// The output regulator's frequencies, Hz (default: the reference's).
     pub regulator_frequencies_hz: Option<Vec<f64>>,
     /// The stiffness of each internal-model oscillator, in `k_tilde_unit`.
@@ -238,6 +242,37 @@ pub struct RawControl {
     pub regulator_phase: Option<PhaseChoice>,
     /// The tube the law and the estimator are designed on (default: the plant's).
     pub model: Option<RawPiezo>,
+    /// The model errors the design is checked against.
+    pub uncertainty: Option<RawUncertainty>,
+}
+
+/// `[control.uncertainty]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawUncertainty {
+    pub stiffness: Option<RawBound>,
+    pub force_factor: Option<RawBound>,
+    pub mass: Option<RawBound>,
+    pub damping: Option<RawBound>,
+    pub amplifier_gain: Option<RawBound>,
+    pub youngs_modulus: Option<RawBound>,
+    pub density: Option<RawBound>,
+    pub damping_ratio: Option<RawBound>,
+    pub delay_samples: Option<i64>,
+    pub random_points: Option<i64>,
+    pub seed: Option<u64>,
+}
+
+/// One bound of `[control.uncertainty]`: `0.05` (+-5 %), `[-0.05, 0.1]` (relative) or
+/// `{ min = .., max = .. }` (absolute, SI).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(untagged)]
+#[allow(missing_docs)]
+pub enum RawBound {
+    Symmetric(f64),
+    Relative([f64; 2]),
+    Absolute { min: f64, max: f64 },
 }
 
 /// `[reference]`.

@@ -700,13 +700,21 @@ impl Simulation {
     pub fn closed_loop_energy(&self, reference: [f64; 2], tip: [f64; 3]) -> f64 {
         let x = &self.now.x;
         let k_tilde = self.now.control.as_ref().map_or(0.0, |l| l.k_tilde());
+        let controller = self.scenario.control.as_ref().map(|c| c.controller);
         let on_piezo = matches!(
-            self.scenario.control.as_ref().map(|c| c.controller),
-            Some(ControllerKind::IdaPbc {
-                law: Law::Piezo,
-                ..
-            })
+            controller,
+            Some(
+                ControllerKind::IdaPbc {
+                    law: Law::Piezo,
+                    ..
+                } | ControllerKind::Integral {
+                    law: Law::Piezo,
+                    ..
+                }
+            )
         );
+        // the integral law keeps the tube's spring: its energy stays in H_cl
+        let keeps_spring = matches!(controller, Some(ControllerKind::Integral { .. }));
         match (self.plant.scanner(), self.plant.tube_state(x)) {
             (Some(s), Some(t)) => {
                 let tube = s.piezo();
@@ -721,8 +729,14 @@ impl Simulation {
                 let regulator = self.now.control.as_ref().map_or(0.0, |l| {
                     l.internal_model_energy([reference[0] - p[0], reference[1] - p[1]])
                 });
+                let kinetic = (t[1] * t[1] + t[3] * t[3]) / (2.0 * tube.mass);
+                let kept = if keeps_spring {
+                    piezo_energy - kinetic
+                } else {
+                    0.0
+                };
                 closed_loop_energy(
-                    self.plant.energy(x) - piezo_energy,
+                    self.plant.energy(x) - piezo_energy + kept,
                     [t[1], t[3]],
                     tube.mass,
                     k_tilde,
