@@ -68,6 +68,52 @@ fn margins_report_the_stability_limit() {
     assert_eq!(v["locus"].as_array().unwrap().len(), 25);
 }
 
+/// `phrod margins --uncertainty` on the robustness studies' nominal scenario (8 cells, a
+/// box of K and k_f errors): the JSON holds every point, the worst named, and with --out the
+/// stable-region picture; the integral law holds over the box. Without the table: one line.
+#[test]
+fn margins_check_the_design_under_uncertainty() {
+    let out = std::env::temp_dir().join(format!("phrod-uncertainty-{}", std::process::id()));
+    let o = phrod()
+        .args(["margins", "--json", "--uncertainty", "-q"])
+        .args(["--set", "discretization.cells=8"])
+        .args(["--set", "control.uncertainty.random_points=2"])
+        .args(["--set", "control.uncertainty.mass=0.0"])
+        .args(["--set", "control.uncertainty.damping=0.0"])
+        .args(["--set", "control.uncertainty.youngs_modulus=0.0"])
+        .args(["--set", "control.uncertainty.damping_ratio=0.0"])
+        .arg("--out")
+        .arg(&out)
+        .arg(example("sweep/robust_nominal.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let report = &v["uncertainty"]["report"];
+    assert_eq!(report["points"].as_array().unwrap().len(), 1 + 4 + 2);
+    assert_eq!(report["robustly_stable"], true);
+    assert_eq!(
+        v["uncertainty"]["stable_region"]["spectral_radius"]
+            .as_array()
+            .unwrap()
+            .len(),
+        21
+    );
+    assert!(out.join("stable_region.png").is_file());
+    assert!(out.join("margins.json").is_file());
+    let o = phrod()
+        .args(["margins", "--uncertainty"])
+        .arg(example("paper/fig12_setpoint_2d.toml"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("control.uncertainty") && err.lines().count() == 1,
+        "{err}"
+    );
+}
+
 #[test]
 fn margins_and_linearize_refuse_what_they_cannot_take() {
     for (args, needle) in [

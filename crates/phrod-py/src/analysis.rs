@@ -198,19 +198,32 @@ pub(crate) fn linearize<'py>(
 
 /// The sampled loop linearized at K~ = `k_tilde` N/m (default: the scenario's): the report
 /// of `phrod margins` (eigenvalues, margins per axis) as a dict, and with `limit_range`
-/// (lo, hi) in N/m the K~ where the loop changes stability in it.
+/// (lo, hi) in N/m the K~ where the loop changes stability in it; with `uncertainty` the
+/// design check over `[control.uncertainty]` (and with `region_points` > 0 its stable
+/// region on that many points per side).
 #[pyfunction]
-#[pyo3(signature = (scenario, k_tilde=None, limit_range=None, set=None))]
+#[pyo3(signature = (scenario, k_tilde=None, limit_range=None, set=None, uncertainty=false, region_points=0))]
 pub(crate) fn margins<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
     k_tilde: Option<f64>,
     limit_range: Option<(f64, f64)>,
     set: Option<&Bound<'py, PyDict>>,
+    uncertainty: bool,
+    region_points: usize,
 ) -> PyResult<String> {
     guarded(|| {
-        let s = scenario_with(scenario, set)?;
+        let (s, text, dir) = crate::convert::scenario_text_with(scenario, set)?;
+        if region_points > 200 {
+            return Err(bad(format!(
+                "region_points = {region_points}: expected at most 200 (each point is a linearized loop)"
+            )));
+        }
         py.detach(|| -> Result<String, String> {
+            let check = uncertainty
+                .then(|| phrod::robustness::DesignCheck::new(&text, &dir, &s))
+                .transpose()
+                .map_err(|e| e.to_string())?;
             let lin = phrod::margins::SampledLoop::new(&s).map_err(|e| e.to_string())?;
             let k = k_tilde.unwrap_or_else(|| lin.k_tilde());
             let report = lin.report(k).map_err(|e| e.to_string())?;
@@ -225,11 +238,23 @@ pub(crate) fn margins<'py>(
                 }
                 None => None,
             };
-            serde_json::to_string(&serde_json::json!({
+            let mut out = serde_json::json!({
                 "loop": report,
                 "stability_limit_k_tilde_n_per_m": limit,
-            }))
-            .map_err(|e| e.to_string())
+            });
+            if let Some(check) = check {
+                let report = check.run(&|| {}).map_err(|e| e.to_string())?;
+                let region = (region_points > 0)
+                    .then(|| check.stable_region(region_points, &|| {}))
+                    .transpose()
+                    .map_err(|e| e.to_string())?;
+                out["uncertainty"] = serde_json::json!({
+                    "box": s.control.as_ref().and_then(|c| c.uncertainty.as_ref()),
+                    "report": report,
+                    "stable_region": region,
+                });
+            }
+            serde_json::to_string(&out).map_err(|e| e.to_string())
         })
         .map_err(bad)
     })

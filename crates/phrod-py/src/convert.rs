@@ -135,6 +135,32 @@ pub(crate) fn scenario_with(
     Scenario::load_with(&path, &changes).map_err(scenario_error)
 }
 
+/// [`scenario_with`] and the text it was validated from (the overrides applied) with its
+/// folder, for what perturbs a scenario's keys (the design check under uncertainty).
+pub(crate) fn scenario_text_with(
+    obj: &Bound<'_, PyAny>,
+    set: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(Scenario, String, PathBuf)> {
+    let s = scenario_with(obj, set)?;
+    let changes = overrides_of(set)?;
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let toml::Value::Table(mut table) = to_toml(d.as_any(), "")? else {
+            unreachable!("a dict is a table")
+        };
+        phrod::scenario::overrides::apply_to_table(&mut table, &changes).map_err(bad)?;
+        let text = toml::to_string(&table).map_err(bad)?;
+        return Ok((s, text, PathBuf::from(".")));
+    }
+    let path: PathBuf = obj.extract()?;
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+    let text = phrod::scenario::overrides::apply(&text, &changes).map_err(bad)?;
+    let dir = path
+        .parent()
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    Ok((s, text, dir))
+}
+
 /// A scenario's error as Python's: a missing file is a `FileNotFoundError`, anything else a
 /// `PhrodError`.
 pub(crate) fn scenario_error(e: phrod::scenario::ScenarioError) -> PyErr {

@@ -91,6 +91,35 @@ def test_margins_from_python():
         phrod.margins(SCENARIO)
 
 
+def test_design_check_from_python():
+    """phrod.margins(..., uncertainty=True) gives the design check of `phrod margins
+    --uncertainty`: the paper's law fails at the corner where the model's spring is the larger
+    (plant K low, k_f high), the integral law holds over the whole box, and the stable region
+    grid has the asked size with the nominal cell stable."""
+    loop = dict(SCENARIO)
+    loop["piezo"] = {"preset": "paper"}
+    loop["time"] = {"dt_s": 1e-4, "duration_s": 0.1}
+    box = {"stiffness": 0.05, "force_factor": [-0.05, 0.05], "random_points": 4}
+    results = {}
+    for law in ["idapbc", "integral"]:
+        loop["control"] = {"law": law, "k_tilde": 2.0, "b_tilde_n_s_per_m": 1.0, "uncertainty": box}
+        u = phrod.margins(loop, uncertainty=True, region_points=3)["uncertainty"]
+        report = u["report"]
+        assert len(report["points"]) == 1 + 4 + 4
+        assert report["points"][0]["point"]["kind"] == "nominal"
+        region = u["stable_region"]["spectral_radius"]
+        assert len(region) == 3 and all(len(row) == 3 for row in region)
+        assert region[1][1] < 1.0
+        results[law] = report
+    worst = results["idapbc"]["points"][results["idapbc"]["worst"]]
+    assert worst["stable"] is False
+    assert dict(worst["point"]["deviations"]) == {"stiffness": -0.05, "force_factor": 0.05}
+    assert results["integral"]["robustly_stable"] is True
+    with pytest.raises(phrod.PhrodError, match="control.uncertainty"):
+        loop["control"].pop("uncertainty")
+        phrod.margins(loop, uncertainty=True)
+
+
 def test_output_regulation_from_python():
     """The output regulator from Python: the 50 Hz circle (10 cells) tracked within 1 % in
     amplitude and 1 degree in phase, against IDA-PBC's miss; its linearized loop, from

@@ -243,13 +243,30 @@ def margins(
     k_tilde: Optional[float] = None,
     limit_range: Optional[Sequence[float]] = None,
     set: Optional[Mapping[str, Any]] = None,
+    uncertainty: bool = False,
+    region_points: int = 0,
 ) -> Dict[str, Any]:
     """The sampled control loop linearized (see docs/linear.md) at K~ = ``k_tilde`` N/m (the
     scenario's by default): ``loop`` with ``spectral_radius``, ``stable``,
     ``dominant_eigenvalues`` and per axis the gain and phase margins and the sensitivity peak,
-    and with ``limit_range = (lo, hi)`` (N/m) ``stability_limit_k_tilde_n_per_m``."""
+    and with ``limit_range = (lo, hi)`` (N/m) ``stability_limit_k_tilde_n_per_m``.
+
+    With ``uncertainty=True``, the design check of ``phrod margins --uncertainty`` over the
+    scenario's ``[control.uncertainty]`` (docs/scenarios.md): ``uncertainty["report"]`` with
+    every point's ``spectral_radius`` and ``stable``, the index of the ``worst`` and the
+    ``stable_fraction``; with ``region_points = n`` also ``uncertainty["stable_region"]``, the
+    spectral radius on an n x n grid of stiffness and force-factor errors."""
     rng = None if limit_range is None else (float(limit_range[0]), float(limit_range[1]))
-    return json.loads(_margins(_plain(scenario), k_tilde, rng, _plain_set(set)))
+    return json.loads(
+        _margins(
+            _plain(scenario),
+            k_tilde,
+            rng,
+            _plain_set(set),
+            bool(uncertainty),
+            int(region_points),
+        )
+    )
 
 
 class Sweep:

@@ -157,4 +157,6 @@ def margins(
     k_tilde: Optional[float] = ...,
     limit_range: Optional[Tuple[float, float]] = ...,
     set: Optional[Dict[str, Any]] = ...,
+    uncertainty: bool = ...,
+    region_points: int = ...,
 ) -> str: ...
