@@ -313,44 +313,21 @@ impl LinearController {
                     fm[j] += w * m[j];
                 }
             };
-            match settings.controller {
+            // the position the law feeds back (IDA-PBC and integral laws)
+            let fed_back = |law: Law| {
+                if law == Law::Tip {
+                    (&zc, &zm)
+                } else {
+                    (&pc, &pm)
+                }
+            };
+            let regulated = match settings.controller {
                 ControllerKind::IdaPbc { b_tilde, law, .. } => {
-                    let (oc, om) = if law == Law::Tip {
-                        (&zc, &zm)
-                    } else {
-                        (&pc, &pm)
-                    };
+                    let (oc, om) = fed_back(law);
                     add(-k_tilde, oc, om);
                     add(axis.stiffness, &pc, &pm);
                     add(axis.damping - b_tilde, &qc, &qm);
-                    // internal model on e = -p (see internal_model.rs): u = w + e,
-                    // (w, v)+ = (c u + s v - e, -s u + c v), F += k (cos phi u + sin phi v)
-                    if let Some(m) = im {
-                        let k = m.stiffness_n_per_m;
-                        let first = nd + ne + 2 * if a == 0 { 0 } else { oscillators[0] };
-                        for (i, f) in m.frequencies_hz[a].iter().enumerate() {
-                            let angle = 2.0 * std::f64::consts::PI * f * period;
-                            let (c, sn) = (angle.cos(), angle.sin());
-                            let (w, v) = (first + 2 * i, first + 2 * i + 1);
-                            let row = |cw: f64, cv: f64, ce: f64| {
-                                let mut rc: Vec<f64> = oc.iter().map(|x| -ce * x).collect();
-                                let rm: Vec<f64> = om.iter().map(|x| -ce * x).collect();
-                                rc[w] += cw;
-                                rc[v] += cv;
-                                (rc, rm)
-                            };
-                            // e = -p: w+ = c w + s v + (c - 1) e, v+ = -s w + c v - s e
-                            let (wc, wm) = row(c, sn, c - 1.0);
-                            let (vc, vm) = row(-sn, c, -sn);
-                            set_next(w, &wc, &wm);
-                            set_next(v, &vc, &vm);
-                            let phi = m.phases_rad[a].get(i).copied().unwrap_or(0.0);
-                            let (co, so) = (phi.cos(), phi.sin());
-                            add(k * co, &unit(w), &[0.0; MEASUREMENTS]);
-                            add(-k * co, oc, om);
-                            add(k * so, &unit(v), &[0.0; MEASUREMENTS]);
-                        }
-                    }
+                    Some((oc, om))
                 }
                 ControllerKind::Integral {
                     b_tilde,
@@ -358,11 +335,7 @@ impl LinearController {
                     law,
                     ..
                 } => {
-                    let (oc, om) = if law == Law::Tip {
-                        (&zc, &zm)
-                    } else {
-                        (&pc, &pm)
-                    };
+                    let (oc, om) = fed_back(law);
                     add(-k_tilde, oc, om);
                     add(axis.damping - b_tilde, &qc, &qm);
                     // e = -p: z+ = z + T e, F += K_i z+ with K_i = (K + K~) / tau_i
@@ -372,12 +345,42 @@ impl LinearController {
                     let rm: Vec<f64> = om.iter().map(|x| -period * x).collect();
                     set_next(z, &rc, &rm);
                     add((axis.stiffness + k_tilde) / integral_time_s, &rc, &rm);
+                    Some((oc, om))
                 }
                 ControllerKind::Pd { b_tilde, .. } => {
                     add(-k_tilde, &zc, &zm);
                     add(-b_tilde, &tc, &tm);
+                    None
                 }
-                ControllerKind::Feedforward => {}
+                ControllerKind::Feedforward => None,
+            };
+            // internal model on e = -p (see internal_model.rs): u = w + e,
+            // (w, v)+ = (c u + s v - e, -s u + c v), F += k (cos phi u + sin phi v)
+            if let (Some(m), Some((oc, om))) = (im, regulated) {
+                let k = m.stiffness_n_per_m;
+                let first = nd + ne + 2 * if a == 0 { 0 } else { oscillators[0] };
+                for (i, f) in m.frequencies_hz[a].iter().enumerate() {
+                    let angle = 2.0 * std::f64::consts::PI * f * period;
+                    let (c, sn) = (angle.cos(), angle.sin());
+                    let (w, v) = (first + 2 * i, first + 2 * i + 1);
+                    let row = |cw: f64, cv: f64, ce: f64| {
+                        let mut rc: Vec<f64> = oc.iter().map(|x| -ce * x).collect();
+                        let rm: Vec<f64> = om.iter().map(|x| -ce * x).collect();
+                        rc[w] += cw;
+                        rc[v] += cv;
+                        (rc, rm)
+                    };
+                    // e = -p: w+ = c w + s v + (c - 1) e, v+ = -s w + c v - s e
+                    let (wc, wm) = row(c, sn, c - 1.0);
+                    let (vc, vm) = row(-sn, c, -sn);
+                    set_next(w, &wc, &wm);
+                    set_next(v, &vc, &vm);
+                    let phi = m.phases_rad[a].get(i).copied().unwrap_or(0.0);
+                    let (co, so) = (phi.cos(), phi.sin());
+                    add(k * co, &unit(w), &[0.0; MEASUREMENTS]);
+                    add(-k * co, oc, om);
+                    add(k * so, &unit(v), &[0.0; MEASUREMENTS]);
+                }
             }
             for j in 0..nc {
                 cc[(a, j)] = gain * fc[j];

@@ -156,7 +156,7 @@ fn regulator_settings_are_checked() {
         ),
         (
             &[("control.law", "\"idapbc\"")],
-            "needs law = \"output_regulation\"",
+            "needs an output-regulation law",
         ),
         (&[("reference.x.frequency_hz", "7000.0")], "Nyquist"),
     ];

@@ -252,3 +252,56 @@ fn bad_uncertainty_is_refused_with_the_key() {
     .to_string();
     assert!(e.contains("control.integral_time_s"), "{e}");
 }
+
+/// The integral output regulator on the 50 Hz circle (10 cells, 16 s) tracks within 1 % in
+/// amplitude and 1 degree in phase at the nominal point and at every corner of a +-5 % box of
+/// the model's K and k_f, where IDA-PBC's regulator diverges at one corner. Without a
+/// regulator stiffness it is refused (no default converges in a useful time).
+#[test]
+fn integral_regulation_tracks_under_model_errors() {
+    let file = common::root().join("examples/regulation/circle_50hz_robust.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let tube = phrod::actuator::PiezoTube::paper();
+    for (dk, dkf) in [
+        (0.0, 0.0),
+        (0.05, -0.05),
+        (-0.05, 0.05),
+        (0.05, 0.05),
+        (-0.05, -0.05),
+    ] {
+        let k = tube.axis1.stiffness * (1.0 + dk);
+        let kf = tube.axis1.force_factor * (1.0 + dkf);
+        let s = common::with_overrides(
+            &text,
+            &[
+                ("discretization.cells", "10"),
+                ("control.model.stiffness_n_per_m", &format!("[{k}, {k}]")),
+                (
+                    "control.model.force_factor_n_per_v",
+                    &format!("[{kf}, {kf}]"),
+                ),
+            ],
+        )
+        .unwrap();
+        let mut keep = Recorder::default();
+        let summary = phrod::run::run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
+        let control = summary.control.unwrap();
+        assert!(control.diverging.is_none() && control.limit_cycle.is_none());
+        for axis in &control.periodic {
+            let f = &axis.as_ref().unwrap().frequencies[0];
+            println!(
+                "K {:+.0} %, k_f {:+.0} %: amplitude {:+.3} %, phase {:+.4} deg",
+                100.0 * dk,
+                100.0 * dkf,
+                f.amplitude_error_percent,
+                f.phase_error_deg
+            );
+            assert!(f.amplitude_error_percent.abs() < 1.0);
+            assert!(f.phase_error_deg.abs() < 1.0);
+        }
+    }
+    let e = Scenario::from_toml(&text.replace("regulator_stiffness = 50000.0", ""), "bad")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("control.regulator_stiffness"), "{e}");
+}

@@ -204,7 +204,8 @@ impl Controller {
                     // backward Euler: the integral includes this sample's error
                     self.integral[a] += self.period * e;
                     let k_integral = (k + k_tilde) / integral_time_s;
-                    k_tilde * e + k_integral * self.integral[a] + (b - b_tilde) * q
+                    let regulation = self.internal_model.as_mut().map_or(0.0, |m| m.update(a, e));
+                    k_tilde * e + k_integral * self.integral[a] + (b - b_tilde) * q + regulation
                 }
                 ControllerKind::Pd { k_tilde, b_tilde } => {
                     k_tilde * (reference[a] - tip[a]) - b_tilde * dtip

@@ -128,13 +128,22 @@ pub fn regulator_phases(
         .internal_model
         .as_ref()
         .ok_or(setting("aligned phases need law = \"output_regulation\""))?;
-    let crate::control::ControllerKind::IdaPbc {
-        k_tilde,
-        b_tilde,
-        law,
-    } = c.controller
-    else {
-        return Err(setting("aligned phases need an IDA-PBC law"));
+    use crate::control::ControllerKind;
+    // the law's feedback: the shaped spring (with the integral's K_i / (i w)), the cancelled
+    // spring (IDA-PBC only) and the damping injected on the tube
+    let (k_tilde, b_tilde, law, integral_time, cancels) = match c.controller {
+        ControllerKind::IdaPbc {
+            k_tilde,
+            b_tilde,
+            law,
+        } => (k_tilde, b_tilde, law, None, true),
+        ControllerKind::Integral {
+            k_tilde,
+            b_tilde,
+            integral_time_s,
+            law,
+        } => (k_tilde, b_tilde, law, Some(integral_time_s), false),
+        _ => return Err(setting("aligned phases need an IDA-PBC or integral law")),
     };
     let model = c.model.as_ref().unwrap_or(tube);
     let x0 = plant.rest_state();
@@ -167,9 +176,15 @@ pub fn regulator_phases(
             } else {
                 tube
             };
-            let spring = c64::new(model_axis.stiffness, w * (model_axis.damping - b_tilde));
+            let cancelled = if cancels { model_axis.stiffness } else { 0.0 };
+            let spring = c64::new(cancelled, w * (model_axis.damping - b_tilde));
+            // K~ + K_i / (i w), K_i = (K + K~) / tau_i
+            let shaped = match integral_time {
+                Some(tau) => c64::new(k_tilde, -(model_axis.stiffness + k_tilde) / (tau * w)),
+                None => c64::new(k_tilde, 0.0),
+            };
             let one = c64::new(1.0, 0.0);
-            let g = regulated * rho / (one + regulated * (rho * k_tilde) - spring * tube * rho);
+            let g = regulated * rho / (one + regulated * shaped * rho - spring * tube * rho);
             let lag = -w * period * (0.5 + c.delay_samples as f64);
             let arg = g.im.atan2(g.re) + lag;
             phases[a].push(-std::f64::consts::FRAC_PI_2 - arg);

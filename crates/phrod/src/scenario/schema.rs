@@ -73,6 +73,8 @@ pub enum LawChoice {
     OutputRegulationMatched,
     Integral,
     IntegralMatched,
+    OutputRegulationIntegral,
+    OutputRegulationIntegralMatched,
     Pd,
     Feedforward,
 }

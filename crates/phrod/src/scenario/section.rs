@@ -428,8 +428,24 @@ fn internal_model(
         }
     }
     // default: the shaped stiffness K~ (docs/model.md, Output regulation)
+    let integral = matches!(
+        c.law,
+        Some(
+            schema::LawChoice::OutputRegulationIntegral
+                | schema::LawChoice::OutputRegulationIntegralMatched
+        )
+    );
     let stiffness_n_per_m = match c.regulator_stiffness {
         Some(k) => positive("control.regulator_stiffness", k)? * unit,
+        // the kept spring makes the tube hundreds of times stiffer than IDA-PBC's K~: no
+        // default converges in a useful time, and too much destabilizes the fiber's mode
+        None if integral => {
+            return Err(field_err(
+                "control.regulator_stiffness",
+                "none",
+                "must be given with an integral output regulator: about K~ times the tube's stiffness over IDA-PBC's at the frequency (|K + i w b~| / |K~ + i w b~|), checked with phrod margins",
+            ))
+        }
         None => positive(
             "control.regulator_stiffness (default: control.k_tilde)",
             k_tilde,
@@ -502,11 +518,17 @@ pub(super) fn control(
             b_tilde,
             law: Law::Piezo,
         },
-        LawChoice::Integral | LawChoice::IntegralMatched => ControllerKind::Integral {
+        LawChoice::Integral
+        | LawChoice::IntegralMatched
+        | LawChoice::OutputRegulationIntegral
+        | LawChoice::OutputRegulationIntegralMatched => ControllerKind::Integral {
             k_tilde,
             b_tilde,
             integral_time_s: integral_time(c, k_tilde, b_tilde)?,
-            law: if c.law == Some(LawChoice::Integral) {
+            law: if matches!(
+                c.law,
+                Some(LawChoice::Integral | LawChoice::OutputRegulationIntegral)
+            ) {
                 Law::Tip
             } else {
                 Law::Piezo
@@ -515,16 +537,11 @@ pub(super) fn control(
         LawChoice::Pd => ControllerKind::Pd { k_tilde, b_tilde },
         LawChoice::Feedforward => ControllerKind::Feedforward,
     };
-    if c.integral_time_s.is_some()
-        && !matches!(
-            c.law,
-            Some(LawChoice::Integral | LawChoice::IntegralMatched)
-        )
-    {
+    if c.integral_time_s.is_some() && !matches!(controller, ControllerKind::Integral { .. }) {
         return Err(field_err(
             "control.integral_time_s",
             c.integral_time_s.unwrap_or(0.0),
-            "needs law = \"integral\" or \"integral_matched\"",
+            "needs an integral law (\"integral\", \"output_regulation_integral\" or their \"_matched\" forms)",
         ));
     }
     let estimator = match c
@@ -561,7 +578,12 @@ pub(super) fn control(
     let list = disturbances_of(disturbances)?;
     let regulated = matches!(
         c.law,
-        Some(LawChoice::OutputRegulation | LawChoice::OutputRegulationMatched)
+        Some(
+            LawChoice::OutputRegulation
+                | LawChoice::OutputRegulationMatched
+                | LawChoice::OutputRegulationIntegral
+                | LawChoice::OutputRegulationIntegralMatched
+        )
     );
     let internal_model = if regulated {
         Some(internal_model(c, &reference, rate_hz, unit, k_tilde)?)
@@ -578,7 +600,7 @@ pub(super) fn control(
                 return Err(field_err(
                     &format!("control.{key}"),
                     "a value",
-                    "needs law = \"output_regulation\" or \"output_regulation_matched\"",
+                    "needs an output-regulation law (\"output_regulation\", \"output_regulation_integral\" or their \"_matched\" forms)",
                 ));
             }
         }

@@ -1,6 +1,13 @@
 //! Shared fixtures of the integration tests.
 
 use phrod::rod::{RodBuilder, RodGrid};
+use std::path::PathBuf;
+
+/// The repository's root (examples, docs).
+#[allow(dead_code)] // not every test binary uses every fixture
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
 
 /// The Table II fiber (L = 30 mm, r = 126 um, E = 9 GPa, rho = 1930 kg/m^3, nu = 0.17) with
 /// Kelvin-Voigt damping from zeta1 = 0.005, discretized with `cells` cells.
