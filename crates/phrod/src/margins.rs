@@ -48,11 +48,9 @@ impl SampledPlant {
         let n = lin.q.len();
         let s: Vec<f64> = lin.q.iter().map(|q| q.sqrt()).collect();
         let axi = Mat::from_fn(n, n, |i, j| s[i] * lin.a[(i, j)] / s[j]);
-        let eig = axi.eigen().map_err(|_| {
+        let (lambda, v) = crate::math::eigen::eigen(axi.as_ref()).map_err(|_| {
             AnalysisError::Failed("eigenvalues of the plant did not converge".into())
         })?;
-        let lambda: Vec<c64> = eig.S().column_vector().iter().copied().collect();
-        let v = eig.U().to_owned();
         let lu = v.partial_piv_lu();
         let bxi = Mat::from_fn(n, lin.b.ncols(), |i, k| c64::new(s[i] * lin.b[(i, k)], 0.0));
         let vb = lu.solve(&bxi);
@@ -513,7 +511,7 @@ impl SampledLoop {
             (false, true) => bcm[(i - n, j)],
             (false, false) => c.ac[(i - n, j - n)],
         });
-        let mut vals = acl.eigenvalues().map_err(|_| {
+        let mut vals = crate::math::eigen::eigenvalues(acl.as_ref()).map_err(|_| {
             AnalysisError::Failed("closed-loop eigenvalues did not converge".into())
         })?;
         vals.sort_by(|a, b| b.norm().total_cmp(&a.norm()));

@@ -219,6 +219,8 @@ fn bad_uncertainty_is_refused_with_the_key() {
         ),
         ("seed = 2", "needs at least one bound"),
         ("stifness = 0.05", "stifness"),
+        ("stiffness = \"five\"", "a relative half-width (0.05)"),
+        ("stiffness = [0.1]", "a relative half-width (0.05)"),
     ] {
         let text = format!(
             "{}\n[control.uncertainty]\n{line}\n",
@@ -286,6 +288,7 @@ fn integral_regulation_tracks_under_model_errors() {
         let mut keep = Recorder::default();
         let summary = phrod::run::run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
         let control = summary.control.unwrap();
+        assert_eq!(control.law_name, "output_regulation_integral");
         assert!(control.diverging.is_none() && control.limit_cycle.is_none());
         for axis in &control.periodic {
             let f = &axis.as_ref().unwrap().frequencies[0];
@@ -304,4 +307,36 @@ fn integral_regulation_tracks_under_model_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("control.regulator_stiffness"), "{e}");
+}
+
+/// A vertex of the +-5 % box whose closed loop (two identical axes: every eigenvalue twice)
+/// made faer's blocked eigenvalue solver loop without end: the locus of `phrod margins`
+/// completes on it (math::eigen, docs/decisions.md 52).
+#[test]
+fn margins_end_on_the_loop_that_hung_the_eigensolver() {
+    let tube = phrod::actuator::PiezoTube::paper();
+    let (k, kf) = (0.95 * tube.axis1.stiffness, 0.95 * tube.axis1.force_factor);
+    let b = 0.95 * tube.axis1.damping;
+    let text =
+        std::fs::read_to_string(common::root().join("examples/sweep/robust_nominal.toml")).unwrap();
+    let s = common::with_overrides(
+        &text,
+        &[
+            ("discretization.cells", "10"),
+            ("piezo.stiffness_n_per_m", &format!("[{k}, {k}]")),
+            ("piezo.force_factor_n_per_v", &format!("[{kf}, {kf}]")),
+            ("piezo.mass_kg", &format!("{}", 1.05 * tube.mass)),
+            ("piezo.damping_n_s_per_m", &format!("[{b}, {b}]")),
+            ("rod.youngs_modulus_pa", "8.55e9"),
+            ("rod.damping.first_mode_damping_ratio", "0.00475"),
+        ],
+    )
+    .unwrap();
+    let lin = phrod::margins::SampledLoop::new(&s).unwrap();
+    let ks: Vec<f64> = (0..25)
+        .map(|i| 2.0 * 10f64.powf(-2.0 + i as f64 / 6.0))
+        .collect();
+    let locus = lin.locus(&ks).unwrap();
+    assert_eq!(locus.len(), 25);
+    assert!(locus[12].1[0].norm() < 1.0);
 }

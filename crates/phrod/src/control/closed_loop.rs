@@ -100,6 +100,47 @@ pub struct ClosedLoopSettings {
     pub uncertainty: Option<super::UncertaintyBox>,
 }
 
+impl ClosedLoopSettings {
+    /// The law as `[control] law` names it (`"output_regulation"` for IDA-PBC with an
+    /// internal model, `"integral_matched"` for the integral law on the tube, ...).
+    pub fn law_name(&self) -> &'static str {
+        use super::Law;
+        let regulated = self.internal_model.is_some();
+        match (self.controller, regulated) {
+            (ControllerKind::IdaPbc { law: Law::Tip, .. }, false) => "idapbc",
+            (
+                ControllerKind::IdaPbc {
+                    law: Law::Piezo, ..
+                },
+                false,
+            ) => "idapbc_matched",
+            (ControllerKind::IdaPbc { law: Law::Tip, .. }, true) => "output_regulation",
+            (
+                ControllerKind::IdaPbc {
+                    law: Law::Piezo, ..
+                },
+                true,
+            ) => "output_regulation_matched",
+            (ControllerKind::Integral { law: Law::Tip, .. }, false) => "integral",
+            (
+                ControllerKind::Integral {
+                    law: Law::Piezo, ..
+                },
+                false,
+            ) => "integral_matched",
+            (ControllerKind::Integral { law: Law::Tip, .. }, true) => "output_regulation_integral",
+            (
+                ControllerKind::Integral {
+                    law: Law::Piezo, ..
+                },
+                true,
+            ) => "output_regulation_integral_matched",
+            (ControllerKind::Pd { .. }, _) => "pd",
+            (ControllerKind::Feedforward, _) => "feedforward",
+        }
+    }
+}
+
 /// What the loop did at one sample, for recording.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoopRecord {

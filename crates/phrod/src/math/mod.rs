@@ -1,8 +1,10 @@
 //! Small numerical building blocks: scalars with automatic differentiation, 3-vectors,
-//! rotations, banded and block LU factorizations and sums in interleaved lanes.
+//! rotations, banded and block LU factorizations, a general eigensolver that always ends and
+//! sums in interleaved lanes.
 
 pub mod banded;
 pub mod block_lu;
+pub mod eigen;
 pub mod lanes;
 pub mod real;
 pub mod vec3;

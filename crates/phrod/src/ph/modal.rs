@@ -81,9 +81,7 @@ pub fn modal_analysis<S: PortHamiltonian>(
     // an eigenvalue is oscillatory when its imaginary part is clearly above round-off
     let is_oscillatory = |re: f64, im: f64| im > 1e-9 * (re * re + im * im).sqrt();
     if with_vectors {
-        let eig = a.eigen().map_err(|_| ModalError::Eigen)?;
-        let vals = eig.S().column_vector();
-        let vecs = eig.U();
+        let (vals, vecs) = crate::math::eigen::eigen(a.as_ref()).map_err(|_| ModalError::Eigen)?;
         for i in 0..n {
             let l = vals[i];
             if is_oscillatory(l.re, l.im) {
@@ -93,7 +91,7 @@ pub fn modal_analysis<S: PortHamiltonian>(
             }
         }
     } else {
-        let vals = a.eigenvalues().map_err(|_| ModalError::Eigen)?;
+        let vals = crate::math::eigen::eigenvalues(a.as_ref()).map_err(|_| ModalError::Eigen)?;
         for l in vals {
             if is_oscillatory(l.re, l.im) {
                 push(l.re, l.im, None);

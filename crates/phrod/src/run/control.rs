@@ -116,6 +116,7 @@ impl ControlHistory {
         };
         let series = [0, 1].map(|a| AxisSeries::new(&self.samples, a));
         ControlSummary {
+            law_name: settings.law_name(),
             law: settings.controller,
             internal_model: settings.internal_model.clone(),
             estimator: settings.estimator,

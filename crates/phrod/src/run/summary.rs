@@ -173,6 +173,8 @@ impl RunSummary {
 /// The controller's results (`summary.json` field `control`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControlSummary {
+    /// The law that ran, as `[control] law` names it.
+    pub law_name: &'static str,
     /// Law and gains (SI).
     pub law: crate::control::ControllerKind,
     /// The output regulator's internal model (frequencies per axis, stiffness), if the law

@@ -625,7 +625,7 @@ pub(super) fn control(
 }
 
 /// Most points of `[control.uncertainty]` besides the vertices.
-const MAX_RANDOM_POINTS: usize = 100_000;
+const MAX_RANDOM_POINTS: usize = 4096;
 
 /// `[control.uncertainty]`: every bound ordered and keeping the parameter positive.
 fn uncertainty(

@@ -103,6 +103,10 @@ fn schema_words(message: &str) -> String {
             "expected \"plant\", \"none\" or a table of the model",
         ),
         (
+            "data did not match any variant of untagged enum RawBound",
+            "expected a relative half-width (0.05), a relative range [-0.05, 0.1] or { min = .., max = .. } in SI units",
+        ),
+        (
             "data did not match any variant of untagged enum DtSpec",
             "expected a number of seconds or \"auto\"",
         ),

@@ -2,7 +2,7 @@
 //! references, and write one folder per figure plus a self-contained `report.html`. One module
 //! per group of figures: `rod` (Fig. 3, the fiber release), `scanner` (Figs. 5, 8, 9, the
 //! Lissajous scan), `control` (Figs. 12-17), `identification`, `regulation` (output regulation,
-//! beyond the paper), `imaging` (the image of a resonant scan, beyond the paper); each reads its parameters from
+//! beyond the paper), `robustness` (control under model errors, beyond the paper), `imaging` (the image of a resonant scan, beyond the paper); each reads its parameters from
 //! the shipped scenario files it embeds.
 
 use super::run::{simulate, RunOutput};
@@ -19,6 +19,7 @@ mod control;
 mod identification;
 mod imaging;
 mod regulation;
+mod robustness;
 mod rod;
 mod scanner;
 
@@ -143,6 +144,7 @@ const GROUPS: &[Group] = &[
     |out| Ok(vec![identification::identification(out)?]),
     |out| Ok(vec![scanner::lissajous(out)?]),
     |out| Ok(vec![regulation::regulation(out)?]),
+    |out| Ok(vec![robustness::robustness(out)?]),
     |out| Ok(vec![imaging::imaging(out)?]),
 ];
 
