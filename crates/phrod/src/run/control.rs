@@ -214,6 +214,16 @@ fn not_settling(
                 ["x", "y"][a]
             ));
         }
+        // a slow real instability: the error grows without oscillating, past the distance
+        // the tip started from
+        let error = |s: &ControlSample| (s.tip[a] - s.reference[a]).abs();
+        let (at, end) = (error(&samples[3 * n / 4]), error(&samples[n - 1]));
+        if end > size && end > 1.5 * at {
+            return Some(format!(
+                "the tip error on {} grew from {at:.3e} m to {end:.3e} m over the last quarter of the run, past the set point's distance {size:.3e} m: the tip runs away from it, not a settled loop",
+                ["x", "y"][a]
+            ));
+        }
     }
     None
 }
@@ -311,5 +321,25 @@ mod tests {
                 .is_some_and(|w| w.contains("from its rest position")),
             "{warned:?}"
         );
+    }
+
+    /// A slow real runaway (the error grows like e^(t / 80 ms) past the set point of 1 mm, without
+    /// oscillating) is named; a transient settling towards the set point and one that stays
+    /// off it (a residual spring) are not.
+    #[test]
+    fn a_slow_runaway_is_named_and_a_settling_transient_is_not() {
+        let away = samples(|t| [1e-3 - 1e-3 * ((t - 0.3) / 0.08).exp(), 0.0]);
+        let warned = not_settling(&away, (0.03, [0.0; 2]), f64::INFINITY);
+        assert!(
+            warned.as_deref().is_some_and(|w| w.contains("runs away")),
+            "{warned:?}"
+        );
+        let settling = samples(|t| [1e-3 * (1.0 - (-t / 0.05).exp()), 0.0]);
+        assert_eq!(
+            not_settling(&settling, (0.03, [0.0; 2]), f64::INFINITY),
+            None
+        );
+        let stuck = samples(|_| [1e-6, 0.0]);
+        assert_eq!(not_settling(&stuck, (0.03, [0.0; 2]), f64::INFINITY), None);
     }
 }

@@ -195,7 +195,8 @@ pub struct ControlSummary {
     pub diverging: Option<String>,
     /// If the loop completed without settling: the tip left the scanner's envelope (a tenth
     /// of the fiber's length), the voltage sat at its saturation for most of the last quarter,
-    /// or the error swings as much at the end as before (a limit cycle). The metrics then
+    /// the error swings as much at the end as before (a limit cycle), or it grew past the
+    /// set point's distance over the last quarter (a slow runaway). The metrics then
     /// describe no settled response.
     pub limit_cycle: Option<String>,
 }
