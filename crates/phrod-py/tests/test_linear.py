@@ -107,6 +107,7 @@ def test_design_check_from_python():
         report = u["report"]
         assert len(report["points"]) == 1 + 4 + 4
         assert report["points"][0]["point"]["kind"] == "nominal"
+        assert "gain_margin_db" in report["points"][0] and "worst_phase_margin_deg" in report
         region = u["stable_region"]["spectral_radius"]
         assert len(region) == 3 and all(len(row) == 3 for row in region)
         assert region[1][1] < 1.0

@@ -48,9 +48,11 @@ impl SampledPlant {
         let n = lin.q.len();
         let s: Vec<f64> = lin.q.iter().map(|q| q.sqrt()).collect();
         let axi = Mat::from_fn(n, n, |i, j| s[i] * lin.a[(i, j)] / s[j]);
-        let (lambda, v) = crate::math::eigen::eigen(axi.as_ref()).map_err(|_| {
+        let eig = axi.eigen().map_err(|_| {
             AnalysisError::Failed("eigenvalues of the plant did not converge".into())
         })?;
+        let lambda: Vec<c64> = eig.S().column_vector().iter().copied().collect();
+        let v = eig.U().to_owned();
         let lu = v.partial_piv_lu();
         let bxi = Mat::from_fn(n, lin.b.ncols(), |i, k| c64::new(s[i] * lin.b[(i, k)], 0.0));
         let vb = lu.solve(&bxi);

@@ -205,8 +205,11 @@ impl ReducedScanner {
         // parts of the one for +i w span the mode's invariant plane
         let nr = n - PIEZO_STATES;
         let rod_block = Mat::from_fn(nr, nr, |i, j| jxi[(PIEZO_STATES + i, PIEZO_STATES + j)]);
-        let (lambda, vectors) = crate::math::eigen::eigen(rod_block.as_ref())
+        let eig = rod_block
+            .eigen()
             .map_err(|_| ReducedError::Failed("the modal eigen decomposition did not converge"))?;
+        let lambda: Vec<faer::c64> = eig.S().column_vector().iter().copied().collect();
+        let vectors = eig.U();
         let top = lambda.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
         let mut order: Vec<usize> = (0..lambda.len())
             .filter(|&k| lambda[k].im > 1e-12 * top)

@@ -1,8 +1,8 @@
 //! A control design checked under model errors (`phrod margins --uncertainty`): the plant
 //! perturbed over the box of `[control.uncertainty]` (its vertices and seeded Latin-hypercube
 //! points), the controller kept on the nominal model, and at each point the spectral radius
-//! of the sampled loop linearized about rest ([`crate::margins`]). A point is stable when
-//! the radius is below 1.
+//! and the gain and phase margins of the sampled loop linearized about rest
+//! ([`crate::margins`]). A point is stable when the radius is below 1.
 //!
 //! A perturbed plant is its scenario's table with the parameter scaled wherever it is given
 //! (the tube's per-axis values, every segment's material, every damping value of the fiber)
@@ -29,6 +29,14 @@ pub enum RobustnessError {
     /// The loop could not be linearized.
     #[error("{0}")]
     Analysis(#[from] AnalysisError),
+    /// The check failed at one point of the box.
+    #[error("at the point {point} of the box: {error}")]
+    At {
+        /// The point, in words.
+        point: String,
+        /// What failed there.
+        error: Box<RobustnessError>,
+    },
     /// The scenario cannot be checked as asked.
     #[error("{field}: {reason}")]
     Setting {
@@ -85,6 +93,11 @@ pub struct PointResult {
     pub spectral_radius: f64,
     /// Whether the radius is below 1.
     pub stable: bool,
+    /// The smaller gain margin of the two axes, dB (None: no phase crossing).
+    pub gain_margin_db: Option<f64>,
+    /// The phase margin of smaller magnitude of the two axes, degrees (None: no gain
+    /// crossing).
+    pub phase_margin_deg: Option<f64>,
 }
 
 /// The check over the box.
@@ -98,6 +111,10 @@ pub struct RobustnessReport {
     pub stable_fraction: f64,
     /// Whether every point is stable.
     pub robustly_stable: bool,
+    /// The smallest gain margin over the stable points, dB.
+    pub worst_gain_margin_db: Option<f64>,
+    /// The phase margin of smallest magnitude over the stable points, degrees.
+    pub worst_phase_margin_deg: Option<f64>,
 }
 
 /// The spectral radius over the plane of stiffness and force-factor errors (the other
@@ -263,19 +280,40 @@ impl DesignCheck {
         Ok(vals.first().map_or(0.0, |v| v.norm()))
     }
 
+    /// The loop at `point`: its spectral radius and margins.
+    pub fn evaluate(&self, point: Point) -> Result<PointResult, RobustnessError> {
+        let s = self.perturbed(&point)?;
+        let lin = SampledLoop::new(&s)?;
+        let report = lin.report(lin.k_tilde())?;
+        let smallest = |f: &dyn Fn(&crate::margins::AxisMargins) -> Option<f64>| {
+            report
+                .axes
+                .iter()
+                .filter_map(f)
+                .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+        };
+        Ok(PointResult {
+            point,
+            spectral_radius: report.spectral_radius,
+            stable: report.stable,
+            gain_margin_db: smallest(&|m| m.gain_margin_db),
+            phase_margin_deg: smallest(&|m| m.phase_margin_deg),
+        })
+    }
+
     /// Every point of [`Self::points`], in parallel; `progress` is called once per point.
     pub fn run(&self, progress: &(dyn Fn() + Sync)) -> Result<RobustnessReport, RobustnessError> {
         let points = self.points();
         let results: Vec<PointResult> = points
             .into_par_iter()
             .map(|point| {
-                let r = self.spectral_radius(&point);
+                let described = point.describe();
+                let r = self.evaluate(point).map_err(|e| RobustnessError::At {
+                    point: described,
+                    error: Box::new(e),
+                });
                 progress();
-                r.map(|spectral_radius| PointResult {
-                    point,
-                    spectral_radius,
-                    stable: spectral_radius < 1.0,
-                })
+                r
             })
             .collect::<Result<_, _>>()?;
         let worst = (0..results.len())
@@ -286,9 +324,18 @@ impl DesignCheck {
             })
             .unwrap_or(0);
         let stable = results.iter().filter(|r| r.stable).count();
+        let over_stable = |f: &dyn Fn(&PointResult) -> Option<f64>| {
+            results
+                .iter()
+                .filter(|r| r.stable)
+                .filter_map(f)
+                .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+        };
         Ok(RobustnessReport {
             stable_fraction: stable as f64 / results.len() as f64,
             robustly_stable: stable == results.len(),
+            worst_gain_margin_db: over_stable(&|r| r.gain_margin_db),
+            worst_phase_margin_deg: over_stable(&|r| r.phase_margin_deg),
             worst,
             points: results,
         })

@@ -56,10 +56,8 @@ fn the_predicted_stability_limit_separates_settling_from_diverging_runs() {
     let expected = -20.0 * (1.0 - 2.0 / 27571.3f64).log10();
     let gm = m.gain_margin_db.expect("a gain margin");
     assert_eq!(m.gain_margin_hz, Some(0.0));
-    // 1e-5 of the margin is 7e-10 of |L| itself: the modal sums' round-off (the unblocked
-    // eigensolver's vectors, math::eigen, give 1.2e-6 of the margin)
     assert!(
-        (gm / expected - 1.0).abs() < 1e-5,
+        (gm / expected - 1.0).abs() < 1e-6,
         "{gm} dB, expected {expected} dB"
     );
     let at = lin.report(0.98 * limit).unwrap();

@@ -143,6 +143,13 @@ fn the_design_check_predicts_the_nonlinear_runs() {
         assert_eq!(agree, compared);
         if law == "integral" {
             assert!(report.robustly_stable);
+            // the kept spring leaves gain margin on every plant of the box
+            let gm = report.worst_gain_margin_db.unwrap();
+            println!(
+                "integral: smallest gain margin {gm:.2} dB, phase margin {:?} deg",
+                report.worst_phase_margin_deg
+            );
+            assert!(gm > 1.0);
         } else {
             assert!(report.stable_fraction < 0.9);
         }

@@ -135,6 +135,13 @@ fn print_robustness(r: &RobustnessReport) {
         if worst.stable { "stable" } else { "unstable" },
         worst.point.describe()
     );
+    let opt =
+        |v: Option<f64>, unit: &str| v.map_or("none".to_string(), |x| format!("{x:.4} {unit}"));
+    crate::ui::outln!(
+        "  over the stable points: smallest gain margin {}, phase margin of smallest magnitude {}",
+        opt(r.worst_gain_margin_db, "dB"),
+        opt(r.worst_phase_margin_deg, "deg")
+    );
 }
 
 /// stable_region.png/svg: the spectral radius over the stiffness and force-factor errors,

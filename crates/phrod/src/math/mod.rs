@@ -1,5 +1,5 @@
 //! Small numerical building blocks: scalars with automatic differentiation, 3-vectors,
-//! rotations, banded and block LU factorizations, a general eigensolver that always ends and
+//! rotations, banded and block LU factorizations, general eigenvalues that always end and
 //! sums in interleaved lanes.
 
 pub mod banded;

@@ -81,7 +81,9 @@ pub fn modal_analysis<S: PortHamiltonian>(
     // an eigenvalue is oscillatory when its imaginary part is clearly above round-off
     let is_oscillatory = |re: f64, im: f64| im > 1e-9 * (re * re + im * im).sqrt();
     if with_vectors {
-        let (vals, vecs) = crate::math::eigen::eigen(a.as_ref()).map_err(|_| ModalError::Eigen)?;
+        let eig = a.eigen().map_err(|_| ModalError::Eigen)?;
+        let vals = eig.S().column_vector();
+        let vecs = eig.U();
         for i in 0..n {
             let l = vals[i];
             if is_oscillatory(l.re, l.im) {
