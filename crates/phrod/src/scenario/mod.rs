@@ -2,6 +2,7 @@
 //! that simulates them is [`crate::run`]).
 
 mod field;
+mod law;
 pub mod overrides;
 pub(crate) mod schema;
 mod section;

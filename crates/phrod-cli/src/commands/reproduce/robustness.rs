@@ -90,105 +90,128 @@ fn region_plot(dir: &Path, law: &str, check: &DesignCheck) -> Result<String> {
     Ok(format!("robustness/{name}.png"))
 }
 
+/// One law on the Monte Carlo: its claim, its sorted settling times, its stable region.
+struct Study {
+    claim: Claim,
+    curve: Series,
+    region: String,
+    nominal_settling_s: Option<f64>,
+    /// Draws whose linear verdict matched the nonlinear run, of those compared.
+    agree: usize,
+    compared: usize,
+}
+
+fn study(dir: &Path, law: &str, label: &str) -> Result<Study> {
+    let (_, check) = check_of(law)?;
+    // the nominal point and the random draws (the vertices are the design check's)
+    let points: Vec<Point> = check
+        .points()
+        .into_iter()
+        .filter(|p| p.kind != "vertex")
+        .collect();
+    let draws: Vec<Draw> = points
+        .par_iter()
+        .map(|p| draw(&check, p))
+        .collect::<Result<_>>()?;
+    let settling0 = draws[0].settling_s;
+    let random = &draws[1..];
+    let stable = random.iter().filter(|d| d.stable).count();
+    let within = random
+        .iter()
+        .filter(|d| {
+            d.stable
+                && d.final_error_m < TOLERANCE_M
+                && d.settling_s
+                    .zip(settling0)
+                    .is_some_and(|(t, t0)| t <= 2.0 * t0)
+        })
+        .count();
+    // a radius just above 1 grows too slowly to show in a 6 s run
+    let compared: Vec<&Draw> = draws
+        .iter()
+        .filter(|d| !(1.0..1.0 + 1e-3).contains(&d.radius))
+        .collect();
+    let agree = compared
+        .iter()
+        .filter(|d| (d.radius < 1.0) == d.stable)
+        .count();
+    let mut times: Vec<f64> = random.iter().filter_map(|d| d.settling_s).collect();
+    times.sort_by(f64::total_cmp);
+    let spread = match (times.first(), times.get(times.len() / 2), times.last()) {
+        (Some(a), Some(m), Some(b)) => {
+            format!("settling {a:.2} / {m:.2} / {b:.2} s (min / median / max of those that settle)")
+        }
+        _ => "none settles".into(),
+    };
+    let worst_error = random
+        .iter()
+        .filter(|d| d.stable)
+        .map(|d| d.final_error_m)
+        .fold(0.0, f64::max);
+    let n = random.len();
+    let robust = law == "integral";
+    let claim = Claim {
+        claim: if robust {
+            format!("{label} under +-5 % plant errors: at least 99.5 % of the draws stable, within 1 % of the set point and settled within twice the nominal time")
+        } else {
+            format!("{label} under +-5 % plant errors: fewer than half of the draws within spec (it cancels the tube's spring through its model)")
+        },
+        paper: "(the paper's design and its follow-up hold for the nominal model only)".into(),
+        ours: format!(
+            "{stable} of {n} stable, {within} of {n} within spec; {spread}; largest final error of the stable ones {worst_error:.2e} m"
+        ),
+        agree: if robust {
+            within as f64 >= 0.995 * n as f64
+        } else {
+            (within as f64) < 0.5 * n as f64
+        },
+        note: format!(
+            "{n} Latin-hypercube draws of K, k_f, M, b, E and zeta1 within +-5 %, the controller on the nominal tube, {CELLS} cells (examples/sweep/robust_set_point.toml runs 1000 at 20 cells); docs/model.md, Control under model errors"
+        ),
+    };
+    let curve = Series {
+        markers: true,
+        ..Series::line(
+            format!("{label} ({} of {n} settle)", times.len()),
+            times
+                .iter()
+                .enumerate()
+                .map(|(i, t)| ((i + 1) as f64 / n as f64, *t))
+                .collect(),
+        )
+    };
+    Ok(Study {
+        claim,
+        curve,
+        region: region_plot(dir, law, &check)?,
+        nominal_settling_s: settling0,
+        agree,
+        compared: compared.len(),
+    })
+}
+
 pub(super) fn robustness(root: &Path) -> Result<Figure> {
     let dir = root.join("robustness");
     std::fs::create_dir_all(&dir)?;
-    let mut plots = Vec::new();
+    let paper = study(&dir, "idapbc", "paper's IDA-PBC")?;
+    let integral = study(&dir, "integral", "integral law")?;
+    let (agree, compared) = (
+        paper.agree + integral.agree,
+        paper.compared + integral.compared,
+    );
     let mut claims = Vec::new();
-    let mut curves = Vec::new();
-    let (mut agree, mut compared) = (0, 0);
-    let mut nominal_settling = Vec::new();
-    for (law, label) in [("idapbc", "paper's IDA-PBC"), ("integral", "integral law")] {
-        let (_, check) = check_of(law)?;
-        // the nominal point and the random draws (the vertices are the design check's)
-        let points: Vec<Point> = check
-            .points()
-            .into_iter()
-            .filter(|p| p.kind != "vertex")
-            .collect();
-        let draws: Vec<Draw> = points
-            .par_iter()
-            .map(|p| draw(&check, p))
-            .collect::<Result<_>>()?;
-        let nominal = &draws[0];
-        let settling0 = nominal.settling_s;
-        nominal_settling.push(settling0);
-        let random = &draws[1..];
-        let stable = random.iter().filter(|d| d.stable).count();
-        let within = random
-            .iter()
-            .filter(|d| {
-                d.stable
-                    && d.final_error_m < TOLERANCE_M
-                    && d.settling_s
-                        .zip(settling0)
-                        .is_some_and(|(t, t0)| t <= 2.0 * t0)
-            })
-            .count();
-        for d in &draws {
-            // a radius just above 1 grows too slowly to show in a 6 s run
-            if !(1.0..1.0 + 1e-3).contains(&d.radius) {
-                compared += 1;
-                agree += usize::from((d.radius < 1.0) == d.stable);
-            }
-        }
-        let mut times: Vec<f64> = random.iter().filter_map(|d| d.settling_s).collect();
-        times.sort_by(f64::total_cmp);
-        let spread = match (times.first(), times.get(times.len() / 2), times.last()) {
-            (Some(a), Some(m), Some(b)) => format!(
-                "settling {a:.2} / {m:.2} / {b:.2} s (min / median / max of those that settle)"
-            ),
-            _ => "none settles".into(),
-        };
-        let worst_error = random
-            .iter()
-            .filter(|d| d.stable)
-            .map(|d| d.final_error_m)
-            .fold(0.0, f64::max);
-        let n = random.len();
-        let robust = law == "integral";
-        claims.push(Claim {
-            claim: if robust {
-                format!("{label} under +-5 % plant errors: at least 99.5 % of the draws stable, within 1 % of the set point and settled within twice the nominal time")
-            } else {
-                format!("{label} under +-5 % plant errors: fewer than half of the draws within spec (it cancels the tube's spring through its model)")
-            },
-            paper: "(the paper's design and its follow-up hold for the nominal model only)".into(),
-            ours: format!(
-                "{stable} of {n} stable, {within} of {n} within spec; {spread}; largest final error of the stable ones {worst_error:.2e} m"
-            ),
-            agree: if robust {
-                within as f64 >= 0.995 * n as f64
-            } else {
-                (within as f64) < 0.5 * n as f64
-            },
-            note: format!(
-                "{n} Latin-hypercube draws of K, k_f, M, b, E and zeta1 within +-5 %, the controller on the nominal tube, {CELLS} cells (examples/sweep/robust_set_point.toml runs 1000 at 20 cells); docs/model.md, Control under model errors"
-            ),
-        });
-        curves.push(Series {
-            markers: true,
-            ..Series::line(
-                format!("{label} ({} of {n} settle)", times.len()),
-                times
-                    .iter()
-                    .enumerate()
-                    .map(|(i, t)| ((i + 1) as f64 / n as f64, *t))
-                    .collect(),
-            )
-        });
-        plots.push(region_plot(&dir, law, &check)?);
-    }
-    if let [Some(paper), Some(integral)] = nominal_settling[..] {
+    if let (Some(tp), Some(ti)) = (paper.nominal_settling_s, integral.nominal_settling_s) {
         claims.push(Claim {
             claim: "the integral law's nominal settling time within 1.2 times the paper law's"
                 .into(),
             paper: "(the paper's law: Fig. 12)".into(),
-            ours: format!("{integral:.2} s against {paper:.2} s"),
-            agree: integral <= 1.2 * paper,
+            ours: format!("{ti:.2} s against {tp:.2} s"),
+            agree: ti <= 1.2 * tp,
             note: "the default integral time b~ / K~ gives the paper law's time constant".into(),
         });
     }
+    claims.insert(0, integral.claim);
+    claims.insert(0, paper.claim);
     claims.push(Claim {
         claim: "the design check's linear verdict matches the nonlinear run for at least 98 % of the draws".into(),
         paper: "(no design check in the paper)".into(),
@@ -201,17 +224,20 @@ pub(super) fn robustness(root: &Path) -> Result<Figure> {
             title: "Set point under +-5 % plant errors: settling times, sorted".into(),
             x_label: "fraction of the draws (1)".into(),
             y_label: "settling time 2 % (s)".into(),
-            series: curves,
+            series: vec![paper.curve, integral.curve],
             equal_axes: false,
             log: (false, false),
         },
         &dir.join("settling_times"),
     )?;
-    plots.insert(0, "robustness/settling_times.png".into());
     Ok(Figure {
         id: "robustness".into(),
         title: "Beyond the paper: control under model errors".into(),
-        plots,
+        plots: vec![
+            "robustness/settling_times.png".into(),
+            paper.region,
+            integral.region,
+        ],
         claims,
         energy_balance_rel_error: Vec::new(),
     })
