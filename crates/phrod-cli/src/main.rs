@@ -453,12 +453,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             out,
             uncertainty,
             set,
-        } => load(&scenario, &set).and_then(|s| {
-            let check = if uncertainty {
-                Some(design_check(&scenario, &set, &s)?)
-            } else {
-                None
-            };
+        } => design_check(&scenario, &set, uncertainty).and_then(|(s, check)| {
             commands::margins::run(&s, json, out.as_deref(), check.as_ref())
         }),
         Command::Animate {
@@ -502,28 +497,33 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
     }
 }
 
+/// The `--set` overrides, parsed.
+fn overrides(set: &[String]) -> anyhow::Result<Vec<phrod::scenario::overrides::Override>> {
+    Ok(set.iter().map(|s| s.parse()).collect::<Result<_, _>>()?)
+}
+
 fn load(path: &std::path::Path, set: &[String]) -> anyhow::Result<phrod::scenario::Scenario> {
-    let overrides = set
-        .iter()
-        .map(|s| s.parse())
-        .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
+    let overrides = overrides(set)?;
     Ok(phrod::scenario::Scenario::load_with(path, &overrides)?)
 }
 
-/// The design check of a scenario loaded by [`load`] from `path` with `set`.
+/// The scenario at `path` with `set`, and with `uncertainty` its design check (built from the
+/// same text).
 fn design_check(
     path: &std::path::Path,
     set: &[String],
-    scenario: &phrod::scenario::Scenario,
-) -> anyhow::Result<phrod::robustness::DesignCheck> {
-    let overrides = set
-        .iter()
-        .map(|s| s.parse())
-        .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
-    let text = std::fs::read_to_string(path)?;
-    let text = phrod::scenario::overrides::apply(&text, &overrides)?;
+    uncertainty: bool,
+) -> anyhow::Result<(
+    phrod::scenario::Scenario,
+    Option<phrod::robustness::DesignCheck>,
+)> {
+    let overrides = overrides(set)?;
+    let (scenario, text) = phrod::scenario::Scenario::load_with_text(path, &overrides)?;
     let dir = path.parent().unwrap_or_else(|| std::path::Path::new("."));
-    Ok(phrod::robustness::DesignCheck::new(&text, dir, scenario)?)
+    let check = uncertainty
+        .then(|| phrod::robustness::DesignCheck::new(&text, dir, &scenario))
+        .transpose()?;
+    Ok((scenario, check))
 }
 
 fn fmu(
@@ -531,10 +531,7 @@ fn fmu(
     set: &[String],
     open_loop: bool,
 ) -> anyhow::Result<phrod::fmu::Unit> {
-    let overrides = set
-        .iter()
-        .map(|s| s.parse())
-        .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
+    let overrides = overrides(set)?;
     Ok(phrod::fmu::Unit::from_file(path, &overrides, open_loop)?)
 }
 

@@ -123,7 +123,12 @@ pub(crate) fn scenario_with(
         phrod::scenario::overrides::apply_to_table(&mut table, &changes).map_err(bad)?;
         return Scenario::from_table(&table, "scenario", Path::new(".")).map_err(bad);
     }
-    let path: PathBuf = obj.extract().map_err(|_| {
+    Scenario::load_with(&path_of(obj)?, &changes).map_err(scenario_error)
+}
+
+/// A scenario argument that is not a dict: its path.
+fn path_of(obj: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
+    obj.extract().map_err(|_| {
         bad(format!(
             "scenario: expected a path to a TOML file or a dict, got a {}",
             obj.get_type()
@@ -131,8 +136,7 @@ pub(crate) fn scenario_with(
                 .map(|n| n.to_string())
                 .unwrap_or_default()
         ))
-    })?;
-    Scenario::load_with(&path, &changes).map_err(scenario_error)
+    })
 }
 
 /// [`scenario_with`] and the text it was validated from (the overrides applied) with its
@@ -141,20 +145,18 @@ pub(crate) fn scenario_text_with(
     obj: &Bound<'_, PyAny>,
     set: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<(Scenario, String, PathBuf)> {
-    let s = scenario_with(obj, set)?;
     let changes = overrides_of(set)?;
     if let Ok(d) = obj.cast::<PyDict>() {
         let toml::Value::Table(mut table) = to_toml(d.as_any(), "")? else {
             unreachable!("a dict is a table")
         };
         phrod::scenario::overrides::apply_to_table(&mut table, &changes).map_err(bad)?;
+        let s = Scenario::from_table(&table, "scenario", Path::new(".")).map_err(bad)?;
         let text = toml::to_string(&table).map_err(bad)?;
         return Ok((s, text, PathBuf::from(".")));
     }
-    let path: PathBuf = obj.extract()?;
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-    let text = phrod::scenario::overrides::apply(&text, &changes).map_err(bad)?;
+    let path = path_of(obj)?;
+    let (s, text) = Scenario::load_with_text(&path, &changes).map_err(scenario_error)?;
     let dir = path
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);

@@ -274,10 +274,7 @@ impl DesignCheck {
 
     /// The spectral radius of the loop at `point`.
     pub fn spectral_radius(&self, point: &Point) -> Result<f64, RobustnessError> {
-        let s = self.perturbed(point)?;
-        let lin = SampledLoop::new(&s)?;
-        let vals = lin.eigenvalues(lin.k_tilde())?;
-        Ok(vals.first().map_or(0.0, |v| v.norm()))
+        spectral_radius(&self.perturbed(point)?)
     }
 
     /// The loop at `point`: its spectral radius and margins.
@@ -383,6 +380,19 @@ impl DesignCheck {
     }
 }
 
+/// The spectral radius of a controlled scenario's sampled loop at its own K~ (a perturbed
+/// one from [`DesignCheck::perturbed`]).
+pub fn spectral_radius(s: &Scenario) -> Result<f64, RobustnessError> {
+    let lin = SampledLoop::new(s)?;
+    let vals = lin.eigenvalues(lin.k_tilde())?;
+    Ok(vals.first().map_or(0.0, |v| v.norm()))
+}
+
+/// A TOML number (float or integer) as f64.
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or(v.as_integer().map(|i| i as f64))
+}
+
 /// The nominal value of `p` (axis 1's for the tube's per-axis values).
 fn nominal_value(s: &Scenario, table: &toml::Table, p: Uncertain) -> Option<f64> {
     let drive = s.drive.as_ref();
@@ -395,8 +405,9 @@ fn nominal_value(s: &Scenario, table: &toml::Table, p: Uncertain) -> Option<f64>
         Uncertain::AmplifierGain => drive.map(|d| d.amplifier_gain),
         Uncertain::YoungsModulus => Some(s.rod.youngs_modulus),
         Uncertain::Density => Some(s.rod.density),
-        Uncertain::DampingRatio => get(table, &["rod", "damping", "first_mode_damping_ratio"])
-            .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))),
+        Uncertain::DampingRatio => {
+            get(table, &["rod", "damping", "first_mode_damping_ratio"]).and_then(number)
+        }
     }
 }
 
@@ -453,7 +464,7 @@ fn table_at<'a>(table: &'a mut toml::Table, path: &[&str]) -> &'a mut toml::Tabl
 /// Multiply the number or the numbers of `key` in `t` by `f`; whether it was there.
 fn scale_key(t: &mut toml::Table, key: &str, f: f64) -> bool {
     let times = |v: &mut toml::Value| {
-        if let Some(x) = v.as_float().or(v.as_integer().map(|i| i as f64)) {
+        if let Some(x) = number(v) {
             *v = toml::Value::Float(x * f);
         }
     };

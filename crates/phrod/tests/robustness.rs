@@ -347,3 +347,34 @@ fn margins_end_on_the_loop_that_hung_the_eigensolver() {
     assert_eq!(locus.len(), 25);
     assert!(locus[12].1[0].norm() < 1.0);
 }
+
+/// The integral regulator's stiffness as the examples choose it: the kept spring makes the
+/// tube |K + i w b~| / |K~ + i w b~| = 88 times stiffer at 50 Hz and 1450 at 3 Hz than
+/// IDA-PBC's, and the fiber's first mode bounds it above, between 70 and 80 N/m on the 50 Hz
+/// circle and between 1000 and 2000 N/m on the 3-4 Hz Lissajous figure (20 cells, the
+/// examples' comments and docs/model.md).
+#[test]
+fn the_integral_regulator_stiffness_is_bounded_by_the_fiber_mode() {
+    let tube = phrod::actuator::PiezoTube::paper();
+    let ratio = |f: f64| {
+        let w = 2.0 * std::f64::consts::PI * f;
+        tube.axis1.stiffness.hypot(w) / 2.0f64.hypot(w)
+    };
+    assert_eq!(ratio(50.0).round(), 88.0);
+    assert_eq!((ratio(3.0) / 10.0).round() * 10.0, 1450.0);
+    for (file, stable, unstable) in [
+        ("circle_50hz_robust.toml", 70000.0, 80000.0),
+        ("lissajous_robust.toml", 1.0e6, 2.0e6),
+    ] {
+        let text =
+            std::fs::read_to_string(common::root().join("examples/regulation").join(file)).unwrap();
+        for (k, expected) in [(stable, true), (unstable, false)] {
+            let s =
+                common::with_overrides(&text, &[("control.regulator_stiffness", &k.to_string())])
+                    .unwrap();
+            let radius = phrod::robustness::spectral_radius(&s).unwrap();
+            println!("{file} at {k} mN/m: spectral radius {radius}");
+            assert_eq!(radius < 1.0, expected, "{file} at {k} mN/m");
+        }
+    }
+}

@@ -72,7 +72,7 @@ pub fn run(
     if let Some(dir) = out {
         write_files(dir, scenario, &summary, k, &ks, &radii, &locus)?;
         if let Some((_, Some(region))) = &robustness {
-            write_region(dir, scenario, region)?;
+            write_region(&scenario.name, region, &dir.join("stable_region"))?;
         }
     }
     Ok(())
@@ -144,9 +144,9 @@ fn print_robustness(r: &RobustnessReport) {
     );
 }
 
-/// stable_region.png/svg: the spectral radius over the stiffness and force-factor errors,
-/// unstable cells gray.
-fn write_region(dir: &Path, scenario: &Scenario, region: &StableRegion) -> Result<()> {
+/// The picture of a stable region at `stem` (.png and .svg): the spectral radius over the
+/// stiffness and force-factor errors, unstable cells gray, titled `name`.
+pub(crate) fn write_region(name: &str, region: &StableRegion, stem: &Path) -> Result<()> {
     let unstable = region
         .spectral_radius
         .iter()
@@ -156,8 +156,7 @@ fn write_region(dir: &Path, scenario: &Scenario, region: &StableRegion) -> Resul
     crate::heatmap::write(
         &crate::heatmap::HeatMap {
             title: format!(
-                "{}: loop under plant errors (gray: unstable, {unstable} of {} cells)",
-                scenario.name,
+                "{name}: loop under plant errors (gray: unstable, {unstable} of {} cells)",
                 region.stiffness.len() * region.force_factor.len(),
             ),
             x_label: "tube stiffness error dK/K (%)".into(),
@@ -171,7 +170,7 @@ fn write_region(dir: &Path, scenario: &Scenario, region: &StableRegion) -> Resul
                 .map(|row| row.iter().map(|v| (*v < 1.0).then_some(*v)).collect())
                 .collect(),
         },
-        &dir.join("stable_region"),
+        stem,
     )
 }
 

@@ -33,6 +33,16 @@ pub enum Law {
     Piezo,
 }
 
+impl Law {
+    /// The fed-back one of the measured `piezo` and `tip` positions.
+    pub fn position(self, piezo: f64, tip: f64) -> f64 {
+        match self {
+            Law::Tip => tip,
+            Law::Piezo => piezo,
+        }
+    }
+}
+
 /// A controller type with its gains (SI). In JSON: `{"kind": "ida_pbc", "k_tilde": ..}`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -67,6 +77,17 @@ pub enum ControllerKind {
     },
     /// Static feedforward V = K p* / k_f.
     Feedforward,
+}
+
+impl ControllerKind {
+    /// The position the law feeds back (IDA-PBC and the integral laws; PD and feedforward
+    /// have none of their own).
+    pub fn feedback(&self) -> Option<Law> {
+        match *self {
+            ControllerKind::IdaPbc { law, .. } | ControllerKind::Integral { law, .. } => Some(law),
+            ControllerKind::Pd { .. } | ControllerKind::Feedforward => None,
+        }
+    }
 }
 
 /// A sampled controller for both axes.
@@ -180,10 +201,7 @@ impl Controller {
                     b_tilde,
                     law,
                 } => {
-                    let p = match law {
-                        Law::Tip => tip[a],
-                        Law::Piezo => piezo[a],
-                    };
+                    let p = law.position(piezo[a], tip[a]);
                     let regulation = self
                         .internal_model
                         .as_mut()
@@ -196,11 +214,7 @@ impl Controller {
                     integral_time_s,
                     law,
                 } => {
-                    let e = reference[a]
-                        - match law {
-                            Law::Tip => tip[a],
-                            Law::Piezo => piezo[a],
-                        };
+                    let e = reference[a] - law.position(piezo[a], tip[a]);
                     // backward Euler: the integral includes this sample's error
                     self.integral[a] += self.period * e;
                     let k_integral = (k + k_tilde) / integral_time_s;

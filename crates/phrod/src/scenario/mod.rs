@@ -237,6 +237,15 @@ impl Scenario {
     /// Read a scenario file, apply `overrides` (dotted key paths, as `--set` gives them) and
     /// validate the result as one file.
     pub fn load_with(path: &Path, changes: &[overrides::Override]) -> Result<Self, ScenarioError> {
+        Self::load_with_text(path, changes).map(|(s, _)| s)
+    }
+
+    /// [`Self::load_with`], and the text it validated (the file with `changes` applied), for
+    /// what varies a scenario's keys further (the design check under uncertainty).
+    pub fn load_with_text(
+        path: &Path,
+        changes: &[overrides::Override],
+    ) -> Result<(Self, String), ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
             path: path.display().to_string(),
             source,
@@ -246,7 +255,9 @@ impl Scenario {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "run".into());
         let dir = path.parent().unwrap_or_else(|| Path::new("."));
-        Self::from_toml_with(&text, changes, "--set", &stem, dir)
+        let applied = overrides::apply(&text, changes)?;
+        let s = Self::validated_with(&applied, changes, "--set", &stem, dir)?;
+        Ok((s, applied))
     }
 
     /// Scenario text with `changes` applied, validated as one file; an error in a changed key
@@ -260,7 +271,19 @@ impl Scenario {
         dir: &Path,
     ) -> Result<Self, ScenarioError> {
         let text = overrides::apply(text, changes)?;
-        Self::from_toml_in(&text, default_name, dir).map_err(|e| {
+        Self::validated_with(&text, changes, label, default_name, dir)
+    }
+
+    /// Text with `changes` already applied, validated; errors named as in
+    /// [`Self::from_toml_with`].
+    fn validated_with(
+        text: &str,
+        changes: &[overrides::Override],
+        label: &str,
+        default_name: &str,
+        dir: &Path,
+    ) -> Result<Self, ScenarioError> {
+        Self::from_toml_in(text, default_name, dir).map_err(|e| {
             let keys: Vec<String> = changes.iter().map(|c| c.path.join(".")).collect();
             match e {
                 // the line numbers of a rewritten text are no use: name the override instead

@@ -701,18 +701,7 @@ impl Simulation {
         let x = &self.now.x;
         let k_tilde = self.now.control.as_ref().map_or(0.0, |l| l.k_tilde());
         let controller = self.scenario.control.as_ref().map(|c| c.controller);
-        let on_piezo = matches!(
-            controller,
-            Some(
-                ControllerKind::IdaPbc {
-                    law: Law::Piezo,
-                    ..
-                } | ControllerKind::Integral {
-                    law: Law::Piezo,
-                    ..
-                }
-            )
-        );
+        let on_piezo = controller.and_then(|c| c.feedback()) == Some(Law::Piezo);
         // the integral law keeps the tube's spring: its energy stays in H_cl
         let keeps_spring = matches!(controller, Some(ControllerKind::Integral { .. }));
         match (self.plant.scanner(), self.plant.tube_state(x)) {

@@ -36,7 +36,7 @@ struct Draw {
 
 fn draw(check: &DesignCheck, point: &Point) -> Result<Draw> {
     let s = check.perturbed(point)?;
-    let radius = check.spectral_radius(point)?;
+    let radius = phrod::robustness::spectral_radius(&s)?;
     let mut keep = Recorder::default();
     let summary = phrod::run::run(&s, &mut keep, &RunOptions::UNCHECKED)?;
     let control = summary.control.as_ref();
@@ -71,22 +71,7 @@ fn check_of(law: &str) -> Result<(Scenario, DesignCheck)> {
 fn region_plot(dir: &Path, law: &str, check: &DesignCheck) -> Result<String> {
     let region = check.stable_region(REGION, &|| {})?;
     let name = format!("stable_region_{law}");
-    crate::heatmap::write(
-        &crate::heatmap::HeatMap {
-            title: format!("{law}: spectral radius under plant errors (gray: unstable)"),
-            x_label: "tube stiffness error dK/K (%)".into(),
-            y_label: "force-factor error dk_f/k_f (%)".into(),
-            z_label: "spectral radius (1)".into(),
-            xs: region.stiffness.iter().map(|v| 100.0 * v).collect(),
-            ys: region.force_factor.iter().map(|v| 100.0 * v).collect(),
-            z: region
-                .spectral_radius
-                .iter()
-                .map(|row| row.iter().map(|v| (*v < 1.0).then_some(*v)).collect())
-                .collect(),
-        },
-        &dir.join(&name),
-    )?;
+    crate::commands::margins::write_region(law, &region, &dir.join(&name))?;
     Ok(format!("robustness/{name}.png"))
 }
 
