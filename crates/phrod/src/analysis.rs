@@ -55,7 +55,7 @@ pub fn modes(scenario: &Scenario, preloaded: bool) -> Result<Vec<RodMode>, Analy
     scenario
         .check()
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
-    modal_size(scenario.cells)?;
+    modal_size(scenario.nodes())?;
     let grid = scenario.grid();
     let (x, u) = if preloaded {
         let (x, loads) = scenario
@@ -134,7 +134,7 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
     scenario
         .check()
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
-    modal_size(scenario.cells)?;
+    modal_size(scenario.nodes())?;
     let plant = scenario.plant();
     let x0 = plant.rest_state();
     let u0 = plant.zero_input();
@@ -241,6 +241,8 @@ pub struct GridAccuracy {
     pub coarse_cells: usize,
     /// Its spacing, m.
     pub coarse_spacing_m: f64,
+    /// The scheme's order in space p: the frequency error scales as $h^p$.
+    pub order: usize,
     /// The modes of [`StepAccuracy::modes`], in the same order.
     pub modes: Vec<GridError>,
 }
@@ -392,7 +394,9 @@ fn grid_warning(
     // L / h = n + the free end's cell over h (1/2, or 0 with a tip body)
     let per_spacing = length / grid.spacing_m;
     let end_cell = per_spacing - grid.cells as f64;
-    let wanted = (per_spacing * (e.error_percent.abs() / (0.5 * limit)).sqrt() - end_cell).ceil();
+    let p = grid.order as f64;
+    let wanted =
+        (per_spacing * (e.error_percent.abs() / (0.5 * limit)).powf(1.0 / p) - end_cell).ceil();
     let advice = if wanted <= crate::scenario::MAX_CELLS as f64 {
         format!(
             "raise discretization.cells to at least {wanted} for about {} %",
@@ -404,7 +408,7 @@ fn grid_warning(
             crate::scenario::MAX_CELLS,
             significant(
                 e.error_percent.abs()
-                    * (per_spacing / (crate::scenario::MAX_CELLS as f64 + end_cell)).powi(2),
+                    * (per_spacing / (crate::scenario::MAX_CELLS as f64 + end_cell)).powf(p),
                 3
             )
         )
@@ -419,12 +423,13 @@ fn grid_warning(
         )
     });
     Some(format!(
-        "mode {} at {:.4} Hz{at_resonance} lies about {:+.2} % from the converged rod's with discretization.cells = {} (estimated from {} cells, the grid being second order): {advice}",
+        "mode {} at {:.4} Hz{at_resonance} lies about {:+.2} % from the converged rod's with discretization.cells = {} (estimated from {} cells, the scheme being of order {}): {advice}",
         i + 1,
         e.hz,
         e.error_percent,
         grid.cells,
         grid.coarse_cells,
+        grid.order,
     ))
 }
 
@@ -446,17 +451,21 @@ pub const MAX_GRID_ERROR_PERCENT: f64 = 0.5;
 /// coarse one in ratio. None below 4 cells.
 fn grid_accuracy(scenario: &Scenario, modes: &[(f64, f64)]) -> Option<GridAccuracy> {
     let cells = scenario.cells;
-    if !(4..=MAX_MODAL_CELLS).contains(&cells) {
+    if !(4..=MAX_MODAL_CELLS).contains(&scenario.nodes()) {
         return None;
     }
     let coarse = Scenario {
         cells: cells / 2,
         ..scenario.clone()
     };
+    // a mixed grid needs an element per segment
+    crate::rod::RodGrid::with_scheme(coarse.rod.clone(), coarse.cells, coarse.scheme).ok()?;
     let coarse_hz = modal_frequencies_hz(&coarse.plant())?;
-    // (h_c / h)^2: the grids' spacings, L / (n + 1/2), or L / n with a tip body
+    // (h_c / h)^p: the grids' spacings, L / (n + 1/2), or L / n with a tip body (staggered),
+    // L / n (mixed)
+    let order = scenario.scheme.order();
     let (spacing, coarse_spacing) = (scenario.grid().spacing(), coarse.grid().spacing());
-    let ratio = (coarse_spacing / spacing).powi(2);
+    let ratio = (coarse_spacing / spacing).powi(order as i32);
     let modes = modes
         .iter()
         .map(|&(f, zeta)| {
@@ -478,6 +487,7 @@ fn grid_accuracy(scenario: &Scenario, modes: &[(f64, f64)]) -> Option<GridAccura
         spacing_m: spacing,
         coarse_cells: coarse.cells,
         coarse_spacing_m: coarse_spacing,
+        order,
         modes,
     })
 }

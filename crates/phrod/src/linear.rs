@@ -71,8 +71,8 @@ pub struct Linearization {
 /// u3_k` curvature and twist u - u*, `p1_k ..` momentum density rho A q, `l1_k ..` angular
 /// momentum density rho I omega).
 fn rod_states(grid: &RodGrid) -> Vec<Signal> {
-    let mut s = Vec::with_capacity(STATES_PER_NODE * grid.cells());
-    for k in 1..=grid.cells() {
+    let mut s = Vec::with_capacity(STATES_PER_NODE * grid.nodes());
+    for k in 1..=grid.nodes() {
         for (field, unit) in [("v", "1"), ("u", "1/m"), ("p", "kg/s"), ("l", "kg m/s")] {
             for c in 1..=3 {
                 s.push(signal(format!("{field}{c}_{k}"), unit));
@@ -91,7 +91,7 @@ fn rod_loads(grid: &RodGrid) -> Vec<Signal> {
     for c in 1..=3 {
         s.push(signal(format!("tip_moment_{c}"), "N m"));
     }
-    for j in 1..=grid.cells() {
+    for j in 1..=grid.nodes() {
         for c in 1..=3 {
             s.push(signal(format!("force_per_length_{c}_{j}"), "N/m"));
         }
@@ -272,7 +272,7 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
     scenario
         .check()
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
-    if scenario.cells > crate::analysis::MAX_MODAL_CELLS {
+    if scenario.nodes() > crate::analysis::MAX_MODAL_CELLS {
         return Err(AnalysisError::Setting {
             field: "discretization.cells",
             value: scenario.cells.to_string(),

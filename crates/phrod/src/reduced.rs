@@ -129,7 +129,7 @@ fn rigid_motion(full: &FiberScanner, s: &[f64]) -> Vec<Vec<f64>> {
         let mut moving = vec![0.0; n];
         moving[1] = tube.mass * a;
         moving[3] = tube.mass * b;
-        for node in 0..full.rod().cells() {
+        for node in 0..full.rod().nodes() {
             let at = PIEZO_STATES + node * crate::rod::grid::STATES_PER_NODE + 6;
             let rho_a = full.rod().mass_density(node + 1);
             moving[at] = rho_a * d.0;
@@ -217,7 +217,7 @@ impl ReducedScanner {
         order.sort_by(|&a, &b| lambda[a].im.total_cmp(&lambda[b].im));
         // bending modes per plane: two planes; the rod's torsion, extension and shear lie far
         // above the first bending modes of a slender fiber
-        let available = full.rod().cells() / 2;
+        let available = full.rod().nodes() / 2;
         if modes_per_plane == 0 || modes_per_plane > available {
             return Err(ReducedError::TooManyModes {
                 asked: modes_per_plane,

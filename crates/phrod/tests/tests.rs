@@ -16,6 +16,7 @@ mod identify;
 mod imaging;
 mod linear;
 mod margins;
+mod mixed;
 mod modes;
 mod newton;
 mod overrides;

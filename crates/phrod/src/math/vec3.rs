@@ -140,6 +140,35 @@ impl<T: Real> M3<T> {
         self.0.map(|r| r.map(|x| x.re()))
     }
 
+    /// The exponential of the twist $(\rho, \theta)$ of se(3): the rotation
+    /// $\exp(\hat\theta)$ and the translation $V\rho$,
+    /// $V = I + \frac{1 - \cos t}{t^2}\hat\theta + \frac{t - \sin t}{t^3}\hat\theta^2$, $t = |\theta|$
+    /// (series to $t^6$ below the switch of [`M3::exp_so3`]).
+    pub fn exp_se3(theta: V3<T>, rho: V3<T>) -> (Self, V3<T>) {
+        let t2 = theta.dot(theta);
+        let (b, c) = if t2.re() < EXP_SERIES_BELOW {
+            let t4 = t2 * t2;
+            let t6 = t4 * t2;
+            (
+                T::cst(0.5) - t2.scale(1.0 / 24.0) + t4.scale(1.0 / 720.0)
+                    - t6.scale(1.0 / 40320.0),
+                T::cst(1.0 / 6.0) - t2.scale(1.0 / 120.0) + t4.scale(1.0 / 5040.0)
+                    - t6.scale(1.0 / 362880.0),
+            )
+        } else {
+            let t = t2.sqrt();
+            ((T::cst(1.0) - t.cos()) / t2, (t - t.sin()) / (t2 * t))
+        };
+        let tr = theta.cross(rho);
+        let ttr = theta.cross(tr);
+        let translation = V3([
+            rho.0[0] + b * tr.0[0] + c * ttr.0[0],
+            rho.0[1] + b * tr.0[1] + c * ttr.0[1],
+            rho.0[2] + b * tr.0[2] + c * ttr.0[2],
+        ]);
+        (Self::exp_so3(theta), translation)
+    }
+
     /// The exponential map of $\mathfrak{so}(3)$, $\exp(\hat\theta)$ (Rodrigues' formula), with a
     /// Taylor expansion near zero so that dual derivatives stay exact at $\theta = 0$.
     pub fn exp_so3(theta: V3<T>) -> Self {

@@ -66,7 +66,7 @@ pub fn modal_frequencies_hz(plant: &Plant) -> Option<Vec<f64>> {
 
 /// [`modal_frequencies_hz`] with each mode's damping ratio: (Hz, 1).
 pub fn modal_resonances(plant: &Plant) -> Option<Vec<(f64, f64)>> {
-    if plant.rod().cells() > MAX_MODAL_CELLS {
+    if plant.rod().nodes() > MAX_MODAL_CELLS {
         return None;
     }
     let x0 = plant.rest_state();

@@ -21,7 +21,10 @@
 //! motion of the clamp strains (and damps) nothing, and the clamp output contains the viscous
 //! force. The tip strain node uses the rest strains $u^*, v^*$ in its couplings.
 
+use super::layout::Layout;
 use super::model::Rod;
+pub use super::scheme::GridError;
+use super::scheme::Scheme;
 use crate::math::{Real, V3};
 use crate::ph::{Port, PortHamiltonian};
 
@@ -63,157 +66,132 @@ pub enum Part {
     Full,
 }
 
-/// A discretization error.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum GridError {
-    /// The number of cells must be at least 1.
-    #[error("discretization field `cells` must be >= 1, got {cells}")]
-    NoCells {
-        /// The value given.
-        cells: usize,
-    },
-}
-
 /// The discretized rod, a [`PortHamiltonian`] system.
 ///
-/// The coefficients are per node: strain node k carries the harmonic mean of the stiffness
-/// over its cell [(k-1)h, kh], velocity node j the mass and rotary inertia of its dual cell
-/// [(j-1/2)h, (j+1/2)h] (cut at the free end) divided by h, and the tip body's, if any, at
-/// the free end (docs/model.md, Segments and tip body).
+/// In the weighted form $\mathcal W \dot x = (S - D)\,e + \ldots$ with $\mathcal W$ the
+/// diagonal of node weights (h on the staggered grid), S skew and D the Kelvin-Voigt part:
+/// the Hamiltonian is $H = \tfrac12 \sum_i \mathcal W_i e_i x_i$ and `flow` returns
+/// $\dot x = \mathcal W^{-1}(\ldots)$. The coefficients are per node (see [`Layout`]).
 #[derive(Debug, Clone)]
 pub struct RodGrid {
     rod: Rod,
+    scheme: Scheme,
     n: usize,
-    h: f64,
-    /// Length of the boundary cell at the free end over h: 1/2 when the free end is a strain
-    /// node (h = L/(n + 1/2)), 0 when it is velocity node n carrying a tip body (h = L/n).
-    tip_arm: f64,
-    /// Per strain node k = 1..n (index k - 1), then the free-end cell (index n).
-    k_se: Vec<[f64; 3]>,
-    k_bt: Vec<[f64; 3]>,
-    b_se: Vec<[f64; 3]>,
-    b_bt: Vec<[f64; 3]>,
-    /// Per velocity node j = 1..n (index j - 1): $1/(\rho A)$ and $1/(\rho \mathcal I)$, the
-    /// inverse masses of the efforts.
-    rho_a: Vec<f64>,
+    layout: Layout,
     inv_rho_a: Vec<f64>,
     inv_rho_i: Vec<[f64; 3]>,
     drag: f64,
     v_star: [f64; 3],
     u_star: [f64; 3],
     q_diag: Vec<f64>,
+    row_weight: Vec<f64>,
+    half_bandwidth: usize,
 }
 
 impl RodGrid {
-    /// Discretize `rod` with `cells` cells.
+    /// Discretize `rod` with `cells` cells of the staggered grid.
     pub fn new(rod: Rod, cells: usize) -> Result<Self, GridError> {
-        if cells == 0 {
-            return Err(GridError::NoCells { cells });
-        }
-        let n = cells;
-        let length = rod.length;
-        let (h, tip_arm) = match rod.tip_body {
-            None => (length / (n as f64 + 0.5), 0.5),
-            Some(_) => (length / n as f64, 0.0),
-        };
-        let uniform = rod.segments.is_empty();
-        let (tau_se, tau_bt) = rod.retardation_times();
-        let (mut k_se, mut k_bt, mut b_se, mut b_bt) = (vec![], vec![], vec![], vec![]);
-        for k in 1..=n + 1 {
-            let (a, b) = (
-                (k - 1) as f64 * h,
-                if k > n { length } else { k as f64 * h },
-            );
-            let (kse, kbt) = if b > a {
-                rod.mean_stiffness(a, b)
-            } else {
-                let l = rod.local(length);
-                (l.k_se, l.k_bt)
-            };
-            k_se.push(kse);
-            k_bt.push(kbt);
-            if uniform {
-                b_se.push(rod.damping.shear_extension);
-                b_bt.push(rod.damping.bending_torsion);
-            } else {
-                b_se.push([0, 1, 2].map(|i| tau_se[i] * kse[i]));
-                b_bt.push([0, 1, 2].map(|i| tau_bt[i] * kbt[i]));
-            }
-        }
-        let (mut rho_a_nodes, mut inv_rho_a, mut inv_rho_i) = (vec![], vec![], vec![]);
-        for j in 1..=n {
-            let (rho_a, rho_i) = if uniform && (j < n || rod.tip_body.is_none()) {
-                (rod.mass_per_length(), rod.inertia_per_length())
-            } else {
-                let lo = (j as f64 - 0.5) * h;
-                let hi = if j == n { length } else { (j as f64 + 0.5) * h };
-                let (mut m, mut ri) = rod.stretch_inertia(lo, hi);
-                if let (true, Some(body)) = (j == n, rod.tip_body) {
-                    m += body.mass;
-                    for (r, b) in ri.iter_mut().zip(body.rotary_inertia) {
-                        *r += b;
-                    }
-                }
-                (m / h, ri.map(|v| v / h))
-            };
-            rho_a_nodes.push(rho_a);
-            inv_rho_a.push(1.0 / rho_a);
-            inv_rho_i.push(rho_i.map(|m| 1.0 / m));
-        }
+        Self::with_scheme(rod, cells, Scheme::Staggered)
+    }
+    /// Discretize `rod` with `cells` cells (elements) of `scheme`.
+    pub fn with_scheme(rod: Rod, cells: usize, scheme: Scheme) -> Result<Self, GridError> {
+        let layout = Layout::new(&rod, cells, scheme)?;
+        let n = layout.rho_a.len();
+        let inv_rho_a: Vec<f64> = layout.rho_a.iter().map(|m| 1.0 / m).collect();
+        let inv_rho_i: Vec<[f64; 3]> = layout.rho_i.iter().map(|r| r.map(|m| 1.0 / m)).collect();
         let mut q_diag = Vec::with_capacity(STATES_PER_NODE * n);
+        let mut row_weight = Vec::with_capacity(STATES_PER_NODE * n);
         for k in 0..n {
-            q_diag.extend(k_se[k].map(|v| h * v));
-            q_diag.extend(k_bt[k].map(|v| h * v));
-            q_diag.extend([h * inv_rho_a[k]; 3]);
-            q_diag.extend(inv_rho_i[k].map(|v| h * v));
+            let (w, g) = (layout.stencils[k].weight, layout.velocity_weight[k]);
+            q_diag.extend(layout.k_se[k].map(|v| w * v));
+            q_diag.extend(layout.k_bt[k].map(|v| w * v));
+            q_diag.extend([g * inv_rho_a[k]; 3]);
+            q_diag.extend(inv_rho_i[k].map(|v| g * v));
+            row_weight.extend([w; 6]);
+            row_weight.extend([g; 6]);
+        }
+        // strain rows (12p + 0..6) reach the velocity columns (12q + 6..12) of their stencil,
+        // and through R = A^T B A a velocity row those of every node sharing a stencil
+        let mut half_bandwidth = 0;
+        for (p, st) in layout.stencils.iter().take(n).enumerate() {
+            let nodes = (st.first.max(1)..st.first + st.len).map(|b| b - 1);
+            for q in nodes.clone() {
+                let reach = if q >= p {
+                    STATES_PER_NODE * (q - p) + 11
+                } else {
+                    STATES_PER_NODE * (p - q) - 1
+                };
+                half_bandwidth = half_bandwidth.max(reach);
+                for r in nodes.clone() {
+                    half_bandwidth = half_bandwidth.max(STATES_PER_NODE * q.abs_diff(r) + 5);
+                }
+            }
         }
         Ok(Self {
             drag: rod.damping.air_drag,
             v_star: rod.rest_shear,
             u_star: rod.rest_curvature,
             rod,
+            scheme,
             n,
-            h,
-            tip_arm,
-            k_se,
-            k_bt,
-            b_se,
-            b_bt,
-            rho_a: rho_a_nodes,
+            layout,
             inv_rho_a,
             inv_rho_i,
             q_diag,
+            row_weight,
+            half_bandwidth,
         })
     }
     /// The rod.
     pub fn rod(&self) -> &Rod {
         &self.rod
     }
-    /// Number of cells n.
+    /// The scheme.
+    pub fn scheme(&self) -> Scheme {
+        self.scheme
+    }
+    /// Number of cells (staggered) or elements (mixed), as in `[discretization] cells`.
     pub fn cells(&self) -> usize {
+        self.layout.cells
+    }
+    /// Number of nodes n: strain points and velocity nodes each (the cells times the scheme's
+    /// nodes per cell).
+    pub fn nodes(&self) -> usize {
         self.n
     }
-    /// Grid spacing, m: h = L / (n + 1/2), or L / n with a tip body.
+    /// The spacing, m: the cell h = L / (n + 1/2), or L / n with a tip body (staggered); the
+    /// mean element length L / cells (mixed).
     pub fn spacing(&self) -> f64 {
-        self.h
+        self.layout.h
     }
-    /// Length of the free end's boundary cell, m: h/2 (the free end is a strain node), or 0
-    /// with a tip body (the free end is velocity node n).
+    /// Length of the free end's boundary cell, m: h/2 (the staggered grid's free end is a
+    /// strain node), or 0 (the free end is velocity node n: a tip body, or mixed elements).
     pub fn tip_cell_length(&self) -> f64 {
-        self.tip_arm * self.h
+        self.layout.tip_arm * self.layout.h
     }
-    /// Arc length of strain node k = 1..=n+1, m (k = n + 1: the free end).
+    /// The elements (start, length), m, of the mixed scheme (empty for the staggered grid).
+    pub fn elements(&self) -> &[(f64, f64)] {
+        &self.layout.elements
+    }
+    /// The reference element of the mixed scheme (None for the staggered grid).
+    pub fn reference_element(&self) -> Option<&super::scheme::ReferenceElement> {
+        self.layout.reference.as_ref()
+    }
+    /// Arc length of strain point k = 1..=n+1, m (k = n + 1: the free end).
     pub fn strain_node_s(&self, k: usize) -> f64 {
-        if k > self.n {
-            self.rod.length
-        } else {
-            (k as f64 - 0.5) * self.h
-        }
+        self.layout.strain_s[k - 1]
     }
     /// Arc length of velocity node j = 0..=n, m.
     pub fn velocity_node_s(&self, j: usize) -> f64 {
-        j as f64 * self.h
+        self.layout.velocity_s[j]
+    }
+    /// Weight $G_j$ (m) of velocity node j = 1..=n: its length of rod.
+    pub fn velocity_weight(&self, j: usize) -> f64 {
+        self.layout.velocity_weight[j - 1]
+    }
+    /// The weight of each state's row (m): $W_a$ for strains, $G_b$ for momenta.
+    pub fn row_weights(&self) -> &[f64] {
+        &self.row_weight
     }
     /// Index of field `field` (X1..X4) of node k = 1..=n in the state vector.
     pub fn index(&self, k: usize, field: usize) -> usize {
@@ -227,15 +205,14 @@ impl RodGrid {
     pub fn zero_input(&self) -> Vec<f64> {
         vec![0.0; self.input_dim()]
     }
-    /// Diagonal of Kse, Kbt (N, N m^2) of strain node k = 1..=n (k = n + 1: the free end's
-    /// cell).
+    /// Diagonal of Kse, Kbt (N, N m^2) of strain point k = 1..=n (k = n + 1: the free end).
     pub fn cell_stiffness(&self, k: usize) -> ([f64; 3], [f64; 3]) {
-        (self.k_se[k - 1], self.k_bt[k - 1])
+        (self.layout.k_se[k - 1], self.layout.k_bt[k - 1])
     }
-    /// Mass per unit length of velocity node j = 1..=n, kg/m: the mass of its dual cell
-    /// (with the tip body at j = n) over h.
+    /// Mass per unit length of velocity node j = 1..=n, kg/m: its lumped mass (with the tip
+    /// body at j = n) over its weight.
     pub fn mass_density(&self, j: usize) -> f64 {
-        self.rho_a[j - 1]
+        self.layout.rho_a[j - 1]
     }
     /// Strain v and curvature u at strain node k = 1..=n of state `x` (k = n+1: the rest values).
     pub fn strains(&self, x: &[f64], k: usize) -> ([f64; 3], [f64; 3]) {
@@ -255,17 +232,14 @@ impl RodGrid {
     /// The co-energy (effort) vector $e = \mathcal L x$ on the interior nodes.
     pub fn efforts<T: Real>(&self, x: &[T], e: &mut [T]) {
         let node = STATES_PER_NODE;
+        let l = &self.layout;
         for (k, (xk, ek)) in x
             .chunks_exact(node)
             .zip(e.chunks_exact_mut(node))
             .enumerate()
         {
-            let (kse, kbt, inv_a, inv_i) = (
-                &self.k_se[k],
-                &self.k_bt[k],
-                self.inv_rho_a[k],
-                &self.inv_rho_i[k],
-            );
+            let (kse, kbt, inv_a, inv_i) =
+                (&l.k_se[k], &l.k_bt[k], self.inv_rho_a[k], &self.inv_rho_i[k]);
             for i in 0..3 {
                 ek[X1 + i] = xk[X1 + i].scale(kse[i]);
                 ek[X3 + i] = xk[X3 + i].scale(kbt[i]);
@@ -277,9 +251,15 @@ impl RodGrid {
 
     /// Apply the operator (J, R or J - R) with coefficients taken from the state `x` to the
     /// extended effort vector (interior efforts `z`, boundary efforts `zb` laid out as the
-    /// inputs). Fills `out` (interior rows) and `outb` (boundary rows; the output is
-    /// $y = -h\,$`outb`), and returns $\sum$ over nodes of the dissipation density
-    /// $z^T R z$ (per unit length; times h it is the dissipated power).
+    /// inputs). Fills `out` (interior rows, $\mathcal W^{-1}$ times the weighted operator) and
+    /// `outb` (boundary rows, weighted: the output is $y = -$`outb`), and returns the
+    /// dissipated power $z^T R z$ (W for efforts in SI).
+    ///
+    /// Strain point a with stencil over velocity nodes b: the rates
+    /// $r_1 = \sum_b D_{ab} q_b + \hat u_a \bar q_a + \hat v_a \bar\omega_a$,
+    /// $r_3 = \sum_b D_{ab}\omega_b + \hat u_a \bar\omega_a$ ($\bar q_a = \sum_b N_{ab} q_b$)
+    /// go to its strain rows, and $-A_a^T$ of its stress $(s_1, s_3)$ (plus the viscous
+    /// stress $B r$) to the velocity rows, scaled by $W_a / G_b$.
     #[allow(clippy::too_many_arguments)]
     pub fn apply<T: Real>(
         &self,
@@ -291,23 +271,30 @@ impl RodGrid {
         outb: &mut [T],
     ) -> T {
         let n = self.n;
-        let inv_h = 1.0 / self.h;
         let skew = part != Part::Dissipative;
         let damp = part != Part::Skew;
-        for o in out.iter_mut() {
-            *o = T::cst(0.0);
-        }
-        for o in outb.iter_mut() {
+        for o in out.iter_mut().chain(outb.iter_mut()) {
             *o = T::cst(0.0);
         }
         let mut dissipation = T::cst(0.0);
         let u_star = V3::<T>::cst(self.u_star);
         let v_star = V3::<T>::cst(self.v_star);
+        let l = &self.layout;
         // the entries of node k (slices of it are indexed at constant offsets: no bounds checks)
         let node = |k: usize| STATES_PER_NODE * (k - 1)..STATES_PER_NODE * k;
-        // Strain node k couples velocity nodes k-1 and k; k = n+1 is the tip (boundary).
-        for k in 1..=n + 1 {
-            let interior = k <= n;
+        let velocity = |b: usize| -> (V3<T>, V3<T>) {
+            if b == 0 {
+                (
+                    V3::load(zb, input::CLAMP_VELOCITY),
+                    V3::load(zb, input::CLAMP_ANGULAR_VELOCITY),
+                )
+            } else {
+                let zk = &z[node(b)];
+                (V3::load(zk, X2), V3::load(zk, X4))
+            }
+        };
+        for (a, st) in l.stencils.iter().enumerate() {
+            let (k, interior) = (a + 1, a < n);
             let (v, u, n_k, m_k) = if interior {
                 let (xk, zk) = (&x[node(k)], &z[node(k)]);
                 (
@@ -324,30 +311,18 @@ impl RodGrid {
                     V3::load(zb, input::TIP_MOMENT),
                 )
             };
-            // velocity efforts at node k-1 (the clamp for k = 1) and k (absent for k = n+1)
-            let (qa, wa) = if k == 1 {
-                (
-                    V3::load(zb, input::CLAMP_VELOCITY),
-                    V3::load(zb, input::CLAMP_ANGULAR_VELOCITY),
-                )
-            } else {
-                let za = &z[node(k - 1)];
-                (V3::load(za, X2), V3::load(za, X4))
-            };
-            let (qb, wb) = if interior {
-                let zk = &z[node(k)];
-                (V3::load(zk, X2), V3::load(zk, X4))
-            } else {
-                (V3::zero(), V3::zero())
-            };
-            // A_k: strain rates; the free end's cell has length tip_arm h (its velocity
-            // node k is absent), so its averages weigh node k-1 by tip_arm
-            let avg = if interior { 0.5 } else { self.tip_arm };
-            let q_avg = (qa + qb).scale(avg);
-            let w_avg = (wa + wb).scale(avg);
-            let rate1 = (qb - qa).scale(inv_h) + u.cross(q_avg) + v.cross(w_avg);
-            let rate3 = (wb - wa).scale(inv_h) + u.cross(w_avg);
-            // strain-dual vector to send back through -A_k^T
+            let (mut dq, mut dw, mut q_avg, mut w_avg) =
+                (V3::zero(), V3::zero(), V3::zero(), V3::zero());
+            for i in 0..st.len {
+                let (q, w) = velocity(st.first + i);
+                dq = dq + q.scale(st.d[i]);
+                dw = dw + w.scale(st.d[i]);
+                q_avg = q_avg + q.scale(st.avg[i]);
+                w_avg = w_avg + w.scale(st.avg[i]);
+            }
+            let rate1 = dq + u.cross(q_avg) + v.cross(w_avg);
+            let rate3 = dw + u.cross(w_avg);
+            // strain-dual vector to send back through -A_a^T
             let mut s1 = V3::zero();
             let mut s3 = V3::zero();
             if skew {
@@ -363,30 +338,28 @@ impl RodGrid {
                 }
             }
             if damp && interior {
-                let sig1 = rate1.diag(self.b_se[k - 1]);
-                let sig3 = rate3.diag(self.b_bt[k - 1]);
-                dissipation += rate1.dot(sig1) + rate3.dot(sig3);
+                let sig1 = rate1.diag(l.b_se[a]);
+                let sig3 = rate3.diag(l.b_bt[a]);
+                dissipation += (rate1.dot(sig1) + rate3.dot(sig3)).scale(st.weight);
                 s1 = s1 + sig1;
                 s3 = s3 + sig3;
             }
-            // -A_k^T (s1, s3) into the velocity rows of nodes k-1 and k
-            let us1 = u.cross(s1).scale(avg);
-            let us3 = u.cross(s3).scale(avg);
-            let vs1 = v.cross(s1).scale(avg);
-            let to_qa = s1.scale(inv_h) + us1;
-            let to_wa = s3.scale(inv_h) + us3 + vs1;
-            if k == 1 {
-                to_qa.add_to(outb, input::CLAMP_VELOCITY);
-                to_wa.add_to(outb, input::CLAMP_ANGULAR_VELOCITY);
-            } else {
-                let oa = &mut out[node(k - 1)];
-                to_qa.add_to(oa, X2);
-                to_wa.add_to(oa, X4);
-            }
-            if interior {
-                let ok = &mut out[node(k)];
-                (us1 - s1.scale(inv_h)).add_to(ok, X2);
-                (us3 + vs1 - s3.scale(inv_h)).add_to(ok, X4);
+            // -A_a^T (s1, s3) into the velocity rows of the stencil's nodes
+            let us1 = u.cross(s1);
+            let to_w = u.cross(s3) + v.cross(s1);
+            for i in 0..st.len {
+                let b = st.first + i;
+                let (d, c) = (st.d[i], st.avg[i]);
+                let to_q = (us1.scale(c) - s1.scale(d)).scale(st.to_rows[i]);
+                let to_w = (to_w.scale(c) - s3.scale(d)).scale(st.to_rows[i]);
+                if b == 0 {
+                    to_q.add_to(outb, input::CLAMP_VELOCITY);
+                    to_w.add_to(outb, input::CLAMP_ANGULAR_VELOCITY);
+                } else {
+                    let ob = &mut out[node(b)];
+                    to_q.add_to(ob, X2);
+                    to_w.add_to(ob, X4);
+                }
             }
         }
         // Velocity nodes: gyroscopic blocks, distributed ports, air drag.
@@ -395,22 +368,23 @@ impl RodGrid {
             let oj = &mut out[node(j)];
             let q = V3::load(zj, X2);
             let w = V3::load(zj, X4);
+            let g = l.velocity_weight[j - 1];
             let d = input::DISTRIBUTED + 6 * (j - 1);
             if skew {
                 let x4 = V3::load(xj, X4);
                 let w_coef = x4.diag(self.inv_rho_i[j - 1]);
                 // -rho A (w x q) and x4 x w
-                (-w_coef.cross(q).scale(self.rho_a[j - 1])).add_to(oj, X2);
+                (-w_coef.cross(q).scale(l.rho_a[j - 1])).add_to(oj, X2);
                 x4.cross(w).add_to(oj, X4);
                 let (zd, od) = (&zb[d..d + 6], &mut outb[d..d + 6]);
                 V3::load(zd, 0).add_to(oj, X2);
                 V3::load(zd, 3).add_to(oj, X4);
-                (-q).add_to(od, 0);
-                (-w).add_to(od, 3);
+                (-q.scale(g)).add_to(od, 0);
+                (-w.scale(g)).add_to(od, 3);
             }
             if damp && self.drag > 0.0 {
                 let f = q.scale(self.drag);
-                dissipation += q.dot(f);
+                dissipation += q.dot(f).scale(g);
                 (-f).add_to(oj, X2);
             }
         }
@@ -419,10 +393,11 @@ impl RodGrid {
 }
 
 impl RodGrid {
-    /// The operator `part` at state `x` assembled as a dense matrix on the extended effort
-    /// vector `[interior efforts; boundary efforts]` (size `state_dim + input_dim`): for
-    /// [`Part::Skew`] this is $\begin{pmatrix} J & g \\ -g^T & 0 \end{pmatrix}$, for
-    /// [`Part::Dissipative`] it is $-R$ (R acting on the velocities including the clamp's).
+    /// The operator `part` at state `x` in its weighted form, assembled as a dense matrix on
+    /// the extended effort vector `[interior efforts; boundary efforts]` (size `state_dim +
+    /// input_dim`; interior rows times their weights $\mathcal W$): for [`Part::Skew`] this is
+    /// $\begin{pmatrix} S & g \\ -g^T & 0 \end{pmatrix}$ with $S$ skew, for
+    /// [`Part::Dissipative`] it is $-D$ (D acting on the velocities including the clamp's).
     /// For tests and analysis; the simulation never forms it.
     pub fn assemble(&self, x: &[f64], part: Part) -> Vec<Vec<f64>> {
         let ni = self.state_dim();
@@ -439,6 +414,9 @@ impl RodGrid {
                 zb[c - ni] = 1.0;
             }
             self.apply(x, &z, &zb, part, &mut out, &mut outb);
+            for (o, w) in out.iter_mut().zip(&self.row_weight) {
+                *o *= w;
+            }
             cols.push([out.as_slice(), outb.as_slice()].concat());
             if c < ni {
                 z[c] = 0.0;
@@ -460,8 +438,7 @@ impl PortHamiltonian for RodGrid {
         input::DISTRIBUTED + 6 * self.n
     }
     fn half_bandwidth(&self) -> usize {
-        // velocity rows of node k reach the velocity columns of nodes k-1, k+1 through R
-        2 * 6 + 5
+        self.half_bandwidth
     }
     fn hessian_diagonal(&self) -> &[f64] {
         &self.q_diag
@@ -485,7 +462,7 @@ impl PortHamiltonian for RodGrid {
     fn port_state_support(&self, port: usize) -> std::ops::Range<usize> {
         let n = STATES_PER_NODE * self.n;
         match port {
-            0 => 0..STATES_PER_NODE,
+            0 => 0..STATES_PER_NODE * self.scheme.nodes_per_cell(),
             1 => n - STATES_PER_NODE..n,
             _ => 0..n,
         }
@@ -497,8 +474,8 @@ impl PortHamiltonian for RodGrid {
             self.apply(x, e, u, Part::Full, xdot, y)
         });
         for v in y.iter_mut() {
-            *v = v.scale(-self.h);
+            *v = v.scale(-1.0);
         }
-        d.scale(self.h)
+        d
     }
 }

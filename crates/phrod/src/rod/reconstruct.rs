@@ -70,7 +70,7 @@ pub fn tip_position_row(grid: &RodGrid, x: &[f64], axis: usize) -> Vec<f64> {
 /// Strains at the tip from the tip loads in the local frame:
 /// $v_{n+1} = v^* + K_{se}^{-1} N_{tip}$, $u_{n+1} = u^* + K_{bt}^{-1} M_{tip}$.
 pub fn tip_strains<T: Real>(grid: &RodGrid, tip_force: V3<T>, tip_moment: V3<T>) -> (V3<T>, V3<T>) {
-    let (kse, kbt) = grid.cell_stiffness(grid.cells() + 1);
+    let (kse, kbt) = grid.cell_stiffness(grid.nodes() + 1);
     let rod = grid.rod();
     (
         V3::cst(rod.rest_shear) + tip_force.diag(kse.map(|k| 1.0 / k)),
@@ -87,6 +87,18 @@ pub fn march<T: Real>(
     base: &BasePose,
     mut visit: impl FnMut(usize, V3<T>, &M3<T>),
 ) {
+    if grid.reference_element().is_some() {
+        let mut phi = M3::<T>::cst(base.rotation);
+        let mut p = V3::<T>::cst(base.position);
+        visit(0, p, &phi);
+        for (i, (r, t)) in mixed_steps(grid, x).iter().enumerate() {
+            p = p + phi.apply(*t);
+            phi = phi.mul(r);
+            visit(i + 1, p, &phi);
+        }
+        visit(grid.nodes() + 1, p, &phi);
+        return;
+    }
     let h = grid.spacing();
     let rod = grid.rod();
     let v_star = V3::<T>::cst(rod.rest_shear);
@@ -94,7 +106,7 @@ pub fn march<T: Real>(
     let mut phi = M3::<T>::cst(base.rotation);
     let mut p = V3::<T>::cst(base.position);
     visit(0, p, &phi);
-    for k in 1..=grid.cells() {
+    for k in 1..=grid.nodes() {
         let b = STATES_PER_NODE * (k - 1);
         let v = v_star + V3::load(x, b + X1);
         let u = u_star + V3::load(x, b + X3);
@@ -112,7 +124,38 @@ pub fn march<T: Real>(
     let quarter = phi.mul(&e_quarter);
     p = p + quarter.apply(v_tip).scale(tip_len);
     phi = quarter.mul(&e_quarter);
-    visit(grid.cells() + 1, p, &phi);
+    visit(grid.nodes() + 1, p, &phi);
+}
+
+/// The rigid motions (rotation, translation in the frame at its start) of the stretches
+/// between consecutive velocity nodes of mixed elements, one Magnus step each.
+fn mixed_steps<T: Real>(grid: &RodGrid, x: &[T]) -> Vec<(M3<T>, V3<T>)> {
+    let re = grid.reference_element().expect("mixed elements");
+    let k = re.degree();
+    let rod = grid.rod();
+    let v_star = V3::<T>::cst(rod.rest_shear);
+    let u_star = V3::<T>::cst(rod.rest_curvature);
+    let c = 3f64.sqrt() / 12.0;
+    let mut steps = Vec::with_capacity(grid.nodes());
+    for (e, &(_, len)) in grid.elements().iter().enumerate() {
+        let at = |weights: &[f64]| {
+            let (mut v, mut u) = (v_star, u_star);
+            for (a, &w) in weights.iter().enumerate() {
+                let b = STATES_PER_NODE * (k * e + a);
+                v = v + V3::load(x, b + X1).scale(w);
+                u = u + V3::load(x, b + X3).scale(w);
+            }
+            (v, u)
+        };
+        for (fraction, [w1, w2]) in &re.magnus {
+            let hs = fraction * len;
+            let ((v1, u1), (v2, u2)) = (at(w1), at(w2));
+            let theta = (u1 + u2).scale(0.5 * hs) + u1.cross(u2).scale(c * hs * hs);
+            let rho = (v1 + v2).scale(0.5 * hs) + (u1.cross(v2) - u2.cross(v1)).scale(c * hs * hs);
+            steps.push(M3::exp_se3(theta, rho));
+        }
+    }
+    steps
 }
 
 /// The shape of state `x` with the tip loads `tip_force`, `tip_moment` (local frame) acting.
@@ -123,7 +166,7 @@ pub fn reconstruct(
     tip_moment: [f64; 3],
     base: &BasePose,
 ) -> Shape {
-    let n = grid.cells();
+    let n = grid.nodes();
     let mut shape = Shape {
         s: Vec::with_capacity(n + 2),
         positions: Vec::with_capacity(n + 2),
@@ -159,6 +202,13 @@ fn tip_from_strains<T: Real>(
     tip: (V3<T>, V3<T>),
     base: &BasePose,
 ) -> V3<T> {
+    if grid.reference_element().is_some() {
+        let mut sum = V3::<T>::zero();
+        for (r, t) in mixed_steps(grid, x).iter().rev() {
+            sum = *t + r.apply(sum);
+        }
+        return V3::<T>::cst(base.position) + M3::<T>::cst(base.rotation).apply(sum);
+    }
     let h = grid.spacing();
     let rod = grid.rod();
     let v_star = V3::<T>::cst(rod.rest_shear);
@@ -168,7 +218,7 @@ fn tip_from_strains<T: Real>(
     let mut sum = M3::exp_so3(u_tip.scale(0.5 * tip_len))
         .apply(v_tip)
         .scale(tip_len);
-    for k in (1..=grid.cells()).rev() {
+    for k in (1..=grid.nodes()).rev() {
         let b = STATES_PER_NODE * (k - 1);
         let v = v_star + V3::load(x, b + X1);
         let u = u_star + V3::load(x, b + X3);

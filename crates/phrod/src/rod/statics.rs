@@ -94,7 +94,7 @@ fn residual<T: Real>(
     base: &BasePose,
     out: &mut [T],
 ) {
-    let n = grid.cells();
+    let n = grid.nodes();
     let ns = STATES_PER_NODE * n;
     let mut x = vec![T::cst(0.0); ns];
     for k in 0..n {
@@ -131,11 +131,11 @@ fn residual<T: Real>(
     let mut rates = vec![T::cst(0.0); ns];
     let mut outb = vec![T::cst(0.0); grid.input_dim()];
     grid.apply(&x, &e, &zb, Part::Skew, &mut rates, &mut outb);
-    let h = grid.spacing();
     for k in 0..n {
+        let g = grid.velocity_weight(k + 1);
         for i in 0..3 {
-            out[6 * k + i] = rates[STATES_PER_NODE * k + X2 + i].scale(h);
-            out[6 * k + 3 + i] = rates[STATES_PER_NODE * k + X4 + i].scale(h);
+            out[6 * k + i] = rates[STATES_PER_NODE * k + X2 + i].scale(g);
+            out[6 * k + 3 + i] = rates[STATES_PER_NODE * k + X4 + i].scale(g);
         }
     }
     let tip_frame = frames[n + 1];
@@ -164,7 +164,7 @@ pub fn solve_statics(
             return Err(StaticError::NotFinite { field });
         }
     }
-    let n = grid.cells();
+    let n = grid.nodes();
     let m = 6 * n + 6;
     let length = grid.rod().length;
     let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
@@ -261,7 +261,7 @@ pub fn dead_load_input(grid: &RodGrid, x: &[f64], loads: &StaticLoads, u: &mut [
     u[input::TIP_FORCE..input::TIP_FORCE + 3].copy_from_slice(f.as_slice());
     u[input::TIP_MOMENT..input::TIP_MOMENT + 3].copy_from_slice(m.as_slice());
     let g = nalgebra::Vector3::from(loads.gravity);
-    for j in 1..=grid.cells() {
+    for j in 1..=grid.nodes() {
         let local = shape.frames[j].transpose() * g * grid.mass_density(j);
         let at = input::DISTRIBUTED + 6 * (j - 1);
         u[at..at + 3].copy_from_slice(local.as_slice());

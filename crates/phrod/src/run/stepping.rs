@@ -231,6 +231,7 @@ impl Records {
             status,
             model: scenario.model,
             cells: scenario.cells,
+            scheme: scenario.scheme,
             dt_s: scenario.dt,
             dt_auto: scenario.dt_auto.clone(),
             steps: stats.steps,

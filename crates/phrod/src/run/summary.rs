@@ -103,6 +103,8 @@ pub struct RunSummary {
     pub model: crate::scenario::ModelKind,
     /// Cells.
     pub cells: usize,
+    /// The discretization in space: "staggered" (order 2) or "mixed_p2" (order 4).
+    pub scheme: crate::rod::Scheme,
     /// Time step, s.
     pub dt_s: f64,
     /// How the step was chosen when `time.dt_s = "auto"`: the limiting mode or drive and

@@ -154,8 +154,10 @@ pub struct Scenario {
     pub description: String,
     /// The rod.
     pub rod: Rod,
-    /// Number of cells.
+    /// Number of cells (elements of the mixed scheme).
     pub cells: usize,
+    /// The discretization in space (`[discretization] order`).
+    pub scheme: crate::rod::Scheme,
     /// Simulated time, s.
     pub duration: f64,
     /// Time step, s.
@@ -375,7 +377,15 @@ impl Scenario {
 
     /// The discretized rod of this scenario.
     pub fn grid(&self) -> RodGrid {
-        RodGrid::new(self.rod.clone(), self.cells).expect("validated on construction")
+        RodGrid::with_scheme(self.rod.clone(), self.cells, self.scheme)
+            .expect("validated on construction")
+    }
+
+    /// Nodes of the grid (strain points and velocity nodes each): the cells times the
+    /// scheme's nodes per cell. The cost of a step and the size of a modal analysis grow with
+    /// them.
+    pub fn nodes(&self) -> usize {
+        self.cells * self.scheme.nodes_per_cell()
     }
 
     /// The open-loop drive, if its voltages are scheduled functions of time that a step may
@@ -440,14 +450,17 @@ impl Scenario {
                 format!("gives more than {MAX_STEPS:.0e} time steps: shorten the run or {remedy}"),
             ));
         }
-        if steps * self.cells as f64 > MAX_CELL_STEPS as f64 {
+        // a cell of the mixed scheme holds two nodes: the work of two staggered cells
+        let nodes = self.nodes() as f64;
+        if steps * nodes > MAX_CELL_STEPS as f64 {
             return Err(field_err(
                 "time.duration_s",
                 format!(
-                    "{} (with {dt} and {} cells: {:.3e} cell-steps)",
+                    "{} (with {dt} and {} cells of {} nodes each: {:.3e} cell-steps)",
                     self.duration,
                     self.cells,
-                    steps * self.cells as f64
+                    self.scheme.nodes_per_cell(),
+                    steps * nodes
                 ),
                 format!(
                     "gives more than {MAX_CELL_STEPS:.0e} cells times steps (about 80 s of computing): shorten the run, {remedy} or use fewer cells"
@@ -468,12 +481,13 @@ impl Scenario {
                 format!("must be a whole number from 1 to {MAX_CELLS}"),
             ));
         }
+        RodGrid::with_scheme(self.rod.clone(), self.cells, self.scheme)?;
         if let Some(d) = &self.drive {
             // (a program may have changed the tube since it was read)
             d.tube.validate()?;
         }
         if let ModelKind::Reduced { .. } = self.model {
-            if self.cells > crate::plant::MAX_MODAL_CELLS || self.drive.is_none() {
+            if self.nodes() > crate::plant::MAX_MODAL_CELLS || self.drive.is_none() {
                 return Err(field_err(
                     "model.kind",
                     quoted("reduced"),

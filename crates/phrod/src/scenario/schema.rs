@@ -444,6 +444,7 @@ pub struct RawDamping {
 #[allow(missing_docs)]
 pub struct RawDiscretization {
     pub cells: Option<i64>,
+    pub order: Option<i64>,
 }
 
 /// `[time]`.

@@ -39,7 +39,9 @@ impl Scenario {
             20,
             1..=MAX_CELLS,
         )?;
-        RodGrid::new(rod.clone(), cells)?;
+        let order = count("discretization.order", raw.discretization.order, 2, 1..=64)?;
+        let scheme = crate::rod::Scheme::from_order(order)?;
+        RodGrid::with_scheme(rod.clone(), cells, scheme)?;
         let time = time_settings(&raw.time)?;
         let initial = preload(&raw.initial)?;
         let drive = drive(&raw, &initial, base_dir)?;
@@ -58,6 +60,7 @@ impl Scenario {
             description: raw.description.unwrap_or_default(),
             rod,
             cells,
+            scheme,
             duration: time.duration,
             dt: time.dt,
             dt_auto: None,
@@ -87,7 +90,7 @@ impl Scenario {
                 .map(|i| section::imaging(i, base_dir))
                 .transpose()?,
         };
-        scenario.model = model_kind(raw.model.as_ref(), cells)?;
+        scenario.model = model_kind(raw.model.as_ref(), scenario.nodes())?;
         scenario.align_regulator()?;
         if time.auto {
             scenario.choose_step(time.max_bias, time.auto_modes)?;
@@ -397,9 +400,9 @@ fn solver(raw: &schema::RawSolver) -> Result<(MidpointSettings, StaticSettings),
 }
 
 /// `[model]`: the full model, or the reduced one with its modes per plane (at most
-/// `discretization.cells / 2`, the bending modes per plane the grid resolves); its piezo and
-/// cell count are checked by [`Scenario::check`].
-fn model_kind(raw: Option<&schema::RawModel>, cells: usize) -> Result<ModelKind, ScenarioError> {
+/// the grid's nodes / 2, the bending modes per plane the grid resolves: `discretization.cells
+/// / 2` on the staggered grid); its piezo and cell count are checked by [`Scenario::check`].
+fn model_kind(raw: Option<&schema::RawModel>, nodes: usize) -> Result<ModelKind, ScenarioError> {
     let Some(raw) = raw else {
         return Ok(ModelKind::Full);
     };
@@ -414,14 +417,14 @@ fn model_kind(raw: Option<&schema::RawModel>, cells: usize) -> Result<ModelKind,
         },
         schema::ModelChoice::Reduced => {
             let modes = count("model.modes", raw.modes, 3, 1..=MAX_CELLS / 2)?;
-            if modes > cells / 2 {
+            if modes > nodes / 2 {
                 return Err(field_err(
                     "model.modes",
                     modes,
-                    if cells < 2 {
+                    if nodes < 2 {
                         "needs at least 2 cells"
                     } else {
-                        "must not exceed discretization.cells / 2 (the bending modes per plane the grid resolves)"
+                        "must not exceed the grid's nodes / 2 (discretization.cells / 2 on the staggered grid, cells at order 4): the bending modes per plane the grid resolves"
                     },
                 ));
             }

@@ -4,7 +4,7 @@
 use super::{Simulation, SimulationError};
 use crate::actuator::PiezoTube;
 use crate::integrate::MidpointSettings;
-use crate::rod::{Rod, StaticLoads};
+use crate::rod::{Rod, Scheme, StaticLoads};
 use crate::scenario::{Drive, Preload, Scenario, ScenarioError};
 use crate::signal::Signal;
 
@@ -15,6 +15,7 @@ use crate::signal::Signal;
 pub struct SimulationBuilder {
     rod: Rod,
     cells: usize,
+    scheme: Scheme,
     dt: f64,
     tube: Option<PiezoTube>,
     voltage: [Signal; 2],
@@ -29,6 +30,7 @@ impl SimulationBuilder {
         Self {
             rod,
             cells: 20,
+            scheme: Scheme::Staggered,
             dt: 1e-4,
             tube: None,
             voltage: [Signal::ZERO, Signal::ZERO],
@@ -40,6 +42,11 @@ impl SimulationBuilder {
     /// Number of cells.
     pub fn cells(mut self, cells: usize) -> Self {
         self.cells = cells;
+        self
+    }
+    /// The discretization in space (the staggered grid by default).
+    pub fn scheme(mut self, scheme: Scheme) -> Self {
+        self.scheme = scheme;
         self
     }
     /// Time step, s.
@@ -93,6 +100,7 @@ impl SimulationBuilder {
             description: String::new(),
             rod: self.rod,
             cells: self.cells,
+            scheme: self.scheme,
             duration: self.dt,
             dt: self.dt,
             dt_auto: None,
