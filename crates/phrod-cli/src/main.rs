@@ -305,6 +305,9 @@ enum Command {
         /// Fewer steps (a quick look, noisier).
         #[arg(long)]
         quick: bool,
+        /// Only the work-precision table (both schemes, both integrators).
+        #[arg(long)]
+        precision: bool,
     },
 }
 
@@ -475,7 +478,11 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             unit,
         } => commands::identify::synthesize(&scenario, &out, &signals, noise, seed, &unit),
         Command::Reproduce { out } => commands::reproduce::run(&out),
-        Command::Bench { json, quick } => commands::bench::run(json, quick),
+        Command::Bench {
+            json,
+            quick,
+            precision,
+        } => commands::bench::run(json, quick, precision),
         Command::Sweep {
             action:
                 Some(SweepAction::Merge {

@@ -216,8 +216,19 @@ fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
     })
 }
 
-/// Run the benchmark cases and print the table (or JSON).
-pub fn run(json: bool, quick: bool) -> Result<()> {
+/// Run the benchmark cases and print the table (or JSON); `precision`: only the
+/// work-precision table.
+pub fn run(json: bool, quick: bool, precision: bool) -> Result<()> {
+    if precision {
+        let precision = work_precision(quick)?;
+        if json {
+            let all = serde_json::json!({ "work_precision": precision });
+            crate::ui::outln!("{}", serde_json::to_string_pretty(&all)?);
+        } else {
+            print_precision(&precision);
+        }
+        return Ok(());
+    }
     let k = if quick { 0.2 } else { 1.0 };
     let runs = if quick { 1 } else { 5 };
     let mut cases = scenario_cases(k, runs)?;
@@ -481,42 +492,54 @@ fn print_kernels(kernels: &[Kernel]) {
 /// The work-precision table and each method's cheapest 99 % fit.
 fn print_precision(precision: &[WorkPoint]) {
     crate::ui::outln!(
-        "\nwork against precision: the undamped fiber released from 10 um, 0.1 s, against the Euler-Bernoulli modal solution"
+        "\nwork against precision: the undamped fiber released from 10 um, 0.1 s, against the Euler-Bernoulli modal solution and against the converged rod (mixed elements, gauss4, the finest grid and step: shear and rotary inertia included)"
     );
     crate::ui::outln!(
-        "{:>9} {:>6} {:>9} {:>10} {:>12} {:>14}",
+        "{:>9} {:>9} {:>6} {:>7} {:>9} {:>10} {:>10} {:>12} {:>14}",
+        "scheme",
         "method",
         "cells",
+        "states",
         "dt_s",
-        "fit_%",
+        "fit_EB_%",
+        "fit_rod_%",
         "f1_error_%",
         "wall_s/sim_s"
     );
     for p in precision {
         crate::ui::outln!(
-            "{:>9} {:>6} {:>9.1e} {:>10.4} {:>+12.4} {:>14.4}",
+            "{:>9} {:>9} {:>6} {:>7} {:>9.1e} {:>10.4} {:>10.4} {:>+12.4} {:>14.4}",
+            p.scheme,
             p.method,
             p.cells,
+            p.states,
             p.dt_s,
             p.fit_percent,
+            p.fit_rod_percent,
             p.f1_error_percent,
             p.wall_per_simulated_second
         );
     }
-    // the cheapest point of each method at a 99 % fit
-    for method in ["midpoint", "gauss4"] {
-        if let Some(best) = precision
-            .iter()
-            .filter(|p| p.method == method && p.fit_percent >= 99.0)
-            .min_by(|a, b| {
-                a.wall_per_simulated_second
-                    .total_cmp(&b.wall_per_simulated_second)
-            })
-        {
-            crate::ui::outln!(
-                "cheapest 99 % fit, {method}: n = {}, dt = {:.1e} s, {:.3} s of wall per simulated second",
-                best.cells, best.dt_s, best.wall_per_simulated_second
-            );
+    // the cheapest point of each scheme and method at a 99 % and a 99.9 % fit
+    for fit in [99.0, 99.9] {
+        for scheme in ["staggered", "mixed_p2"] {
+            for method in ["midpoint", "gauss4"] {
+                if let Some(best) = precision
+                    .iter()
+                    .filter(|p| {
+                        p.scheme == scheme && p.method == method && p.fit_rod_percent >= fit
+                    })
+                    .min_by(|a, b| {
+                        a.wall_per_simulated_second
+                            .total_cmp(&b.wall_per_simulated_second)
+                    })
+                {
+                    crate::ui::outln!(
+                        "cheapest {fit} % fit to the converged rod, {scheme} {method}: n = {} ({} states), dt = {:.1e} s, {:.3} s of wall per simulated second",
+                        best.cells, best.states, best.dt_s, best.wall_per_simulated_second
+                    );
+                }
+            }
         }
     }
 }
@@ -613,12 +636,18 @@ fn sweep_scaling(points: usize) -> Result<SweepBench> {
 /// One point of the work-precision table.
 #[derive(serde::Serialize)]
 struct WorkPoint {
+    /// `staggered` (order 2) or `mixed_p2` (order 4).
+    scheme: &'static str,
     /// `midpoint` or `gauss4`.
     method: &'static str,
     cells: usize,
+    /// States of the rod.
+    states: usize,
     dt_s: f64,
     /// Fit of the tip's x displacement to the Euler-Bernoulli release over 0.1 s, percent.
     fit_percent: f64,
+    /// Fit to the converged rod's release (shear and rotary inertia included), percent.
+    fit_rod_percent: f64,
     /// The first bending frequency the run has (discrete model, the method's warp) against
     /// Euler-Bernoulli's, percent.
     f1_error_percent: f64,
@@ -626,49 +655,89 @@ struct WorkPoint {
     wall_per_simulated_second: f64,
 }
 
-/// The undamped fiber released from a 10 um tip deflection over 0.1 s at n cells and step
-/// dt, against the Euler-Bernoulli modal solution (10 modes).
+/// The undamped fiber released from a 10 um tip deflection over 0.1 s on `cells` cells of
+/// `scheme` with `method` and step `dt`: the scenario, the run's summary, the sample times and
+/// the tip's x displacement.
+fn release(
+    scheme: phrod::rod::Scheme,
+    cells: usize,
+    method: phrod::integrate::Method,
+    dt: f64,
+) -> Result<(Scenario, phrod::run::RunSummary, Vec<f64>, Vec<f64>)> {
+    let base = concat!(
+        "[rod]\npreset = \"paper_fiber\"\n[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n",
+        "[output]\nrecord_every = 1\nshape_snapshots = 0\n"
+    );
+    let mut s = scenario("work-precision", base, cells, dt, 0.1)?;
+    s.scheme = scheme;
+    s.solver.method = method;
+    s.check()?;
+    let mut rec = Recorder::default();
+    let summary = phrod::run::run(&s, &mut rec, &RunOptions::UNCHECKED)?;
+    let times = rec.samples.iter().map(|p| p.time).collect();
+    let y = rec.samples.iter().map(|p| p.tip[0]).collect();
+    Ok((s, summary, times, y))
+}
+
+/// The work-precision table: the release of [`release`] at n cells of each scheme and step
+/// dt, against the Euler-Bernoulli modal solution (10 modes) and against the converged rod
+/// (mixed elements at the most elements and the smallest step, gauss4), whose shear and
+/// rotary inertia Euler-Bernoulli leaves out.
 fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
-    let cells: &[usize] = if quick { &[10, 40] } else { &[10, 20, 40, 80] };
+    use phrod::integrate::Method;
+    use phrod::rod::Scheme;
+    let grids: &[(Scheme, &[usize])] = if quick {
+        &[(Scheme::Staggered, &[10, 40]), (Scheme::MixedP2, &[5, 10])]
+    } else {
+        &[
+            (Scheme::Staggered, &[10, 20, 40, 80]),
+            (Scheme::MixedP2, &[3, 5, 10, 20]),
+        ]
+    };
     let steps: &[f64] = if quick {
         &[1e-4, 2.5e-5]
     } else {
         &[4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5]
     };
-    use phrod::integrate::Method;
-    let base = concat!(
-        "[rod]\npreset = \"paper_fiber\"\n[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n",
-        "[output]\nrecord_every = 1\nshape_snapshots = 0\n"
-    );
+    let finest = steps[steps.len() - 1];
+    let most = grids[1].1[grids[1].1.len() - 1];
+    let (_, _, _, converged) = release(Scheme::MixedP2, 2 * most, Method::Gauss4, finest)?;
     let mut out = Vec::new();
-    for &n in cells {
+    for (&n, scheme) in grids
+        .iter()
+        .flat_map(|(scheme, cells)| cells.iter().map(move |n| (n, *scheme)))
+    {
         // the discrete model's first frequency does not depend on the step
-        let f1 =
-            phrod::analysis::modes(&scenario("work-precision", base, n, steps[0], 0.1)?, false)?
-                .first()
-                .map_or(f64::NAN, |m| m.frequency_hz);
+        let (s, ..) = release(scheme, n, Method::Midpoint, steps[0])?;
+        let f1 = phrod::analysis::modes(&s, false)?
+            .first()
+            .map_or(f64::NAN, |m| m.frequency_hz);
         for (method, &dt) in [Method::Midpoint, Method::Gauss4]
             .into_iter()
             .flat_map(|m| steps.iter().map(move |dt| (m, dt)))
         {
-            let mut s = scenario("work-precision", base, n, dt, 0.1)?;
-            s.solver.method = method;
-            let mut rec = Recorder::default();
-            let summary = phrod::run::run(&s, &mut rec, &RunOptions::UNCHECKED)?;
+            let (s, summary, times, y) = release(scheme, n, method, dt)?;
             let rod = &s.rod;
-            let times: Vec<f64> = rec.samples.iter().map(|p| p.time).collect();
-            let y: Vec<f64> = rec.samples.iter().map(|p| p.tip[0]).collect();
             // the Euler-Bernoulli tip force that holds 10 um: P = 3 EI delta / L^3
             let ei = rod.youngs_modulus * rod.second_moments[0].min(rod.second_moments[1]);
             let force = 3.0 * ei * 10e-6 / rod.length.powi(3);
             let reference = phrod::rod::reference::cantilever_release_tip(rod, force, 10, &times);
+            // the converged run at the same times (every step is a whole multiple of the finest)
+            let stride = (dt / finest).round() as usize;
+            let rod_reference: Vec<f64> = converged.iter().step_by(stride).copied().collect();
             let warped = phrod::integrate::discrete_hz(method, f1, dt);
             let f1_eb = rod.first_bending_frequency_hz();
             out.push(WorkPoint {
+                scheme: s.scheme.name(),
                 method: method.name(),
                 cells: n,
+                states: 12 * s.nodes(),
                 dt_s: dt,
                 fit_percent: phrod::rod::reference::fit_percent(&y, &reference),
+                fit_rod_percent: phrod::rod::reference::fit_percent(
+                    &y,
+                    &rod_reference[..y.len().min(rod_reference.len())],
+                ),
                 f1_error_percent: 100.0 * (warped / f1_eb - 1.0),
                 wall_per_simulated_second: summary.wall_seconds / summary.simulated_seconds,
             });
