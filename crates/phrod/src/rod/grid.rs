@@ -238,8 +238,12 @@ impl RodGrid {
             .zip(e.chunks_exact_mut(node))
             .enumerate()
         {
-            let (kse, kbt, inv_a, inv_i) =
-                (&l.k_se[k], &l.k_bt[k], self.inv_rho_a[k], &self.inv_rho_i[k]);
+            let (kse, kbt, inv_a, inv_i) = (
+                &l.k_se[k],
+                &l.k_bt[k],
+                self.inv_rho_a[k],
+                &self.inv_rho_i[k],
+            );
             for i in 0..3 {
                 ek[X1 + i] = xk[X1 + i].scale(kse[i]);
                 ek[X3 + i] = xk[X3 + i].scale(kbt[i]);

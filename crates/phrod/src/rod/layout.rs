@@ -135,7 +135,8 @@ fn staggered(rod: &Rod, n: usize) -> Layout {
         l.k_bt.push(kbt);
         l.b_se.push(bse);
         l.b_bt.push(bbt);
-        l.strain_s.push(if k > n { length } else { (k as f64 - 0.5) * h });
+        l.strain_s
+            .push(if k > n { length } else { (k as f64 - 0.5) * h });
         l.stencils.push(if k <= n {
             Stencil {
                 first: k - 1,
@@ -298,7 +299,11 @@ fn mixed(rod: &Rod, cells: usize, re: &ReferenceElement) -> Result<Layout, GridE
         }
     }
     // the free end: velocity node n, whose row takes the tip loads (weight 1)
-    let tip = rod.local(inside(elements[cells - 1].0, elements[cells - 1].1, rod.length));
+    let tip = rod.local(inside(
+        elements[cells - 1].0,
+        elements[cells - 1].1,
+        rod.length,
+    ));
     let (bse, bbt) = damping_of(rod, tip.k_se, tip.k_bt);
     l.strain_s.push(rod.length);
     l.k_se.push(tip.k_se);

@@ -40,7 +40,6 @@ pub enum GridError {
     },
 }
 
-
 /// The spatial discretization, chosen by `[discretization] order`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -179,14 +178,32 @@ mod tests {
         let e = ReferenceElement::p2();
         for p in 0..=3 {
             let exact = 1.0 / (p as f64 + 1.0);
-            let g: f64 = e.gauss.iter().zip(&e.gauss_weights).map(|(x, w)| w * x.powi(p)).sum();
-            let l: f64 = e.lobatto.iter().zip(&e.lobatto_weights).map(|(x, w)| w * x.powi(p)).sum();
-            assert!((g - exact).abs() < 1e-15 && (l - exact).abs() < 1e-15, "{p}");
+            let g: f64 = e
+                .gauss
+                .iter()
+                .zip(&e.gauss_weights)
+                .map(|(x, w)| w * x.powi(p))
+                .sum();
+            let l: f64 = e
+                .lobatto
+                .iter()
+                .zip(&e.lobatto_weights)
+                .map(|(x, w)| w * x.powi(p))
+                .sum();
+            assert!(
+                (g - exact).abs() < 1e-15 && (l - exact).abs() < 1e-15,
+                "{p}"
+            );
         }
         for (a, &x) in e.gauss.iter().enumerate() {
             assert!((e.value[a].iter().sum::<f64>() - 1.0).abs() < 1e-15);
             assert!(e.slope[a].iter().sum::<f64>().abs() < 1e-14);
-            let sq: f64 = e.lobatto.iter().zip(&e.slope[a]).map(|(n, d)| n * n * d).sum();
+            let sq: f64 = e
+                .lobatto
+                .iter()
+                .zip(&e.slope[a])
+                .map(|(n, d)| n * n * d)
+                .sum();
             assert!((sq - 2.0 * x).abs() < 1e-14);
         }
     }
