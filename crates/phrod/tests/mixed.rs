@@ -158,9 +158,9 @@ fn the_mixed_operator_is_skew_and_its_dissipation_psd() {
     assert!(worst <= 1e-15 * max, "{worst:e} of {max:e}");
     let neg_d = grid.assemble(&x, Part::Dissipative);
     let max = neg_d.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-    for a in 0..neg_d.len() {
-        for b in 0..neg_d.len() {
-            assert!((neg_d[a][b] - neg_d[b][a]).abs() <= 1e-15 * max);
+    for (a, row) in neg_d.iter().enumerate() {
+        for (b, v) in row.iter().enumerate() {
+            assert!((v - neg_d[b][a]).abs() <= 1e-15 * max);
         }
     }
     for seed in 0..20 {
