@@ -122,6 +122,10 @@ enum Command {
         /// Output folder.
         #[arg(long, short = 'o', default_value = "out")]
         out: PathBuf,
+        /// Override a key of every figure's scenario by its dotted path (repeatable), e.g.
+        /// `--set discretization.order=4` to reproduce every figure on the mixed elements.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Frequency response (Bode) of tip and piezo per volt, and the coupled modes.
     #[command(
@@ -477,7 +481,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             seed,
             unit,
         } => commands::identify::synthesize(&scenario, &out, &signals, noise, seed, &unit),
-        Command::Reproduce { out } => commands::reproduce::run(&out),
+        Command::Reproduce { out, set } => commands::reproduce::run(&out, &overrides(&set)?),
         Command::Bench {
             json,
             quick,

@@ -538,18 +538,16 @@ fn a_run_into_an_old_folder_does_not_mix_two_runs() {
     assert!(out.join("tip_displacement.png").exists());
     assert!(out.join("notes.txt").exists());
 }
-
-/// `phrod reproduce` writes its report and every claim keeps its verdict: the claims where
-/// the physics agrees with the paper stay agreeing, and the documented disagreements
-/// (docs/results.md) stay disagreements, so a change of either shows here.
-#[test]
-fn reproduce_keeps_every_claims_verdict() {
-    let out = tmp("reproduce");
-    let o = phrod()
-        .args(["reproduce", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+/// `phrod reproduce` with `set`: every claim keeps the verdict it has on the staggered grid
+/// (the six the report shows as disagreeing with the paper, each explained there).
+fn reproduce_verdicts(label: &str, set: &[&str]) {
+    let out = tmp(label);
+    let mut cmd = phrod();
+    cmd.args(["reproduce", "--quiet", "--out"]).arg(&out);
+    for s in set {
+        cmd.args(["--set", s]);
+    }
+    let o = cmd.output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("report.html").exists());
     let report: serde_json::Value =
@@ -574,12 +572,26 @@ fn reproduce_keeps_every_claims_verdict() {
             assert_eq!(
                 c["agree"].as_bool().unwrap(),
                 expected,
-                "{id}: {text}: {}",
+                "{label}: {id}: {text}: {}",
                 c["ours"]
             );
         }
     }
     assert!(claims >= 26, "{claims} claims");
+}
+
+/// `phrod reproduce` writes its report and every claim keeps its verdict: the claims where
+/// the physics agrees with the paper stay agreeing, and the documented disagreements
+/// (docs/results.md) stay disagreements, so a change of either shows here.
+#[test]
+fn reproduce_keeps_every_claims_verdict() {
+    reproduce_verdicts("reproduce", &[]);
+}
+
+/// The same on the mixed elements of order 4: every figure's claims keep their verdicts.
+#[test]
+fn reproduce_keeps_every_claims_verdict_on_mixed_elements() {
+    reproduce_verdicts("reproduce-order4", &["discretization.order=4"]);
 }
 
 /// `phrod synthesize` writes a data CSV that `phrod identify` reads: the header in the unit

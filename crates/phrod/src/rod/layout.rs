@@ -27,6 +27,10 @@ pub struct Stencil {
     pub to_rows: [f64; MAX_STENCIL],
     /// $W_a$, m (1 at the free end's boundary point).
     pub weight: f64,
+    /// `to_rows` times `d` and times `avg`: the coefficients of $-A_a^T$ in the velocity rows.
+    pub back_d: [f64; MAX_STENCIL],
+    /// See `back_d`.
+    pub back_avg: [f64; MAX_STENCIL],
 }
 
 /// The nodes of a discretized rod and the coefficients they carry; strain-point vectors have
@@ -72,10 +76,17 @@ impl Layout {
         if cells == 0 {
             return Err(GridError::NoCells { cells });
         }
-        match scheme {
-            Scheme::Staggered => Ok(staggered(rod, cells)),
-            Scheme::MixedP2 => mixed(rod, cells, &ReferenceElement::p2()),
+        let mut layout = match scheme {
+            Scheme::Staggered => staggered(rod, cells),
+            Scheme::MixedP2 => mixed(rod, cells, &ReferenceElement::p2())?,
+        };
+        for st in layout.stencils.iter_mut() {
+            for i in 0..MAX_STENCIL {
+                st.back_d[i] = st.to_rows[i] * st.d[i];
+                st.back_avg[i] = st.to_rows[i] * st.avg[i];
+            }
         }
+        Ok(layout)
     }
 }
 
@@ -145,6 +156,8 @@ fn staggered(rod: &Rod, n: usize) -> Layout {
                 avg: [0.5, 0.5, 0.0],
                 to_rows: [if k == 1 { h } else { 1.0 }, 1.0, 0.0],
                 weight: h,
+                back_d: [0.0; MAX_STENCIL],
+                back_avg: [0.0; MAX_STENCIL],
             }
         } else {
             // the free end's half cell: its rows are the tip port's (weight 1)
@@ -155,6 +168,8 @@ fn staggered(rod: &Rod, n: usize) -> Layout {
                 avg: [tip_arm * h, 0.0, 0.0],
                 to_rows: [1.0 / h, 0.0, 0.0],
                 weight: 1.0,
+                back_d: [0.0; MAX_STENCIL],
+                back_avg: [0.0; MAX_STENCIL],
             }
         });
     }
@@ -278,6 +293,8 @@ fn mixed(rod: &Rod, cells: usize, re: &ReferenceElement) -> Result<Layout, GridE
                 avg: [0.0; MAX_STENCIL],
                 to_rows: [0.0; MAX_STENCIL],
                 weight: w * len,
+                back_d: [0.0; MAX_STENCIL],
+                back_avg: [0.0; MAX_STENCIL],
             };
             for b in 0..=k {
                 st.d[b] = re.slope[a][b] / len;
@@ -317,6 +334,8 @@ fn mixed(rod: &Rod, cells: usize, re: &ReferenceElement) -> Result<Layout, GridE
         avg: [0.0; MAX_STENCIL],
         to_rows: [1.0 / weight[n], 0.0, 0.0],
         weight: 1.0,
+        back_d: [0.0; MAX_STENCIL],
+        back_avg: [0.0; MAX_STENCIL],
     });
     l.velocity_weight = weight[1..].to_vec();
     l.rho_a = (1..=n).map(|j| mass[j] / weight[j]).collect();

@@ -1,11 +1,10 @@
 //! The controlled scanner: Figs. 12 to 17 (set points, spiral, gains, IDA-PBC against PD,
 //! disturbance, ramp).
 
-use super::{run_named, Claim, Figure};
+use super::{run_named, Claim, Figure, Root};
 use crate::commands::run::RunOutput;
 use crate::plot::{self, Plot, Series};
 use anyhow::{Context, Result};
-use std::path::Path;
 
 const FIG12: &str = include_str!("../../../../../examples/paper/fig12_setpoint_2d.toml");
 const FIG13: &str = include_str!("../../../../../examples/paper/fig13_spiral.toml");
@@ -50,7 +49,7 @@ fn tip_series(out: &RunOutput, label: &str, axis: usize) -> Series {
     )
 }
 
-pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
+pub(super) fn control_figures(root: &Root) -> Result<Vec<Figure>> {
     let (fig14, ida) = fig14(root)?;
     Ok(vec![
         fig12(root)?,
@@ -63,9 +62,9 @@ pub(super) fn control_figures(root: &Path) -> Result<Vec<Figure>> {
 }
 
 /// Fig. 12: IDA-PBC to a 2D set point, settling time.
-fn fig12(root: &Path) -> Result<Figure> {
+fn fig12(root: &Root) -> Result<Figure> {
     let dir = root.join("fig12");
-    let o = run_named(FIG12, "fig12_setpoint_2d", &dir, |_| {})?;
+    let o = run_named(root, FIG12, "fig12_setpoint_2d", &dir, |_| {})?;
     let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
     Ok(Figure {
         id: "fig12".into(),
@@ -83,13 +82,14 @@ fn fig12(root: &Path) -> Result<Figure> {
 }
 
 /// Fig. 13: the spiral of eq. 44, and the same with hysteresis and creep in the tube, present and compensated.
-fn fig13(root: &Path) -> Result<Figure> {
+fn fig13(root: &Root) -> Result<Figure> {
     let dir = root.join("fig13");
-    let o = run_named(FIG13, "fig13_spiral", &dir, |_| {})?;
+    let o = run_named(root, FIG13, "fig13_spiral", &dir, |_| {})?;
     let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
     // the same spiral with the literature-typical hysteresis and creep of the Fig. 9 runs in
     // the tube: present, and compensated by the inverse-model feedforward after the controller
-    let nonlinear = phrod::scenario::Scenario::from_toml(FIG09_1HZ, "fig09_sine_1Hz")?
+    let nonlinear = root
+        .scenario(FIG09_1HZ, "fig09_sine_1Hz")?
         .drive
         .map(|d| d.tube)
         .context("the Fig. 9 scenario drives the tube")?;
@@ -110,12 +110,14 @@ fn fig13(root: &Path) -> Result<Figure> {
         }
     };
     let present = run_named(
+        root,
         FIG13,
         "fig13_spiral_hysteresis",
         &dir.join("hysteresis"),
         with_tube(false),
     )?;
     let compensated = run_named(
+        root,
         FIG13,
         "fig13_spiral_compensated",
         &dir.join("compensated"),
@@ -183,7 +185,7 @@ fn fig13(root: &Path) -> Result<Figure> {
 }
 
 /// Fig. 14: 5 um steps at four K~, and K~ = 2000 read literally in N/m; also the K~ = 2000 run, which Fig. 15 compares against.
-fn fig14(root: &Path) -> Result<(Figure, RunOutput)> {
+fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
     let dir = root.join("fig14");
     let mut series = Vec::new();
     let mut settle = Vec::new();
@@ -191,7 +193,7 @@ fn fig14(root: &Path) -> Result<(Figure, RunOutput)> {
     let mut energy = Vec::new();
     let mut outs = Vec::new();
     for (name, text) in FIG14 {
-        let o = run_named(text, name, &dir.join(name), |_| {})?;
+        let o = run_named(root, text, name, &dir.join(name), |_| {})?;
         let m = metrics(&o, 0);
         settle.push(m.settling_time_s.unwrap_or(f64::INFINITY));
         over.push(m.overshoot_percent);
@@ -229,6 +231,7 @@ fn fig14(root: &Path) -> Result<(Figure, RunOutput)> {
     };
     // the literal reading: K~ = 2000 N/m
     let literal = run_named(
+        root,
         FIG14[2].1,
         "fig14_ktilde_2000_literal_N_per_m",
         &dir.join("literal_n_per_m"),
@@ -270,9 +273,9 @@ fn fig14(root: &Path) -> Result<(Figure, RunOutput)> {
 }
 
 /// Fig. 15: PD against IDA-PBC (`ida`, the K~ = 2000 run of Fig. 14) with the same gains.
-fn fig15(root: &Path, ida: &RunOutput) -> Result<Figure> {
+fn fig15(root: &Root, ida: &RunOutput) -> Result<Figure> {
     let dir = root.join("fig15");
-    let pd = run_named(FIG15, "fig15_pd", &dir, |_| {})?;
+    let pd = run_named(root, FIG15, "fig15_pd", &dir, |_| {})?;
     let mut s15 = vec![
         tip_series(ida, "IDA-PBC, K~ = 2000, b~ = 1", 0),
         tip_series(&pd, "PD, K~ = 2000, b~ = 1", 0),
@@ -326,9 +329,9 @@ fn fig15(root: &Path, ida: &RunOutput) -> Result<Figure> {
 }
 
 /// Fig. 16: a set point switch and a disturbance on the tube.
-fn fig16(root: &Path) -> Result<Figure> {
+fn fig16(root: &Root) -> Result<Figure> {
     let dir = root.join("fig16");
-    let o = run_named(FIG16, "fig16_disturbance", &dir, |_| {})?;
+    let o = run_named(root, FIG16, "fig16_disturbance", &dir, |_| {})?;
     let after = |t0: f64, target: f64| -> Option<f64> {
         let tail: Vec<&phrod::simulation::Sample> =
             o.samples.iter().filter(|s| s.time >= t0).collect();
@@ -366,9 +369,9 @@ fn fig16(root: &Path) -> Result<Figure> {
 }
 
 /// Fig. 17: ramp tracking.
-fn fig17(root: &Path) -> Result<Figure> {
+fn fig17(root: &Root) -> Result<Figure> {
     let dir = root.join("fig17");
-    let o = run_named(FIG17, "fig17_ramp", &dir, |_| {})?;
+    let o = run_named(root, FIG17, "fig17_ramp", &dir, |_| {})?;
     let ramp_err = o
         .samples
         .iter()

@@ -1,9 +1,8 @@
 //! The identification examples: the tube from the Fig. 8 step, the fiber damping from the
 //! Fig. 5 releases, on synthetic data.
 
-use super::{say, Claim, Figure};
+use super::{say, Claim, Figure, Root};
 use anyhow::Result;
-use std::path::Path;
 use std::time::Instant;
 
 macro_rules! embed_identify {
@@ -25,12 +24,18 @@ const IDENTIFY_INPUTS: [(&str, &str); 10] = embed_identify!(
     "truth_release_100V.toml"
 );
 
-pub(super) fn identification(root: &Path) -> Result<Figure> {
+pub(super) fn identification(root: &Root) -> Result<Figure> {
     let dir = root.join("identify");
     // the example inputs are embedded, so the report needs no checkout beside the binary
     let base = dir.join("inputs");
     std::fs::create_dir_all(&base)?;
     for (file, text) in IDENTIFY_INPUTS {
+        // the scenarios (models and truths) take the session's changes; the configs do not
+        let text = if file.starts_with("model_") || file.starts_with("truth_") {
+            root.text(text)?
+        } else {
+            text.to_string()
+        };
         std::fs::write(base.join(file), text)?;
     }
     let mut claims = Vec::new();

@@ -1,10 +1,9 @@
 //! Beyond the paper: the image a resonant scan makes (docs/imaging.md), for the
 //! endoscope-class scanner with a symmetric and with a 1 % elliptical fiber.
 
-use super::{run_named, Claim, Figure};
+use super::{run_named, Claim, Figure, Root};
 use anyhow::Result;
 use phrod::imaging::Gray;
-use std::path::Path;
 
 const EXAMPLES: [(&str, &str, &str); 2] = [
     (
@@ -38,14 +37,14 @@ fn montage(images: &[&Gray], zoom: usize) -> Gray {
     m
 }
 
-pub(super) fn imaging(root: &Path) -> Result<Figure> {
+pub(super) fn imaging(root: &Root) -> Result<Figure> {
     let dir = root.join("imaging");
     let mut plots = Vec::new();
     let mut claims = Vec::new();
     let mut energy = Vec::new();
     for (name, title, text) in EXAMPLES {
         let run_dir = dir.join(name);
-        let out = run_named(text, name, &run_dir, |_| {})?;
+        let out = run_named(root, text, name, &run_dir, |_| {})?;
         energy.push((name.to_string(), out.summary.energy.balance_max_rel_error));
         let (Some(i), Some(img)) = (out.summary.imaging.as_ref(), out.images.as_ref()) else {
             anyhow::bail!("{name}: the run made no image");

@@ -10,6 +10,7 @@ use crate::output::write_json;
 use anyhow::{Context, Result};
 use base64::Engine;
 use phrod::run::RunStatus;
+use phrod::scenario::overrides::Override;
 use phrod::scenario::Scenario;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -45,13 +46,45 @@ fn say(msg: &str) {
     crate::ui::progress_line(&format!("[reproduce] {msg}"));
 }
 
+/// The report's output folder (a [`Path`] by deref) and the changes (`--set`) every embedded
+/// scenario takes before it is validated.
+pub(super) struct Root {
+    path: std::path::PathBuf,
+    changes: Vec<Override>,
+}
+
+impl std::ops::Deref for Root {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Root {
+    /// `text` with the session's changes applied.
+    fn text(&self, text: &str) -> Result<String> {
+        Ok(phrod::scenario::overrides::apply(text, &self.changes)?)
+    }
+    /// The scenario `text` with the session's changes, validated.
+    fn scenario(&self, text: &str, name: &str) -> Result<Scenario> {
+        Ok(Scenario::from_toml_with(
+            text,
+            &self.changes,
+            "--set",
+            name,
+            Path::new("."),
+        )?)
+    }
+}
+
 fn run_named(
+    root: &Root,
     text: &str,
     name: &str,
     dir: &Path,
     edit: impl FnOnce(&mut Scenario),
 ) -> Result<RunOutput> {
-    let mut scenario = Scenario::from_toml(text, name)?;
+    let mut scenario = root.scenario(text, name)?;
     edit(&mut scenario);
     std::fs::create_dir_all(dir)?;
     let t = Instant::now();
@@ -134,7 +167,7 @@ fn report(root: &Path, figures: &[Figure], seconds: f64) -> Result<()> {
 /// Run everything into `out`.
 /// The report's groups of figures, in the report's order. They share nothing but the output
 /// folder (each writes its own subfolders), so they run in parallel.
-type Group = fn(&Path) -> Result<Vec<Figure>>;
+type Group = fn(&Root) -> Result<Vec<Figure>>;
 const GROUPS: &[Group] = &[
     |out| Ok(vec![rod::fig03(out)?, rod::fiber(out)?]),
     |out| Ok(vec![scanner::fig05(out)?, scanner::fig08(out)?]),
@@ -148,11 +181,15 @@ const GROUPS: &[Group] = &[
     |out| Ok(vec![imaging::imaging(out)?]),
 ];
 
-pub fn run(out: &Path) -> Result<()> {
+pub fn run(out: &Path, changes: &[Override]) -> Result<()> {
     use rayon::prelude::*;
     let start = Instant::now();
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let groups: Vec<Result<Vec<Figure>>> = GROUPS.par_iter().map(|group| group(out)).collect();
+    let root = Root {
+        path: out.to_path_buf(),
+        changes: changes.to_vec(),
+    };
+    let groups: Vec<Result<Vec<Figure>>> = GROUPS.par_iter().map(|group| group(&root)).collect();
     let mut figures = Vec::new();
     for g in groups {
         figures.extend(g?);

@@ -1,11 +1,10 @@
 //! Beyond the paper: output regulation of periodic references (the internal-model regulator of
 //! the group's follow-up work), each example run with the regulator and with plain IDA-PBC.
 
-use super::{run_named, Claim, Figure};
+use super::{run_named, Claim, Figure, Root};
 use crate::commands::run::RunOutput;
 use crate::plot::{self, Plot, Series};
 use anyhow::Result;
-use std::path::Path;
 
 const EXAMPLES: [(&str, &str, &str); 4] = [
     (
@@ -56,13 +55,13 @@ fn last_path(out: &RunOutput, label: &str) -> Series {
     )
 }
 
-pub(super) fn regulation(root: &Path) -> Result<Figure> {
+pub(super) fn regulation(root: &Root) -> Result<Figure> {
     let dir = root.join("regulation");
     let mut plots = Vec::new();
     let mut claims = Vec::new();
     let mut energy = Vec::new();
     for (name, title, text) in EXAMPLES {
-        let reg = run_named(text, name, &dir.join(name), |_| {})?;
+        let reg = run_named(root, text, name, &dir.join(name), |_| {})?;
         let (amplitude, phase) = worst(&reg);
         energy.push((name.to_string(), reg.summary.energy.balance_max_rel_error));
         let robustness = name.ends_with("model_error");
@@ -77,6 +76,7 @@ pub(super) fn regulation(root: &Path) -> Result<Figure> {
             String::new()
         } else {
             let ida = run_named(
+                root,
                 text,
                 &format!("{name}_idapbc"),
                 &dir.join(format!("{name}_idapbc")),

@@ -4,7 +4,7 @@
 //! nonlinear runs, and the stable region of each law over the stiffness and force-factor
 //! errors.
 
-use super::{Claim, Figure};
+use super::{Claim, Figure, Root};
 use crate::plot::{self, Plot, Series};
 use anyhow::Result;
 use phrod::robustness::{DesignCheck, Point};
@@ -52,7 +52,7 @@ fn draw(check: &DesignCheck, point: &Point) -> Result<Draw> {
 }
 
 /// The law's check on the report's grid and box (`control.uncertainty.random_points` = DRAWS).
-fn check_of(law: &str) -> Result<(Scenario, DesignCheck)> {
+fn check_of(root: &Root, law: &str) -> Result<(Scenario, DesignCheck)> {
     let set: Vec<Override> = [
         format!("control.law={law}"),
         format!("discretization.cells={CELLS}"),
@@ -61,7 +61,7 @@ fn check_of(law: &str) -> Result<(Scenario, DesignCheck)> {
     .iter()
     .map(|s| s.parse())
     .collect::<Result<_, _>>()?;
-    let text = phrod::scenario::overrides::apply(NOMINAL, &set)?;
+    let text = root.text(&phrod::scenario::overrides::apply(NOMINAL, &set)?)?;
     let nominal = Scenario::from_toml(&text, &format!("robust_{law}"))?;
     let check = DesignCheck::new(&text, Path::new("."), &nominal)?;
     Ok((nominal, check))
@@ -86,8 +86,8 @@ struct Study {
     compared: usize,
 }
 
-fn study(dir: &Path, law: &str, label: &str) -> Result<Study> {
-    let (_, check) = check_of(law)?;
+fn study(root: &Root, dir: &Path, law: &str, label: &str) -> Result<Study> {
+    let (_, check) = check_of(root, law)?;
     // the nominal point and the random draws (the vertices are the design check's)
     let points: Vec<Point> = check
         .points()
@@ -175,11 +175,11 @@ fn study(dir: &Path, law: &str, label: &str) -> Result<Study> {
     })
 }
 
-pub(super) fn robustness(root: &Path) -> Result<Figure> {
+pub(super) fn robustness(root: &Root) -> Result<Figure> {
     let dir = root.join("robustness");
     std::fs::create_dir_all(&dir)?;
-    let paper = study(&dir, "idapbc", "paper's IDA-PBC")?;
-    let integral = study(&dir, "integral", "integral law")?;
+    let paper = study(root, &dir, "idapbc", "paper's IDA-PBC")?;
+    let integral = study(root, &dir, "integral", "integral law")?;
     let (agree, compared) = (
         paper.agree + integral.agree,
         paper.compared + integral.compared,

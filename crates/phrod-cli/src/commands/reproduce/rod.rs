@@ -1,20 +1,25 @@
 //! The rod alone: the steel rod release of Fig. 3 against beam theory, and the damped
 //! fiber release with its energy ledger.
 
-use super::{run_named, tip_x, Claim, Figure};
+use super::{run_named, tip_x, Claim, Figure, Root};
 use crate::plot::{self, Plot, Series};
 use anyhow::Result;
 use phrod::rod::reference::{cantilever_release_tip, fit_percent};
-use phrod::scenario::Scenario;
-use std::path::Path;
 
 const FIG03: &str = include_str!("../../../../../examples/paper/fig03_steel_release.toml");
 const FIBER: &str = include_str!("../../../../../examples/fiber_release.toml");
-pub(super) fn fig03(root: &Path) -> Result<Figure> {
+pub(super) fn fig03(root: &Root) -> Result<Figure> {
     let dir = root.join("fig03");
-    let main = run_named(FIG03, "fig03_steel_release", &dir.join("ph_model"), |_| {})?;
+    let main = run_named(
+        root,
+        FIG03,
+        "fig03_steel_release",
+        &dir.join("ph_model"),
+        |_| {},
+    )?;
     // independent reference 1: the same model converged, 4x the cells and a quarter of the step
     let reference = run_named(
+        root,
         FIG03,
         "fig03_reference_4x_cells",
         &dir.join("reference"),
@@ -28,7 +33,7 @@ pub(super) fn fig03(root: &Path) -> Result<Figure> {
     let ours = tip_x(&main);
     let conv = tip_x(&reference);
     let times: Vec<f64> = ours.iter().map(|p| p.0).collect();
-    let scenario = Scenario::from_toml(FIG03, "fig03")?;
+    let scenario = root.scenario(FIG03, "fig03")?;
     // independent reference 2: linear Euler-Bernoulli modal superposition (8 modes)
     let eb = cantilever_release_tip(
         &scenario.rod,
@@ -104,9 +109,9 @@ pub(super) fn fig03(root: &Path) -> Result<Figure> {
     })
 }
 
-pub(super) fn fiber(root: &Path) -> Result<Figure> {
+pub(super) fn fiber(root: &Root) -> Result<Figure> {
     let dir = root.join("fiber_release");
-    let out = run_named(FIBER, "fiber_release", &dir, |_| {})?;
+    let out = run_named(root, FIBER, "fiber_release", &dir, |_| {})?;
     let s = &out.summary;
     Ok(Figure {
         id: "fiber_release".into(),

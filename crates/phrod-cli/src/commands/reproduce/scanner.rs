@@ -1,7 +1,7 @@
 //! The fiber on the piezo tube without feedback: the releases of Fig. 5, the tube step of
 //! Fig. 8, the sine loops of Fig. 9 and the resonant Lissajous scan.
 
-use super::{run_named, Claim, Figure};
+use super::{run_named, Claim, Figure, Root};
 use crate::plot::{self, Plot, Series};
 use anyhow::{Context, Result};
 use phrod::rod::reference::fit_percent;
@@ -43,14 +43,14 @@ const FIG09: [(&str, &str); 4] = [
 ];
 
 /// One row of a figure's table: the paper's claim beside ours.
-pub(super) fn fig05(root: &Path) -> Result<Figure> {
+pub(super) fn fig05(root: &Root) -> Result<Figure> {
     let dir = root.join("fig05");
     let mut series = Vec::new();
     let mut amplitudes = Vec::new();
     let mut energy = Vec::new();
     let mut zeta = 0.0;
     for (name, text) in FIG05 {
-        let out = run_named(text, name, &dir.join(name), |_| {})?;
+        let out = run_named(root, text, name, &dir.join(name), |_| {})?;
         // amplitude of the free fiber swing after the piezo transient (t > 50 ms)
         let late: Vec<&phrod::simulation::Sample> =
             out.samples.iter().filter(|s| s.time > 0.05).collect();
@@ -122,10 +122,10 @@ pub(super) fn fig05(root: &Path) -> Result<Figure> {
     })
 }
 
-pub(super) fn fig08(root: &Path) -> Result<Figure> {
+pub(super) fn fig08(root: &Root) -> Result<Figure> {
     let dir = root.join("fig08");
-    let out = run_named(FIG08, "fig08_piezo_step_200V", &dir, |_| {})?;
-    let scenario = Scenario::from_toml(FIG08, "fig08")?;
+    let out = run_named(root, FIG08, "fig08_piezo_step_200V", &dir, |_| {})?;
+    let scenario = root.scenario(FIG08, "fig08")?;
     let drive = scenario
         .drive
         .as_ref()
@@ -220,7 +220,7 @@ pub(super) fn fig08(root: &Path) -> Result<Figure> {
     })
 }
 
-pub(super) fn fig09(root: &Path) -> Result<Figure> {
+pub(super) fn fig09(root: &Root) -> Result<Figure> {
     let dir = root.join("fig09");
     let mut series = Vec::new();
     let mut energy = Vec::new();
@@ -228,7 +228,7 @@ pub(super) fn fig09(root: &Path) -> Result<Figure> {
     let mut percents = Vec::new();
     let mut one_hz = None;
     for (name, text) in FIG09 {
-        let out = run_named(text, name, &dir.join(name), |_| {})?;
+        let out = run_named(root, text, name, &dir.join(name), |_| {})?;
         let pts = last_period(&out, text, name, |s| 1e6 * s.tip[0])?;
         let label = name.trim_start_matches("fig09_sine_").to_string();
         openings.push((label.clone(), opening_at_zero(&pts)));
@@ -256,7 +256,7 @@ pub(super) fn fig09(root: &Path) -> Result<Figure> {
         &dir.join("fig09_loops"),
     )?;
     let (plain, text) = one_hz.context("the 1 Hz scenario is among the Fig. 9 runs")?;
-    let (before, after) = fig09_compensation(&dir, &plain, text, &mut energy)?;
+    let (before, after) = fig09_compensation(root, &dir, &plain, text, &mut energy)?;
     let join = |v: &[(String, f64)], f: &dyn Fn(f64) -> String| {
         v.iter()
             .map(|(k, x)| format!("{k}: {}", f(*x)))
@@ -299,13 +299,14 @@ pub(super) fn fig09(root: &Path) -> Result<Figure> {
 /// of `text` without it), plotted against the commanded voltage; the runs' energy errors go
 /// to `energy`. Returns the loop widths, percent, before and after.
 fn fig09_compensation(
+    root: &Root,
     dir: &Path,
     plain: &crate::commands::run::RunOutput,
     text: &str,
     energy: &mut Vec<(String, f64)>,
 ) -> Result<(f64, f64)> {
     let name = "fig09_sine_1Hz_compensated";
-    let compensated = run_named(text, name, &dir.join(name), |s| {
+    let compensated = run_named(root, text, name, &dir.join(name), |s| {
         if let Some(d) = s.drive.as_mut() {
             d.compensation = Some(phrod::actuator::Compensator::new(
                 &d.tube,
@@ -319,7 +320,7 @@ fn fig09_compensation(
         compensated.summary.energy.balance_max_rel_error,
     ));
     // against the commanded (applied) voltage: with the feedforward, the tube sees another
-    let scenario = Scenario::from_toml(text, "fig09_sine_1Hz")?;
+    let scenario = root.scenario(text, "fig09_sine_1Hz")?;
     let drive = scenario.drive.as_ref().context("Fig. 9 drives the tube")?;
     let tube_loop = |o: &crate::commands::run::RunOutput| {
         let t_end = o.samples.last().map_or(0.0, |s| s.time);
@@ -415,11 +416,11 @@ const FIG10: &str = include_str!("../../../../../examples/paper/fig10_creep_hold
 
 /// Fig. 10 protocol: the creep of a held large step, against the creep chain's sum of
 /// exponentials.
-pub(super) fn fig10(root: &Path) -> Result<Figure> {
+pub(super) fn fig10(root: &Root) -> Result<Figure> {
     let dir = root.join("fig10");
     let name = "fig10_creep_hold";
-    let out = run_named(FIG10, name, &dir, |_| {})?;
-    let scenario = Scenario::from_toml(FIG10, name)?;
+    let out = run_named(root, FIG10, name, &dir, |_| {})?;
+    let scenario = root.scenario(FIG10, name)?;
     let d = scenario.drive.as_ref().context("Fig. 10 drives the tube")?;
     let (at, volts) = match d.voltage[0] {
         phrod::signal::Signal::Step { at_s, after, .. } => (at_s, after),
@@ -429,7 +430,7 @@ pub(super) fn fig10(root: &Path) -> Result<Figure> {
     // the creep chain alone (the sliders' force after the step's ringing depends on its
     // history): the same protocol without the slip elements against the closed form
     let creep_name = "fig10_creep_only";
-    let creep_only = run_named(FIG10, creep_name, &dir.join(creep_name), |s| {
+    let creep_only = run_named(root, FIG10, creep_name, &dir.join(creep_name), |s| {
         if let Some(d) = s.drive.as_mut() {
             d.tube.hysteresis = Default::default();
         }
@@ -524,9 +525,9 @@ pub(super) fn fig10(root: &Path) -> Result<Figure> {
 const LISSAJOUS: &str = include_str!("../../../../../examples/lissajous_scan.toml");
 
 /// Beyond the paper: the resonant Lissajous scan of scanning fiber endoscopes.
-pub(super) fn lissajous(root: &Path) -> Result<Figure> {
+pub(super) fn lissajous(root: &Root) -> Result<Figure> {
     let dir = root.join("lissajous_scan");
-    let o = run_named(LISSAJOUS, "lissajous_scan", &dir, |_| {})?;
+    let o = run_named(root, LISSAJOUS, "lissajous_scan", &dir, |_| {})?;
     let late: Vec<&phrod::simulation::Sample> = o.samples.iter().filter(|s| s.time > 0.5).collect();
     let ax = late.iter().map(|s| s.tip[0].abs()).fold(0.0, f64::max);
     let ay = late.iter().map(|s| s.tip[1].abs()).fold(0.0, f64::max);
