@@ -137,15 +137,13 @@ fn strip_literals(line: &str) -> String {
     out
 }
 
-/// Functions still over the limit, to be split: the two integrators' steps and the rod's
-/// vector field are the hot kernels whose splitting must keep every number bit for bit and
+/// Functions still over the limit, to be split: the two integrators' steps are the hot kernels whose splitting must keep every number bit for bit and
 /// the cost per step (measured with `phrod bench` and `scripts/compare_outputs.py`); the
 /// margins' controller matrix is one builder of interlocking rows. This list may only
 /// shrink: a function that leaves it, or a new one, fails the test.
-const STILL_TOO_LONG: [&str; 4] = [
+const STILL_TOO_LONG: [&str; 3] = [
     "crates/phrod/src/integrate/midpoint.rs: fn step",
     "crates/phrod/src/integrate/gauss.rs: fn step_with_stage_inputs",
-    "crates/phrod/src/rod/grid.rs: fn apply",
     "crates/phrod/src/margins.rs: fn new",
 ];
 

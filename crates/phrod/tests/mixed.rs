@@ -408,3 +408,40 @@ fn the_order_is_validated() {
         .to_string();
     assert!(e.contains("at least one element per segment"), "{e}");
 }
+
+/// The grid check of every run estimates the error of order 4 with (h_c / h)^4: on the
+/// fiber at 8 elements its estimates for the first three bending modes lie within a factor
+/// 1.5 of the errors measured against 64 elements (measured +0.00032 / +0.00032 %,
+/// +0.0131 / +0.0125 %, +0.105 / +0.098 %: the Richardson estimate of a scheme in its
+/// asymptotic range).
+#[test]
+fn the_grid_check_estimates_the_fourth_order_error() {
+    let text =
+        std::fs::read_to_string(crate::common::root().join("examples/fiber_release.toml")).unwrap();
+    let s = crate::common::with_overrides(
+        &text,
+        &[("discretization.order", "4"), ("discretization.cells", "8")],
+    )
+    .unwrap();
+    let grid = phrod::analysis::step_accuracy(&s)
+        .grid
+        .expect("a grid check");
+    assert_eq!(grid.order, 4);
+    let fine = RodGrid::with_scheme(s.rod.clone(), 64, Scheme::MixedP2).unwrap();
+    let converged = bending_hz(&fine, 3);
+    let mut checked = 0;
+    for e in &grid.modes {
+        let Some(f) = converged.iter().find(|f| (e.hz / **f - 1.0).abs() < 0.01) else {
+            continue; // not one of the first three bending modes
+        };
+        let measured = 100.0 * (e.hz / f - 1.0);
+        println!(
+            "{:.3} Hz: estimated {:+.5} %, measured {measured:+.5} %",
+            e.hz, e.error_percent
+        );
+        let ratio = e.error_percent / measured;
+        assert!((1.0 / 1.5..=1.5).contains(&ratio), "{} Hz: {ratio}", e.hz);
+        checked += 1;
+    }
+    assert!(checked >= 2, "{grid:?}");
+}
