@@ -21,8 +21,9 @@
 use super::banded::BandedMatrix;
 use std::ops::Range;
 
-/// Largest block size accepted.
-pub const MAX_BLOCK: usize = 32;
+/// Largest block size accepted: the two gauss4 stages of a mixed element of order 4 (2 x 24
+/// states) are one block.
+pub const MAX_BLOCK: usize = 48;
 
 /// Largest relative error of the self-check solve for which the factors are accepted.
 ///
@@ -422,6 +423,10 @@ macro_rules! with_product {
             }
             24 => {
                 let $acc = columns_times::<24>($a, $x);
+                $then
+            }
+            48 => {
+                let $acc = columns_times::<48>($a, $x);
                 $then
             }
             rows => {
