@@ -218,6 +218,24 @@ def test_modes_and_bode_agree_with_beam_theory():
     assert b["piezo_x_magnitude_m_per_v"][0] == pytest.approx(gain, rel=1e-3)
 
 
+def test_the_fourth_order_scheme_from_python():
+    """``discretization.order = 4`` reaches Python: at 4 elements the fiber's first bending
+    frequency lies within 0.01 % of Euler-Bernoulli's (the staggered grid at 20 cells: 0.1 %),
+    a damped release on it keeps its ledger to 1e-9 of the energy moved, and the summary
+    names the scheme."""
+    fiber = {"rod": {"preset": "paper_fiber"}, "discretization": {"order": 4, "cells": 4}}
+    m = phrod.modes(fiber, count=2)
+    assert m["frequencies_hz"][0] == pytest.approx(m["euler_bernoulli_first_hz"], rel=1e-4)
+    r = phrod.run(
+        EXAMPLES / "fiber_release.toml",
+        set={"discretization.order": 4, "discretization.cells": 4, "time.duration_s": 0.01},
+    )
+    assert r.summary["scheme"] == "mixed_p2"
+    assert r.summary["energy"]["balance_max_rel_error"] < 1e-9
+    with pytest.raises(phrod.PhrodError, match="field `order` must be 2"):
+        phrod.modes({"rod": {"preset": "paper_fiber"}, "discretization": {"order": 3}})
+
+
 def test_identify_from_numpy_arrays_recovers_the_tube_stiffness():
     truth = small_scanner(
         voltage={"x": {"kind": "step", "at_s": 0.001, "after": 200.0}},
