@@ -39,7 +39,7 @@ impl Scenario {
             20,
             1..=MAX_CELLS,
         )?;
-        let order = count("discretization.order", raw.discretization.order, 2, 1..=64)?;
+        let order = count("discretization.order", raw.discretization.order, 2, 2..=4)?;
         let scheme = crate::rod::Scheme::from_order(order)?;
         RodGrid::with_scheme(rod.clone(), cells, scheme)?;
         let time = time_settings(&raw.time)?;
