@@ -1,0 +1,1 @@
+//! Nothing: the tests in `tests/` load phrod's FMUs with fmu-runner (docs/fmu.md).
