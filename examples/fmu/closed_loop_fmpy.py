@@ -6,8 +6,8 @@ the law's 10 kHz: the way a controller designer uses the scanner as a plant of t
     .venv/bin/python examples/fmu/closed_loop_fmpy.py out/fmu/fig14_ktilde_2000-fmi2.fmu --duration 0.5
 
 writes ``closed_loop_fmpy.csv`` (time, reference, tip, tube position, voltage) beside the FMU
-and prints the tip's final error. The law (Perez Ayala, Wu, Rabenorosoa, Le Gorrec, "An
-energy-based modeling and control of a piezo-actuated optical fiber", IEEE/ASME Trans.
+and prints the tip's final error. The law (Perez Ayala, Wu, Rabenorosoa, Le Gorrec,
+"Energy-based modeling and control of a piezo tube actuated optical fiber", IEEE/ASME Trans.
 Mechatronics 28(1), 2023, doi:10.1109/TMECH.2022.3199566, eq. 41) per axis:
 
     V = (K~ (p* - tip) + K p + (b - b~) q) / k_f

@@ -73,6 +73,20 @@ pub fn tick_label(v: f64, span: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// A tick label on a logarithmic axis: the value's shortest form at six significant digits
+/// (0.1, 1, 10, 2000; 1e-5 and 1e6 outside 1e-4..1e6).
+pub fn log_tick_label(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return "0".into();
+    }
+    let rounded: f64 = format!("{v:.5e}").parse().unwrap_or(v);
+    if (1e-4..1e6).contains(&rounded.abs()) {
+        format!("{rounded}")
+    } else {
+        format!("{rounded:e}")
+    }
+}
+
 /// A plot: title, axis labels (with units) and series.
 pub struct Plot {
     /// Title (name the figure it reproduces).
@@ -258,14 +272,22 @@ macro_rules! draw_with {
             .y_desc(&plot.y_label)
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16));
-        let xf = |v: &f64| tick_label(*v, xspan);
-        let yf = |v: &f64| tick_label(*v, yspan);
-        if !plot.log.0 {
-            mesh.x_label_formatter(&xf);
-        }
-        if !plot.log.1 {
-            mesh.y_label_formatter(&yf);
-        }
+        let xf = |v: &f64| {
+            if plot.log.0 {
+                log_tick_label(*v)
+            } else {
+                tick_label(*v, xspan)
+            }
+        };
+        let yf = |v: &f64| {
+            if plot.log.1 {
+                log_tick_label(*v)
+            } else {
+                tick_label(*v, yspan)
+            }
+        };
+        mesh.x_label_formatter(&xf);
+        mesh.y_label_formatter(&yf);
         mesh.draw().map_err(err)?;
         for (i, s) in plot.series.iter().enumerate() {
             let mut color = COLORS[i % COLORS.len()].to_rgba();
@@ -420,5 +442,24 @@ mod tests {
             assert_eq!(unique.len(), labels.len(), "{lo}..{hi}: {labels:?}");
         }
         assert_eq!(tick_label(3e-30, 1.0), "0");
+    }
+
+    /// Decade ticks read as numbers are written (no "10.0"), 1-2-5 ticks keep their digits,
+    /// far decades go scientific.
+    #[test]
+    fn log_tick_labels_are_plain_decades() {
+        let cases = [
+            (0.1, "0.1"),
+            (1.0, "1"),
+            (10.0, "10"),
+            (100.0, "100"),
+            (2000.0, "2000"),
+            (0.30000000000000004, "0.3"),
+            (1e-5, "1e-5"),
+            (1e6, "1e6"),
+        ];
+        for (v, want) in cases {
+            assert_eq!(log_tick_label(v), want, "{v}");
+        }
     }
 }

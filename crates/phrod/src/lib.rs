@@ -2,8 +2,8 @@
 //!
 //! Energy-based (port-Hamiltonian) modeling, simulation, identification and control of slender
 //! elastic rods, built first for the piezo-tube-actuated optical fiber of scanning fiber
-//! endoscopes (Perez Ayala, Wu, Rabenorosoa, Le Gorrec, "An energy-based modeling and control
-//! of a piezo-actuated optical fiber", IEEE/ASME Trans. Mechatronics 28(1), 2023,
+//! endoscopes (Perez Ayala, Wu, Rabenorosoa, Le Gorrec, "Energy-based modeling and control of
+//! a piezo tube actuated optical fiber", IEEE/ASME Trans. Mechatronics 28(1), 2023,
 //! doi:10.1109/TMECH.2022.3199566). See `docs/model.md` for the equations as implemented and
 //! `docs/architecture.md` for the layout.
 //!

@@ -126,6 +126,40 @@ fn no_file_points_to_a_document_the_repository_does_not_hold() {
     assert!(found.is_empty(), "{found:#?}");
 }
 
+/// The paper is cited by one title everywhere (its words may break across lines): every
+/// "modeling and control of a" in the repository's text files continues with it.
+#[test]
+fn the_paper_is_cited_by_one_title() {
+    let mut files = Vec::new();
+    walk(&root(), &mut files);
+    let title = "energy-based modeling and control of a piezo tube actuated optical fiber";
+    let mut cited = 0;
+    let mut wrong = Vec::new();
+    for p in files {
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            continue;
+        };
+        // words only: comment markers and line breaks between them do not count
+        let words: Vec<String> = text
+            .split_whitespace()
+            .filter(|w| !matches!(*w, "//!" | "///" | "//" | "#"))
+            .map(|w| w.to_lowercase())
+            .collect();
+        let joined = words.join(" ");
+        for (at, _) in joined.match_indices("modeling and control of a") {
+            let from = joined[..at].rfind("energy-based").unwrap_or(at);
+            let snippet: String = joined[from..].chars().take(title.len()).collect();
+            if snippet == title {
+                cited += 1;
+            } else if joined[at.saturating_sub(20)..at].contains("energy-based") {
+                wrong.push(format!("{}: {snippet}", p.display()));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+    assert!(cited >= 5, "{cited}");
+}
+
 #[test]
 fn every_sweep_key_is_documented() {
     let docs = std::fs::read_to_string(root().join("docs/sweep.md")).unwrap();

@@ -53,10 +53,17 @@ pub fn run(scenario: &Scenario, out: &Path, from: f64, to: f64, points: usize) -
                 .map(|p| (p.frequency_hz, 1e6 * p.magnitude))
                 .collect()
         };
-        plots_mag.push(Series::line(format!("tip / V_{name}"), mag(g[0])));
-        plots_mag.push(Series::line(format!("piezo / V_{name}"), mag(g[1])));
-        plots_phase.push(Series::line(format!("tip / V_{name}"), unwrap(g[0])));
-        plots_phase.push(Series::line(format!("piezo / V_{name}"), unwrap(g[1])));
+        // the first axis wide and under the second: equal axes give equal curves, and both
+        // must show
+        let line: fn(String, Vec<(f64, f64)>) -> Series = if name == "x" {
+            Series::wide
+        } else {
+            Series::line
+        };
+        plots_mag.push(line(format!("tip / V_{name}"), mag(g[0])));
+        plots_mag.push(line(format!("piezo / V_{name}"), mag(g[1])));
+        plots_phase.push(line(format!("tip / V_{name}"), unwrap(g[0])));
+        plots_phase.push(line(format!("piezo / V_{name}"), unwrap(g[1])));
     }
     plot::write(
         &Plot {

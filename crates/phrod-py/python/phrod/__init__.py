@@ -4,7 +4,7 @@ Simulate, analyse, identify and control the energy-based model of a slender elas
 3D Cosserat rod in port-Hamiltonian form, its structure-preserving discretization and an
 implicit-midpoint integrator with an exact discrete energy balance), clamped or driven by a
 two-axis piezo tube as in the scanning fiber endoscope of Perez Ayala, Wu, Rabenorosoa and
-Le Gorrec, "An energy-based modeling and control of a piezo-actuated optical fiber",
+Le Gorrec, "Energy-based modeling and control of a piezo tube actuated optical fiber",
 IEEE/ASME Trans. Mechatronics 28(1):385-395, 2023, doi:10.1109/TMECH.2022.3199566.
 
 Scenarios are TOML files or dicts with the same keys (see docs/scenarios.md of the project).

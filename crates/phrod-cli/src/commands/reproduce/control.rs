@@ -1,7 +1,7 @@
 //! The controlled scanner: Figs. 12 to 17 (set points, spiral, gains, IDA-PBC against PD,
 //! disturbance, ramp).
 
-use super::{run_named, Claim, Figure, Root};
+use super::{picture, run_named, Claim, Figure, Root};
 use crate::commands::run::RunOutput;
 use crate::plot::{self, Plot, Series};
 use anyhow::{Context, Result};
@@ -69,7 +69,7 @@ fn fig12(root: &Root) -> Result<Figure> {
     Ok(Figure {
         id: "fig12".into(),
         title: "Fig. 12: IDA-PBC to the set point (10, -10) um".into(),
-        plots: vec!["fig12/tracking.png".into(), "fig12/tracking_error.png".into()],
+        plots: vec![picture("fig12/tracking.png", "Tip x and y against the references of the 2D set point under the IDA-PBC law."), picture("fig12/tracking_error.png", "Tracking error of the 2D set point on each axis.")],
         claims: vec![Claim {
             claim: "the desired position is reached in about 1 s".into(),
             paper: "about 1 s".into(),
@@ -156,9 +156,9 @@ fn fig13(root: &Root) -> Result<Figure> {
         id: "fig13".into(),
         title: "Fig. 13: spiral of eq. 44 (100 points, 0 to 5 um, 0 to 6 pi, 45 s)".into(),
         plots: vec![
-            "fig13/path_xy.png".into(),
-            "fig13/tracking.png".into(),
-            "fig13/path_xy_hysteresis.png".into(),
+            picture("fig13/path_xy.png", "Tip path in the plane (equal axes) against the spiral of eq. 44."),
+            picture("fig13/tracking.png", "Tip x and y against the spiral's references over time."),
+            picture("fig13/path_xy_hysteresis.png", "The same spiral with hysteresis and creep in the tube: present, and compensated by the feedforward."),
         ],
         claims: vec![Claim {
             claim: "the tip follows the spiral in a satisfactory way".into(),
@@ -254,7 +254,7 @@ fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
     let figure = Figure {
         id: "fig14".into(),
         title: "Fig. 14: IDA-PBC with different K~".into(),
-        plots: vec!["fig14/fig14_ktilde.png".into()],
+        plots: vec![picture("fig14/fig14_ktilde.png", "The 5 um step under the IDA-PBC for several K~ (mN/m): rise, overshoot and settling as K~ grows.")],
         claims: vec![
             Claim { claim: "the response is faster with larger K~".into(), paper: "500 < 1000 < 2000 < 5000".into(), ours: format!("2 % settling {}", fmt(&settle, " s")), agree: faster, note: "gains read in mN/m (docs/model.md, Control)".into() },
             Claim { claim: "no overshoot at K~ = 2000".into(), paper: "none".into(), ours: format!("{:.3} %", over[2]), agree: over[2] < 1.0, note: String::new() },
@@ -312,7 +312,7 @@ fn fig15(root: &Root, ida: &RunOutput) -> Result<Figure> {
     Ok(Figure {
         id: "fig15".into(),
         title: "Fig. 15: IDA-PBC against PD".into(),
-        plots: vec!["fig15/fig15_idapbc_vs_pd.png".into()],
+        plots: vec![picture("fig15/fig15_idapbc_vs_pd.png", "The 5 um step under the IDA-PBC and under the PD law with the same gains.")],
         claims: vec![Claim {
             claim: "PD is slower than IDA-PBC".into(),
             paper: "slower".into(),
@@ -359,7 +359,7 @@ fn fig16(root: &Root) -> Result<Figure> {
     Ok(Figure {
         id: "fig16".into(),
         title: "Fig. 16: set point 6 um then 5 um, disturbance at t = 4 s".into(),
-        plots: vec!["fig16/tracking.png".into()],
+        plots: vec![picture("fig16/tracking.png", "Tip x under a disturbance force during the set point: the loop's rejection.")],
         claims: vec![
             Claim { claim: "after the switch at t = 2 s the tip reaches 5 um in less than 1 s".into(), paper: "< 1 s".into(), ours: format!("within 2 % of 5 um after {}", secs(settle_switch)), agree: settle_switch.is_some_and(|t| t < 1.0), note: "the 1 um step settles with the same 1.19 s time constant as Fig. 12".into() },
             Claim { claim: "the tip returns after the disturbance by about t = 6 s".into(), paper: "about 2 s".into(), ours: format!("back within 20 nm of 5 um {} after t = 4 s (2 uN for 0.2 s on the tube)", secs(recover)), agree: recover.is_some_and(|t| t < 2.5), note: "the disturbance of the paper (a table movement) is not specified; ours is a force pulse on the tube".into() },
@@ -382,8 +382,14 @@ fn fig17(root: &Root) -> Result<Figure> {
         id: "fig17".into(),
         title: "Fig. 17: ramp tracking".into(),
         plots: vec![
-            "fig17/tracking.png".into(),
-            "fig17/tracking_error.png".into(),
+            picture(
+                "fig17/tracking.png",
+                "Tip x against the 0.5 um/s ramp reference.",
+            ),
+            picture(
+                "fig17/tracking_error.png",
+                "Tracking error during the ramp.",
+            ),
         ],
         claims: vec![Claim {
             claim: "the tracking error stays within +-0.5 um".into(),

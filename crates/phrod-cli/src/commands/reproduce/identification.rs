@@ -1,7 +1,7 @@
 //! The identification examples: the tube from the Fig. 8 step, the fiber damping from the
 //! Fig. 5 releases, on synthetic data.
 
-use super::{say, Claim, Figure, Root};
+use super::{picture, say, Claim, Figure, Root};
 use anyhow::Result;
 use std::time::Instant;
 
@@ -98,7 +98,10 @@ pub(super) fn identification(root: &Root) -> Result<Figure> {
             } else {
                 "tip_x"
             };
-            plots.push(format!("identify/{name}/{e}_{signal}.png"));
+            plots.push(picture(
+                format!("identify/{name}/{e}_{signal}.png"),
+                format!("Identification {name}: the synthetic measurement of {signal} in experiment {e} and the identified model's response"),
+            ));
         }
     }
     Ok(Figure {

@@ -1,7 +1,7 @@
 //! Beyond the paper: the image a resonant scan makes (docs/imaging.md), for the
 //! endoscope-class scanner with a symmetric and with a 1 % elliptical fiber.
 
-use super::{run_named, Claim, Figure, Root};
+use super::{picture, run_named, Claim, Figure, Root};
 use anyhow::Result;
 use phrod::imaging::Gray;
 
@@ -51,7 +51,10 @@ pub(super) fn imaging(root: &Root) -> Result<Figure> {
         };
         let images = [&img.target, &img.ideal, &img.calibrated, &img.ideal_error];
         montage(&images, 2).write_png(&dir.join(format!("{name}_images.png")))?;
-        plots.push(format!("imaging/{name}_images.png"));
+        plots.push(picture(
+            format!("imaging/{name}_images.png"),
+            format!("{title}, left to right: the target, the frame rebuilt on the commanded path, the frame rebuilt on the calibrated path, and the error of the first"),
+        ));
         claims.push(Claim {
             claim: format!(
                 "{title}: the frame rebuilt on the calibrated path is closer to the target than the one on the commanded path"

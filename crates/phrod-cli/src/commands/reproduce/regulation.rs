@@ -1,7 +1,7 @@
 //! Beyond the paper: output regulation of periodic references (the internal-model regulator of
 //! the group's follow-up work), each example run with the regulator and with plain IDA-PBC.
 
-use super::{run_named, Claim, Figure, Root};
+use super::{picture, run_named, Claim, Figure, Root};
 use crate::commands::run::RunOutput;
 use crate::plot::{self, Plot, Series};
 use anyhow::Result;
@@ -107,7 +107,10 @@ pub(super) fn regulation(root: &Root) -> Result<Figure> {
             },
             &stem,
         )?;
-        plots.push(format!("regulation/{name}_paths.png"));
+        plots.push(picture(
+            format!("regulation/{name}_paths.png"),
+            format!("Output regulation, {title}: the tip path over the last periods against the reference (equal axes, um)"),
+        ));
         let limit = if robustness { 3.0 } else { 1.0 };
         claims.push(Claim {
             claim: format!("{title}: steady-state amplitude error below {limit} % and phase error below {limit} degree"),

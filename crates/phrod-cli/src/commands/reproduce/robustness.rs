@@ -4,7 +4,7 @@
 //! nonlinear runs, and the stable region of each law over the stiffness and force-factor
 //! errors.
 
-use super::{Claim, Figure, Root};
+use super::{picture, Claim, Figure, Picture, Root};
 use crate::plot::{self, Plot, Series};
 use anyhow::Result;
 use phrod::robustness::{DesignCheck, Point};
@@ -68,18 +68,21 @@ fn check_of(root: &Root, law: &str) -> Result<(Scenario, DesignCheck)> {
 }
 
 /// The stable region of one law as a picture (unstable cells gray).
-fn region_plot(dir: &Path, law: &str, check: &DesignCheck) -> Result<String> {
+fn region_plot(dir: &Path, law: &str, check: &DesignCheck) -> Result<Picture> {
     let region = check.stable_region(REGION, &|| {})?;
     let name = format!("stable_region_{law}");
     crate::commands::margins::write_region(law, &region, &dir.join(&name))?;
-    Ok(format!("robustness/{name}.png"))
+    Ok(picture(
+        format!("robustness/{name}.png"),
+        format!("Closed-loop spectral radius of the {law} law over the tube-stiffness and force-factor errors (the sampled loop is stable below 1)"),
+    ))
 }
 
 /// One law on the Monte Carlo: its claim, its sorted settling times, its stable region.
 struct Study {
     claim: Claim,
     curve: Series,
-    region: String,
+    region: Picture,
     nominal_settling_s: Option<f64>,
     /// Draws whose linear verdict matched the nonlinear run, of those compared.
     agree: usize,
@@ -219,7 +222,7 @@ pub(super) fn robustness(root: &Root) -> Result<Figure> {
         id: "robustness".into(),
         title: "Beyond the paper: control under model errors".into(),
         plots: vec![
-            "robustness/settling_times.png".into(),
+            picture("robustness/settling_times.png", "Settling times of the set point over the draws of the +-5 % model-error box, per law."),
             paper.region,
             integral.region,
         ],

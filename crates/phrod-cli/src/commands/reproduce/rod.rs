@@ -1,7 +1,7 @@
 //! The rod alone: the steel rod release of Fig. 3 against beam theory, and the damped
 //! fiber release with its energy ledger.
 
-use super::{run_named, tip_x, Claim, Figure, Root};
+use super::{picture, run_named, tip_x, Claim, Figure, Root};
 use crate::plot::{self, Plot, Series};
 use anyhow::Result;
 use phrod::rod::reference::{cantilever_release_tip, fit_percent};
@@ -78,7 +78,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
     Ok(Figure {
         id: "fig03".into(),
         title: "Fig. 3: pH Cosserat rod against reference solutions".into(),
-        plots: vec!["fig03/fig03_tip_comparison.png".into(), "fig03/ph_model/energy.png".into()],
+        plots: vec![picture("fig03/fig03_tip_comparison.png", "Tip displacement of the steel rod after release from the 0.5 N tip preload: the pH model, the same model converged in cells and step, and the Euler-Bernoulli modal solution."), picture("fig03/ph_model/energy.png", "Energy of the pH model's release: stored, dissipated and supplied over the run (the balance residual is given below the table).")],
         claims: vec![
             Claim {
                 claim: "tip response agrees with a reference Cosserat code".into(),
@@ -116,7 +116,7 @@ pub(super) fn fiber(root: &Root) -> Result<Figure> {
     Ok(Figure {
         id: "fiber_release".into(),
         title: "Table II fiber released from a 10 um tip deflection (damping preset zeta1 = 0.005)".into(),
-        plots: vec!["fiber_release/tip_displacement.png".into(), "fiber_release/energy.png".into()],
+        plots: vec![picture("fiber_release/tip_displacement.png", "Tip displacement of the Table II fiber released from 10 um, damped by zeta1 = 0.005."), picture("fiber_release/energy.png", "Energy of the fiber's release: the stored energy decays into the dissipated.")],
         claims: vec![Claim {
             claim: "energy balance of the damped fiber".into(),
             paper: "(dissipation identified from data)".into(),

@@ -1,7 +1,7 @@
 //! The fiber on the piezo tube without feedback: the releases of Fig. 5, the tube step of
 //! Fig. 8, the sine loops of Fig. 9 and the resonant Lissajous scan.
 
-use super::{run_named, Claim, Figure, Root};
+use super::{picture, run_named, Claim, Figure, Root};
 use crate::plot::{self, Plot, Series};
 use anyhow::{Context, Result};
 use phrod::rod::reference::fit_percent;
@@ -94,7 +94,7 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
     Ok(Figure {
         id: "fig05".into(),
         title: "Fig. 5: release of the piezo-driven fiber".into(),
-        plots: vec!["fig05/fig05_release.png".into()],
+        plots: vec![picture("fig05/fig05_release.png", "Tip of the piezo-driven fiber released from the hold voltages: the model against the measured-like releases at each voltage.")],
         claims: vec![
             Claim {
                 claim: "identified model fits the measured release (5 V / 100 V)".into(),
@@ -193,8 +193,8 @@ pub(super) fn fig08(root: &Root) -> Result<Figure> {
         id: "fig08".into(),
         title: "Fig. 8: piezo step response (Table III parameters)".into(),
         plots: vec![
-            "fig08/fig08_piezo_step.png".into(),
-            "fig08/tip_displacement.png".into(),
+            picture("fig08/fig08_piezo_step.png", "Tube displacement under the 200 V step with the Table III parameters."),
+            picture("fig08/tip_displacement.png", "Fiber tip displacement under the same step (the fiber rings at its first mode on the moving tube)."),
         ],
         claims: vec![
             Claim {
@@ -268,8 +268,8 @@ pub(super) fn fig09(root: &Root) -> Result<Figure> {
         id: "fig09".into(),
         title: "Fig. 9: open-loop sine responses, tube with hysteresis and creep".into(),
         plots: vec![
-            "fig09/fig09_loops.png".into(),
-            "fig09/fig09_compensation.png".into(),
+            picture("fig09/fig09_loops.png", "Tip displacement against the applied voltage over the last period of each sine (0.5 to 5 Hz), tube with hysteresis and creep."),
+            picture("fig09/fig09_compensation.png", "The 1 Hz loop of the tube against the commanded voltage, without and with the inverse-model feedforward."),
         ],
         claims: vec![
             Claim {
@@ -469,15 +469,16 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
             held.iter().map(|s| (s.time - at, 1e6 * f(s))).collect(),
         )
     };
+    // the creep (a few percent) on its own axis: the fiber's ringing, 40 um peak to peak,
+    // would flatten it, so the tip has a plot of its own
     plot::write(
         &Plot {
-            title: format!("Fig. 10: creep of a held {volts:.0} V step"),
+            title: format!("Fig. 10: creep of the tube after a held {volts:.0} V step"),
             x_label: "time since the step (s)".into(),
-            y_label: "position x (um)".into(),
+            y_label: "tube position x (um)".into(),
             series: vec![
-                series(&position, "tube, hysteresis and creep"),
-                series(&|s| s.tip[0], "tip, hysteresis and creep"),
-                Series::line(
+                // wide and first: the closed form runs on it
+                Series::wide(
                     "tube, creep only",
                     after_step(&creep_only)
                         .iter()
@@ -485,16 +486,34 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
                         .collect(),
                 ),
                 series(&|s| predicted(s.time), "creep only, closed form"),
+                series(&position, "tube, hysteresis and creep"),
             ],
             equal_axes: false,
             log: (true, false),
         },
         &dir.join("fig10_creep"),
     )?;
+    plot::write(
+        &Plot {
+            title: format!("Fig. 10: fiber tip after the held {volts:.0} V step"),
+            x_label: "time since the step (s)".into(),
+            y_label: "tip position x (um)".into(),
+            series: vec![
+                series(&|s| s.tip[0], "tip, hysteresis and creep"),
+                series(&position, "tube, hysteresis and creep"),
+            ],
+            equal_axes: false,
+            log: (true, false),
+        },
+        &dir.join("fig10_tip"),
+    )?;
     Ok(Figure {
         id: "fig10".into(),
         title: format!("Fig. 10: creep of a held large deflection ({volts:.0} V step, {:.0} s)", scenario.duration - at),
-        plots: vec!["fig10/fig10_creep.png".into()],
+        plots: vec![
+            picture("fig10/fig10_creep.png", "The tube's position after the held step (log time): the creep-only model (wide) under its closed form, and the tube with hysteresis and creep; the creep is the few-percent rise over the decades."),
+            picture("fig10/fig10_tip.png", "The fiber tip after the same step: it rings at its first mode (85 Hz, decaying in about 0.4 s) around the tube and then follows it."),
+        ],
         claims: vec![
             Claim {
                 claim: "a held large deflection creeps on".into(),
@@ -535,7 +554,10 @@ pub(super) fn lissajous(root: &Root) -> Result<Figure> {
     Ok(Figure {
         id: "lissajous_scan".into(),
         title: "Beyond the paper: resonant Lissajous scan (84 Hz x, 85.5 Hz y, 2 V)".into(),
-        plots: vec!["lissajous_scan/tip_path.png".into()],
+        plots: vec![picture(
+            "lissajous_scan/tip_path.png",
+            "Tip path of the open-loop Lissajous scan (equal axes).",
+        )],
         claims: vec![Claim {
             claim: "a resonant drive amplifies the tube's motion by the fiber's mechanical gain"
                 .into(),
