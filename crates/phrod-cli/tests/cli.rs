@@ -578,6 +578,48 @@ fn reproduce_verdicts(label: &str, set: &[&str]) {
         }
     }
     assert!(claims >= 26, "{claims} claims");
+    if set.is_empty() {
+        same_table_as_the_docs(&std::fs::read_to_string(out.join("results.md")).unwrap());
+    }
+}
+
+/// docs/results.md carries the table `phrod reproduce` writes to results.md, row for row:
+/// equal once the wall times ("in 28.1 s") are taken out.
+fn same_table_as_the_docs(generated: &str) {
+    let docs = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results.md"),
+    )
+    .unwrap();
+    let rows = |text: &str| -> Vec<String> {
+        text.lines()
+            .filter(|l| l.starts_with("| "))
+            .map(|l| {
+                // wall times: "in 28.1 s", "in 0.25 s of wall time"
+                let mut out = String::new();
+                let mut rest = l;
+                while let Some(at) = rest.find(" in ") {
+                    out.push_str(&rest[..at + 4]);
+                    rest = &rest[at + 4..];
+                    let number = rest
+                        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+                        .unwrap_or(rest.len());
+                    if number > 0 && rest[number..].starts_with(" s") {
+                        out.push('_');
+                        rest = &rest[number..];
+                    }
+                }
+                out.push_str(rest);
+                out
+            })
+            .collect()
+    };
+    let (want, have) = (rows(generated), rows(&docs));
+    let missing: Vec<&String> = want.iter().filter(|r| !have.contains(r)).collect();
+    let stale: Vec<&String> = have.iter().filter(|r| !want.contains(r)).collect();
+    assert!(
+        missing.is_empty() && stale.is_empty(),
+        "docs/results.md differs from phrod reproduce's results.md (copy it over):\nmissing {missing:#?}\nstale {stale:#?}"
+    );
 }
 
 /// `phrod reproduce` writes its report and every claim keeps its verdict: the claims where

@@ -235,7 +235,29 @@ fn report_figure(h: &mut String, root: &Path, f: &Figure) -> Result<()> {
     Ok(())
 }
 
+/// The table of every claim in Markdown, as docs/results.md carries it (a CLI test keeps the
+/// two equal, wall times aside).
+fn results_table(figures: &[Figure]) -> String {
+    let cell = |s: &str| s.replace('|', "\\|").replace('\n', " ");
+    let mut t = String::from("| figure | claim | paper | phrod | agree |\n|---|---|---|---|---|\n");
+    for f in figures {
+        for c in &f.claims {
+            let _ = writeln!(
+                t,
+                "| {} | {} | {} | {} | {} |",
+                cell(&f.id),
+                cell(&c.claim),
+                cell(&c.paper),
+                cell(&c.ours),
+                verdict(c.agree)
+            );
+        }
+    }
+    t
+}
+
 fn report(root: &Path, figures: &[Figure], seconds: f64) -> Result<()> {
+    std::fs::write(root.join("results.md"), results_table(figures))?;
     let mut h = String::new();
     report_head(&mut h, figures, seconds);
     for f in figures {
