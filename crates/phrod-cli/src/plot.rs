@@ -87,6 +87,18 @@ pub fn log_tick_label(v: f64) -> String {
     }
 }
 
+/// The label of a tick of a log axis over `range`: the axis offers every 1..9 multiple of a
+/// decade, whose labels meet near the decade's end, so over a decade or more only the 1, 2 and
+/// 5 multiples are labelled (the others stay ticks).
+fn log_axis_label(v: f64, range: (f64, f64)) -> String {
+    let decades = (range.1 / range.0).log10();
+    let mantissa = (v / 10f64.powf(v.log10().floor())).round();
+    if decades >= 1.0 && ![1.0, 2.0, 5.0, 10.0].contains(&mantissa) {
+        return String::new();
+    }
+    log_tick_label(v)
+}
+
 /// A plot: title, axis labels (with units) and series.
 pub struct Plot {
     /// Title (name the figure it reproduces).
@@ -274,20 +286,21 @@ macro_rules! draw_with {
             .axis_desc_style(("sans-serif", 16));
         let xf = |v: &f64| {
             if plot.log.0 {
-                log_tick_label(*v)
+                log_axis_label(*v, $xr)
             } else {
                 tick_label(*v, xspan)
             }
         };
         let yf = |v: &f64| {
             if plot.log.1 {
-                log_tick_label(*v)
+                log_axis_label(*v, $yr)
             } else {
                 tick_label(*v, yspan)
             }
         };
         mesh.x_label_formatter(&xf);
         mesh.y_label_formatter(&yf);
+
         mesh.draw().map_err(err)?;
         for (i, s) in plot.series.iter().enumerate() {
             let mut color = COLORS[i % COLORS.len()].to_rgba();
@@ -309,8 +322,16 @@ macro_rules! draw_with {
                     .label(&s.label)
                     .legend(move |(x, y)| Cross::new((x + 10, y), 4, style));
             } else {
+                // runs of finite points, each one polyline: a non-finite value (a failed sweep
+                // point) breaks the line instead of being bridged
+                let runs: Vec<Vec<(f64, f64)>> = s
+                    .points
+                    .split(|p| !(p.0.is_finite() && p.1.is_finite()))
+                    .filter(|r| !r.is_empty())
+                    .map(|r| r.to_vec())
+                    .collect();
                 chart
-                    .draw_series(LineSeries::new(s.points.iter().copied(), style))
+                    .draw_series(runs.into_iter().map(|p| PathElement::new(p, style)))
                     .map_err(err)?
                     .label(&s.label)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));

@@ -64,23 +64,41 @@ pub fn write(sweep: &Sweep, records: &[Record], dir: &Path) -> Result<()> {
             continue;
         }
         let log_x = spec.axes[0].spacing == Spacing::Log;
+        // joined in the order of the parameter (the records come in the order the points
+        // finished); a point without a number (failed, or no value for this metric) breaks the
+        // line there
         let against = |others: &dyn Fn(&[Option<f64>]) -> bool| -> Vec<(f64, f64)> {
-            ok.iter()
-                .filter(|(_, p)| others(p))
-                .filter_map(|(r, p)| Some((p[0]?, value(r)?)))
-                .collect()
+            let mut pts: Vec<(f64, f64)> = records
+                .iter()
+                .filter_map(|r| {
+                    let p = sweep.parameters(r.index).ok()?;
+                    let p: Vec<Option<f64>> = p.iter().map(number).collect();
+                    if !others(&p) {
+                        return None;
+                    }
+                    let y = if r.status == PointStatus::Ok {
+                        value(r).unwrap_or(f64::NAN)
+                    } else {
+                        f64::NAN
+                    };
+                    Some((p[0]?, y))
+                })
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            pts
         };
         if spec.axes.len() == 1 || spec.combine == Combine::Zip {
             let pts = against(&|_| true);
+            let marked: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.1.is_finite()).collect();
             line_plot(
                 sweep,
                 metric,
                 &columns[0],
                 vec![
-                    Series::line(metric.clone(), pts.clone()),
+                    Series::line(metric.clone(), pts),
                     Series {
                         markers: true,
-                        ..Series::line("points", pts)
+                        ..Series::line("points", marked)
                     },
                 ],
                 log_x,
