@@ -55,7 +55,7 @@ pub fn modes(scenario: &Scenario, preloaded: bool) -> Result<Vec<RodMode>, Analy
     scenario
         .check()
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
-    modal_size(scenario.nodes())?;
+    modal_size(scenario)?;
     let grid = scenario.grid();
     let (x, u) = if preloaded {
         let (x, loads) = scenario
@@ -80,13 +80,12 @@ pub fn modes(scenario: &Scenario, preloaded: bool) -> Result<Vec<RodMode>, Analy
     Ok(modes)
 }
 
-fn modal_size(cells: usize) -> Result<(), AnalysisError> {
-    if cells > MAX_MODAL_CELLS {
+fn modal_size(scenario: &Scenario) -> Result<(), AnalysisError> {
+    if scenario.nodes() > MAX_MODAL_CELLS {
         return Err(AnalysisError::Setting {
             field: "discretization.cells",
-            value: cells.to_string(),
-            reason:
-                "a modal analysis takes at most 150 cells (a dense eigenproblem); use fewer cells",
+            value: scenario.cells.to_string(),
+            reason: "a modal analysis takes at most 150 nodes, a dense eigenproblem (150 cells on the staggered grid, 75 at order 4); use fewer cells",
         });
     }
     Ok(())
@@ -134,7 +133,7 @@ pub fn bode(scenario: &Scenario, from: f64, to: f64, points: usize) -> Result<Bo
     scenario
         .check()
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
-    modal_size(scenario.nodes())?;
+    modal_size(scenario)?;
     let plant = scenario.plant();
     let x0 = plant.rest_state();
     let u0 = plant.zero_input();

@@ -276,7 +276,7 @@ pub fn linearize(scenario: &Scenario, preloaded: bool) -> Result<Linearization, 
         return Err(AnalysisError::Setting {
             field: "discretization.cells",
             value: scenario.cells.to_string(),
-            reason: "a linearization takes at most 150 cells (dense matrices); use fewer cells",
+            reason: "a linearization takes at most 150 nodes, dense matrices (150 cells on the staggered grid, 75 at order 4); use fewer cells",
         });
     }
     let grid = scenario.grid();

@@ -357,7 +357,7 @@ impl Scenario {
                     ModelKind::Reduced { modes_per_plane } => Plant::Reduced(Box::new(
                         crate::reduced::ReducedScanner::new(
                             full,
-                            modes_per_plane.min(self.cells / 2).max(1),
+                            modes_per_plane.min(self.nodes() / 2).max(1),
                         )
                         .expect("a checked scenario has the modes it asks for"),
                     )),
@@ -516,19 +516,20 @@ impl Scenario {
             return Err(field_err("output.record_every", 0, "must be >= 1"));
         }
         if self.drive.is_none() && self.initial != Preload::Rest {
-            if self.cells > MAX_STATIC_CELLS {
+            // (a dense solve over the nodes: an element of order 4 holds two)
+            if self.nodes() > MAX_STATIC_CELLS {
                 return Err(field_err(
                     "discretization.cells",
                     self.cells,
-                    "must be at most 200 with a static preload in [initial] (a dense solve); use fewer cells",
+                    "must be at most 200 with a static preload in [initial] (a dense solve over the nodes: 100 at order 4); use fewer cells",
                 ));
             }
             // the static solve costs about increments x cells^3: 8 x 200^3 took 3.6 s
-            let work = self.statics.increments as f64 * (self.cells as f64).powi(3);
+            let work = self.statics.increments as f64 * (self.nodes() as f64).powi(3);
             if work > MAX_STATIC_WORK {
                 return Err(field_err(
                     "solver.static_increments",
-                    format!("{} (with {} cells)", self.statics.increments, self.cells),
+                    format!("{} (with {} nodes)", self.statics.increments, self.nodes()),
                     "times cells^3 must stay below 8e7 for a static preload (about 10 s): use fewer increments or cells",
                 ));
             }

@@ -17,14 +17,15 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
         &dir.join("ph_model"),
         |_| {},
     )?;
-    // independent reference 1: the same model converged, 4x the cells and a quarter of the step
+    // independent reference 1: the same model converged, a sixteenth of the grid's error (4x
+    // the cells at order 2, 2x at order 4) and a quarter of the step
     let reference = run_named(
         root,
         FIG03,
         "fig03_reference_4x_cells",
         &dir.join("reference"),
         |s| {
-            s.cells *= 4;
+            s.cells *= if s.scheme.order() == 4 { 2 } else { 4 };
             s.dt /= 4.0;
             s.record_every *= 4;
             s.shape_snapshots = 0;

@@ -463,50 +463,7 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
     let (early, late) = (at_time(at + 0.1), at_time(scenario.duration));
     let creep = 100.0 * (late / early - 1.0);
     let decades = ((scenario.duration - at) / 0.1).log10();
-    let series = |f: &dyn Fn(&phrod::simulation::Sample) -> f64, label: &str| {
-        Series::line(
-            label,
-            held.iter().map(|s| (s.time - at, 1e6 * f(s))).collect(),
-        )
-    };
-    // the creep (a few percent) on its own axis: the fiber's ringing, 40 um peak to peak,
-    // would flatten it, so the tip has a plot of its own
-    plot::write(
-        &Plot {
-            title: format!("Fig. 10: creep of the tube after a held {volts:.0} V step"),
-            x_label: "time since the step (s)".into(),
-            y_label: "tube position x (um)".into(),
-            series: vec![
-                // wide and first: the closed form runs on it
-                Series::wide(
-                    "tube, creep only",
-                    after_step(&creep_only)
-                        .iter()
-                        .map(|s| (s.time - at, 1e6 * position(s)))
-                        .collect(),
-                ),
-                series(&|s| predicted(s.time), "creep only, closed form"),
-                series(&position, "tube, hysteresis and creep"),
-            ],
-            equal_axes: false,
-            log: (true, false),
-        },
-        &dir.join("fig10_creep"),
-    )?;
-    plot::write(
-        &Plot {
-            title: format!("Fig. 10: fiber tip after the held {volts:.0} V step"),
-            x_label: "time since the step (s)".into(),
-            y_label: "tip position x (um)".into(),
-            series: vec![
-                series(&|s| s.tip[0], "tip, hysteresis and creep"),
-                series(&position, "tube, hysteresis and creep"),
-            ],
-            equal_axes: false,
-            log: (true, false),
-        },
-        &dir.join("fig10_tip"),
-    )?;
+    fig10_plots(&dir, volts, at, &held, &after_step(&creep_only), &predicted)?;
     Ok(Figure {
         id: "fig10".into(),
         title: format!("Fig. 10: creep of a held large deflection ({volts:.0} V step, {:.0} s)", scenario.duration - at),
@@ -542,6 +499,63 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
 }
 
 const LISSAJOUS: &str = include_str!("../../../../../examples/lissajous_scan.toml");
+
+/// Fig. 10's two plots: the tube's creep on its own axis (the fiber's ringing, 40 um peak to
+/// peak, would flatten it) and the tip over the tube. `held` and `creep` are the samples after
+/// the step of the run with hysteresis and creep and of the creep-only run.
+fn fig10_plots(
+    dir: &Path,
+    volts: f64,
+    at: f64,
+    held: &[phrod::simulation::Sample],
+    creep: &[phrod::simulation::Sample],
+    predicted: &dyn Fn(f64) -> f64,
+) -> Result<()> {
+    let position = |s: &phrod::simulation::Sample| s.piezo.map_or(0.0, |p| p[0]);
+    let series = |f: &dyn Fn(&phrod::simulation::Sample) -> f64, label: &str| {
+        Series::line(
+            label,
+            held.iter().map(|s| (s.time - at, 1e6 * f(s))).collect(),
+        )
+    };
+    plot::write(
+        &Plot {
+            title: format!("Fig. 10: creep of the tube after a held {volts:.0} V step"),
+            x_label: "time since the step (s)".into(),
+            y_label: "tube position x (um)".into(),
+            series: vec![
+                // wide and first: the closed form runs on it
+                Series::wide(
+                    "tube, creep only",
+                    creep
+                        .iter()
+                        .map(|s| (s.time - at, 1e6 * position(s)))
+                        .collect(),
+                ),
+                series(&|s| predicted(s.time), "creep only, closed form"),
+                series(&position, "tube, hysteresis and creep"),
+            ],
+            equal_axes: false,
+            log: (true, false),
+        },
+        &dir.join("fig10_creep"),
+    )?;
+    plot::write(
+        &Plot {
+            title: format!("Fig. 10: fiber tip after the held {volts:.0} V step"),
+            x_label: "time since the step (s)".into(),
+            y_label: "tip position x (um)".into(),
+            series: vec![
+                series(&|s| s.tip[0], "tip, hysteresis and creep"),
+                series(&position, "tube, hysteresis and creep"),
+            ],
+            equal_axes: false,
+            log: (true, false),
+        },
+        &dir.join("fig10_tip"),
+    )?;
+    Ok(())
+}
 
 /// Beyond the paper: the resonant Lissajous scan of scanning fiber endoscopes.
 pub(super) fn lissajous(root: &Root) -> Result<Figure> {
