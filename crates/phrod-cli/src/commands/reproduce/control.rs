@@ -75,6 +75,7 @@ fn fig12(root: &Root) -> Result<Figure> {
             paper: "about 1 s".into(),
             ours: format!("2 % settling x {}, y {}; 10-90 % rise {}", secs(mx.settling_time_s), secs(my.settling_time_s), secs(mx.rise_time_s)),
             agree: mx.settling_time_s.is_some_and(|t| t < 1.5),
+            partly: false,
             note: "with K~ = 2000 read in mN/m and b~ = 1 N s/m the continuous-time time constant is b~/K~ = 0.5 s; the 10 kHz zero-order hold of the spring cancellation K p adds a damping K T / 2 = 1.38 N s/m (test sampled_loop_time_constant_matches_the_zoh_estimate), so tau = 1.19 s".into(),
         }],
         energy_balance_rel_error: vec![("fig12".into(), o.summary.energy.balance_max_rel_error)],
@@ -165,6 +166,7 @@ fn fig13(root: &Root) -> Result<Figure> {
             paper: "(plot only)".into(),
             ours: format!("RMS error x {:.3} um, y {:.3} um; largest {:.3} um", 1e6 * mx.rms_error_m, 1e6 * my.rms_error_m, 1e6 * mx.max_error_m.max(my.max_error_m)),
             agree: mx.rms_error_m.max(my.rms_error_m) < 0.5e-6,
+            partly: false,
             note: "each point is held 0.45 s, shorter than the closed-loop time constant (1.19 s): the tip cuts the corners of the reference and lags it".into(),
         }, Claim {
             claim: "(beyond the paper) hysteresis in the tube defeats the energy shaping; the feedforward restores it".into(),
@@ -174,6 +176,7 @@ fn fig13(root: &Root) -> Result<Figure> {
                 absent_rms.0, absent_rms.1, present_rms.0, present_rms.1, compensated_rms.0, compensated_rms.1
             ),
             agree: compensated_rms.0.max(compensated_rms.1) < present_rms.0.min(present_rms.1),
+            partly: false,
             note: "the law cancels the tube's spring K p and puts K~ = 2 N/m in its place; stuck slip elements add 0.5 K = 13.8 kN/m that it does not cancel, so the tip hardly leaves the centre. The feedforward (aimed at the linear tube's position k_f V / K) cancels them; LITERATURE-TYPICAL parameters of the Fig. 9 runs".into(),
         }],
         energy_balance_rel_error: vec![
@@ -256,13 +259,14 @@ fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
         title: "Fig. 14: IDA-PBC with different K~".into(),
         plots: vec![picture("fig14/fig14_ktilde.png", "The 5 um step under the IDA-PBC for several K~ (mN/m): rise, overshoot and settling as K~ grows.")],
         claims: vec![
-            Claim { claim: "the response is faster with larger K~".into(), paper: "500 < 1000 < 2000 < 5000".into(), ours: format!("2 % settling {}", fmt(&settle, " s")), agree: faster, note: "gains read in mN/m (docs/model.md, Control)".into() },
-            Claim { claim: "no overshoot at K~ = 2000".into(), paper: "none".into(), ours: format!("{:.3} %", over[2]), agree: over[2] < 1.0, note: String::new() },
+            Claim { claim: "the response is faster with larger K~".into(), paper: "500 < 1000 < 2000 < 5000".into(), ours: format!("2 % settling {}", fmt(&settle, " s")), agree: faster, partly: false, note: "gains read in mN/m (docs/model.md, Control)".into() },
+            Claim { claim: "no overshoot at K~ = 2000".into(), paper: "none".into(), ours: format!("{:.3} %", over[2]), agree: over[2] < 1.0, partly: false, note: String::new() },
             Claim {
                 claim: "important overshoot at K~ = 5000".into(),
                 paper: "large overshoot".into(),
                 ours: format!("{:.3} %", over[3]),
                 agree: over[3] > 5.0,
+                partly: false,
                 note: format!("the two-mass estimate of docs/model.md (Control) predicts instability above 4.3 N/m in continuous time; the sampled loop's extra damping K T/2 keeps 5 N/m stable and overdamped here. {literal_note}"),
             },
         ],
@@ -322,6 +326,7 @@ fn fig15(root: &Root, ida: &RunOutput) -> Result<Figure> {
                 if growth > 2.0 { "unstable" } else { "stable" }
             ),
             agree: false,
+            partly: false,
             note: "PD keeps the tube's own spring (K = 2.8e4 N/m) in the loop, so its steady state is K~ p*/(K + K~) = 0.4 nm, and derivative feedback on the non-collocated tip destabilizes the fiber's second bending mode (the growing oscillation is at 504 Hz); IDA-PBC cancels the spring with K p_pzt".into(),
         }],
         energy_balance_rel_error: vec![("fig15_pd".into(), pd.summary.energy.balance_max_rel_error)],
@@ -361,8 +366,8 @@ fn fig16(root: &Root) -> Result<Figure> {
         title: "Fig. 16: set point 6 um then 5 um, disturbance at t = 4 s".into(),
         plots: vec![picture("fig16/tracking.png", "Tip x under a disturbance force during the set point: the loop's rejection.")],
         claims: vec![
-            Claim { claim: "after the switch at t = 2 s the tip reaches 5 um in less than 1 s".into(), paper: "< 1 s".into(), ours: format!("within 2 % of 5 um after {}", secs(settle_switch)), agree: settle_switch.is_some_and(|t| t < 1.0), note: "the 1 um step settles with the same 1.19 s time constant as Fig. 12".into() },
-            Claim { claim: "the tip returns after the disturbance by about t = 6 s".into(), paper: "about 2 s".into(), ours: format!("back within 20 nm of 5 um {} after t = 4 s (2 uN for 0.2 s on the tube)", secs(recover)), agree: recover.is_some_and(|t| t < 2.5), note: "the disturbance of the paper (a table movement) is not specified; ours is a force pulse on the tube".into() },
+            Claim { claim: "after the switch at t = 2 s the tip reaches 5 um in less than 1 s".into(), paper: "< 1 s".into(), ours: format!("within 2 % of 5 um after {}", secs(settle_switch)), agree: settle_switch.is_some_and(|t| t < 1.0), partly: false, note: "the 1 um step settles with the same 1.19 s time constant as Fig. 12".into() },
+            Claim { claim: "the tip returns after the disturbance by about t = 6 s".into(), paper: "about 2 s".into(), ours: format!("back within 20 nm of 5 um {} after t = 4 s (2 uN for 0.2 s on the tube)", secs(recover)), agree: recover.is_some_and(|t| t < 2.5), partly: false, note: "the disturbance of the paper (a table movement) is not specified; ours is a force pulse on the tube".into() },
         ],
         energy_balance_rel_error: vec![("fig16".into(), o.summary.energy.balance_max_rel_error)],
     })
@@ -399,6 +404,7 @@ fn fig17(root: &Root) -> Result<Figure> {
                 1e6 * ramp_err
             ),
             agree: ramp_err <= 0.5e-6,
+            partly: false,
             note: "a type-0 loop lags a ramp by slope x tau = 0.5 um/s x 1.19 s = 0.6 um".into(),
         }],
         energy_balance_rel_error: vec![("fig17".into(), o.summary.energy.balance_max_rel_error)],

@@ -85,11 +85,14 @@ pub(super) fn identification(root: &Root) -> Result<Figure> {
             .iter()
             .map(first_fit)
             .fold(f64::INFINITY, f64::min);
+        let identifiable = report.parameters.iter().filter(|p| p.identifiable).count();
         claims.push(Claim {
             claim: if name == "piezo_step" { "piezo K, b and force factor identified from the 200 V step (Fig. 8)".into() } else { "fiber damping identified on 100 V, validated on 60 V (Fig. 5)".into() },
             paper: if name == "piezo_step" { "Table III (lsqcurvefit)".into() } else { "fit over 90 % / 88 %".into() },
-            ours: format!("{}; fit {}; {} simulations in {seconds:.1} s", values.join(", "), fits.join(", "), report.simulations),
+            ours: format!("{}; fit {}; {identifiable} of {} parameters identifiable; {} simulations in {seconds:.1} s", values.join(", "), fits.join(", "), report.parameters.len(), report.simulations),
             agree: recovered && min_fit > 90.0,
+            // the fit holds; parameters the data do not determine are not identified
+            partly: identifiable < report.parameters.len(),
             note: "SYNTHETIC data made by phrod synthesize (1 % noise) from parameters different from the paper's; lateral tip data determine only the bending damping of the plane of motion".into(),
         });
         if let Some(e) = report.experiments.first().map(|e| e.name.as_str()) {

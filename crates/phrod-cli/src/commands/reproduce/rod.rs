@@ -86,6 +86,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
                 paper: "86 % fit".into(),
                 ours: format!("{fit_conv:.1} % fit against the converged run"),
                 agree: fit_conv >= 86.0,
+                partly: false,
                 note: "the paper's reference is another code with its own numerical damping; ours is the same model at 4x the cells and dt/4, so the fit measures discretization error only".into(),
             },
             Claim {
@@ -93,6 +94,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
                 paper: "(not reported)".into(),
                 ours: format!("{fit_eb:.1} % fit against Euler-Bernoulli (8 modes, f1 = {f1:.3} Hz)"),
                 agree: fit_eb > 80.0,
+                partly: false,
                 note: "the 0.5 N preload deflects the tip by 8 % of L, so geometric nonlinearity shifts the phase slowly over the 10 periods".into(),
             },
             Claim {
@@ -100,6 +102,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
                 paper: "(structure preserving)".into(),
                 ours: format!("max relative energy balance error {:.1e}", main.summary.energy.balance_max_rel_error),
                 agree: main.summary.energy.balance_max_rel_error < 1e-9,
+                partly: false,
                 note: String::new(),
             },
         ],
@@ -126,6 +129,7 @@ pub(super) fn fiber(root: &Root) -> Result<Figure> {
                 s.energy.dissipated, s.energy.initial, s.energy.balance_max_rel_error
             ),
             agree: s.energy.balance_max_rel_error < 1e-9,
+            partly: false,
             note: "the paper's eq. 27-28 damping overdamps this fiber (docs/model.md, Continuum rod); the preset sets Kelvin-Voigt damping from zeta1".into(),
         }],
         energy_balance_rel_error: vec![("fiber_release".into(), s.energy.balance_max_rel_error)],

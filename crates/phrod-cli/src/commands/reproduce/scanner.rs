@@ -101,6 +101,7 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
                 paper: "fit over 90 % (validation 88 %)".into(),
                 ours: "no measured data here: damping is the zeta1 = 0.005 preset, to be identified from data".into(),
                 agree: false,
+                partly: false,
                 note: "the measurements of the paper are not public; the identification issue fits damping to user data".into(),
             },
             Claim {
@@ -108,6 +109,7 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
                 paper: "60 : 80 : 100 V".into(),
                 ours: format!("late swing amplitudes 1 : {:.3} : {:.3}", ratio.0, ratio.1),
                 agree: (ratio.0 - 4.0 / 3.0).abs() < 0.01 && (ratio.1 - 5.0 / 3.0).abs() < 0.01,
+                partly: false,
                 note: "the model is linear at these micrometre deflections".into(),
             },
             Claim {
@@ -115,6 +117,7 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
                 paper: "oscillating release responses".into(),
                 ours: format!("damping ratio from the logarithmic decrement {zeta:.4} (preset 0.005)"),
                 agree: (zeta - 0.005).abs() < 0.001,
+                partly: false,
                 note: "the first 50 ms also ring at the piezo resonance (836 Hz, zeta = 0.027) excited by the sudden release".into(),
             },
         ],
@@ -206,6 +209,7 @@ pub(super) fn fig08(root: &Root) -> Result<Figure> {
                     1e6 * last / volts
                 ),
                 agree: (last / volts * 1e6 - 0.137).abs() < 0.003,
+                partly: false,
                 note: "Table III read in g-mm-ms units (docs/model.md, Piezo tube)".into(),
             },
             Claim {
@@ -213,6 +217,7 @@ pub(super) fn fig08(root: &Root) -> Result<Figure> {
                 paper: "lsqcurvefit fit (no number given)".into(),
                 ours: format!("{fit:.2} % fit of the coupled model to the piezo-alone closed form"),
                 agree: fit > 99.0,
+                partly: false,
                 note: "the 3 mg fiber barely loads the 1 g tube".into(),
             },
         ],
@@ -281,6 +286,7 @@ pub(super) fn fig09(root: &Root) -> Result<Figure> {
                     join(&openings, &|o| format!("{o:.2} um"))
                 ),
                 agree: all_open,
+                partly: false,
                 note: "with LITERATURE-TYPICAL hysteresis and creep (six Maxwell-slip elements of total stiffness 0.5 K, widths up to 0.45 of the stroke; creep of 2 % per decade), not parameters fitted to the paper's tube, which it models as linear (Table III). The Maxwell-slip set is rate-independent in the slow limit, so the loop hardly changes from 0.5 to 5 Hz; the linear tube alone draws closed lines (0.006 % at 1 Hz)".into(),
             },
             Claim {
@@ -288,6 +294,7 @@ pub(super) fn fig09(root: &Root) -> Result<Figure> {
                 paper: "(future work; the group's Prandtl-Ishlinskii compensation of a piezotube: 23 % to under 2.5 %)".into(),
                 ours: format!("1 Hz: {before:.1} % without, {after:.2} % with the feedforward (stop operators and the creep chain of the exact model)"),
                 agree: after < 2.5,
+                partly: false,
                 note: "what remains is the slip elements' viscoplastic lag (tau_s times the velocity) and the tube's own dynamics, which the quasi-static inverse leaves alone".into(),
             },
         ],
@@ -481,6 +488,7 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
                     creep / decades
                 ),
                 agree: creep > 1.0,
+                partly: false,
                 note: "LITERATURE-TYPICAL creep (2 % per decade from 0.1 to 100 s, four Kelvin-Voigt elements in series with the stiffness), not fitted to the paper's tube, which it models as linear".into(),
             },
             Claim {
@@ -488,6 +496,7 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
                 paper: "(future work)".into(),
                 ours: format!("the same protocol without the slip elements: largest deviation from k_f V (1/K + sum (1 - exp(-t/tau_j))/k_j) from 0.4 s after the step {:.2e} of the step", worst),
                 agree: worst < 1e-4,
+                partly: false,
                 note: "the fiber's 85 Hz ringing (decay time 0.37 s) loads the tube until about 0.4 s; with the slip elements the force they hold after the step's ringing depends on its history, so the closed form is checked on the chain alone".into(),
             },
         ],
@@ -583,6 +592,7 @@ pub(super) fn lissajous(root: &Root) -> Result<Figure> {
                 1e6 * gain
             ),
             agree: ax > 20.0 * gain,
+            partly: false,
             note:
                 "the gain at resonance is about 1 / (2 zeta1) = 100 with the zeta1 = 0.005 preset"
                     .into(),
