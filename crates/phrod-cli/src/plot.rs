@@ -87,13 +87,29 @@ pub fn log_tick_label(v: f64) -> String {
     }
 }
 
+/// The ticks of a log axis over `range`: every 1..9 multiple of each decade inside it
+/// (plotters' own start at the first whole decade, so an axis that begins mid-decade had none
+/// before it).
+fn log_key_points(range: (f64, f64)) -> Vec<f64> {
+    let (lo, hi) = range;
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return vec![];
+    }
+    let (first, last) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    (first..=last)
+        .flat_map(|e| (1..=9).map(move |m| f64::from(m) * 10f64.powi(e)))
+        .filter(|v| (lo..=hi).contains(v))
+        .collect()
+}
+
 /// The label of a tick of a log axis over `range`: the axis offers every 1..9 multiple of a
 /// decade, whose labels meet near the decade's end, so over a decade or more only the 1, 2 and
 /// 5 multiples are labelled (the others stay ticks).
 fn log_axis_label(v: f64, range: (f64, f64)) -> String {
     let decades = (range.1 / range.0).log10();
     let mantissa = (v / 10f64.powf(v.log10().floor())).round();
-    if decades >= 1.0 && ![1.0, 2.0, 5.0, 10.0].contains(&mantissa) {
+    // (10: the decade reached as ten of the one below, a second tick where the decade's is)
+    if decades >= 1.0 && ![1.0, 2.0, 5.0].contains(&mantissa) {
         return String::new();
     }
     log_tick_label(v)
@@ -269,9 +285,10 @@ fn legend_corner(plot: &Plot, xr: (f64, f64), yr: (f64, f64)) -> (SeriesLabelPos
 }
 
 macro_rules! draw_with {
-    ($root:expr, $plot:expr, $xspec:expr, $yspec:expr, $xr:expr, $yr:expr, $bitmap:expr) => {{
+    ($root:expr, $plot:expr, $xspec:expr, $yspec:expr, $xr:expr, $yr:expr, $bitmap:expr, $scale:expr) => {{
         let plot = $plot;
-        let (xspan, yspan) = ($xr.1 - $xr.0, $yr.1 - $yr.0);
+        let (sx, sy) = $scale;
+        let (xspan, yspan) = (($xr.1 - $xr.0) / sx, ($yr.1 - $yr.0) / sy);
         let mut chart = ChartBuilder::on(&$root)
             .caption(&plot.title, ("sans-serif", 22))
             .margin(MARGIN)
@@ -288,14 +305,14 @@ macro_rules! draw_with {
             if plot.log.0 {
                 log_axis_label(*v, $xr)
             } else {
-                tick_label(*v, xspan)
+                tick_label(*v / sx, xspan)
             }
         };
         let yf = |v: &f64| {
             if plot.log.1 {
                 log_axis_label(*v, $yr)
             } else {
-                tick_label(*v, yspan)
+                tick_label(*v / sy, yspan)
             }
         };
         mesh.x_label_formatter(&xf);
@@ -350,6 +367,18 @@ macro_rules! draw_with {
     }};
 }
 
+/// The factor that brings a linear axis's values to order 1 for drawing: plotters finds no
+/// ticks on a span like 1e-22 (an energy error), so the values are drawn scaled and the
+/// labels divide the factor out. 1 on a log axis.
+fn drawing_scale(r: (f64, f64), log: bool) -> f64 {
+    let m = r.0.abs().max(r.1.abs());
+    if log || !(m > 0.0 && m.is_finite()) {
+        1.0
+    } else {
+        10f64.powi(-(m.log10().floor() as i32))
+    }
+}
+
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot, bitmap: bool) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -361,34 +390,63 @@ where
     {
         yr.1 += 0.4 * (yr.1 - yr.0);
     }
+    // drawn in values of order 1 (the labels divide the factors out)
+    let scale = (drawing_scale(xr, plot.log.0), drawing_scale(yr, plot.log.1));
+    let scaled = Plot {
+        series: plot
+            .series
+            .iter()
+            .map(|s| Series {
+                label: s.label.clone(),
+                points: s
+                    .points
+                    .iter()
+                    .map(|p| (p.0 * scale.0, p.1 * scale.1))
+                    .collect(),
+                ..*s
+            })
+            .collect(),
+        title: plot.title.clone(),
+        x_label: plot.x_label.clone(),
+        y_label: plot.y_label.clone(),
+        ..*plot
+    };
+    let plot = &scaled;
+    let (xr, yr) = (
+        (xr.0 * scale.0, xr.1 * scale.0),
+        (yr.0 * scale.1, yr.1 * scale.1),
+    );
     match plot.log {
-        (false, false) => draw_with!(root, plot, xr.0..xr.1, yr.0..yr.1, xr, yr, bitmap),
+        (false, false) => draw_with!(root, plot, xr.0..xr.1, yr.0..yr.1, xr, yr, bitmap, scale),
         (true, false) => draw_with!(
             root,
             plot,
-            (xr.0..xr.1).log_scale(),
+            (xr.0..xr.1).log_scale().with_key_points(log_key_points(xr)),
             yr.0..yr.1,
             xr,
             yr,
-            bitmap
+            bitmap,
+            scale
         ),
         (false, true) => draw_with!(
             root,
             plot,
             xr.0..xr.1,
-            (yr.0..yr.1).log_scale(),
+            (yr.0..yr.1).log_scale().with_key_points(log_key_points(yr)),
             xr,
             yr,
-            bitmap
+            bitmap,
+            scale
         ),
         (true, true) => draw_with!(
             root,
             plot,
-            (xr.0..xr.1).log_scale(),
-            (yr.0..yr.1).log_scale(),
+            (xr.0..xr.1).log_scale().with_key_points(log_key_points(xr)),
+            (yr.0..yr.1).log_scale().with_key_points(log_key_points(yr)),
             xr,
             yr,
-            bitmap
+            bitmap,
+            scale
         ),
     }
     root.present().map_err(err)?;
@@ -482,5 +540,151 @@ mod tests {
         for (v, want) in cases {
             assert_eq!(log_tick_label(v), want, "{v}");
         }
+    }
+
+    /// The tick labels of a written SVG: (x, y, text, font size) of every label in the row
+    /// under the plot (x ticks) and the column left of it (y ticks), empty ones left out.
+    fn ticks(svg: &str) -> (Vec<(f64, String, f64)>, Vec<(f64, String, f64)>) {
+        let mut texts = Vec::new();
+        for chunk in svg.split("<text ").skip(1) {
+            let attr = |name: &str| -> Option<f64> {
+                let at = chunk
+                    .find(&format!(" {name}=\""))
+                    .or_else(|| chunk.starts_with(&format!("{name}=\"")).then_some(0))?;
+                let rest = &chunk[at..];
+                let rest = &rest[rest.find('"')? + 1..];
+                rest[..rest.find('"')?].parse().ok()
+            };
+            let body = &chunk[chunk.find('>').unwrap() + 1..chunk.find("</text>").unwrap()];
+            let anchor = if chunk.contains("text-anchor=\"end\"") {
+                "end"
+            } else {
+                "middle"
+            };
+            texts.push((
+                attr("x").unwrap(),
+                attr("y").unwrap(),
+                anchor,
+                body.trim().to_string(),
+                attr("font-size").unwrap(),
+            ));
+        }
+        // tick labels are the smaller font; x ticks share the lowest row of them, y ticks are
+        // right-aligned in one column
+        let small = texts.iter().map(|t| t.4).fold(f64::INFINITY, f64::min);
+        let row = texts
+            .iter()
+            .filter(|t| t.4 == small && t.2 == "middle")
+            .map(|t| t.1)
+            .fold(0.0, f64::max);
+        let x = texts
+            .iter()
+            .filter(|t| t.4 == small && t.2 == "middle" && t.1 == row && !t.3.is_empty())
+            .map(|t| (t.0, t.3.clone(), t.4))
+            .collect();
+        let y = texts
+            .iter()
+            .filter(|t| t.4 == small && t.2 == "end" && !t.3.is_empty())
+            .map(|t| (t.1, t.3.clone(), t.4))
+            .collect();
+        (x, y)
+    }
+
+    /// Every kind of axis the plots use (linear over tiny, offset, signed and large values;
+    /// log over part of a decade, over a decade and over four; equal axes) renders at least
+    /// three distinct tick labels on each axis, none overlapping its neighbour (a label's width
+    /// taken as 0.6 of its font size per character; rows of y labels a font size apart).
+    #[test]
+    fn rendered_tick_labels_are_distinct_and_apart() {
+        let dir = std::env::temp_dir().join(format!("phrod-ticks-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let curve = |x: (f64, f64), y: (f64, f64), log_x: bool| -> Vec<(f64, f64)> {
+            (0..=200)
+                .map(|k| {
+                    let t = k as f64 / 200.0;
+                    let xv = if log_x {
+                        x.0 * (x.1 / x.0).powf(t)
+                    } else {
+                        x.0 + t * (x.1 - x.0)
+                    };
+                    (xv, y.0 + (y.1 - y.0) * (0.5 + 0.5 * (6.0 * t).sin()))
+                })
+                .collect()
+        };
+        let cases: [(&str, (f64, f64), (f64, f64), (bool, bool), bool); 8] = [
+            ("tiny", (0.0, 0.2), (0.0, 1e-22), (false, false), false),
+            (
+                "offset",
+                (0.0, 3.0),
+                (9.3e-7, 9.4e-7),
+                (false, false),
+                false,
+            ),
+            (
+                "signed",
+                (-30.0, 30.0),
+                (-2e-25, 6e-25),
+                (false, false),
+                false,
+            ),
+            ("large", (1e5, 1e5 + 3.0), (0.0, 1e9), (false, false), false),
+            ("log part", (0.03, 0.09), (1.0, 5.0), (true, false), false),
+            (
+                "log decade",
+                (0.004, 0.09),
+                (0.0, 4800.0),
+                (true, false),
+                false,
+            ),
+            ("log four", (1.0, 5000.0), (1e-3, 20.0), (true, true), false),
+            ("path", (-5.0, 5.0), (-3.0, 3.0), (false, false), true),
+        ];
+        for (name, x, y, log, equal) in cases {
+            let stem = dir.join(name.replace(' ', "_"));
+            write(
+                &Plot {
+                    title: name.into(),
+                    x_label: "x (unit)".into(),
+                    y_label: "y (unit)".into(),
+                    series: vec![
+                        Series::line("a", curve(x, y, log.0)),
+                        Series::wide("b", curve(x, y, log.0)),
+                    ],
+                    equal_axes: equal,
+                    log,
+                },
+                &stem,
+            )
+            .unwrap();
+            let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+            let (xs, ys) = ticks(&svg);
+            for (axis, labels) in [("x", &xs), ("y", &ys)] {
+                let mut texts: Vec<&String> = labels.iter().map(|l| &l.1).collect();
+                assert!(texts.len() >= 3, "{name}, {axis}: {texts:?}");
+                texts.sort();
+                texts.dedup();
+                assert_eq!(
+                    texts.len(),
+                    labels.len(),
+                    "{name}, {axis}: repeated labels {labels:?}"
+                );
+                let mut sorted = labels.clone();
+                sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+                for w in sorted.windows(2) {
+                    let need = if axis == "x" {
+                        0.3 * w[0].2 * (w[0].1.len() + w[1].1.len()) as f64
+                    } else {
+                        w[0].2
+                    };
+                    assert!(
+                        w[1].0 - w[0].0 >= need,
+                        "{name}, {axis}: {} and {} overlap",
+                        w[0].1,
+                        w[1].1
+                    );
+                }
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
