@@ -542,9 +542,12 @@ mod tests {
         }
     }
 
-    /// The tick labels of a written SVG: (x, y, text, font size) of every label in the row
-    /// under the plot (x ticks) and the column left of it (y ticks), empty ones left out.
-    fn ticks(svg: &str) -> (Vec<(f64, String, f64)>, Vec<(f64, String, f64)>) {
+    /// A tick label read back from an SVG: its position along the axis, text and font size.
+    type Label = (f64, String, f64);
+
+    /// The tick labels of a written SVG: every label in the row under the plot (x ticks) and
+    /// the column left of it (y ticks), empty ones left out.
+    fn ticks(svg: &str) -> (Vec<Label>, Vec<Label>) {
         let mut texts = Vec::new();
         for chunk in svg.split("<text ").skip(1) {
             let attr = |name: &str| -> Option<f64> {
@@ -611,7 +614,9 @@ mod tests {
                 })
                 .collect()
         };
-        let cases: [(&str, (f64, f64), (f64, f64), (bool, bool), bool); 8] = [
+        // name, x range, y range, log axes, equal axes
+        type Case = (&'static str, (f64, f64), (f64, f64), (bool, bool), bool);
+        let cases: [Case; 8] = [
             ("tiny", (0.0, 0.2), (0.0, 1e-22), (false, false), false),
             (
                 "offset",
