@@ -123,6 +123,29 @@ fn modes_and_statics_print_json() {
         v["damping_ratios"].as_array().unwrap().len(),
         v["frequencies_hz"].as_array().unwrap().len()
     );
+    assert!(
+        v.get("on_the_tube_hz").is_none(),
+        "a clamped rod has no tube"
+    );
+    // on a tube, the coupled frequencies the text prints ("on the tube"), below the clamped
+    // fiber's first (the tube's compliance softens it)
+    let o = phrod()
+        .args(["modes", "--json", "--count", "4"])
+        .arg(example("paper/fig08_piezo_step_200V.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let tube = v["on_the_tube_hz"].as_array().unwrap();
+    assert_eq!(tube.len(), 4);
+    let (coupled, clamped) = (
+        tube[0].as_f64().unwrap(),
+        v["frequencies_hz"][0].as_f64().unwrap(),
+    );
+    assert!(
+        coupled < clamped && coupled > 0.99 * clamped,
+        "{coupled} {clamped}"
+    );
 
     let o = phrod()
         .args(["statics", "--json"])

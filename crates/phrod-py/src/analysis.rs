@@ -7,7 +7,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Modes of the linearized rod (fixed clamp): dict with frequencies_hz, damping_ratios,
-/// kinds, energy_shares (modes x 6), s_m and shapes (modes x points x 3).
+/// kinds, energy_shares (modes x 6), s_m and shapes (modes x points x 3), and with a tube
+/// on_the_tube_hz (the fiber and the tube coupled).
 #[pyfunction]
 #[pyo3(signature = (scenario, count=10, preloaded=false, set=None))]
 pub(crate) fn modes<'py>(
@@ -66,6 +67,11 @@ pub(crate) fn modes<'py>(
             "euler_bernoulli_first_hz",
             s.rod.first_bending_frequency_hz(),
         )?;
+        // with a tube, the coupled frequencies, as `phrod modes --json` gives them
+        let summary = py.detach(|| phrod::analysis::ModesSummary::new(&s, &modes, count));
+        if let Some(tube) = summary.on_the_tube_hz {
+            d.set_item("on_the_tube_hz", array(py, &tube))?;
+        }
         Ok(d)
     })
 }

@@ -213,6 +213,12 @@ def test_modes_and_bode_agree_with_beam_theory():
     tests check the order); the static tip gain of the response is the tube's k_f / K."""
     m = phrod.modes({"rod": {"preset": "paper_fiber"}}, count=2)
     assert m["frequencies_hz"][0] == pytest.approx(m["euler_bernoulli_first_hz"], rel=5e-3)
+    assert "on_the_tube_hz" not in m, "a clamped fiber has no tube"
+    # on the tube: the coupled frequencies as `phrod modes --json` gives them, the first a
+    # little below the clamped fiber's (the tube's compliance)
+    t = phrod.modes(small_scanner(), count=2)
+    assert t["on_the_tube_hz"].shape == (2,)
+    assert 0.99 * t["frequencies_hz"][0] < t["on_the_tube_hz"][0] < t["frequencies_hz"][0]
     b = phrod.bode(small_scanner(), 0.1, 1.0, 2)
     gain = (0.7557 / 200.0) / 27.5713e3
     assert b["piezo_x_magnitude_m_per_v"][0] == pytest.approx(gain, rel=1e-3)

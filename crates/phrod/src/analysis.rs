@@ -503,6 +503,10 @@ pub struct ModesSummary {
     pub kinds: Vec<crate::rod::ModeKind>,
     /// The Euler-Bernoulli first bending frequency of the uniform rod, Hz (a reference).
     pub euler_bernoulli_first_hz: f64,
+    /// With a piezo tube: the frequencies of the fiber and the tube coupled, Hz, ascending
+    /// (where a drive meets its resonances; `frequencies_hz` are the clamped fiber's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub on_the_tube_hz: Option<Vec<f64>>,
     /// With a time step: the step, s, and the frequency each mode has under the implicit
     /// midpoint rule at it, $(2/\Delta t)\arctan(\omega\Delta t/2)$, Hz.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -525,6 +529,12 @@ impl ModesSummary {
             damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
             kinds: modes.iter().map(|m| m.kind).collect(),
             euler_bernoulli_first_hz: scenario.rod.first_bending_frequency_hz(),
+            on_the_tube_hz: scenario.drive.as_ref().map(|_| {
+                crate::plant::frequencies::frequencies_hz(&scenario.plant())
+                    .into_iter()
+                    .take(count)
+                    .collect()
+            }),
             dt_s: None,
             midpoint_hz: None,
             gauss4_hz: None,
