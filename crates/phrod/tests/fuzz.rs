@@ -99,7 +99,7 @@ const VALUES: &[&str] = &[
 ];
 
 /// One mutation of `text`: replace the value of line `line`, delete or duplicate the line, or
-/// insert a key.
+/// insert a key (`cells`, or `order`: the scheme in space, 4 every other time).
 fn mutate(text: &str, kind: usize, line: usize, value: usize) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     if lines.is_empty() {
@@ -107,7 +107,7 @@ fn mutate(text: &str, kind: usize, line: usize, value: usize) -> String {
     }
     let i = line % lines.len();
     let v = VALUES[value % VALUES.len()];
-    match kind % 5 {
+    match kind % 6 {
         0 | 1 => {
             if let Some((key, _)) = lines[i].split_once('=') {
                 lines[i] = format!("{key}= {v}");
@@ -122,7 +122,11 @@ fn mutate(text: &str, kind: usize, line: usize, value: usize) -> String {
             let l = lines[i].clone();
             lines.insert(i, l);
         }
-        _ => lines.insert(i, format!("cells = {v}")),
+        4 => lines.insert(i, format!("cells = {v}")),
+        _ => {
+            let order = if value % 2 == 0 { "4" } else { v };
+            lines.insert(i, format!("order = {order}"));
+        }
     }
     lines.join("\n")
 }
@@ -156,7 +160,8 @@ fn exercise(text: &str, dir: &Path) {
         Err(e) => readable(&e.to_string()),
         Ok(mut s) => {
             s.check().expect("a scenario that reads is valid");
-            s.cells = s.cells.min(12);
+            // (a mixed grid keeps an element per segment)
+            s.cells = s.cells.min(12).max(s.rod.segments.len());
             s.duration = s.duration.min(20.0 * s.dt);
             s.shape_snapshots = s.shape_snapshots.min(s.steps() + 1);
             // an imaged frame within the shortened run, with at most 1e5 samples
@@ -290,7 +295,7 @@ proptest! {
     }
 
     #[test]
-    fn mutated_example_scenarios_never_panic(file in 0usize..64, kind in 0usize..5, line in 0usize..200, value in 0usize..64, kind2 in 0usize..5, line2 in 0usize..200, value2 in 0usize..64) {
+    fn mutated_example_scenarios_never_panic(file in 0usize..64, kind in 0usize..6, line in 0usize..200, value in 0usize..64, kind2 in 0usize..6, line2 in 0usize..200, value2 in 0usize..64) {
         let all = scenario_files();
         let (path, text) = &all[file % all.len()];
         let once = mutate(text, kind, line, value);
