@@ -124,7 +124,7 @@ fn mutate(text: &str, kind: usize, line: usize, value: usize) -> String {
         }
         4 => lines.insert(i, format!("cells = {v}")),
         _ => {
-            let order = if value % 2 == 0 { "4" } else { v };
+            let order = if value.is_multiple_of(2) { "4" } else { v };
             lines.insert(i, format!("order = {order}"));
         }
     }
