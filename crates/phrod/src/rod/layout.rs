@@ -22,12 +22,11 @@ pub struct Stencil {
     pub d: [f64; MAX_STENCIL],
     /// $N_{ab}$, 1.
     pub avg: [f64; MAX_STENCIL],
-    /// $W_a / G_b$: the weight of the strain point over that of each velocity node (the clamp
-    /// and the boundary rows weigh 1), which turns $-A^T$ into the velocity rows.
-    pub to_rows: [f64; MAX_STENCIL],
     /// $W_a$, m (1 at the free end's boundary point).
     pub weight: f64,
-    /// `to_rows` times `d` and times `avg`: the coefficients of $-A_a^T$ in the velocity rows.
+    /// $(W_a / G_b) D_{ab}$ and $(W_a / G_b) N_{ab}$: the coefficients of $-A_a^T$ in the
+    /// velocity rows, weighted by the strain point over each velocity node (the clamp's
+    /// boundary rows weigh 1). Derived from the weights by [`Layout::new`].
     pub back_d: [f64; MAX_STENCIL],
     /// See `back_d`.
     pub back_avg: [f64; MAX_STENCIL],
@@ -80,10 +79,13 @@ impl Layout {
             Scheme::Staggered => staggered(rod, cells),
             Scheme::MixedP2 => mixed(rod, cells, &ReferenceElement::p2())?,
         };
+        let weights = &layout.velocity_weight;
         for st in layout.stencils.iter_mut() {
-            for i in 0..MAX_STENCIL {
-                st.back_d[i] = st.to_rows[i] * st.d[i];
-                st.back_avg[i] = st.to_rows[i] * st.avg[i];
+            for i in 0..st.len {
+                let node = st.first + i;
+                let to_row = st.weight / if node == 0 { 1.0 } else { weights[node - 1] };
+                st.back_d[i] = to_row * st.d[i];
+                st.back_avg[i] = to_row * st.avg[i];
             }
         }
         Ok(layout)
@@ -154,7 +156,6 @@ fn staggered(rod: &Rod, n: usize) -> Layout {
                 len: 2,
                 d: [-1.0 / h, 1.0 / h, 0.0],
                 avg: [0.5, 0.5, 0.0],
-                to_rows: [if k == 1 { h } else { 1.0 }, 1.0, 0.0],
                 weight: h,
                 back_d: [0.0; MAX_STENCIL],
                 back_avg: [0.0; MAX_STENCIL],
@@ -166,7 +167,6 @@ fn staggered(rod: &Rod, n: usize) -> Layout {
                 len: 1,
                 d: [-1.0, 0.0, 0.0],
                 avg: [tip_arm * h, 0.0, 0.0],
-                to_rows: [1.0 / h, 0.0, 0.0],
                 weight: 1.0,
                 back_d: [0.0; MAX_STENCIL],
                 back_avg: [0.0; MAX_STENCIL],
@@ -291,7 +291,6 @@ fn mixed(rod: &Rod, cells: usize, re: &ReferenceElement) -> Result<Layout, GridE
                 len: k + 1,
                 d: [0.0; MAX_STENCIL],
                 avg: [0.0; MAX_STENCIL],
-                to_rows: [0.0; MAX_STENCIL],
                 weight: w * len,
                 back_d: [0.0; MAX_STENCIL],
                 back_avg: [0.0; MAX_STENCIL],
@@ -307,12 +306,6 @@ fn mixed(rod: &Rod, cells: usize, re: &ReferenceElement) -> Result<Layout, GridE
         mass[n] += body.mass;
         for (r, b) in rotary[n].iter_mut().zip(body.rotary_inertia) {
             *r += b;
-        }
-    }
-    for st in l.stencils.iter_mut() {
-        for b in 0..st.len {
-            let node = st.first + b;
-            st.to_rows[b] = st.weight / if node == 0 { 1.0 } else { weight[node] };
         }
     }
     // the free end: velocity node n, whose row takes the tip loads (weight 1)
@@ -332,7 +325,6 @@ fn mixed(rod: &Rod, cells: usize, re: &ReferenceElement) -> Result<Layout, GridE
         len: 1,
         d: [-1.0, 0.0, 0.0],
         avg: [0.0; MAX_STENCIL],
-        to_rows: [1.0 / weight[n], 0.0, 0.0],
         weight: 1.0,
         back_d: [0.0; MAX_STENCIL],
         back_avg: [0.0; MAX_STENCIL],
