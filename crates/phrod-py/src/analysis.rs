@@ -68,8 +68,7 @@ pub(crate) fn modes<'py>(
             s.rod.first_bending_frequency_hz(),
         )?;
         // with a tube, the coupled frequencies, as `phrod modes --json` gives them
-        let summary = py.detach(|| phrod::analysis::ModesSummary::new(&s, &modes, count));
-        if let Some(tube) = summary.on_the_tube_hz {
+        if let Some(tube) = py.detach(|| phrod::analysis::on_the_tube_hz(&s, count)) {
             d.set_item("on_the_tube_hz", array(py, &tube))?;
         }
         Ok(d)

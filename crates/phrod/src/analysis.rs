@@ -458,12 +458,13 @@ fn grid_accuracy(scenario: &Scenario, modes: &[(f64, f64)]) -> Option<GridAccura
         ..scenario.clone()
     };
     // a mixed grid needs an element per segment
-    crate::rod::RodGrid::with_scheme(coarse.rod.clone(), coarse.cells, coarse.scheme).ok()?;
+    let coarse_grid =
+        crate::rod::RodGrid::with_scheme(coarse.rod.clone(), coarse.cells, coarse.scheme).ok()?;
     let coarse_hz = modal_frequencies_hz(&coarse.plant())?;
     // (h_c / h)^p: the grids' spacings, L / (n + 1/2), or L / n with a tip body (staggered),
     // L / n (mixed)
     let order = scenario.scheme.order();
-    let (spacing, coarse_spacing) = (scenario.grid().spacing(), coarse.grid().spacing());
+    let (spacing, coarse_spacing) = (scenario.grid().spacing(), coarse_grid.spacing());
     let ratio = (coarse_spacing / spacing).powi(order as i32);
     let modes = modes
         .iter()
@@ -529,16 +530,17 @@ impl ModesSummary {
             damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
             kinds: modes.iter().map(|m| m.kind).collect(),
             euler_bernoulli_first_hz: scenario.rod.first_bending_frequency_hz(),
-            on_the_tube_hz: scenario.drive.as_ref().map(|_| {
-                crate::plant::frequencies::frequencies_hz(&scenario.plant())
-                    .into_iter()
-                    .take(count)
-                    .collect()
-            }),
+            on_the_tube_hz: None,
             dt_s: None,
             midpoint_hz: None,
             gauss4_hz: None,
         }
+    }
+
+    /// With the first `count` frequencies of the fiber on its tube ([`on_the_tube_hz`]).
+    pub fn with_tube(mut self, scenario: &Scenario, count: usize) -> Self {
+        self.on_the_tube_hz = on_the_tube_hz(scenario, count);
+        self
     }
 
     /// With the discrete frequencies at time step `dt`.
@@ -554,6 +556,18 @@ impl ModesSummary {
         self.dt_s = Some(dt);
         self
     }
+}
+
+/// The first `count` frequencies of the fiber and the tube coupled, Hz (None without a
+/// `[piezo]` tube): where a drive meets the resonances.
+pub fn on_the_tube_hz(scenario: &Scenario, count: usize) -> Option<Vec<f64>> {
+    scenario.drive.as_ref()?;
+    Some(
+        crate::plant::frequencies::frequencies_hz(&scenario.plant())
+            .into_iter()
+            .take(count)
+            .collect(),
+    )
 }
 
 /// The static equilibrium in brief (`phrod statics --json`, a sweep's `statics` task).

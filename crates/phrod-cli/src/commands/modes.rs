@@ -25,7 +25,8 @@ pub fn run(
     let modes = phrod::analysis::modes(scenario, preloaded)?;
     let modes: Vec<_> = modes.into_iter().take(count).collect();
     if json {
-        let mut v = phrod::analysis::ModesSummary::new(scenario, &modes, count);
+        let mut v =
+            phrod::analysis::ModesSummary::new(scenario, &modes, count).with_tube(scenario, count);
         if let Some(dt) = dt {
             v = v.at_step(dt);
         }
@@ -107,10 +108,7 @@ fn print_table(
 /// The resonances a drive meets: the fiber and the tube coupled, and where the run's step
 /// puts them.
 fn print_coupled(scenario: &Scenario, count: usize, dt: Option<f64>) {
-    let coupled: Vec<f64> = phrod::plant::frequencies::frequencies_hz(&scenario.plant())
-        .into_iter()
-        .take(count.min(4))
-        .collect();
+    let coupled = phrod::analysis::on_the_tube_hz(scenario, count.min(4)).unwrap_or_default();
     let list = |v: &[f64]| {
         v.iter()
             .map(|f| format!("{f:.4}"))

@@ -623,9 +623,10 @@ impl Sweep {
             Task::Modes { count, preloaded } => {
                 let modes =
                     crate::analysis::modes(scenario, *preloaded).map_err(|e| e.to_string())?;
-                json(serde_json::to_value(crate::analysis::ModesSummary::new(
-                    scenario, &modes, *count,
-                )))
+                json(serde_json::to_value(
+                    crate::analysis::ModesSummary::new(scenario, &modes, *count)
+                        .with_tube(scenario, *count),
+                ))
             }
             Task::Bode {
                 from_hz,

@@ -656,14 +656,13 @@ struct WorkPoint {
 }
 
 /// The undamped fiber released from a 10 um tip deflection over 0.1 s on `cells` cells of
-/// `scheme` with `method` and step `dt`: the scenario, the run's summary, the sample times and
-/// the tip's x displacement.
-fn release(
+/// `scheme` with `method` and step `dt`.
+fn release_scenario(
     scheme: phrod::rod::Scheme,
     cells: usize,
     method: phrod::integrate::Method,
     dt: f64,
-) -> Result<(Scenario, phrod::run::RunSummary, Vec<f64>, Vec<f64>)> {
+) -> Result<Scenario> {
     let base = concat!(
         "[rod]\npreset = \"paper_fiber\"\n[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n",
         "[output]\nrecord_every = 1\nshape_snapshots = 0\n"
@@ -672,6 +671,18 @@ fn release(
     s.scheme = scheme;
     s.solver.method = method;
     s.check()?;
+    Ok(s)
+}
+
+/// The run of [`release_scenario`]: the scenario, the run's summary, the sample times and the
+/// tip's x displacement.
+fn release(
+    scheme: phrod::rod::Scheme,
+    cells: usize,
+    method: phrod::integrate::Method,
+    dt: f64,
+) -> Result<(Scenario, phrod::run::RunSummary, Vec<f64>, Vec<f64>)> {
+    let s = release_scenario(scheme, cells, method, dt)?;
     let mut rec = Recorder::default();
     let summary = phrod::run::run(&s, &mut rec, &RunOptions::UNCHECKED)?;
     let times = rec.samples.iter().map(|p| p.time).collect();
@@ -708,7 +719,7 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
         .flat_map(|(scheme, cells)| cells.iter().map(move |n| (n, *scheme)))
     {
         // the discrete model's first frequency does not depend on the step
-        let (s, ..) = release(scheme, n, Method::Midpoint, steps[0])?;
+        let s = release_scenario(scheme, n, Method::Midpoint, steps[0])?;
         let f1 = phrod::analysis::modes(&s, false)?
             .first()
             .map_or(f64::NAN, |m| m.frequency_hz);
