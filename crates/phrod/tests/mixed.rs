@@ -6,8 +6,8 @@
 
 use phrod::ph::PortHamiltonian;
 use phrod::rod::{
-    reconstruct, rod_modes, solve_statics, BasePose, Damping, ModeKind, Part, RodBuilder, RodGrid,
-    Scheme, SegmentSpec, StaticLoads, StaticSettings,
+    reconstruct, rod_modes, solve_statics, BasePose, ModeKind, Part, RodBuilder, RodGrid, Scheme,
+    SegmentSpec, StaticLoads, StaticSettings,
 };
 
 /// The first `count` bending frequencies (Hz) about the local x axis of `grid` at rest (the
@@ -102,26 +102,12 @@ fn eight_elements_give_the_euler_bernoulli_cantilever_to_a_tenth_of_a_percent() 
 
 /// The damped, precurved fiber as a step, a taper and a tip body on 4 mixed elements.
 fn shaped_mixed() -> RodGrid {
-    let rod = RodBuilder::paper_fiber()
-        .clear_section()
-        .clear_length()
-        .segments(vec![
-            SegmentSpec::circle(0.012, 126e-6),
-            SegmentSpec {
-                density: Some(2500.0),
-                ..SegmentSpec::taper(0.018, 126e-6, 60e-6)
-            },
-        ])
-        .tip_body(3e-7, [2e-14, 2e-14, 1e-14])
-        .damping(Damping {
-            shear_extension: [1e-4, 2e-4, 3e-4],
-            bending_torsion: [1e-9, 2e-9, 3e-9],
-            air_drag: 1e-3,
-        })
-        .rest_curvature([0.5, -0.2, 0.1])
-        .build()
-        .unwrap();
-    RodGrid::with_scheme(rod, 4, Scheme::MixedP2).unwrap()
+    RodGrid::with_scheme(
+        crate::common::damped_precurved_fiber(true),
+        4,
+        Scheme::MixedP2,
+    )
+    .unwrap()
 }
 
 /// A deformed, moving state: strains ~ 0.05 and 3 /m, velocities ~ 0.1 m/s and 5 rad/s.
@@ -444,4 +430,29 @@ fn the_grid_check_estimates_the_fourth_order_error() {
         checked += 1;
     }
     assert!(checked >= 2, "{grid:?}");
+}
+
+/// The numbers docs/sweep.md quotes from `examples/sweep/grid_order.toml`: the fiber's third
+/// bending mode, 1483.47 Hz converged (64 elements of order 4), is 1508.3 Hz at 4 elements
+/// of order 4 and needs 16 cells of the staggered grid for about the same (1508.9 Hz).
+#[test]
+fn the_grid_order_example_says_what_docs_say() {
+    let rod = RodBuilder::paper_fiber().build().unwrap();
+    let third = |cells, scheme| {
+        bending_hz(
+            &RodGrid::with_scheme(rod.clone(), cells, scheme).unwrap(),
+            3,
+        )[2]
+    };
+    for (cells, scheme, hz) in [
+        (64, Scheme::MixedP2, 1483.47),
+        (4, Scheme::MixedP2, 1508.3),
+        (16, Scheme::Staggered, 1508.9),
+    ] {
+        let f = third(cells, scheme);
+        assert!(
+            (f - hz).abs() < 0.05,
+            "{scheme:?} at {cells}: {f} Hz, docs {hz}"
+        );
+    }
 }

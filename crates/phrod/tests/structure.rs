@@ -5,39 +5,13 @@
 
 use phrod::math::banded::banded_jacobian;
 use phrod::ph::PortHamiltonian;
-use phrod::rod::{Damping, Part, RodBuilder, RodGrid, SegmentSpec};
+use phrod::rod::{Part, RodGrid};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-/// The damped, precurved fiber; `shaped`: as a step, a taper and a tip body (per-node
-/// coefficients, the free end at a velocity node).
+/// The damped, precurved fiber on `cells` cells; `shaped`: as a step, a taper and a tip body.
 fn damped_rod(cells: usize, shaped: bool) -> RodGrid {
-    // nu = 0.3 (not the fiber's 0.17): the central-difference tolerances below were set on it
-    let mut b = RodBuilder::paper_fiber();
-    if shaped {
-        b = b
-            .clear_section()
-            .clear_length()
-            .segments(vec![
-                SegmentSpec::circle(0.012, 126e-6),
-                SegmentSpec {
-                    density: Some(2500.0),
-                    ..SegmentSpec::taper(0.018, 126e-6, 60e-6)
-                },
-            ])
-            .tip_body(3e-7, [2e-14, 2e-14, 1e-14]);
-    }
-    let rod = b
-        .poisson_ratio(0.3)
-        .damping(Damping {
-            shear_extension: [1e-4, 2e-4, 3e-4],
-            bending_torsion: [1e-9, 2e-9, 3e-9],
-            air_drag: 1e-3,
-        })
-        .rest_curvature([0.5, -0.2, 0.1])
-        .build()
-        .unwrap();
-    RodGrid::new(rod, cells).unwrap()
+    RodGrid::new(crate::common::damped_precurved_fiber(shaped), cells).unwrap()
 }
 
 /// A state with strains of order `amp` and velocities of order `amp` m/s, rad/s.

@@ -280,8 +280,8 @@ impl RodGrid {
     }
 
     /// The strain points of either scheme (docs/model.md, Mixed elements; one loop for both:
-    /// on the staggered grid it costs 1.8 % more than the loop written for its two-point
-    /// stencil, Fig. 13 run, median of 10 paired runs): strain point a with
+    /// the staggered grid's Fig. 13 run took 1.8 % more wall time through it than through the
+    /// loop it had before, median of 10 paired runs, decision 53): strain point a with
     /// stencil over velocity nodes b sends the rates
     /// $r_1 = \sum_b D_{ab} q_b + \hat u_a \bar q_a + \hat v_a \bar\omega_a$,
     /// $r_3 = \sum_b D_{ab}\omega_b + \hat u_a \bar\omega_a$ ($\bar q_a = \sum_b N_{ab} q_b$)

@@ -1,6 +1,6 @@
 //! Shared fixtures of the integration tests.
 
-use phrod::rod::{RodBuilder, RodGrid};
+use phrod::rod::{Damping, Rod, RodBuilder, RodGrid, SegmentSpec};
 use std::path::PathBuf;
 
 /// The repository's root (examples, docs).
@@ -57,3 +57,34 @@ preset = "paper"
 [voltage]
 x = { kind = "step", at_s = 0.001, after = 200.0 }
 "#;
+
+/// The Table II fiber with strong Kelvin-Voigt damping, air drag and a rest curvature
+/// (nu = 0.3: the central-difference tolerances of the structure tests were set on it);
+/// `shaped`: as a 12 mm step and an 18 mm taper of denser glass with a tip body (per-node
+/// coefficients, the free end at a velocity node).
+#[allow(dead_code)] // not every test binary uses every fixture
+pub fn damped_precurved_fiber(shaped: bool) -> Rod {
+    let mut b = RodBuilder::paper_fiber();
+    if shaped {
+        b = b
+            .clear_section()
+            .clear_length()
+            .segments(vec![
+                SegmentSpec::circle(0.012, 126e-6),
+                SegmentSpec {
+                    density: Some(2500.0),
+                    ..SegmentSpec::taper(0.018, 126e-6, 60e-6)
+                },
+            ])
+            .tip_body(3e-7, [2e-14, 2e-14, 1e-14]);
+    }
+    b.poisson_ratio(0.3)
+        .damping(Damping {
+            shear_extension: [1e-4, 2e-4, 3e-4],
+            bending_torsion: [1e-9, 2e-9, 3e-9],
+            air_drag: 1e-3,
+        })
+        .rest_curvature([0.5, -0.2, 0.1])
+        .build()
+        .unwrap()
+}
