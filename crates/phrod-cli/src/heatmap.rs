@@ -82,28 +82,26 @@ where
     } else {
         (0.0, 1.0)
     };
-    let (nx, ny) = (map.xs.len() as i32, map.ys.len() as i32);
+    // cell i spans [i - 1/2, i + 1/2], so the axis's integer key points are cell centres
+    let (nx, ny) = (map.xs.len(), map.ys.len());
+    let span_of = |n: usize| -0.5..(n.max(1) as f64 - 0.5);
     let mut chart = ChartBuilder::on(&main)
         .caption(&map.title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(90)
-        .build_cartesian_2d((0..nx).into_segmented(), (0..ny).into_segmented())
+        .build_cartesian_2d(span_of(nx), span_of(ny))
         .map_err(err)?;
-    // a label at the center of every cell, or of every k-th when there are many
-    let label = |vals: &[f64], v: &SegmentValue<i32>| match v {
-        SegmentValue::CenterOf(i) if *i >= 0 => {
-            let i = *i as usize;
-            let every = vals.len().div_ceil(12).max(1);
-            match vals.get(i) {
-                Some(x) if i.is_multiple_of(every) => short(*x),
-                _ => String::new(),
-            }
+    // the value of the cell whose centre a key point is, blank between centres
+    let label = |vals: &[f64], v: f64| -> String {
+        let i = v.round();
+        match vals.get(i as usize) {
+            Some(x) if (v - i).abs() < 1e-9 && i >= 0.0 => short(*x),
+            _ => String::new(),
         }
-        _ => String::new(),
     };
-    let xl = |v: &SegmentValue<i32>| label(&map.xs, v);
-    let yl = |v: &SegmentValue<i32>| label(&map.ys, v);
+    let xl = |v: &f64| label(&map.xs, *v);
+    let yl = |v: &f64| label(&map.ys, *v);
     chart
         .configure_mesh()
         .disable_mesh()
@@ -111,8 +109,8 @@ where
         .y_desc(&map.y_label)
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 16))
-        .x_labels(map.xs.len())
-        .y_labels(map.ys.len())
+        .x_labels(nx.clamp(2, 12))
+        .y_labels(ny.clamp(2, 12))
         .x_label_formatter(&xl)
         .y_label_formatter(&yl)
         .draw()
@@ -123,11 +121,8 @@ where
                 Some(v) => color((v - lo) / (hi - lo)).filled(),
                 None => RGBColor(200, 200, 200).filled(),
             };
-            let (i, j) = (i as i32, j as i32);
-            let cell = [
-                (SegmentValue::Exact(i), SegmentValue::Exact(j)),
-                (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1)),
-            ];
+            let (x, y) = (i as f64, j as f64);
+            let cell = [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)];
             chart
                 .draw_series(std::iter::once(Rectangle::new(cell, fill)))
                 .map_err(err)?;
@@ -182,4 +177,84 @@ pub fn write(map: &HeatMap, stem: &Path) -> Result<()> {
     draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), map)
         .with_context(|| format!("writing {}", svg.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::tests::{assert_readable, svg_texts, Label};
+
+    /// The heat maps phrod draws (a stable region of 3, 11 and 41 steps a side, a colour scale
+    /// over a narrow range of spectral radii, one over a wide one, unstable cells included)
+    /// render readable labels: under the cells, left of them and along the colour scale
+    /// (`plot::tests::assert_readable`).
+    #[test]
+    fn rendered_labels_are_distinct_and_apart() {
+        let dir = std::env::temp_dir().join(format!("phrod-heat-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (n, lo, hi) in [
+            (3, 0.2, 1.7),
+            (11, 0.99974, 0.9999),
+            (41, 0.999862, 0.999928),
+        ] {
+            let axis: Vec<f64> = (0..n)
+                .map(|i| -10.0 + 20.0 * i as f64 / (n - 1) as f64)
+                .collect();
+            let z = (0..n)
+                .map(|j| {
+                    (0..n)
+                        .map(|i| {
+                            let v = lo + (hi - lo) * (i + j) as f64 / (2 * n - 2) as f64;
+                            (v < 1.0).then_some(v)
+                        })
+                        .collect()
+                })
+                .collect();
+            let map = HeatMap {
+                title: format!("{n} x {n}"),
+                x_label: "x (%)".into(),
+                y_label: "y (%)".into(),
+                z_label: "z (1)".into(),
+                xs: axis.clone(),
+                ys: axis,
+                z,
+            };
+            let stem = dir.join(format!("map{n}"));
+            write(&map, &stem).unwrap();
+            let texts = svg_texts(&std::fs::read_to_string(stem.with_extension("svg")).unwrap());
+            let name = format!("{n} x {n}");
+            // the colour scale's labels are the smallest font, the cells' the next
+            let mut sizes: Vec<f64> = texts.iter().map(|t| t.4).collect();
+            sizes.sort_by(f64::total_cmp);
+            sizes.dedup();
+            let (small, cells) = (sizes[0], sizes[1]);
+            let pick = |size: f64, anchor: &str| -> Vec<&(f64, f64, &str, String, f64)> {
+                texts
+                    .iter()
+                    .filter(|t| t.4 == size && t.2 == anchor && !t.3.is_empty())
+                    .collect()
+            };
+            let row = pick(cells, "middle")
+                .iter()
+                .map(|t| t.1)
+                .fold(0.0, f64::max);
+            let x: Vec<Label> = pick(cells, "middle")
+                .into_iter()
+                .filter(|t| t.1 == row)
+                .map(|t| (t.0, t.3.clone(), t.4))
+                .collect();
+            let y: Vec<Label> = pick(cells, "end")
+                .into_iter()
+                .map(|t| (t.1, t.3.clone(), t.4))
+                .collect();
+            let scale: Vec<Label> = pick(small, "end")
+                .into_iter()
+                .map(|t| (t.1, t.3.clone(), t.4))
+                .collect();
+            assert_readable(&name, "x", &x);
+            assert_readable(&name, "y", &y);
+            assert_readable(&name, "colour scale", &scale);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -472,7 +472,9 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             let out = out.unwrap_or_else(|| run_dir.join("animation.gif"));
             commands::animate::run(&run_dir, &out, exaggeration, delay_ms)
         }
-        Command::Identify { config, out } => commands::identify::run(&config, &out).map(|_| ()),
+        Command::Identify { config, out } => {
+            commands::identify::run(&config, &out, true).map(|_| ())
+        }
         Command::Synthesize {
             scenario,
             out,

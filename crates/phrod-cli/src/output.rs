@@ -25,6 +25,8 @@ pub struct Watch {
     long: bool,
     /// Whether the run's warnings are shown.
     warnings: bool,
+    /// Put before each warning of an inner run: the run's name.
+    label: String,
 }
 
 /// What a run shows while it runs.
@@ -40,8 +42,8 @@ pub enum View {
 }
 
 impl Watch {
-    /// A watch over a run of `total_steps`, showing what `view` says.
-    pub fn new(total_steps: usize, view: View) -> Self {
+    /// A watch over the run `name` of `total_steps`, showing what `view` says.
+    pub fn new(name: &str, total_steps: usize, view: View) -> Self {
         let alone = view == View::Alone;
         let progress = if alone && crate::ui::interactive() {
             indicatif::ProgressBar::new(total_steps as u64)
@@ -62,6 +64,12 @@ impl Watch {
             tenths: Default::default(),
             long: alone && total_steps >= 50_000,
             warnings: view != View::Quiet,
+            // among other runs' lines, a warning names its run
+            label: if view == View::Inner {
+                format!("{name}: ")
+            } else {
+                String::new()
+            },
         }
     }
 
@@ -93,7 +101,8 @@ impl Observer for Watch {
 
     fn on_warning(&mut self, warning: &str) {
         if self.warnings {
-            self.progress.suspend(|| crate::ui::warn(warning));
+            let line = format!("{}{warning}", self.label);
+            self.progress.suspend(|| crate::ui::warn(&line));
         }
     }
 

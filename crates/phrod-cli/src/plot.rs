@@ -494,7 +494,7 @@ pub fn length_unit(max_abs: f64) -> (f64, &'static str) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Ticks a tenth of the span apart get distinct labels, whatever the scale and offset
@@ -543,23 +543,25 @@ mod tests {
     }
 
     /// A tick label read back from an SVG: its position along the axis, text and font size.
-    type Label = (f64, String, f64);
+    pub(crate) type Label = (f64, String, f64);
 
-    /// The tick labels of a written SVG: every label in the row under the plot (x ticks) and
-    /// the column left of it (y ticks), empty ones left out.
-    fn ticks(svg: &str) -> (Vec<Label>, Vec<Label>) {
+    /// A text of an SVG: x, y, anchor ("end" or "middle"), body, font size.
+    pub(crate) type Text = (f64, f64, &'static str, String, f64);
+
+    /// Every `<text>` of a written SVG.
+    pub(crate) fn svg_texts(svg: &str) -> Vec<Text> {
         let mut texts = Vec::new();
         for chunk in svg.split("<text ").skip(1) {
+            // the attributes of this text's own tag (not of the elements after it)
+            let tag = format!(" {}", &chunk[..chunk.find('>').unwrap()]);
             let attr = |name: &str| -> Option<f64> {
-                let at = chunk
-                    .find(&format!(" {name}=\""))
-                    .or_else(|| chunk.starts_with(&format!("{name}=\"")).then_some(0))?;
-                let rest = &chunk[at..];
+                let at = tag.find(&format!(" {name}=\""))?;
+                let rest = &tag[at..];
                 let rest = &rest[rest.find('"')? + 1..];
                 rest[..rest.find('"')?].parse().ok()
             };
             let body = &chunk[chunk.find('>').unwrap() + 1..chunk.find("</text>").unwrap()];
-            let anchor = if chunk.contains("text-anchor=\"end\"") {
+            let anchor = if tag.contains("text-anchor=\"end\"") {
                 "end"
             } else {
                 "middle"
@@ -572,6 +574,13 @@ mod tests {
                 attr("font-size").unwrap(),
             ));
         }
+        texts
+    }
+
+    /// The tick labels of a written SVG: every label in the row under the plot (x ticks) and
+    /// the column left of it (y ticks), empty ones left out.
+    fn ticks(svg: &str) -> (Vec<Label>, Vec<Label>) {
+        let texts = svg_texts(svg);
         // tick labels are the smaller font; x ticks share the lowest row of them, y ticks are
         // right-aligned in one column
         let small = texts.iter().map(|t| t.4).fold(f64::INFINITY, f64::min);
@@ -593,10 +602,39 @@ mod tests {
         (x, y)
     }
 
+    /// At least three labels on an axis, all distinct, none overlapping its neighbour (a
+    /// label's width taken as 0.6 of its font size per character along x; rows of y labels a
+    /// font size apart).
+    pub(crate) fn assert_readable(name: &str, axis: &str, labels: &[Label]) {
+        let mut texts: Vec<&String> = labels.iter().map(|l| &l.1).collect();
+        assert!(texts.len() >= 3, "{name}, {axis}: {texts:?}");
+        texts.sort();
+        texts.dedup();
+        assert_eq!(
+            texts.len(),
+            labels.len(),
+            "{name}, {axis}: repeated labels {labels:?}"
+        );
+        let mut sorted = labels.to_vec();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for w in sorted.windows(2) {
+            let need = if axis == "x" {
+                0.3 * w[0].2 * (w[0].1.len() + w[1].1.len()) as f64
+            } else {
+                w[0].2
+            };
+            assert!(
+                w[1].0 - w[0].0 >= need,
+                "{name}, {axis}: {} and {} overlap",
+                w[0].1,
+                w[1].1
+            );
+        }
+    }
+
     /// Every kind of axis the plots use (linear over tiny, offset, signed and large values;
-    /// log over part of a decade, over a decade and over four; equal axes) renders at least
-    /// three distinct tick labels on each axis, none overlapping its neighbour (a label's width
-    /// taken as 0.6 of its font size per character; rows of y labels a font size apart).
+    /// log over part of a decade, over a decade and over four; equal axes) renders readable
+    /// tick labels on each axis ([`assert_readable`]).
     #[test]
     fn rendered_tick_labels_are_distinct_and_apart() {
         let dir = std::env::temp_dir().join(format!("phrod-ticks-{}", std::process::id()));
@@ -663,32 +701,8 @@ mod tests {
             .unwrap();
             let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
             let (xs, ys) = ticks(&svg);
-            for (axis, labels) in [("x", &xs), ("y", &ys)] {
-                let mut texts: Vec<&String> = labels.iter().map(|l| &l.1).collect();
-                assert!(texts.len() >= 3, "{name}, {axis}: {texts:?}");
-                texts.sort();
-                texts.dedup();
-                assert_eq!(
-                    texts.len(),
-                    labels.len(),
-                    "{name}, {axis}: repeated labels {labels:?}"
-                );
-                let mut sorted = labels.clone();
-                sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-                for w in sorted.windows(2) {
-                    let need = if axis == "x" {
-                        0.3 * w[0].2 * (w[0].1.len() + w[1].1.len()) as f64
-                    } else {
-                        w[0].2
-                    };
-                    assert!(
-                        w[1].0 - w[0].0 >= need,
-                        "{name}, {axis}: {} and {} overlap",
-                        w[0].1,
-                        w[1].1
-                    );
-                }
-            }
+            assert_readable(name, "x", &xs);
+            assert_readable(name, "y", &ys);
         }
         let _ = std::fs::remove_dir_all(&dir);
     }

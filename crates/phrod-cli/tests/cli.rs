@@ -566,13 +566,14 @@ fn a_run_into_an_old_folder_does_not_mix_two_runs() {
 fn reproduce_verdicts(label: &str, set: &[&str]) {
     let out = tmp(label);
     let mut cmd = phrod();
-    cmd.args(["reproduce", "--quiet", "--out"]).arg(&out);
+    cmd.args(["reproduce", "--out"]).arg(&out);
     for s in set {
         cmd.args(["--set", s]);
     }
     let o = cmd.output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("report.html").exists());
+    one_line_per_run(&o);
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let disagree = [
@@ -603,7 +604,32 @@ fn reproduce_verdicts(label: &str, set: &[&str]) {
     assert!(claims >= 26, "{claims} claims");
     if set.is_empty() {
         same_table_as_the_docs(&std::fs::read_to_string(out.join("results.md")).unwrap());
+        crate::browser::printed_as_a_reader_would(&out);
     }
+}
+
+/// Off a terminal `reproduce` says one line per run on stderr (`[reproduce] name: ...`), and a
+/// warning of an inner run names the run; no inner progress or tables (an identification's
+/// `[identify] ...` lines, its table of parameters). Stdout holds only the report's summary.
+fn one_line_per_run(o: &std::process::Output) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    let runs = err
+        .lines()
+        .filter(|l| l.starts_with("[reproduce] "))
+        .count();
+    assert!(runs >= 30, "{runs} run lines:\n{err}");
+    for line in err.lines() {
+        let named_warning = line
+            .strip_prefix("warning: ")
+            .and_then(|w| w.split_once(": "))
+            .is_some_and(|(name, _)| !name.contains(' '));
+        assert!(
+            line.starts_with("[reproduce] ") || named_warning,
+            "a line that is not a run's: {line:?}"
+        );
+    }
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.lines().count() <= 5, "reproduce's stdout:\n{stdout}");
 }
 
 /// docs/results.md carries the table `phrod reproduce` writes to results.md, row for row:

@@ -3,6 +3,7 @@
 
 mod animate;
 mod argv;
+mod browser;
 mod cli;
 mod house;
 mod linear;

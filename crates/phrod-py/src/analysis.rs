@@ -135,10 +135,18 @@ pub(crate) fn bode<'py>(
                 d.set_item(format!("{what}_{name}_phase_deg"), array(py, &ph))?;
             }
         }
-        let f: Vec<f64> = b.coupled_modes.iter().map(|m| m.frequency_hz).collect();
-        let z: Vec<f64> = b.coupled_modes.iter().map(|m| m.damping_ratio).collect();
-        d.set_item("coupled_modes_hz", array(py, &f))?;
-        d.set_item("coupled_damping_ratios", array(py, &z))?;
+        // the brief of `bode.json`, the same modes and peaks as the command line's
+        let summary = phrod::analysis::BodeSummary::new(&s, &b)
+            .ok_or_else(|| bad("bode: the scenario has no [piezo] table"))?;
+        d.set_item("coupled_modes_hz", array(py, &summary.coupled_modes_hz))?;
+        d.set_item(
+            "coupled_damping_ratios",
+            array(py, &summary.coupled_damping_ratios),
+        )?;
+        d.set_item(
+            "summary_json",
+            serde_json::to_string(&summary).map_err(bad)?,
+        )?;
         Ok(d)
     })
 }

@@ -55,6 +55,8 @@ fn _phrod(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PhrodError", m.py().get_type::<PhrodError>())?;
     // the version of the Rust crates the extension was built from
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // how a run can end, for the documentation's check
+    m.add("RUN_STATUSES", phrod::run::RunStatus::NAMES.to_vec())?;
     m.add_class::<PySimulation>()?;
     m.add_class::<PyState>()?;
     m.add_class::<PySweep>()?;

@@ -82,13 +82,11 @@ pub(crate) fn run<'py>(
             "summary_json",
             serde_json::to_string(&summary).map_err(bad)?,
         )?;
-        let (status, message) = match &summary.status {
-            RunStatus::Completed => ("completed", String::new()),
-            RunStatus::Stopped => ("stopped", String::new()),
-            RunStatus::Interrupted => ("interrupted", String::new()),
-            RunStatus::Failed(m) => ("failed", m.to_string()),
+        let message = match &summary.status {
+            RunStatus::Failed(m) => m.to_string(),
+            _ => String::new(),
         };
-        out.set_item("status", status)?;
+        out.set_item("status", summary.status.name())?;
         out.set_item("message", message)?;
         let times: Vec<f64> = keep.shapes.iter().map(|(t, _)| *t).collect();
         out.set_item("shape_times_s", array(py, &times))?;

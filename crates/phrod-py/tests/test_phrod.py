@@ -8,6 +8,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import threading
 from pathlib import Path
@@ -365,3 +366,41 @@ def test_the_namespace_is_the_public_names_and_a_sweep_says_what_it_is():
     text = repr(s)
     assert text.startswith("Sweep('") and f"{len(s)} points" in text, text
     assert all(c in text for c in s.parameter_columns), text
+
+
+def test_bode_gives_the_command_lines_summary_and_the_complex_response(tmp_path):
+    """``phrod.bode`` lists the modes ``bode.json`` lists (the first eight coupled ones, not
+    every one the solver found), carries the rest of that file as ``summary``, and gives the
+    complex response whose modulus and angle are the magnitude and phase."""
+    b = phrod.bode(small_scanner(), 10.0, 3000.0, 60)
+    assert len(b["coupled_modes_hz"]) == len(b["summary"]["coupled_modes_hz"]) <= 8
+    assert list(b["coupled_modes_hz"]) == b["summary"]["coupled_modes_hz"]
+    for key in ["piezo_static_gain_m_per_v", "tip_peak_hz", "tip_gain_at_peak"]:
+        assert key in b["summary"]
+    z = b["tip_x_response_m_per_v"]
+    assert np.iscomplexobj(z) and z.shape == b["frequency_hz"].shape
+    assert np.allclose(np.abs(z), b["tip_x_magnitude_m_per_v"], rtol=1e-12)
+    assert np.allclose(np.degrees(np.angle(z * np.exp(-1j * np.radians(b["tip_x_phase_deg"])))), 0.0, atol=1e-9)
+    scenario = tmp_path / "scanner.toml"
+    scenario.write_text(
+        '[rod]\npreset = "paper_fiber"\n[rod.damping]\nfirst_mode_damping_ratio = 0.005\n'
+        '[discretization]\ncells = 10\n[time]\nduration_s = 0.02\ndt_s = 1e-5\n'
+        '[piezo]\npreset = "paper"\n'
+    )
+    out = tmp_path / "bode"
+    subprocess.run(
+        [str(cli()), "bode", str(scenario), "--from", "10", "--to", "3000", "--points", "60", "-o", str(out), "-q"],
+        check=True,
+    )
+    written = json.loads((out / "bode.json").read_text())
+    assert written["coupled_modes_hz"] == pytest.approx(b["summary"]["coupled_modes_hz"], rel=1e-12)
+    assert written["tip_peak_hz"] == pytest.approx(b["summary"]["tip_peak_hz"], rel=1e-12)
+
+
+def test_the_documented_run_statuses_are_the_runs_own():
+    """``RunResult.status``'s docstring names every status a run can end with, and no other."""
+    doc = phrod.RunResult.__doc__
+    line = next(l for l in doc.splitlines() if "status:" in l)
+    block = doc[doc.index(line):].split("shape_times_s")[0]
+    quoted = set(re.findall(r'"([a-z]+)"', block))
+    assert quoted == set(phrod._phrod.RUN_STATUSES)

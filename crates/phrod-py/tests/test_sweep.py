@@ -6,6 +6,7 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import phrod
@@ -96,3 +97,35 @@ def test_dask_sweep_equals_serial_and_the_command_line(spec, tmp_path):
             check=True,
         )
         assert (tmp_path / "cli" / "results.csv").read_text() == text
+
+
+def test_results_are_columns_of_numpy_arrays_in_point_order(spec):
+    """``Sweep.results`` gives results.csv's columns as arrays in point order, whatever the
+    order of the records: ints for the index, floats for the numbers (NaN where the invalid
+    point of rod.length_m = -0.01 has none), objects for status and error; ``to_pandas``
+    the same as a DataFrame when pandas is installed."""
+    s = phrod.Sweep(spec)
+    records = [s.evaluate(i) for i in reversed(range(len(s)))]
+    cols = s.results(records)
+    assert list(cols) == ["index", "status", "error", *s.parameter_columns, *s.metric_columns, "wall_s"]
+    assert cols["index"].tolist() == list(range(len(s)))
+    assert cols["rod.length_m"].dtype == np.float64
+    assert cols["rod.length_m"].tolist() == [0.025, 0.025, 0.03, 0.03, -0.01, -0.01]
+    f1 = cols["coupled_modes_hz[0]"]
+    ok = cols["status"] == "ok"
+    assert ok.tolist() == [True, True, True, True, False, False]
+    assert np.isfinite(f1[ok]).all() and np.isnan(f1[~ok]).all()
+    assert f1[0] > f1[2], "a longer fiber swings slower"
+    assert all(isinstance(e, str) and "length_m" in e for e in cols["error"][~ok])
+    for i, r in enumerate(sorted(records, key=lambda r: r["index"])):
+        if r["status"] == "ok":
+            assert f1[i] == r["metrics"]["coupled_modes_hz[0]"]
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError, match="pip install pandas"):
+            s.to_pandas(records)
+    else:
+        frame = s.to_pandas(records)
+        assert frame.index.tolist() == list(range(len(s)))
+        assert frame["coupled_modes_hz[0]"].iloc[0] == f1[0]

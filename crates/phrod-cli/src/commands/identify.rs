@@ -12,8 +12,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Run an identification described by `config_path`, writing the report into `out`; returns
-/// the report.
-pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
+/// the report. With `speak` false (inside `phrod reproduce`, which says one line per run) it
+/// prints neither progress nor the table of results.
+pub fn run(config_path: &Path, out: &Path, speak: bool) -> Result<FitReport> {
     let IdentifyConfig {
         experiments,
         parameters: params,
@@ -22,7 +23,7 @@ pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     clean_earlier(out)?;
     let start = Instant::now();
-    let bar = if crate::ui::interactive() {
+    let bar = if speak && crate::ui::interactive() {
         let b = indicatif::ProgressBar::new_spinner();
         b.set_style(
             indicatif::ProgressStyle::with_template("{spinner} [identify] {msg} {elapsed}")
@@ -38,7 +39,7 @@ pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
         bar.tick();
         // off a terminal: a line at 1, 2, 4, 8, ... simulations
         let next = next_line.load(std::sync::atomic::Ordering::Relaxed);
-        if !crate::ui::interactive() && sims >= next {
+        if speak && !crate::ui::interactive() && sims >= next {
             next_line.store(2 * next.max(sims), std::sync::atomic::Ordering::Relaxed);
             crate::ui::progress_line(&format!(
                 "[identify] {sims} simulations, cost {cost:.6e}, {:.1} s",
@@ -78,7 +79,9 @@ pub fn run(config_path: &Path, out: &Path) -> Result<FitReport> {
     )?;
     std::fs::write(out.join("identified.toml"), &report.toml_fragment)?;
     write_fit_plots(&experiments, &params, &report, out)?;
-    print_report(&report, seconds, out);
+    if speak {
+        print_report(&report, seconds, out);
+    }
     Ok(report)
 }
 

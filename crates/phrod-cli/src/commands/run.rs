@@ -70,7 +70,7 @@ pub const PLOTS: [&str; 10] = [
 pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, view: View) -> Result<RunOutput> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     crate::output::clean(out, &[], &PLOTS)?;
-    let mut watch = Watch::new(scenario.steps(), view);
+    let mut watch = Watch::new(&scenario.name, scenario.steps(), view);
     let summary = phrod::run::run_to(out, scenario, &mut watch, &RunOptions::default());
     watch.finish();
     let summary = summary?;

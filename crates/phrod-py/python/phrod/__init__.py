@@ -174,15 +174,25 @@ def bode(
     f_to: float = 5000.0,
     points: int = 400,
     set: Optional[Mapping[str, Any]] = None,
-) -> Dict[str, np.ndarray]:
+) -> Dict[str, Any]:
     """Frequency response of the piezo-driven fiber per commanded volt, linearized at rest.
 
     Returns ``frequency_hz`` and, for each voltage axis a in (x, y),
     ``tip_{a}_magnitude_m_per_v``, ``tip_{a}_phase_deg``, ``piezo_{a}_magnitude_m_per_v``,
-    ``piezo_{a}_phase_deg``, and the coupled modes ``coupled_modes_hz``,
-    ``coupled_damping_ratios``.
+    ``piezo_{a}_phase_deg``, the complex responses ``tip_{a}_response_m_per_v`` and
+    ``piezo_{a}_response_m_per_v`` (magnitude times exp(i phase)), and ``summary``: the dict
+    ``phrod bode`` writes to ``bode.json`` (the first coupled modes, the tube's gain,
+    frequency and damping, the tip's peak per axis). ``coupled_modes_hz`` and
+    ``coupled_damping_ratios`` are the summary's, the modes ``bode.json`` lists.
     """
-    return _bode(_plain(scenario), f_from, f_to, points, _plain_set(set))
+    d = _bode(_plain(scenario), f_from, f_to, points, _plain_set(set))
+    d["summary"] = json.loads(d.pop("summary_json"))
+    for what in ("tip", "piezo"):
+        for a in ("x", "y"):
+            mag = d[f"{what}_{a}_magnitude_m_per_v"]
+            phase = np.deg2rad(d[f"{what}_{a}_phase_deg"])
+            d[f"{what}_{a}_response_m_per_v"] = mag * np.exp(1j * phase)
+    return d
 
 
 def identify(
@@ -346,6 +356,55 @@ class Sweep:
                 )
             )
         return self._inner.results_csv(plain)
+
+
+    def results(self, records: Sequence[Mapping[str, Any]]) -> Dict[str, np.ndarray]:
+        """The ``records`` (from :meth:`evaluate`, any order) as columns in point order, as
+        ``results.csv`` holds them: ``index`` (ints), ``status`` and ``error`` (str, None
+        where a point has no error), each parameter column and each metric column (floats,
+        NaN where a point has no value; a parameter that is a list is a 2-D array), ``wall_s``.
+        """
+        rows = sorted(records, key=lambda r: r["index"])
+        columns: Dict[str, np.ndarray] = {
+            "index": np.array([r["index"] for r in rows], dtype=np.int64),
+            "status": np.array([r["status"] for r in rows], dtype=object),
+            "error": np.array([r.get("error") for r in rows], dtype=object),
+        }
+        for c in self.parameter_columns:
+            columns[c] = _column([self.parameters(r["index"])[c] for r in rows])
+        for i, c in enumerate(self.metric_columns):
+            columns[c] = _column([_metric(r["metrics"], c, i) for r in rows])
+        columns["wall_s"] = _column([r.get("wall_s") for r in rows])
+        return columns
+
+    def to_pandas(self, records: Sequence[Mapping[str, Any]]) -> Any:
+        """:meth:`results` as a pandas DataFrame indexed by point (needs pandas; a list
+        parameter is one column of lists)."""
+        try:
+            import pandas
+        except ImportError as e:
+            raise ImportError("Sweep.to_pandas needs pandas: pip install pandas") from e
+        cols = self.results(records)
+        frame = {k: (list(v) if v.ndim > 1 else v) for k, v in cols.items() if k != "index"}
+        return pandas.DataFrame(frame, index=pandas.Index(cols["index"], name="index"))
+
+
+def _metric(metrics: Any, column: str, i: int) -> Any:
+    return metrics[column] if isinstance(metrics, Mapping) else metrics[i]
+
+
+def _column(values: Sequence[Any]) -> np.ndarray:
+    """Numbers (None as NaN) as floats, equal-length lists of numbers as a 2-D float array,
+    anything else as objects."""
+    def number(v: Any) -> bool:
+        return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+    if all(number(v) for v in values):
+        return np.array([np.nan if v is None else float(v) for v in values], dtype=float)
+    if values and all(isinstance(v, list) and all(number(x) for x in v) for v in values):
+        if len({len(v) for v in values}) == 1:
+            return np.array([[np.nan if x is None else x for x in v] for v in values], dtype=float)
+    return np.array(list(values) + [None], dtype=object)[:-1]
 
 
 def _from_cell(text: str) -> Any:

@@ -10,6 +10,7 @@ _Scenario = Union[str, PathLike[str], Mapping[str, Any]]
 _F64 = npt.NDArray[np.float64]
 
 __version__: str
+RUN_STATUSES: List[str]
 
 class PhrodError(ValueError):
     """Bad input to phrod, or a computation that failed on it; the message names the field
@@ -124,7 +125,7 @@ def bode(
     f_to: float = 5000.0,
     points: int = 400,
     set: Optional[Dict[str, Any]] = None,
-) -> Dict[str, _F64]: ...
+) -> Dict[str, Any]: ...
 def identify(
     experiments: List[Dict[str, Any]],
     parameters: List[Dict[str, Any]],

@@ -19,18 +19,31 @@ pub enum RunStatus {
     Failed(SimulationError),
 }
 
+impl RunStatus {
+    /// The name of every status, as the summaries and the Python front give them.
+    pub const NAMES: [&'static str; 4] = ["completed", "stopped", "interrupted", "failed"];
+
+    /// This status's name, one of [`Self::NAMES`].
+    pub fn name(&self) -> &'static str {
+        Self::NAMES[match self {
+            RunStatus::Completed => 0,
+            RunStatus::Stopped => 1,
+            RunStatus::Interrupted => 2,
+            RunStatus::Failed(_) => 3,
+        }]
+    }
+}
+
 impl Serialize for RunStatus {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeMap;
         match self {
-            RunStatus::Completed => s.serialize_str("completed"),
-            RunStatus::Stopped => s.serialize_str("stopped"),
-            RunStatus::Interrupted => s.serialize_str("interrupted"),
             RunStatus::Failed(e) => {
                 let mut m = s.serialize_map(Some(1))?;
-                m.serialize_entry("failed", &e.to_string())?;
+                m.serialize_entry(self.name(), &e.to_string())?;
                 m.end()
             }
+            other => s.serialize_str(other.name()),
         }
     }
 }

@@ -233,7 +233,7 @@ fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
             .join(", ")
     };
     // the literal reading: K~ = 2000 N/m
-    let literal = run_named(
+    let literal = super::run_to_its_end(
         root,
         FIG14[2].1,
         "fig14_ktilde_2000_literal_N_per_m",
@@ -246,13 +246,29 @@ fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
             }
             s.duration = 0.2;
         },
-    );
-    let literal_note = match &literal {
-        Ok(o) => {
-            let peak = o.samples.iter().map(|s| s.tip[0].abs()).fold(0.0, f64::max);
-            format!("read literally in N/m, K~ = 2000 N/m: tip peak {:.1} um in 0.2 s for a 5 um step ({})", 1e6 * peak, if peak > 20e-6 { "unstable" } else { "stable" })
-        }
-        Err(e) => format!("read literally in N/m, K~ = 2000 N/m, the loop is unstable: the state grows until a step cannot be solved ({e})"),
+    )?;
+    let peak = literal
+        .samples
+        .iter()
+        .map(|s| s.tip[0].abs())
+        .fold(0.0, f64::max);
+    let diverged = literal
+        .summary
+        .control
+        .as_ref()
+        .is_some_and(|c| c.diverging.is_some());
+    let literal_note = match &literal.summary.status {
+        phrod::run::RunStatus::Failed(_) if diverged => format!(
+            "read literally in N/m, K~ = 2000 N/m, the loop is unstable: the tip swings up to {:.1} um and the run stops at t = {:.4} s, where the growing state leaves the implicit step without a solution",
+            1e6 * peak,
+            literal.summary.simulated_seconds
+        ),
+        phrod::run::RunStatus::Failed(e) => anyhow::bail!("fig14_ktilde_2000_literal_N_per_m failed: {e}"),
+        _ => format!(
+            "read literally in N/m, K~ = 2000 N/m: tip peak {:.1} um in 0.2 s for a 5 um step ({})",
+            1e6 * peak,
+            if peak > 20e-6 { "unstable" } else { "stable" }
+        ),
     };
     let figure = Figure {
         id: "fig14".into(),

@@ -46,7 +46,8 @@ pub(super) fn identification(root: &Root) -> Result<Figure> {
     ] {
         let out = dir.join(name);
         let t = Instant::now();
-        let report = crate::commands::identify::run(&base.join(format!("{name}.toml")), &out)?;
+        let report =
+            crate::commands::identify::run(&base.join(format!("{name}.toml")), &out, false)?;
         let seconds = t.elapsed().as_secs_f64();
         say(&format!("identify {name}: {seconds:.1} s"));
         let first_fit =

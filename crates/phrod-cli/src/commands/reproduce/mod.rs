@@ -95,7 +95,24 @@ impl Root {
     }
 }
 
+/// Run an embedded scenario, `edit`ed, into `dir`; an error if it fails or is interrupted.
 fn run_named(
+    root: &Root,
+    text: &str,
+    name: &str,
+    dir: &Path,
+    edit: impl FnOnce(&mut Scenario),
+) -> Result<RunOutput> {
+    let out = run_to_its_end(root, text, name, dir, edit)?;
+    if let RunStatus::Failed(e) = &out.summary.status {
+        anyhow::bail!("{name} failed: {e}");
+    }
+    Ok(out)
+}
+
+/// [`run_named`] for a run whose failure is a result (an unstable loop's): its output also
+/// when a step failed; an error only if it was interrupted.
+fn run_to_its_end(
     root: &Root,
     text: &str,
     name: &str,
@@ -108,17 +125,19 @@ fn run_named(
     let t = Instant::now();
     // (each run is one line of its own below, not a tenth-by-tenth progress)
     let out = simulate(&scenario, dir, true, crate::output::View::Inner)?;
-    match &out.summary.status {
-        RunStatus::Failed(e) => anyhow::bail!("{name} failed: {e}"),
-        RunStatus::Interrupted => anyhow::bail!(
+    if out.summary.status == RunStatus::Interrupted {
+        anyhow::bail!(
             "interrupted during {name} at t = {} s (its files are complete in {}; the report was not written)",
             out.summary.simulated_seconds,
             dir.display()
-        ),
-        _ => {}
+        );
     }
+    let ended = match out.summary.status {
+        RunStatus::Failed(_) => " (its step failed)",
+        _ => "",
+    };
     say(&format!(
-        "{name}: {} steps in {:.1} s",
+        "{name}: {} steps in {:.1} s{ended}",
         out.summary.steps,
         t.elapsed().as_secs_f64()
     ));

@@ -25,7 +25,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
         "fig03_reference_4x_cells",
         &dir.join("reference"),
         |s| {
-            s.cells *= if s.scheme.order() == 4 { 2 } else { 4 };
+            s.cells *= refinement(s);
             s.dt /= 4.0;
             s.record_every *= 4;
             s.shape_snapshots = 0;
@@ -35,6 +35,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
     let conv = tip_x(&reference);
     let times: Vec<f64> = ours.iter().map(|p| p.0).collect();
     let scenario = root.scenario(FIG03, "fig03")?;
+    let refine = refinement(&scenario);
     // independent reference 2: linear Euler-Bernoulli modal superposition (8 modes)
     let eb = cantilever_release_tip(
         &scenario.rod,
@@ -54,7 +55,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
         Series::line(
             format!(
                 "converged: {} cells, dt = {} s",
-                4 * scenario.cells,
+                refine * scenario.cells,
                 scenario.dt / 4.0
             ),
             conv.iter().map(|p| (p.0, 1e3 * p.1)).collect(),
@@ -75,11 +76,12 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
         },
         &dir.join("fig03_tip_comparison"),
     )?;
+    write_difference(&dir, &times, [&y, &eb, &yc], scenario.cells)?;
     let f1 = scenario.rod.first_bending_frequency_hz();
     Ok(Figure {
         id: "fig03".into(),
         title: "Fig. 3: pH Cosserat rod against reference solutions".into(),
-        plots: vec![picture("fig03/fig03_tip_comparison.png", "Tip displacement of the steel rod after release from the 0.5 N tip preload: the pH model, the same model converged in cells and step, and the Euler-Bernoulli modal solution."), picture("fig03/ph_model/energy.png", "Energy of the pH model's release: stored, dissipated and supplied over the run (the balance residual is given below the table).")],
+        plots: vec![picture("fig03/fig03_tip_comparison.png", "Tip displacement of the steel rod after release from the 0.5 N tip preload: the pH model, the same model converged in cells and step, and the Euler-Bernoulli modal solution."), picture("fig03/fig03_tip_difference.png", "The same on a scale of micrometres: the pH model and the Euler-Bernoulli solution minus the converged run. The pH model's difference is its discretization error; Euler-Bernoulli's grows as the geometric nonlinearity shifts the phase."), picture("fig03/ph_model/energy.png", "Energy of the pH model's release: stored, dissipated and supplied over the run (the balance residual is given below the table).")],
         claims: vec![
             Claim {
                 claim: "tip response agrees with a reference Cosserat code".into(),
@@ -87,7 +89,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
                 ours: format!("{fit_conv:.1} % fit against the converged run"),
                 agree: fit_conv >= 86.0,
                 partly: false,
-                note: "the paper's reference is another code with its own numerical damping; ours is the same model at 4x the cells and dt/4, so the fit measures discretization error only".into(),
+                note: format!("the paper's reference is another code with its own numerical damping; ours is the same model at {refine}x the cells and dt/4, so the fit measures discretization error only"),
             },
             Claim {
                 claim: "agreement with linear beam theory".into(),
@@ -111,6 +113,46 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
             ("reference".into(), reference.summary.energy.balance_max_rel_error),
         ],
     })
+}
+
+/// Fig. 3's curves lie on top of each other at the scale of the swing: their differences
+/// from the converged run `curves[2]`, in um, show what the fits measure.
+fn write_difference(
+    dir: &std::path::Path,
+    times: &[f64],
+    [y, eb, yc]: [&[f64]; 3],
+    cells: usize,
+) -> Result<()> {
+    let off = |model: &[f64]| -> Vec<(f64, f64)> {
+        times
+            .iter()
+            .zip(model.iter().zip(yc))
+            .map(|(t, (m, c))| (*t, 1e6 * (m - c)))
+            .collect()
+    };
+    plot::write(
+        &Plot {
+            title: "Fig. 3: difference from the converged run".into(),
+            x_label: "time (s)".into(),
+            y_label: "tip displacement x minus the converged run's (um)".into(),
+            series: vec![
+                Series::line(format!("pH model, {cells} cells"), off(y)),
+                Series::line("Euler-Bernoulli modal solution (linear)", off(eb)),
+            ],
+            equal_axes: false,
+            log: (false, false),
+        },
+        &dir.join("fig03_tip_difference"),
+    )
+}
+
+/// How many times the cells of the converged run: a sixteenth of the grid's error.
+fn refinement(s: &phrod::scenario::Scenario) -> usize {
+    if s.scheme.order() == 4 {
+        2
+    } else {
+        4
+    }
 }
 
 pub(super) fn fiber(root: &Root) -> Result<Figure> {
