@@ -27,12 +27,12 @@ report = phrod.identify(
     [{"name": "step_200V", "scenario": dict(experiment, piezo={"preset": "paper"}),
       "data": {"time_s": t, "piezo_x_um": 1e6 * x_noisy}}],
     [
-        {"name": "piezo_stiffness_n_per_m", "initial": 27571.3, "lower": 1e3, "upper": 1e6},
-        {"name": "piezo_damping_n_s_per_m", "initial": 0.2821, "lower": 1e-3, "upper": 10.0},
-        {"name": "piezo_force_factor_n_per_v", "initial": 3.7785e-3, "lower": 1e-5, "upper": 1.0},
+        {"key": "piezo.stiffness_n_per_m", "initial": 27571.3, "lower": 1e3, "upper": 1e6},
+        {"key": "piezo.damping_n_s_per_m", "initial": 0.2821, "lower": 1e-3, "upper": 10.0},
+        {"key": "piezo.force_factor_n_per_v", "initial": 3.7785e-3, "lower": 1e-5, "upper": 1.0},
     ],
 )
-truth = {"piezo_stiffness_n_per_m": 2.5e4, "piezo_damping_n_s_per_m": 0.35, "piezo_force_factor_n_per_v": 3.5e-3}
+truth = {"piezo.stiffness_n_per_m": 2.5e4, "piezo.damping_n_s_per_m": 0.35, "piezo.force_factor_n_per_v": 3.5e-3}
 print(f"{'parameter':28} {'truth':>12} {'identified':>12} {'rel. std':>10}")
 for p in report["parameters"]:
     print(f"{p['name']:28} {truth[p['name']]:12.5g} {p['value']:12.5g} {p['relative_std_error']:10.2e}")

@@ -1,11 +1,8 @@
 //! `phrod.identify`: an identification config (dict) with its measurements.
 
-use crate::convert::scenario_with;
+use crate::convert::{scenario_with, to_toml};
 use crate::{bad, guarded};
-use phrod::identify::{
-    identify_with_progress, read_data, DataSet, Experiment, FitParameter, FitSettings,
-    ParameterKind,
-};
+use phrod::identify::{identify_with_progress, read_data, DataSet, Experiment, IdentifyConfig};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
@@ -59,7 +56,7 @@ pub(crate) fn identify(
     py: Python<'_>,
     experiments: &Bound<'_, PyList>,
     parameters: &Bound<'_, PyList>,
-    max_evaluations: Option<usize>,
+    max_evaluations: Option<i64>,
     fd_step: Option<f64>,
 ) -> PyResult<String> {
     guarded(|| {
@@ -98,50 +95,23 @@ pub(crate) fn identify(
                 identification,
             });
         }
-        let mut params = Vec::new();
-        for (i, p) in parameters.iter().enumerate() {
-            let what = format!("parameters[{i}]");
-            let p = p
-                .cast::<PyDict>()
-                .map_err(|_| bad(format!("{what}: expected a dict")))?;
-            let name: String = item(p, "name", &what)?
-                .extract()
-                .map_err(|_| bad(format!("{what}.name: expected a string")))?;
-            let kind = ParameterKind::from_name(&name).ok_or_else(|| {
-                bad(format!(
-                    "{what}.name: unknown parameter {}",
-                    phrod::scenario::quoted(&name)
-                ))
-            })?;
-            let num = |key: &str| -> PyResult<f64> {
-                item(p, key, &what)?
-                    .extract()
-                    .map_err(|_| bad(format!("{what}.{key}: expected a number")))
-            };
-            let log = match p.get_item("scale")? {
-                None => kind.is_damping(),
-                Some(s) => match s.extract::<String>().as_deref() {
-                    Ok("log") => true,
-                    Ok("linear") => false,
-                    _ => return Err(bad(format!("{what}.scale: must be \"log\" or \"linear\""))),
-                },
-            };
-            params.push(FitParameter {
-                kind,
-                initial: num("initial")?,
-                lower: num("lower")?,
-                upper: num("upper")?,
-                log,
-            });
-        }
-        let mut settings = FitSettings::default();
+        // the parameters and settings go through the config file's own reader
+        let entries = parameters
+            .iter()
+            .enumerate()
+            .map(|(i, p)| match to_toml(&p, &format!("parameters[{i}]"))? {
+                toml::Value::Table(t) => Ok(t),
+                _ => Err(bad(format!("parameters[{i}]: expected a dict"))),
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let mut fit = toml::Table::new();
         if let Some(m) = max_evaluations {
-            settings.max_evaluations = m;
+            fit.insert("max_evaluations".into(), toml::Value::Integer(m));
         }
         if let Some(h) = fd_step {
-            settings.fd_step = h;
+            fit.insert("fd_step".into(), toml::Value::Float(h));
         }
-        settings.check().map_err(bad)?;
+        let (params, settings) = IdentifyConfig::parameters_from(&entries, &fit).map_err(bad)?;
         let report = py
             .detach(|| identify_with_progress(&list, &params, &settings, &|_, _| {}))
             .map_err(bad)?;

@@ -262,6 +262,19 @@ def test_identify_from_numpy_arrays_recovers_the_tube_stiffness():
     )
     k = report["parameters"][0]["value"]
     assert k == pytest.approx(2.5e4, rel=1e-6)
+    # the parameter's name is its scenario key; the older name is read as its alias, and the
+    # dicts go through the config file's reader (a misspelt key is named)
+    assert report["parameters"][0]["name"] == "piezo.stiffness_n_per_m"
+    by_key = phrod.identify(
+        [{"name": "step", "scenario": model, "data": data}],
+        [{"key": "piezo.stiffness_n_per_m", "initial": 27571.3, "lower": 1e3, "upper": 1e6}],
+    )
+    assert by_key["parameters"][0]["value"] == k
+    with pytest.raises(phrod.PhrodError, match="parameters\\[0\\].*initail"):
+        phrod.identify(
+            [{"name": "step", "scenario": model, "data": data}],
+            [{"key": "piezo.stiffness_n_per_m", "initail": 27571.3, "lower": 1e3, "upper": 1e6}],
+        )
     with pytest.raises(phrod.PhrodError, match="plain file name"):
         phrod.identify(
             [{"name": "../escaped", "scenario": model, "data": data}],

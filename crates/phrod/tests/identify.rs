@@ -303,3 +303,61 @@ record_every = 10
     assert!(report.toml_fragment.contains("[piezo.hysteresis]"));
     assert!(report.toml_fragment.contains("[piezo.creep]"));
 }
+
+/// A candidate of the fit is its experiment's file with the parameters' keys changed, as
+/// `--set` changes it: a Young's modulus doubled on a fiber damped by `first_mode_damping_ratio`
+/// gives the damping and shear modulus the file derives from the new modulus (field writes
+/// kept the damping of the old one), equal to `--set rod.youngs_modulus_pa=...`; the tube's
+/// stiffness reaches both axes; a bound outside the rod's physical range is refused by key
+/// before the fit starts; every name is a key, with the older names read as aliases.
+#[test]
+fn candidates_change_keys_as_set_does() {
+    let base = Scenario::from_toml(FIBER, "fiber").unwrap();
+    let e2 = 2.0 * base.rod.youngs_modulus;
+    let fit_e = |lower: f64, upper: f64| FitParameter {
+        kind: ParameterKind::YoungsModulus,
+        initial: e2,
+        lower,
+        upper,
+        log: false,
+    };
+    let candidate =
+        phrod::identify::candidate(&base, &[fit_e(e2 / 10.0, e2 * 10.0)], &[e2]).unwrap();
+    let by_set =
+        common::with_overrides(FIBER, &[("rod.youngs_modulus_pa", &format!("{e2:e}"))]).unwrap();
+    assert_eq!(candidate.rod, by_set.rod);
+    assert_ne!(
+        candidate.rod.damping, base.rod.damping,
+        "the ratio's damping follows E"
+    );
+    let tube = Scenario::from_toml(PIEZO, "tube").unwrap();
+    let k = FitParameter {
+        kind: ParameterKind::PiezoStiffness,
+        initial: 3e4,
+        lower: 1e3,
+        upper: 1e6,
+        log: false,
+    };
+    let c = phrod::identify::candidate(&tube, &[k], &[3e4]).unwrap();
+    let t = &c.drive.as_ref().unwrap().tube;
+    assert_eq!((t.axis1.stiffness, t.axis2.stiffness), (3e4, 3e4));
+    // a bound beyond E's range (1e13 Pa) is refused, naming the key and the bound
+    let data = synthetic(&base, &[Quantity::TipX], 1);
+    let exp = Experiment {
+        name: "release".into(),
+        scenario: base.clone(),
+        data,
+        identification: true,
+    };
+    let err = identify(&[exp], &[fit_e(e2 / 10.0, 1e14)], &FitSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("rod.youngs_modulus_pa") && err.contains("upper") && err.contains("1e14"),
+        "{err}"
+    );
+    for kind in ParameterKind::ALL {
+        assert_eq!(ParameterKind::from_name(kind.key()), Some(kind));
+        assert_eq!(ParameterKind::from_name(kind.alias()), Some(kind));
+    }
+}

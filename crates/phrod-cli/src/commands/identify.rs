@@ -93,10 +93,8 @@ fn write_fit_plots(
     out: &Path,
 ) -> Result<()> {
     for e in experiments {
-        let mut s = e.scenario.clone();
-        for (p, r) in params.iter().zip(&report.parameters) {
-            p.kind.apply(&mut s, r.value);
-        }
+        let values: Vec<f64> = report.parameters.iter().map(|r| r.value).collect();
+        let s = phrod::identify::candidate(&e.scenario, params, &values)?;
         let model = simulate_outputs(&s, &e.data, &e.name)?;
         for (sig, m) in e.data.signals.iter().zip(&model) {
             plot::write(

@@ -208,8 +208,11 @@ def identify(
             ``data`` (a CSV path, or a dict of arrays: ``time_s`` and signals such as
             ``tip_x_um``, ``piezo_x_m``) and optional ``role`` ("identification" or
             "validation").
-        parameters: dicts with ``name`` (e.g. ``"kelvin_voigt_bending"``), ``initial``,
-            ``lower``, ``upper`` and optional ``scale`` ("log" or "linear").
+        parameters: dicts with the keys of a config's ``[[parameter]]`` (read by the same
+            reader): ``key``, the scenario key fitted (e.g. ``"piezo.stiffness_n_per_m"``;
+            the older names such as ``"piezo_stiffness_n_per_m"`` are read too, also as
+            ``name``), ``initial``, ``lower``, ``upper`` and optional ``scale`` ("log" or
+            "linear"). The report names each parameter by its key.
         max_evaluations: residual evaluations allowed (default 100).
         fd_step: forward-difference step in the scaled parameters (default 1e-5).
 

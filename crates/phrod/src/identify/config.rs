@@ -39,6 +39,8 @@ enum Role {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawParameter {
+    /// The parameter's scenario key (`key`, or `name` for the older names).
+    #[serde(alias = "key")]
     name: String,
     initial: f64,
     lower: f64,
@@ -121,40 +123,13 @@ impl IdentifyConfig {
                 identification: e.role.unwrap_or(Role::Identification) == Role::Identification,
             });
         }
-        let mut parameters = Vec::new();
-        for p in &raw.parameter {
-            let kind = ParameterKind::from_name(&p.name).ok_or_else(|| {
-                format!(
-                    "parameter.name {} is not a parameter: expected one of {}",
-                    quoted(&p.name),
-                    ParameterKind::ALL
-                        .iter()
-                        .map(|k| k.name())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            })?;
-            let log = match p.scale {
-                None => kind.is_damping(),
-                Some(s) => s == Scale::Log,
-            };
-            parameters.push(FitParameter {
-                kind,
-                initial: p.initial,
-                lower: p.lower,
-                upper: p.upper,
-                log,
-            });
-        }
-        let mut settings = FitSettings::default();
-        if let Some(m) = raw.fit.max_evaluations {
-            settings.max_evaluations = usize::try_from(m)
-                .map_err(|_| format!("fit.max_evaluations must lie in 1..=100000, got {m}"))?;
-        }
-        if let Some(h) = raw.fit.fd_step {
-            settings.fd_step = h;
-        }
-        settings.check().map_err(|e| e.to_string())?;
+        let parameters = raw
+            .parameter
+            .iter()
+            .enumerate()
+            .map(|(i, p)| parameter(p, &format!("parameter[{i}]")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let settings = settings(&raw.fit)?;
         super::fit::validate(&experiments, &parameters).map_err(|e| e.to_string())?;
         Ok(Self {
             experiments,
@@ -162,4 +137,79 @@ impl IdentifyConfig {
             settings,
         })
     }
+
+    /// The parameters and fit settings of tables with a config's keys (`[[parameter]]`
+    /// entries and `[fit]`, as a program gives them: Python's dicts), validated as the file's
+    /// are; the experiments are checked against them when the fit starts.
+    pub fn parameters_from(
+        entries: &[toml::Table],
+        fit: &toml::Table,
+    ) -> Result<(Vec<FitParameter>, FitSettings), ConfigError> {
+        let err = |reason: String| ConfigError {
+            path: "phrod.identify".into(),
+            reason,
+        };
+        let parameters = entries
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let at = format!("parameters[{i}]");
+                let raw: RawParameter = toml::Value::Table(t.clone())
+                    .try_into()
+                    .map_err(|e| format!("{at}: {}", toml_reason(&e)))?;
+                parameter(&raw, &at)
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(err)?;
+        let raw: RawFit = toml::Value::Table(fit.clone())
+            .try_into()
+            .map_err(|e| err(format!("fit: {}", toml_reason(&e))))?;
+        Ok((parameters, settings(&raw).map_err(err)?))
+    }
+}
+
+/// A serde error's message on one line, without the TOML position it has not got.
+fn toml_reason(e: &toml::de::Error) -> String {
+    e.message().trim().replace('\n', " ")
+}
+
+/// One `[[parameter]]` entry, `at` naming it in errors: its key (or older name), its start and
+/// bounds, and its scale (damping in log space unless told).
+fn parameter(p: &RawParameter, at: &str) -> Result<FitParameter, String> {
+    let kind = ParameterKind::from_name(&p.name).ok_or_else(|| {
+        format!(
+            "{at}.key {} is not a parameter: expected one of the keys {} (or its older name)",
+            quoted(&p.name),
+            ParameterKind::ALL
+                .iter()
+                .map(|k| k.key())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    let log = match p.scale {
+        None => kind.is_damping(),
+        Some(s) => s == Scale::Log,
+    };
+    Ok(FitParameter {
+        kind,
+        initial: p.initial,
+        lower: p.lower,
+        upper: p.upper,
+        log,
+    })
+}
+
+/// The `[fit]` settings, checked.
+fn settings(raw: &RawFit) -> Result<FitSettings, String> {
+    let mut settings = FitSettings::default();
+    if let Some(m) = raw.max_evaluations {
+        settings.max_evaluations = usize::try_from(m)
+            .map_err(|_| format!("fit.max_evaluations must lie in 1..=100000, got {m}"))?;
+    }
+    if let Some(h) = raw.fd_step {
+        settings.fd_step = h;
+    }
+    settings.check().map_err(|e| e.to_string())?;
+    Ok(settings)
 }

@@ -111,6 +111,32 @@ pub struct FitReport {
     pub toml_fragment: String,
 }
 
+/// The scenario `base` with `params` at `values`: the values set where the parameters live
+/// ([`ParameterKind::apply`]), written to their keys ([`super::parameter::written`]) and the
+/// base's file validated again with them, as `--set` would (so a Young's modulus carries the
+/// damping and shear modulus its file derives from it). An automatic time step is held at the
+/// base's: one chosen per candidate would jump with the parameters and put its jumps into the
+/// finite-difference Jacobian.
+pub fn candidate(
+    base: &Scenario,
+    params: &[FitParameter],
+    values: &[f64],
+) -> Result<Scenario, crate::scenario::ScenarioError> {
+    let mut fitted = base.clone();
+    for (p, v) in params.iter().zip(values) {
+        p.kind.apply(&mut fitted, *v);
+    }
+    let kinds: Vec<ParameterKind> = params.iter().map(|p| p.kind).collect();
+    let mut changes = super::parameter::written(&kinds, &fitted);
+    if base.dt_auto.is_some() {
+        changes.push(crate::scenario::overrides::Override {
+            path: vec!["time".into(), "dt_s".into()],
+            value: base.dt.into(),
+        });
+    }
+    base.with(&changes, "identify")
+}
+
 struct Problem<'a> {
     experiments: &'a [Experiment],
     params: &'a [FitParameter],
@@ -125,12 +151,17 @@ struct Problem<'a> {
 }
 
 impl Problem<'_> {
-    fn scenario(&self, e: &Experiment, theta: &DVector<f64>) -> Scenario {
-        let mut s = e.scenario.clone();
-        for (p, t) in self.params.iter().zip(theta.iter()) {
-            p.kind.apply(&mut s, p.unscaled(*t));
-        }
-        s
+    fn scenario(&self, e: &Experiment, theta: &DVector<f64>) -> Result<Scenario, IdentifyError> {
+        let values: Vec<f64> = self
+            .params
+            .iter()
+            .zip(theta.iter())
+            .map(|(p, t)| p.unscaled(*t))
+            .collect();
+        candidate(&e.scenario, self.params, &values).map_err(|err| IdentifyError::Data {
+            experiment: e.name.clone(),
+            reason: err.to_string(),
+        })
     }
     fn residuals_at(&self, theta: &DVector<f64>) -> Result<DVector<f64>, IdentifyError> {
         if let Some((t, r)) = self.cache.lock().expect("no poisoning").as_ref() {
@@ -231,7 +262,7 @@ impl Problem<'_> {
                 simulations: *self.simulations.lock().expect("no poisoning"),
             });
         }
-        let out = simulate_outputs(&self.scenario(e, theta), &e.data, &e.name)?;
+        let out = simulate_outputs(&self.scenario(e, theta)?, &e.data, &e.name)?;
         *self.simulations.lock().expect("no poisoning") += 1;
         let mut r = Vec::new();
         for (j, (sig, model)) in e.data.signals.iter().zip(&out).enumerate() {
@@ -243,7 +274,7 @@ impl Problem<'_> {
                 .params
                 .iter()
                 .zip(theta.iter())
-                .map(|(p, t)| format!("{} = {:e}", p.kind.name(), p.unscaled(*t)))
+                .map(|(p, t)| format!("{} = {:e}", p.kind.key(), p.unscaled(*t)))
                 .collect();
             return Err(IdentifyError::Data {
                 experiment: e.name.clone(),
@@ -329,7 +360,7 @@ pub(crate) fn validate(
     for (i, p) in params.iter().enumerate() {
         if params[..i].iter().any(|o| o.kind == p.kind) {
             return Err(IdentifyError::Parameter {
-                name: p.kind.name().into(),
+                name: p.kind.key().into(),
                 reason: "is listed twice".into(),
             });
         }
@@ -372,7 +403,7 @@ pub(crate) fn validate(
         });
     }
     for p in params {
-        let name = p.kind.name().to_string();
+        let name = p.kind.key().to_string();
         if !(p.lower > 0.0 && p.lower <= p.initial && p.initial <= p.upper && p.upper.is_finite()) {
             return Err(IdentifyError::Parameter {
                 name,
@@ -387,6 +418,37 @@ pub(crate) fn validate(
                 name,
                 reason: format!("experiment `{}` has no {}", e.name, p.kind.needs()),
             });
+        }
+    }
+    bounds_are_valid(experiments, params)
+}
+
+/// Every bound of every parameter gives each experiment a valid scenario, so that no candidate
+/// of the fit is refused half-way (a modulus beyond the rod's range, say).
+fn bounds_are_valid(
+    experiments: &[Experiment],
+    params: &[FitParameter],
+) -> Result<(), IdentifyError> {
+    let initial: Vec<f64> = params.iter().map(|p| p.initial).collect();
+    for (i, p) in params.iter().enumerate() {
+        for (bound, v) in [
+            ("initial", p.initial),
+            ("lower", p.lower),
+            ("upper", p.upper),
+        ] {
+            let mut values = initial.clone();
+            values[i] = v;
+            for e in experiments {
+                candidate(&e.scenario, params, &values).map_err(|err| {
+                    IdentifyError::Parameter {
+                        name: p.kind.key().into(),
+                        reason: format!(
+                            "at its {bound} value {v:e}, experiment `{}` is no valid scenario: {err}",
+                            e.name
+                        ),
+                    }
+                })?;
+            }
         }
     }
     Ok(())
@@ -547,7 +609,7 @@ fn parameter_results(
         let at_bound = value <= p.lower * (1.0 + 1e-9) || value >= p.upper * (1.0 - 1e-9);
         let undetermined = tiny_effect || at_bound;
         results.push(ParameterResult {
-            name: p.kind.name().into(),
+            name: p.kind.key().into(),
             initial: p.initial,
             value,
             std_error: if undetermined {
@@ -591,7 +653,7 @@ fn experiment_fits(
 ) -> Result<Vec<ExperimentFit>, IdentifyError> {
     let mut fits = Vec::new();
     for e in experiments {
-        let out = simulate_outputs(&problem.scenario(e, theta), &e.data, &e.name)?;
+        let out = simulate_outputs(&problem.scenario(e, theta)?, &e.data, &e.name)?;
         fits.push(ExperimentFit {
             name: e.name.clone(),
             role: if e.identification {
@@ -611,98 +673,20 @@ fn experiment_fits(
     Ok(fits)
 }
 
+/// The identified values as a TOML fragment to paste into a scenario: the keys a candidate
+/// writes ([`super::parameter::written`]) at the optimum.
 fn toml_fragment(results: &[ParameterResult], params: &[FitParameter], base: &Scenario) -> String {
-    let mut damping = base.rod.damping;
-    // the hysteresis and creep tables, rescaled by the fitted values
     let mut fitted = base.clone();
-    let (mut hysteresis, mut creep) = (false, false);
-    let (mut se, mut bt) = (false, false);
-    let mut piezo = Vec::new();
-    let mut rod = Vec::new();
     for (r, p) in results.iter().zip(params) {
-        match p.kind {
-            ParameterKind::ShearExtension(i) => {
-                damping.shear_extension[i] = r.value;
-                se = true;
-            }
-            ParameterKind::BendingTorsion(i) => {
-                damping.bending_torsion[i] = r.value;
-                bt = true;
-            }
-            ParameterKind::YoungsModulus => {
-                rod.push(format!("youngs_modulus_pa = {:.6e}", r.value))
-            }
-            ParameterKind::PiezoMass => piezo.push(format!("mass_kg = {:.6e}", r.value)),
-            ParameterKind::PiezoStiffness => {
-                piezo.push(format!("stiffness_n_per_m = [{0:.6e}, {0:.6e}]", r.value))
-            }
-            ParameterKind::PiezoDamping => {
-                piezo.push(format!("damping_n_s_per_m = [{0:.6e}, {0:.6e}]", r.value))
-            }
-            ParameterKind::PiezoForceFactor => piezo.push(format!(
-                "force_factor_n_per_v = [{0:.6e}, {0:.6e}]",
-                r.value
-            )),
-            kind @ (ParameterKind::HysteresisStiffness
-            | ParameterKind::HysteresisThreshold
-            | ParameterKind::HysteresisSlipTime) => {
-                kind.apply(&mut fitted, r.value);
-                hysteresis = true;
-            }
-            kind @ (ParameterKind::CreepCompliance | ParameterKind::CreepTime) => {
-                kind.apply(&mut fitted, r.value);
-                creep = true;
-            }
-        }
+        p.kind.apply(&mut fitted, r.value);
     }
-    let list = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:.6e}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let mut out = String::from(
-        "# identified by phrod identify; entries not fitted keep the scenario's values\n",
-    );
-    if !rod.is_empty() {
-        out += &format!("[rod]\n{}\n", rod.join("\n"));
-    }
-    if se || bt {
-        out += "[rod.damping]\n";
-        if se {
-            out += &format!(
-                "kelvin_voigt_shear_extension_n_s = [{:.6e}, {:.6e}, {:.6e}]\n",
-                damping.shear_extension[0], damping.shear_extension[1], damping.shear_extension[2]
-            );
-        }
-        if bt {
-            out += &format!(
-                "kelvin_voigt_bending_torsion_n_m2_s = [{:.6e}, {:.6e}, {:.6e}]\n",
-                damping.bending_torsion[0], damping.bending_torsion[1], damping.bending_torsion[2]
-            );
-        }
-    }
-    if !piezo.is_empty() {
-        out += &format!("[piezo]\n{}\n", piezo.join("\n"));
-    }
-    if let Some(tube) = fitted.drive.as_ref().map(|d| &d.tube) {
-        if hysteresis {
-            let h = &tube.hysteresis;
-            out += &format!(
-                "[piezo.hysteresis]\nstiffness_n_per_m = [{}]\nthreshold_n = [{}]\nslip_time_s = {:.6e}\n",
-                list(&h.stiffness),
-                list(&h.threshold),
-                h.slip_time
-            );
-        }
-        if creep {
-            let c = &tube.creep;
-            out += &format!(
-                "[piezo.creep]\nstiffness_n_per_m = [{}]\ntime_constant_s = [{}]\n",
-                list(&c.stiffness),
-                list(&c.time_constant)
-            );
-        }
-    }
-    out
+    let kinds: Vec<ParameterKind> = params.iter().map(|p| p.kind).collect();
+    let mut table = toml::Table::new();
+    let changes = super::parameter::written(&kinds, &fitted);
+    // (the paths are plain keys into fresh tables: this cannot fail)
+    let _ = crate::scenario::overrides::apply_to_table(&mut table, &changes);
+    format!(
+        "# identified by phrod identify; entries not fitted keep the scenario's values\n{}",
+        toml::to_string(&table).unwrap_or_default()
+    )
 }

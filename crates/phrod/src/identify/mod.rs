@@ -41,8 +41,8 @@ pub use config::{ConfigError, IdentifyConfig};
 pub use data::{read_data, DataError, DataSet, Measured, Quantity};
 pub use experiment::{Experiment, IdentifyError};
 pub use fit::{
-    identify, identify_with_hooks, identify_with_progress, ExperimentFit, FitReport, FitSettings,
-    ParameterResult,
+    candidate, identify, identify_with_hooks, identify_with_progress, ExperimentFit, FitReport,
+    FitSettings, ParameterResult,
 };
-pub use parameter::{FitParameter, ParameterKind};
+pub use parameter::{written, FitParameter, ParameterKind};
 pub use simulate::{fit_percent, simulate_outputs, spread, synthesize};

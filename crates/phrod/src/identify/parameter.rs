@@ -1,6 +1,7 @@
 //! The parameters identification fits: which scenario value each one is, how it is read from
 //! and written into a scenario, and its start, bounds and scaling.
 
+use crate::scenario::overrides::Override;
 use crate::scenario::Scenario;
 use serde::Serialize;
 
@@ -34,7 +35,6 @@ pub enum ParameterKind {
 }
 
 impl ParameterKind {
-    /// Parse a name used in configuration files.
     /// Every parameter, in the order of the documentation.
     pub const ALL: [ParameterKind; 16] = [
         Self::ShearExtension(0),
@@ -54,30 +54,38 @@ impl ParameterKind {
         Self::CreepCompliance,
         Self::CreepTime,
     ];
-    /// The parameter of a configuration name.
+    /// The parameter of a configuration name: its dotted key or its older name.
     pub fn from_name(name: &str) -> Option<Self> {
-        Some(match name {
-            "kelvin_voigt_shear_x" => Self::ShearExtension(0),
-            "kelvin_voigt_shear_y" => Self::ShearExtension(1),
-            "kelvin_voigt_extension" => Self::ShearExtension(2),
-            "kelvin_voigt_bending_x" => Self::BendingTorsion(0),
-            "kelvin_voigt_bending_y" => Self::BendingTorsion(1),
-            "kelvin_voigt_torsion" => Self::BendingTorsion(2),
-            "piezo_mass_kg" => Self::PiezoMass,
-            "piezo_stiffness_n_per_m" => Self::PiezoStiffness,
-            "piezo_damping_n_s_per_m" => Self::PiezoDamping,
-            "piezo_force_factor_n_per_v" => Self::PiezoForceFactor,
-            "youngs_modulus_pa" => Self::YoungsModulus,
-            "piezo_hysteresis_stiffness_n_per_m" => Self::HysteresisStiffness,
-            "piezo_hysteresis_threshold_n" => Self::HysteresisThreshold,
-            "piezo_hysteresis_slip_time_s" => Self::HysteresisSlipTime,
-            "piezo_creep_compliance_m_per_n" => Self::CreepCompliance,
-            "piezo_creep_time_constant_s" => Self::CreepTime,
-            _ => return None,
-        })
+        Self::ALL
+            .into_iter()
+            .find(|k| k.key() == name || k.alias() == name)
     }
-    /// The configuration name.
-    pub fn name(self) -> &'static str {
+    /// The parameter's name: the scenario key it sets, as `--set` and sweeps name it; an
+    /// entry of an array key carries its index (`[0]`). The hysteresis and creep tables are
+    /// scaled as a whole: the value is their sum, largest or shortest entry, or the chain's
+    /// compliance (see each variant).
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::ShearExtension(0) => "rod.damping.kelvin_voigt_shear_extension_n_s[0]",
+            Self::ShearExtension(1) => "rod.damping.kelvin_voigt_shear_extension_n_s[1]",
+            Self::ShearExtension(_) => "rod.damping.kelvin_voigt_shear_extension_n_s[2]",
+            Self::BendingTorsion(0) => "rod.damping.kelvin_voigt_bending_torsion_n_m2_s[0]",
+            Self::BendingTorsion(1) => "rod.damping.kelvin_voigt_bending_torsion_n_m2_s[1]",
+            Self::BendingTorsion(_) => "rod.damping.kelvin_voigt_bending_torsion_n_m2_s[2]",
+            Self::PiezoMass => "piezo.mass_kg",
+            Self::PiezoStiffness => "piezo.stiffness_n_per_m",
+            Self::PiezoDamping => "piezo.damping_n_s_per_m",
+            Self::PiezoForceFactor => "piezo.force_factor_n_per_v",
+            Self::YoungsModulus => "rod.youngs_modulus_pa",
+            Self::HysteresisStiffness => "piezo.hysteresis.stiffness_n_per_m",
+            Self::HysteresisThreshold => "piezo.hysteresis.threshold_n",
+            Self::HysteresisSlipTime => "piezo.hysteresis.slip_time_s",
+            Self::CreepCompliance => "piezo.creep.stiffness_n_per_m",
+            Self::CreepTime => "piezo.creep.time_constant_s",
+        }
+    }
+    /// The older configuration name, still read (an alias of [`Self::key`]).
+    pub fn alias(self) -> &'static str {
         match self {
             Self::ShearExtension(0) => "kelvin_voigt_shear_x",
             Self::ShearExtension(1) => "kelvin_voigt_shear_y",
@@ -188,6 +196,75 @@ impl ParameterKind {
             _ => "[piezo]",
         }
     }
+}
+
+/// The scenario keys that carry the values of `kinds` in `fitted` (a scenario whose fields
+/// [`ParameterKind::apply`] set), as overrides: what a candidate changes in its experiment's
+/// file, validated as `--set` would, and what the identified fragment writes. Damping
+/// coefficients are written whole (both arrays, the first-mode ratio and the preset set to
+/// add nothing), so that an entry fitted is the coefficient the rod has; the tube's per-axis
+/// arrays get the value on both axes; the hysteresis and creep tables their scaled entries.
+pub fn written(kinds: &[ParameterKind], fitted: &Scenario) -> Vec<Override> {
+    use ParameterKind as K;
+    let set = |key: &str, value: toml::Value| Override {
+        path: key.split('.').map(str::to_string).collect(),
+        value,
+    };
+    let list = |v: &[f64]| toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect());
+    let has = |f: fn(&K) -> bool| kinds.iter().any(f);
+    let mut out = Vec::new();
+    if has(|k| matches!(k, K::YoungsModulus)) {
+        out.push(set(
+            "rod.youngs_modulus_pa",
+            fitted.rod.youngs_modulus.into(),
+        ));
+    }
+    if has(|k| matches!(k, K::ShearExtension(_) | K::BendingTorsion(_))) {
+        let d = &fitted.rod.damping;
+        out.push(set("rod.damping.preset", "none".into()));
+        out.push(set("rod.damping.first_mode_damping_ratio", 0.0.into()));
+        out.push(set(
+            "rod.damping.kelvin_voigt_shear_extension_n_s",
+            list(&d.shear_extension),
+        ));
+        out.push(set(
+            "rod.damping.kelvin_voigt_bending_torsion_n_m2_s",
+            list(&d.bending_torsion),
+        ));
+    }
+    let Some(tube) = fitted.drive.as_ref().map(|d| &d.tube) else {
+        return out;
+    };
+    let axes = |f: fn(&crate::actuator::PiezoAxis) -> f64| list(&[f(&tube.axis1), f(&tube.axis2)]);
+    for kind in kinds {
+        match kind {
+            K::PiezoMass => out.push(set("piezo.mass_kg", tube.mass.into())),
+            K::PiezoStiffness => out.push(set(kind.key(), axes(|a| a.stiffness))),
+            K::PiezoDamping => out.push(set(kind.key(), axes(|a| a.damping))),
+            K::PiezoForceFactor => out.push(set(kind.key(), axes(|a| a.force_factor))),
+            _ => {}
+        }
+    }
+    if has(|k| {
+        matches!(
+            k,
+            K::HysteresisStiffness | K::HysteresisThreshold | K::HysteresisSlipTime
+        )
+    }) {
+        let h = &tube.hysteresis;
+        out.push(set(
+            "piezo.hysteresis.stiffness_n_per_m",
+            list(&h.stiffness),
+        ));
+        out.push(set("piezo.hysteresis.threshold_n", list(&h.threshold)));
+        out.push(set("piezo.hysteresis.slip_time_s", h.slip_time.into()));
+    }
+    if has(|k| matches!(k, K::CreepCompliance | K::CreepTime)) {
+        let c = &tube.creep;
+        out.push(set("piezo.creep.stiffness_n_per_m", list(&c.stiffness)));
+        out.push(set("piezo.creep.time_constant_s", list(&c.time_constant)));
+    }
+    out
 }
 
 /// A parameter to fit: initial value and bounds (SI), scaling.

@@ -184,6 +184,20 @@ pub struct Scenario {
     pub model: ModelKind,
     /// The image the scan makes (`[imaging]`), if asked for.
     pub imaging: Option<crate::imaging::ImagingSettings>,
+    /// The text it was validated from, so that [`Scenario::with`] can change its keys.
+    pub(crate) source: Source,
+}
+
+/// The text a scenario was validated from, its default name and the folder its files are read
+/// from; empty for a scenario built in code. Two scenarios of equal values are equal whatever
+/// their texts.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Source(Option<std::sync::Arc<(String, String, std::path::PathBuf)>>);
+
+impl PartialEq for Source {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Which model of the scanner a scenario simulates.
@@ -341,7 +355,33 @@ impl Scenario {
     ) -> Result<Self, ScenarioError> {
         let raw: RawScenario = toml::from_str(text)
             .map_err(|e: toml::de::Error| ScenarioError::Toml(Box::new(toml_error(text, &e))))?;
-        Self::from_raw(raw, default_name, base_dir)
+        let mut s = Self::from_raw(raw, default_name, base_dir)?;
+        s.source = Source(Some(std::sync::Arc::new((
+            text.to_string(),
+            default_name.to_string(),
+            base_dir.to_path_buf(),
+        ))));
+        Ok(s)
+    }
+
+    /// This scenario with `changes` applied to the keys of the text it was validated from and
+    /// validated again, exactly as `--set` changes a file (errors named by `label` and the
+    /// key). A scenario built in code has no text: an error.
+    pub fn with(
+        &self,
+        changes: &[overrides::Override],
+        label: &str,
+    ) -> Result<Scenario, ScenarioError> {
+        let Some(source) = &self.source.0 else {
+            return Err(ScenarioError::Field {
+                field: label.to_string(),
+                value: quoted(&self.name),
+                reason: "is a scenario built in code, without the text its keys would change"
+                    .into(),
+            });
+        };
+        let (text, name, dir) = &**source;
+        Self::from_toml_with(text, changes, label, name, dir)
     }
 
     /// The simulated system: the rod, the rod on the piezo tube, or its reduced model.

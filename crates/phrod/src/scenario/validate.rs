@@ -89,6 +89,7 @@ impl Scenario {
                 .as_ref()
                 .map(|i| section::imaging(i, base_dir))
                 .transpose()?,
+            source: super::Source::default(),
         };
         scenario.model = model_kind(raw.model.as_ref(), scenario.nodes())?;
         scenario.align_regulator()?;

@@ -114,6 +114,7 @@ impl SimulationBuilder {
             control: None,
             model: crate::scenario::ModelKind::Full,
             imaging: None,
+            source: Default::default(),
         };
         scenario.check()?;
         Ok(scenario)
