@@ -604,6 +604,11 @@ fn reproduce_verdicts(label: &str, set: &[&str]) {
     assert!(claims >= 26, "{claims} claims");
     if set.is_empty() {
         same_table_as_the_docs(&std::fs::read_to_string(out.join("results.md")).unwrap());
+        identify_doc_says(
+            &out.join("identify/piezo_step"),
+            &[(0, "{:.5e}"), (1, "{:.4}"), (2, "{:.4e}")],
+        );
+        identify_doc_says(&out.join("identify/fiber_damping"), &[(4, "{:.4e}")]);
         crate::browser::printed_as_a_reader_would(&out);
     }
 }
@@ -630,6 +635,60 @@ fn one_line_per_run(o: &std::process::Output) {
     }
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.lines().count() <= 5, "reproduce's stdout:\n{stdout}");
+}
+
+/// docs/identify.md states what the identification report in `dir` gives: its simulation
+/// count and the values of the `parameters` (index, format: `{:.4e}` or `{:.5e}` or `{:.4}`).
+fn identify_doc_says(dir: &std::path::Path, parameters: &[(usize, &str)]) {
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/identify.md"),
+    )
+    .unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let r = &report["report"];
+    let mut want = vec![format!("{} simulations", r["simulations"])];
+    for (i, form) in parameters {
+        let v = r["parameters"][*i]["value"].as_f64().unwrap();
+        want.push(match *form {
+            "{:.5e}" => format!("{v:.5e}"),
+            "{:.4}" => format!("{v:.4}"),
+            _ => format!("{v:.4e}"),
+        });
+    }
+    for w in want {
+        assert!(
+            doc.contains(&w),
+            "docs/identify.md does not say {w:?} ({})",
+            dir.display()
+        );
+    }
+}
+
+/// The hysteresis and creep example of docs/identify.md gives the numbers the doc states.
+#[test]
+fn the_identification_examples_give_what_the_docs_say() {
+    let out = tmp("identify-hysteresis");
+    let o = phrod()
+        .args(["identify", "-q", "--out"])
+        .arg(&out)
+        .arg(example("identify/hysteresis_creep.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    identify_doc_says(&out, &[(1, "{:.4e}"), (2, "{:.4e}")]);
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/identify.md"),
+    )
+    .unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let p = &report["report"]["parameters"];
+    let total = format!("{:.0} N/m", p[0]["value"].as_f64().unwrap());
+    let shortest = format!("{:.5} s", p[3]["value"].as_f64().unwrap());
+    for w in [total, shortest] {
+        assert!(doc.contains(&w), "docs/identify.md does not say {w:?}");
+    }
 }
 
 /// docs/results.md carries the table `phrod reproduce` writes to results.md, row for row:

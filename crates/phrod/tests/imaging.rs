@@ -191,7 +191,21 @@ fn the_documented_scores_are_the_examples() {
     for text in [SPIRAL, WHIRL] {
         let s = phrod::scenario::Scenario::from_toml_in(text, "example", std::path::Path::new("."))
             .unwrap();
-        let summary = run(&s, Recorder::default(), &RunOptions::UNCHECKED).unwrap();
+        let mut rec = Recorder::default();
+        let summary = run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
+        if text == SPIRAL {
+            // the centre the calibrated image cannot see: the tip's smallest distance from the
+            // axis after the first frame
+            let after_first = s.duration / 3.0;
+            let inner = rec
+                .samples
+                .iter()
+                .filter(|p| p.time >= after_first)
+                .map(|p| p.tip[0].hypot(p.tip[1]))
+                .fold(f64::INFINITY, f64::min);
+            let swing = format!("residual swing of {:.1} um", 1e6 * inner);
+            assert!(doc.contains(&swing), "docs/imaging.md lacks: {swing}");
+        }
         let i = summary.imaging.unwrap();
         let (a, b) = (i.ideal, i.calibrated);
         let (a, b) = (

@@ -129,6 +129,11 @@ fn fig13(root: &Root) -> Result<Figure> {
         (1e6 * x.rms_error_m, 1e6 * y.rms_error_m)
     };
     let (absent_rms, present_rms, compensated_rms) = (rms(&o), rms(&present), rms(&compensated));
+    let stuck_nm = present
+        .samples
+        .iter()
+        .map(|s| 1e9 * s.tip[0].hypot(s.tip[1]))
+        .fold(0.0, f64::max);
     let path = |o: &RunOutput, label: &str| {
         Series::line(
             label,
@@ -143,10 +148,14 @@ fn fig13(root: &Root) -> Result<Figure> {
             title: "Fig. 13 with hysteresis and creep in the tube: tip paths".into(),
             x_label: "tip x (um)".into(),
             y_label: "tip y (um)".into(),
+            // the stuck tip's path is a speck at the centre: drawn last, as markers
             series: vec![
                 path(&o, "linear tube"),
-                path(&present, "hysteresis and creep"),
                 path(&compensated, "compensated"),
+                Series {
+                    markers: true,
+                    ..path(&present, "hysteresis and creep")
+                },
             ],
             equal_axes: true,
             log: (false, false),
@@ -159,7 +168,7 @@ fn fig13(root: &Root) -> Result<Figure> {
         plots: vec![
             picture("fig13/path_xy.png", "Tip path in the plane (equal axes) against the spiral of eq. 44."),
             picture("fig13/tracking.png", "Tip x and y against the spiral's references over time."),
-            picture("fig13/path_xy_hysteresis.png", "The same spiral with hysteresis and creep in the tube: present, and compensated by the feedforward."),
+            picture("fig13/path_xy_hysteresis.png", format!("The same spiral with hysteresis and creep in the tube: present (the markers at the centre: the tip stays within {stuck_nm:.1} nm of it, the slip elements never yield to the energy-shaping force), and compensated by the feedforward.")),
         ],
         claims: vec![Claim {
             claim: "the tip follows the spiral in a satisfactory way".into(),
@@ -202,7 +211,7 @@ fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
         over.push(m.overshoot_percent);
         series.push(tip_series(
             &o,
-            &format!("K~ = {}", name.trim_start_matches("fig14_ktilde_")),
+            &format!("K~ = {} mN/m", name.trim_start_matches("fig14_ktilde_")),
             0,
         ));
         energy.push((name.to_string(), o.summary.energy.balance_max_rel_error));
@@ -297,8 +306,8 @@ fn fig15(root: &Root, ida: &RunOutput) -> Result<Figure> {
     let dir = root.join("fig15");
     let pd = run_named(root, FIG15, "fig15_pd", &dir, |_| {})?;
     let mut s15 = vec![
-        tip_series(ida, "IDA-PBC, K~ = 2000, b~ = 1", 0),
-        tip_series(&pd, "PD, K~ = 2000, b~ = 1", 0),
+        tip_series(ida, "IDA-PBC, K~ = 2000 mN/m, b~ = 1 N s/m", 0),
+        tip_series(&pd, "PD, K~ = 2000 mN/m, b~ = 1 N s/m", 0),
     ];
     for s in &mut s15 {
         s.points.retain(|p| p.0 <= pd.summary.simulated_seconds);

@@ -53,7 +53,7 @@ pub(super) fn imaging(root: &Root) -> Result<Figure> {
         montage(&images, 2).write_png(&dir.join(format!("{name}_images.png")))?;
         plots.push(picture(
             format!("imaging/{name}_images.png"),
-            format!("{title}, left to right: the target, the frame rebuilt on the commanded path, the frame rebuilt on the calibrated path, and the error of the first"),
+            format!("{title}, left to right: the target, the frame rebuilt on the commanded path, the frame rebuilt on the calibrated path, and the error of the first. The stripes at the centre of the calibrated frame are pixels the tip never visits after the first frame (the brake leaves a residual swing that each ramp starts from), filled from their nearest visited neighbours (docs/imaging.md)."),
         ));
         claims.push(Claim {
             claim: format!(

@@ -169,8 +169,10 @@ pub(super) fn fig08(root: &Root) -> Result<Figure> {
             title: "Fig. 8: piezo step response to 200 V".into(),
             x_label: "time (s)".into(),
             y_label: "piezo displacement x (um)".into(),
+            // the two curves agree to the eye: the coupled model wide and pale under the
+            // closed form, so both show
             series: vec![
-                Series::line(
+                Series::wide(
                     "coupled model (piezo + fiber)",
                     out.samples
                         .iter()
@@ -196,7 +198,7 @@ pub(super) fn fig08(root: &Root) -> Result<Figure> {
         id: "fig08".into(),
         title: "Fig. 8: piezo step response (Table III parameters)".into(),
         plots: vec![
-            picture("fig08/fig08_piezo_step.png", "Tube displacement under the 200 V step with the Table III parameters."),
+            picture("fig08/fig08_piezo_step.png", "Tube displacement under the 200 V step with the Table III parameters: the coupled model (the wide pale band) and the second-order closed form of the tube alone (the line on it) agree to the eye."),
             picture("fig08/tip_displacement.png", "Fiber tip displacement under the same step (the fiber rings at its first mode on the moving tube)."),
         ],
         claims: vec![
@@ -243,7 +245,13 @@ pub(super) fn fig09(root: &Root) -> Result<Figure> {
             .first()
             .map_or(f64::NAN, |l| l.hysteresis_percent);
         percents.push((label.clone(), tube));
-        series.push(Series::line(label, pts));
+        // the loops nearly coincide (the slip elements are rate-independent): each is drawn
+        // narrower than the one before, so that all of them show
+        let width = 8u32.saturating_sub(2 * series.len() as u32).max(2);
+        series.push(Series {
+            width,
+            ..Series::line(label, pts)
+        });
         energy.push((name.to_string(), out.summary.energy.balance_max_rel_error));
         if name.ends_with("_1Hz") {
             one_hz = Some((out, text));
@@ -273,7 +281,7 @@ pub(super) fn fig09(root: &Root) -> Result<Figure> {
         id: "fig09".into(),
         title: "Fig. 9: open-loop sine responses, tube with hysteresis and creep".into(),
         plots: vec![
-            picture("fig09/fig09_loops.png", "Tip displacement against the applied voltage over the last period of each sine (0.5 to 5 Hz), tube with hysteresis and creep."),
+            picture("fig09/fig09_loops.png", "Tip displacement against the applied voltage over the last period of each sine (0.5 to 5 Hz), tube with hysteresis and creep; the loops nearly coincide, so each is drawn narrower than the one before (0.5 Hz widest)."),
             picture("fig09/fig09_compensation.png", "The 1 Hz loop of the tube against the commanded voltage, without and with the inverse-model feedforward."),
         ],
         claims: vec![
