@@ -484,7 +484,9 @@ pub fn energy_unit(max_abs: f64) -> (f64, &'static str) {
 
 /// A length unit that makes `max_abs` (m) read well: (factor, name).
 pub fn length_unit(max_abs: f64) -> (f64, &'static str) {
-    if max_abs < 1e-3 {
+    if max_abs < 1e-6 {
+        (1e9, "nm")
+    } else if max_abs < 1e-3 {
         (1e6, "um")
     } else if max_abs < 1.0 {
         (1e3, "mm")

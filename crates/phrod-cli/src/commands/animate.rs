@@ -184,7 +184,11 @@ pub fn run(dir: &Path, out: &Path, exaggeration: Option<f64>, delay_ms: u32) -> 
     let view = View::new(&tip, length, k);
     let mut rgb = vec![0u8; (FRAME.0 * FRAME.1 * 3) as usize];
     for s in &shapes {
-        draw_frame(&mut rgb, s, &view)?;
+        draw_frame(
+            BitMapBackend::with_buffer(&mut rgb, FRAME).into_drawing_area(),
+            s,
+            &view,
+        )?;
         let mut frame =
             gif::Frame::from_indexed_pixels(FRAME.0 as u16, FRAME.1 as u16, &indexed(&rgb), None);
         frame.delay = (delay_ms / 10).max(1) as u16;
@@ -244,14 +248,25 @@ impl<'a> View<'a> {
 
 /// One frame into `rgb`: the two side views with the tip marked, and the tip's path so far
 /// with a marker where the tip is.
-fn draw_frame(rgb: &mut [u8], s: &Snapshot, view: &View) -> Result<()> {
+fn draw_frame<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    s: &Snapshot,
+    view: &View,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let err = crate::plot::drawing_error;
-    let root = BitMapBackend::with_buffer(rgb, FRAME).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let panels = root.split_evenly((1, 3));
     let (length, k) = (view.length, view.k);
     let half = 0.15 * length;
-    let factor = crate::heatmap::short(k);
+    // a round factor (1, 2 or 5 times a power of ten) in its shortest form: 200, 5e6
+    let factor = if k < 1e6 {
+        format!("{k}")
+    } else {
+        format!("{k:e}")
+    };
     let blue = RGBColor(31, 119, 180);
     let red = RGBColor(214, 39, 40);
     for (v, panel) in panels.iter().take(2).enumerate() {
@@ -301,9 +316,15 @@ fn draw_frame(rgb: &mut [u8], s: &Snapshot, view: &View) -> Result<()> {
         .y_label_area_size(50)
         .build_cartesian_2d(-r..r, -r..r)
         .map_err(err)?;
+    // a third of the frame wide: five labels, as many digits as their spacing needs
+    let label = |v: &f64| crate::plot::tick_label(*v, 2.0 * r);
     path.configure_mesh()
         .x_desc(format!("tip x ({tu})"))
         .y_desc(format!("tip y ({tu})"))
+        .x_labels(5)
+        .y_labels(7)
+        .x_label_formatter(&label)
+        .y_label_formatter(&label)
         .label_style(("sans-serif", 12))
         .draw()
         .map_err(err)?;
@@ -351,5 +372,74 @@ mod tests {
             &[255, 255, 255]
         );
         assert!(idx.iter().all(|i| (*i as usize) < p.len() / 3));
+    }
+
+    /// A frame of the fiber's swing (tens of um at the tip of a 30 mm fiber, and a tip path
+    /// of nm and of mm) renders readable labels in each of its three panels
+    /// (`plot::tests::assert_readable`).
+    #[test]
+    fn rendered_frame_labels_are_distinct_and_apart() {
+        use crate::plot::tests::{assert_readable, svg_texts, Label};
+        crate::plot::register_font();
+        let dir = std::env::temp_dir().join(format!("phrod-frame-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for amplitude in [2e-9, 20e-6, 3e-3] {
+            let length = 0.03;
+            let tip: Vec<(f64, f64, f64)> = (0..400)
+                .map(|i| {
+                    let t = i as f64 * 1e-4;
+                    let w = 2.0 * std::f64::consts::PI * 84.0 * t;
+                    (t, amplitude * w.cos(), 0.6 * amplitude * w.sin())
+                })
+                .collect();
+            let points = (0..=20)
+                .map(|j| {
+                    let z = length * j as f64 / 20.0;
+                    let shape = (z / length).powi(2);
+                    [amplitude * shape, 0.6 * amplitude * shape, z]
+                })
+                .collect();
+            let snapshot = Snapshot { time: 0.02, points };
+            let k = round_factor(0.1 * length / amplitude);
+            let view = View::new(&tip, length, k);
+            let svg = dir.join(format!("frame{amplitude:e}.svg"));
+            draw_frame(
+                SVGBackend::new(&svg, FRAME).into_drawing_area(),
+                &snapshot,
+                &view,
+            )
+            .unwrap();
+            let texts = svg_texts(&std::fs::read_to_string(&svg).unwrap());
+            let small = texts.iter().map(|t| t.4).fold(f64::INFINITY, f64::min);
+            let width = FRAME.0 as f64 / 3.0;
+            for panel in 0..3 {
+                // (the axis descriptions carry their unit in parentheses)
+                let inside = |t: &&(f64, f64, &str, String, f64)| {
+                    t.4 == small
+                        && !t.3.is_empty()
+                        && !t.3.contains(" (")
+                        && (panel as f64 * width..(panel + 1) as f64 * width).contains(&t.0)
+                };
+                let row = texts
+                    .iter()
+                    .filter(|t| inside(t) && t.2 == "middle")
+                    .map(|t| t.1)
+                    .fold(0.0, f64::max);
+                let x: Vec<Label> = texts
+                    .iter()
+                    .filter(|t| inside(t) && t.2 == "middle" && t.1 == row)
+                    .map(|t| (t.0, t.3.clone(), t.4))
+                    .collect();
+                let y: Vec<Label> = texts
+                    .iter()
+                    .filter(|t| inside(t) && t.2 == "end")
+                    .map(|t| (t.1, t.3.clone(), t.4))
+                    .collect();
+                let name = format!("frame of {amplitude:e} m, panel {panel}");
+                assert_readable(&name, "x", &x);
+                assert_readable(&name, "y", &y);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
