@@ -201,7 +201,7 @@ fn fmi2_open_loop_with_hysteresis_equals_the_simulation() {
     fmu.init();
     let scenario = Scenario::from_toml(SINE, "sine").unwrap();
     let mut sim = Simulation::new(&scenario).unwrap();
-    let dt = scenario.dt;
+    let dt = scenario.dt();
     for k in 0..400 {
         let t = k as f64 * dt;
         let v = 50.0 * (2.0 * std::f64::consts::PI * 200.0 * (t + 0.5 * dt)).sin();
@@ -248,7 +248,7 @@ fn fmi2_closed_loop_equals_the_simulation_at_any_whole_step() {
     b.init();
     let scenario = Scenario::from_toml(LOOP, "loop").unwrap();
     let mut sim = Simulation::new(&scenario).unwrap();
-    let dt = scenario.dt;
+    let dt = scenario.dt();
     for k in 0..10 {
         assert_eq!(a.step(k as f64 * 10.0 * dt, 10.0 * dt), 0);
     }

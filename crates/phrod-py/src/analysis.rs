@@ -65,7 +65,7 @@ pub(crate) fn modes<'py>(
         )?;
         d.set_item(
             "euler_bernoulli_first_hz",
-            s.rod.first_bending_frequency_hz(),
+            s.rod().first_bending_frequency_hz(),
         )?;
         // with a tube, the coupled frequencies, as `phrod modes --json` gives them
         if let Some(tube) = py.detach(|| phrod::analysis::on_the_tube_hz(&s, count)) {
@@ -92,7 +92,7 @@ pub(crate) fn statics<'py>(
         d.set_item("tip_position_m", array(py, &[p.x, p.y, p.z]))?;
         d.set_item(
             "tip_displacement_m",
-            array(py, &[p.x, p.y, p.z - s.rod.length]),
+            array(py, &[p.x, p.y, p.z - s.rod().length]),
         )?;
         let rot: Vec<f64> = (0..3)
             .flat_map(|i| (0..3).map(move |j| (i, j)))
@@ -262,7 +262,7 @@ pub(crate) fn margins<'py>(
                     .transpose()
                     .map_err(|e| e.to_string())?;
                 out["uncertainty"] = serde_json::json!({
-                    "box": s.control.as_ref().and_then(|c| c.uncertainty.as_ref()),
+                    "box": s.control().as_ref().and_then(|c| c.uncertainty.as_ref()),
                     "report": report,
                     "stable_region": region,
                 });

@@ -67,7 +67,7 @@ pub(crate) fn run<'py>(
             return Err(e);
         }
         let summary = summary?;
-        let columns = Sample::columns(s.drive.is_some(), s.control.is_some());
+        let columns = Sample::columns(s.drive().is_some(), s.control().is_some());
         let rest = summary.rest_tip_position_m;
         let rows: Vec<Vec<f64>> = keep.samples.iter().map(|p| p.row(rest)).collect();
         let trajectory = PyDict::new(py);

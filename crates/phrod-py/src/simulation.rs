@@ -209,7 +209,7 @@ impl PySimulation {
         let s = self.inner.sample();
         let sc = self.inner.scenario();
         let d = PyDict::new(py);
-        let columns = Sample::columns(sc.drive.is_some(), sc.control.is_some());
+        let columns = Sample::columns(sc.drive().is_some(), sc.control().is_some());
         for (c, v) in columns.iter().zip(s.row(self.inner.rest_tip_position())) {
             d.set_item(*c, v)?;
         }
@@ -245,11 +245,11 @@ impl PySimulation {
         let s = self.inner.scenario();
         format!(
             "phrod.Simulation('{}', {} cells, dt={} s, t={} s, {})",
-            s.name,
-            s.cells,
-            s.dt,
+            s.name(),
+            s.cells(),
+            s.dt(),
             self.inner.time(),
-            if s.drive.is_some() {
+            if s.drive().is_some() {
                 "on the piezo tube"
             } else {
                 "fixed clamp"

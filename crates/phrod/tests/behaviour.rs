@@ -46,7 +46,7 @@ fn amplifier_gain_and_saturation_shape_the_applied_voltage() {
 fn settle_voltage_starts_at_the_static_equilibrium() {
     let s = scenario("[time]\nduration_s = 1e-3\ndt_s = 1e-5\n[piezo]\n[initial]\nsettle_voltage_v = [60.0, 0.0]");
     let sim = Simulation::new(&s).unwrap();
-    let tube = &s.drive.as_ref().unwrap().tube;
+    let tube = &s.drive().as_ref().unwrap().tube;
     let expected = tube.axis1.force_factor * 60.0 / tube.axis1.stiffness;
     let p = sim.piezo().unwrap();
     assert!(
@@ -71,8 +71,8 @@ fn a_tip_disturbance_deflects_the_fiber_by_its_compliance() {
     let mut keep = Recorder::default();
     let summary = run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
     assert_eq!(summary.status, RunStatus::Completed);
-    let rod = &s.rod;
-    let k = s.drive.as_ref().unwrap().tube.axis1.stiffness;
+    let rod = &s.rod();
+    let k = s.drive().as_ref().unwrap().tube.axis1.stiffness;
     let expected =
         f * (rod.length.powi(3) / (3.0 * rod.youngs_modulus * rod.second_moments[1]) + 1.0 / k);
     let tail: Vec<&Sample> = keep.samples.iter().filter(|p| p.time >= 1.5).collect();
@@ -158,7 +158,7 @@ fn delay_samples_delays_the_measurement_by_whole_samples() {
     );
     let mut keep = Recorder::default();
     run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
-    let kf = s.drive.as_ref().unwrap().tube.axis1.force_factor;
+    let kf = s.drive().as_ref().unwrap().tube.axis1.force_factor;
     // sample i (i >= 1) holds the voltage chosen at the start of step i - 1, from the tip
     // measured then: the tip of sample i - 1 - 3
     let s = &keep.samples;
@@ -178,7 +178,7 @@ fn feedforward_puts_the_tube_at_the_reference() {
     let s = scenario(
         "[time]\nduration_s = 0.3\ndt_s = 1e-4\n[piezo]\n[control]\nlaw = \"feedforward\"\n[reference]\nx = { kind = \"constant\", value = 4e-6 }\ny = { kind = \"constant\", value = -2e-6 }\n[output]\nrecord_every = 100\nshape_snapshots = 0",
     );
-    let tube = s.drive.as_ref().unwrap().tube.clone();
+    let tube = s.drive().as_ref().unwrap().tube.clone();
     let mut keep = Recorder::default();
     run(&s, &mut keep, &RunOptions::UNCHECKED).unwrap();
     let last = keep.samples.last().unwrap();
@@ -203,7 +203,7 @@ fn gravity_sags_the_cantilever_and_holds_it_in_dynamics() {
     )
     .unwrap();
     let st = phrod::analysis::statics(&s).unwrap();
-    let rod = &s.rod;
+    let rod = &s.rod();
     let q = rod.mass_per_length() * 9.81;
     let expected = -q * rod.length.powi(4) / (8.0 * rod.youngs_modulus * rod.second_moments[1]);
     let sag = st.shape.tip_position().x;

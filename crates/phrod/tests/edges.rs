@@ -149,7 +149,7 @@ fn a_tiny_frequency_bias_names_itself() {
 #[test]
 fn a_linearized_hysteretic_tube_names_every_state() {
     let s = with_overrides(SINE_HYSTERESIS, &[("discretization.cells", "6")]).unwrap();
-    let tube = &s.drive.as_ref().unwrap().tube;
+    let tube = &s.drive().as_ref().unwrap().tube;
     assert!(!tube.is_linear(), "the example has hysteresis");
     let lin = phrod::linear::linearize(&s, false).unwrap();
     assert_eq!(lin.states.len(), lin.a.nrows());

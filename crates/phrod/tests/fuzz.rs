@@ -158,22 +158,43 @@ fn readable(msg: &str) {
 fn exercise(text: &str, dir: &Path) {
     match Scenario::from_toml_in(text, "fuzz", dir) {
         Err(e) => readable(&e.to_string()),
-        Ok(mut s) => {
+        Ok(s) => {
             s.check().expect("a scenario that reads is valid");
-            // (a mixed grid keeps an element per segment)
-            s.cells = s.cells.min(12).max(s.rod.segments.len());
-            s.duration = s.duration.min(20.0 * s.dt);
-            s.shape_snapshots = s.shape_snapshots.min(s.steps() + 1);
-            // an imaged frame within the shortened run, with at most 1e5 samples
-            let imaging = s.imaging.is_some();
-            if let Some(i) = s.imaging.as_mut() {
-                i.frame_s = s.duration / 2.0;
-                i.frame_start_s = None;
-                i.calibration_start_s = None;
-                i.pixel_clock_hz =
-                    Some(i.pixel_clock_hz.unwrap_or(1.0 / s.dt).min(1e5 / i.frame_s));
+            // shortened by its keys: (a mixed grid keeps an element per segment)
+            use phrod::scenario::overrides::Override;
+            let duration = s.duration().min(20.0 * s.dt());
+            let steps = (duration / s.dt()).round() as i64;
+            let mut changes = vec![
+                Override::new(
+                    "discretization.cells",
+                    s.cells().min(12).max(s.rod().segments.len()) as i64,
+                ),
+                Override::new("time.duration_s", duration),
+                Override::new(
+                    "output.shape_snapshots",
+                    (s.shape_snapshots() as i64).min(steps + 1),
+                ),
+            ];
+            // an imaged frame within the shortened run (calibrated on its first half, imaged
+            // on the second), with at most 1e5 samples
+            let imaging = s.imaging().is_some();
+            if let Some(i) = s.imaging() {
+                let frame = duration / 2.0;
+                changes.extend([
+                    Override::new("imaging.frame_s", frame),
+                    Override::new("imaging.calibration_start_s", 0.0),
+                    Override::new("imaging.frame_start_s", frame),
+                    Override::new(
+                        "imaging.pixel_clock_hz",
+                        i.pixel_clock_hz.unwrap_or(1.0 / s.dt()).min(1e5 / frame),
+                    ),
+                ]);
             }
-            s.check().expect("still valid");
+            // (a shortened run that no longer holds a drive's schedule says so in words)
+            let s = match s.with(&changes, "fuzz") {
+                Ok(s) => s,
+                Err(e) => return readable(&e.to_string()),
+            };
             if imaging {
                 let mut rec = phrod::run::Recorder::default();
                 match phrod::run::run(&s, &mut rec, &phrod::run::RunOptions::UNCHECKED) {
@@ -204,7 +225,7 @@ fn exercise(text: &str, dir: &Path) {
                     }
                 }
             }
-            if s.drive.is_none() {
+            if s.drive().is_none() {
                 match phrod::analysis::modes(&s, false) {
                     Ok(m) => assert!(m.iter().all(|m| m.frequency_hz.is_finite())),
                     Err(e) => readable(&e.to_string()),

@@ -209,10 +209,10 @@ fn gauss4_stage_matrix_uses_the_block_lu() {
     let mut x = plant.rest_state();
     let mut u = plant.zero_input();
     u[0] = 200.0;
-    let mut solver = Integrator::new(s.solver);
+    let mut solver = Integrator::new(*s.solver());
     for k in 0..50 {
         solver
-            .step(&plant, k as f64 * s.dt, &mut x, &u, s.dt)
+            .step(&plant, k as f64 * s.dt(), &mut x, &u, s.dt())
             .unwrap();
     }
     let stats = solver.stats();

@@ -42,7 +42,7 @@ fn param(kind: ParameterKind, truth: f64, factor: f64) -> FitParameter {
 #[test]
 fn fiber_bending_damping_is_recovered_and_torsion_flagged() {
     let truth = Scenario::from_toml(FIBER, "truth").unwrap();
-    let [bx, by, bz] = truth.rod.damping.bending_torsion;
+    let [bx, by, bz] = truth.rod().damping.bending_torsion;
     let data = synthetic(&truth, &[Quantity::TipX, Quantity::TipY], 1);
     let exp = Experiment {
         name: "release".into(),
@@ -90,7 +90,7 @@ fn fiber_bending_damping_is_recovered_and_torsion_flagged() {
 #[test]
 fn piezo_parameters_are_recovered_from_a_step() {
     let truth = Scenario::from_toml(PIEZO, "truth").unwrap();
-    let tube = truth.drive.as_ref().unwrap().tube.clone();
+    let tube = truth.drive().as_ref().unwrap().tube.clone();
     let data = synthetic(&truth, &[Quantity::PiezoX], 2);
     let exp = Experiment {
         name: "step".into(),
@@ -136,7 +136,7 @@ fn piezo_parameters_are_recovered_from_a_step() {
 #[test]
 fn a_value_on_its_bound_is_flagged() {
     let truth = Scenario::from_toml(PIEZO, "truth").unwrap();
-    let b = truth.drive.as_ref().unwrap().tube.axis1.damping;
+    let b = truth.drive().as_ref().unwrap().tube.axis1.damping;
     let exp = Experiment {
         name: "step".into(),
         scenario: truth.clone(),
@@ -183,7 +183,7 @@ fn data_shorter_than_the_experiment_is_an_error() {
     };
     let params = [param(
         ParameterKind::BendingTorsion(1),
-        truth.rod.damping.bending_torsion[1],
+        truth.rod().damping.bending_torsion[1],
         3.0,
     )];
     let e = identify(&[exp], &params, &FitSettings::default())
@@ -245,7 +245,7 @@ record_every = 10
         .iter()
         .map(|t| Scenario::from_toml(t, "truth").unwrap())
         .collect();
-    let tube = &truth[0].drive.as_ref().unwrap().tube;
+    let tube = &truth[0].drive().as_ref().unwrap().tube;
     let values = [
         (
             ParameterKind::HysteresisStiffness,
@@ -313,7 +313,7 @@ record_every = 10
 #[test]
 fn candidates_change_keys_as_set_does() {
     let base = Scenario::from_toml(FIBER, "fiber").unwrap();
-    let e2 = 2.0 * base.rod.youngs_modulus;
+    let e2 = 2.0 * base.rod().youngs_modulus;
     let fit_e = |lower: f64, upper: f64| FitParameter {
         kind: ParameterKind::YoungsModulus,
         initial: e2,
@@ -325,9 +325,10 @@ fn candidates_change_keys_as_set_does() {
         phrod::identify::candidate(&base, &[fit_e(e2 / 10.0, e2 * 10.0)], &[e2]).unwrap();
     let by_set =
         common::with_overrides(FIBER, &[("rod.youngs_modulus_pa", &format!("{e2:e}"))]).unwrap();
-    assert_eq!(candidate.rod, by_set.rod);
+    assert_eq!(candidate.rod(), by_set.rod());
     assert_ne!(
-        candidate.rod.damping, base.rod.damping,
+        candidate.rod().damping,
+        base.rod().damping,
         "the ratio's damping follows E"
     );
     let tube = Scenario::from_toml(PIEZO, "tube").unwrap();
@@ -339,7 +340,7 @@ fn candidates_change_keys_as_set_does() {
         log: false,
     };
     let c = phrod::identify::candidate(&tube, &[k], &[3e4]).unwrap();
-    let t = &c.drive.as_ref().unwrap().tube;
+    let t = &c.drive().as_ref().unwrap().tube;
     assert_eq!((t.axis1.stiffness, t.axis2.stiffness), (3e4, 3e4));
     // a bound beyond E's range (1e13 Pa) is refused, naming the key and the bound
     let data = synthetic(&base, &[Quantity::TipX], 1);

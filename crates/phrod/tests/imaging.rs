@@ -117,7 +117,7 @@ fn the_elliptical_fiber_splits_its_resonance_by_the_modal_split() {
             .collect::<Vec<_>>(),
     );
     let modes = frequencies_hz(&s.plant());
-    let (lo, hi) = (midpoint_hz(modes[0], s.dt), midpoint_hz(modes[1], s.dt));
+    let (lo, hi) = (midpoint_hz(modes[0], s.dt()), midpoint_hz(modes[1], s.dt()));
     let (soft, stiff) = (fx.min(fy), fx.max(fy));
     println!(
         "measured {fx:.3} (x) and {fy:.3} Hz (y), split {:.3} Hz; modes at this step {lo:.3} and {hi:.3} Hz, split {:.3} Hz (end {end:?})",
@@ -196,7 +196,7 @@ fn the_documented_scores_are_the_examples() {
         if text == SPIRAL {
             // the centre the calibrated image cannot see: the tip's smallest distance from the
             // axis after the first frame
-            let after_first = s.duration / 3.0;
+            let after_first = s.duration() / 3.0;
             let inner = rec
                 .samples
                 .iter()

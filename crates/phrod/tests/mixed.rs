@@ -258,7 +258,7 @@ fn mixed_runs_keep_their_ledgers() {
         let mut set = set;
         set.push(("discretization.order", "4"));
         let s = crate::common::with_overrides(text, &set).unwrap();
-        assert_eq!(s.scheme, Scheme::MixedP2);
+        assert_eq!(s.scheme(), Scheme::MixedP2);
         let mut rec = phrod::run::Recorder::default();
         let summary = phrod::run::run(&s, &mut rec, &phrod::run::RunOptions::UNCHECKED).unwrap();
         let e = &summary.energy;
@@ -413,7 +413,7 @@ fn the_grid_check_estimates_the_fourth_order_error() {
         .grid
         .expect("a grid check");
     assert_eq!(grid.order, 4);
-    let fine = RodGrid::with_scheme(s.rod.clone(), 64, Scheme::MixedP2).unwrap();
+    let fine = RodGrid::with_scheme(s.rod().clone(), 64, Scheme::MixedP2).unwrap();
     let converged = bending_hz(&fine, 3);
     let mut checked = 0;
     for e in &grid.modes {

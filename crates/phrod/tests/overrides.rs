@@ -48,8 +48,8 @@ fn overrides_equal_the_edited_file() {
         ]),
     )
     .unwrap();
-    assert_eq!(s.solver.max_iterations, 7);
-    assert_eq!(s.loads.gravity, [-9.81, 0.0, 0.0]);
+    assert_eq!(s.solver().max_iterations, 7);
+    assert_eq!(s.loads().gravity, [-9.81, 0.0, 0.0]);
     // no override: the file as it is
     assert_eq!(
         Scenario::load_with(&path, &[]).unwrap(),

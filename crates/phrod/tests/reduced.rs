@@ -198,7 +198,7 @@ fn identify_runs_on_the_reduced_model() {
     let truth = with(step, &[]);
     let data = synthesize(&truth, &[Quantity::PiezoX], 0.01, 2).unwrap();
     let model = reduced(step, 2, &[]);
-    let tube = truth.drive.as_ref().unwrap().tube.clone();
+    let tube = truth.drive().as_ref().unwrap().tube.clone();
     let kinds = [
         (
             ParameterKind::PiezoStiffness,

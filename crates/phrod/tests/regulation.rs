@@ -27,13 +27,11 @@ fn run(s: &Scenario) -> (RunSummary, Vec<Sample>) {
     (summary, keep.samples)
 }
 
-/// The same scenario under plain IDA-PBC (the internal model removed).
+/// The same scenario under plain IDA-PBC (the internal model removed: the law's key).
 fn without_regulator(s: &Scenario) -> Scenario {
-    let mut s = s.clone();
-    if let Some(c) = s.control.as_mut() {
-        c.internal_model = None;
-    }
-    s
+    let law = phrod::scenario::overrides::Override::new("control.law", "idapbc");
+    s.edited(&[law], &phrod::scenario::REGULATOR_KEYS, "test")
+        .unwrap()
 }
 
 /// Worst amplitude (%) and phase (degrees) error over both axes and every frequency.
@@ -181,11 +179,16 @@ fn regulator_settings_are_checked() {
     let s = scenario(CIRCLE, &[]);
     let text = CIRCLE.replace("regulator_stiffness = 3000.0", "#");
     let d = Scenario::from_toml(&text, "t").unwrap();
-    let im = d.control.unwrap().internal_model.unwrap();
+    let im = d.control().clone().unwrap().internal_model.unwrap();
     assert_eq!(im.stiffness_n_per_m, 2.0);
     assert_eq!(im.frequencies_hz, [vec![50.0], vec![50.0]]);
     assert_eq!(
-        s.control.unwrap().internal_model.unwrap().stiffness_n_per_m,
+        s.control()
+            .clone()
+            .unwrap()
+            .internal_model
+            .unwrap()
+            .stiffness_n_per_m,
         3.0
     );
 }
@@ -210,7 +213,7 @@ fn the_aligned_regulator_tracks_above_the_fibers_resonance() {
     set.push(("control.regulator_phase", "\"aligned\""));
     let aligned = scenario(CIRCLE, &set);
     let im = aligned
-        .control
+        .control()
         .as_ref()
         .unwrap()
         .internal_model

@@ -164,7 +164,7 @@ fn a_perturbed_plant_changes_the_plant_only() {
         "integral",
         "stiffness = [-0.1, 0.2]\nforce_factor = { min = 3.5e-3, max = 4e-3 }\nyoungs_modulus = 0.1\ndamping_ratio = 0.5\ndelay_samples = 2\nrandom_points = 0",
     );
-    let nominal = s.drive.as_ref().unwrap().tube.clone();
+    let nominal = s.drive().as_ref().unwrap().tube.clone();
     let point = Point {
         kind: "vertex",
         deviations: vec![
@@ -176,7 +176,7 @@ fn a_perturbed_plant_changes_the_plant_only() {
         extra_delay_samples: 2,
     };
     let p = c.perturbed(&point).unwrap();
-    let tube = &p.drive.as_ref().unwrap().tube;
+    let tube = &p.drive().as_ref().unwrap().tube;
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
     assert!(close(tube.axis1.stiffness, 1.2 * nominal.axis1.stiffness));
     assert!(close(tube.axis2.stiffness, 1.2 * nominal.axis2.stiffness));
@@ -185,11 +185,11 @@ fn a_perturbed_plant_changes_the_plant_only() {
         0.9 * nominal.axis2.force_factor
     ));
     assert!(close(tube.mass, nominal.mass));
-    assert!(close(p.rod.youngs_modulus, 1.1 * s.rod.youngs_modulus));
+    assert!(close(p.rod().youngs_modulus, 1.1 * s.rod().youngs_modulus));
     // B = 2 zeta1 / omega1 K: zeta halved, omega1 and K up by sqrt(1.1) and 1.1
-    let b = |s: &Scenario| s.rod.damping.bending_torsion[0];
+    let b = |s: &Scenario| s.rod().damping.bending_torsion[0];
     assert!(close(b(&p), b(&s) * 0.5 * 1.1 / 1.1f64.sqrt()));
-    let control = p.control.as_ref().unwrap();
+    let control = p.control().as_ref().unwrap();
     assert_eq!(
         control.model.as_ref().unwrap().axis1.stiffness,
         nominal.axis1.stiffness

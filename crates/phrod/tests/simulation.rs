@@ -34,7 +34,7 @@ fn inputs_by_name_equal_the_index_based_path() {
     let mut sim = scanner(dt).build().unwrap();
     let plant = sim.plant().clone();
     let mut x = sim.state().to_vec();
-    let mut solver = ImplicitMidpoint::new(sim.scenario().solver);
+    let mut solver = ImplicitMidpoint::new(*sim.scenario().solver());
     let mut u = plant.zero_input();
     for i in 0..300 {
         let t = i as f64 * dt;
@@ -197,10 +197,18 @@ fn bad_inputs_and_states_are_errors_that_name_them() {
     let mut fixed = SimulationBuilder::new(rod).build().unwrap();
     let e = fixed.set_voltage([1.0, 0.0]).unwrap_err().to_string();
     assert!(e.contains("piezo"), "{e}");
-    // a scenario edited into an invalid one is refused, not a panic
-    let mut s = sim.scenario().clone();
-    s.cells = 0;
-    let e = Simulation::new(&s).unwrap_err().to_string();
+    // a scenario's keys changed into invalid ones are refused by name, not a panic (its
+    // fields are read-only: a change goes through its keys)
+    let zero = phrod::scenario::overrides::Override::new("discretization.cells", 0);
+    let e = sim
+        .scenario()
+        .with(std::slice::from_ref(&zero), "test")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("built in code"), "{e}");
+    let file =
+        phrod::scenario::Scenario::from_toml("[rod]\npreset = \"paper_fiber\"\n", "f").unwrap();
+    let e = file.with(&[zero], "test").unwrap_err().to_string();
     assert!(e.contains("cells"), "{e}");
     // a time out of reach is an error (the value in scientific notation), not an endless run
     for t_end in [f64::NAN, 1e308, 1e3] {

@@ -42,7 +42,7 @@ fn the_run_oscillates_at_the_midpoint_rules_discrete_frequency() {
         "{FIBER}\n[time]\nduration_s = 0.3\ndt_s = \"auto\"\nmax_frequency_bias = 0.02\nauto_modes = 1\n"
     );
     let s = Scenario::from_toml(&text, "t").unwrap();
-    let auto = s.dt_auto.clone().expect("an automatic step");
+    let auto = s.dt_auto().clone().expect("an automatic step");
     assert_eq!(auto.limiting, "mode 1");
     assert!(
         auto.predicted_bias <= 0.02 && auto.predicted_bias > 0.019,
@@ -52,7 +52,7 @@ fn the_run_oscillates_at_the_midpoint_rules_discrete_frequency() {
     let mut rec = Recorder::default();
     run(&s, &mut rec, &RunOptions::UNCHECKED).unwrap();
     let measured = measured_frequency(&rec);
-    let x = 2.0 * std::f64::consts::PI * f1 * s.dt;
+    let x = 2.0 * std::f64::consts::PI * f1 * s.dt();
     let predicted = f1 * (1.0 - midpoint_frequency_bias(x));
     assert!(
         (measured / predicted - 1.0).abs() < 1e-3,
@@ -83,9 +83,9 @@ rate_hz = 10000
 x = { kind = "sine", amplitude = 1e-6, frequency_hz = 400.0 }
 "#;
     let s = Scenario::from_toml(text, "t").unwrap();
-    let per = 1e-4 / s.dt;
+    let per = 1e-4 / s.dt();
     assert!((per - per.round()).abs() < 1e-9 && per >= 1.0, "{per}");
-    let auto = s.dt_auto.unwrap();
+    let auto = s.dt_auto().clone().unwrap();
     assert!(auto.predicted_bias <= 1e-4, "{auto:?}");
     for (bad, needle) in [
         ("dt_s = \"automatic\"", "\"auto\""),

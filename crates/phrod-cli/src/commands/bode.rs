@@ -67,7 +67,7 @@ pub fn run(scenario: &Scenario, out: &Path, from: f64, to: f64, points: usize) -
     }
     plot::write(
         &Plot {
-            title: format!("{}: frequency response, magnitude", scenario.name),
+            title: format!("{}: frequency response, magnitude", scenario.name()),
             x_label: "frequency (Hz)".into(),
             y_label: "displacement per volt (um/V)".into(),
             series: plots_mag,
@@ -78,7 +78,7 @@ pub fn run(scenario: &Scenario, out: &Path, from: f64, to: f64, points: usize) -
     )?;
     plot::write(
         &Plot {
-            title: format!("{}: frequency response, phase", scenario.name),
+            title: format!("{}: frequency response, phase", scenario.name()),
             x_label: "frequency (Hz)".into(),
             y_label: "phase (deg)".into(),
             series: plots_phase,
@@ -93,7 +93,7 @@ pub fn run(scenario: &Scenario, out: &Path, from: f64, to: f64, points: usize) -
     write_json(&out.join("bode.json"), &summary)?;
     crate::ui::status(&format!(
         "{}: frequency response from {from} Hz to {to} Hz written to {}",
-        scenario.name,
+        scenario.name(),
         out.display()
     ));
     Ok(())

@@ -46,11 +46,11 @@ pub fn run(
     }
     crate::ui::outln!(
         "{}: a {:.3} um tip circle at {} Hz (linearized at rest; response taken at {:.4} Hz, the midpoint rule's image of the drive at dt = {} s)",
-        scenario.name,
+        scenario.name(),
         1e6 * radius,
         frequency,
         d.response_frequency_hz,
-        scenario.dt
+        scenario.dt()
     );
     for (axis, name) in ["x", "y"].iter().enumerate() {
         crate::ui::outln!(

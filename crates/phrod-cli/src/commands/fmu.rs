@@ -96,15 +96,18 @@ pub fn run(unit: &Unit, out: &Path, fmi: &str, binary: Option<&Path>) -> Result<
             FmiVersion::Two => "fmi2",
             FmiVersion::Three => "fmi3",
         };
-        let path = out.join(format!("{}-{suffix}.fmu", file_stem(&unit.scenario().name)));
+        let path = out.join(format!(
+            "{}-{suffix}.fmu",
+            file_stem(unit.scenario().name())
+        ));
         write_fmu(unit, version, &bytes, &path)?;
         crate::ui::status(&format!(
             "FMI {} Co-Simulation FMU of {} ({} inputs, {} outputs, internal step {} s): {}",
             version_text(version),
-            unit.scenario().name,
+            unit.scenario().name(),
             count(unit, phrod::fmu::variables::Causality::Input),
             count(unit, phrod::fmu::variables::Causality::Output),
-            unit.scenario().dt,
+            unit.scenario().dt(),
             path.display()
         ));
         written.push(path);

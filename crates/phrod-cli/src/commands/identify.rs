@@ -241,7 +241,7 @@ pub fn synthesize(
     }
     crate::ui::status(&format!(
         "{}: {} rows of {} written to {} (synthetic: {:.1} % noise, seed {seed})",
-        scenario.name,
+        scenario.name(),
         data.time.len(),
         signals,
         out.display(),

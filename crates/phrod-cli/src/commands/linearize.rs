@@ -29,7 +29,7 @@ pub fn run(scenario: &Scenario, out: &Path, preloaded: bool) -> Result<()> {
     let (n, m, i, o) = lin.dims();
     crate::ui::status(&format!(
         "{}: linearized about {} with {n} states, {m} pH inputs, {i} inputs and {o} outputs; |J + J^T| / |J| = {:.1e}, min/max eigenvalue of R = {:.1e}, min Q = {:.3e}; written to {}",
-        scenario.name,
+        scenario.name(),
         lin.about,
         check.skew_error,
         check.r_min_over_max_eigenvalue,

@@ -47,7 +47,7 @@ pub fn run(
     };
     let robustness = check.map(|c| robustness(c, out.is_some())).transpose()?;
     let mut summary = serde_json::json!({
-        "scenario": scenario.name,
+        "scenario": scenario.name(),
         "loop": report,
         "stability_limit_k_tilde_n_per_m": limit,
         "locus": radii.iter().map(|(k, r)| serde_json::json!({"k_tilde_n_per_m": k, "spectral_radius": r})).collect::<Vec<_>>(),
@@ -55,7 +55,7 @@ pub fn run(
     });
     if let Some((r, region)) = &robustness {
         summary["uncertainty"] = serde_json::json!({
-            "box": scenario.control.as_ref().and_then(|c| c.uncertainty.as_ref()),
+            "box": scenario.control().as_ref().and_then(|c| c.uncertainty.as_ref()),
             "report": r,
             "stable_region": region,
             "convention": "the plant perturbed, the controller on the nominal model; deviations relative (value / nominal - 1)",
@@ -72,7 +72,7 @@ pub fn run(
     if let Some(dir) = out {
         write_files(dir, scenario, &summary, k, &ks, &radii, &locus)?;
         if let Some((_, Some(region))) = &robustness {
-            write_region(&scenario.name, region, &dir.join("stable_region"))?;
+            write_region(scenario.name(), region, &dir.join("stable_region"))?;
         }
     }
     Ok(())
@@ -184,7 +184,7 @@ fn print_margins(
 ) {
     crate::ui::outln!(
         "{}: sampled loop at {} Hz, K~ = {k} N/m: spectral radius {:.6} ({})",
-        scenario.name,
+        scenario.name(),
         1.0 / report.period_s,
         report.spectral_radius,
         if report.stable { "stable" } else { "unstable" }
@@ -266,7 +266,7 @@ fn write_files(
         &Plot {
             title: format!(
                 "{}: largest closed-loop eigenvalue modulus against K~",
-                scenario.name
+                scenario.name()
             ),
             x_label: "K~ (N/m)".into(),
             y_label: "spectral radius (1)".into(),
@@ -290,7 +290,7 @@ fn write_files(
         &Plot {
             title: format!(
                 "{}: dominant closed-loop eigenvalues, K~ from {:.2e} to {:.2e} N/m",
-                scenario.name,
+                scenario.name(),
                 ks[0],
                 ks[ks.len() - 1]
             ),

@@ -34,7 +34,7 @@ pub fn run(
     } else {
         print_table(scenario, &modes, count, preloaded, dt);
     }
-    if !json && scenario.drive.is_some() {
+    if !json && scenario.drive().is_some() {
         print_coupled(scenario, count, dt);
     }
     if let Some(p) = shapes {
@@ -53,8 +53,8 @@ fn print_table(
 ) {
     crate::ui::outln!(
         "{}: {} cells, linearized about the {} state",
-        scenario.name,
-        scenario.cells,
+        scenario.name(),
+        scenario.cells(),
         if preloaded { "preloaded" } else { "rest" }
     );
     let discrete =
@@ -120,7 +120,7 @@ fn print_coupled(scenario: &Scenario, count: usize, dt: Option<f64>) {
         list(&coupled)
     );
     if let Some(dt) = dt {
-        let method = scenario.solver.method;
+        let method = scenario.solver().method;
         let at: Vec<f64> = coupled
             .iter()
             .map(|f| phrod::integrate::discrete_hz(method, *f, dt))

@@ -70,7 +70,7 @@ pub const PLOTS: [&str; 10] = [
 pub fn simulate(scenario: &Scenario, out: &Path, plots: bool, view: View) -> Result<RunOutput> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     crate::output::clean(out, &[], &PLOTS)?;
-    let mut watch = Watch::new(&scenario.name, scenario.steps(), view);
+    let mut watch = Watch::new(scenario.name(), scenario.steps(), view);
     let summary = phrod::run::run_to(out, scenario, &mut watch, &RunOptions::default());
     watch.finish();
     let summary = summary?;
@@ -125,7 +125,7 @@ fn write_plots(scenario: &Scenario, obs: &Watch, out: &Path) -> Result<()> {
             &Plot {
                 title: format!(
                     "{}: tip displacement against voltage (x axis)",
-                    scenario.name
+                    scenario.name()
                 ),
                 x_label: "applied voltage x (V)".into(),
                 y_label: format!("tip displacement x ({unit})"),
@@ -138,7 +138,7 @@ fn write_plots(scenario: &Scenario, obs: &Watch, out: &Path) -> Result<()> {
     }
     plot::write(
         &Plot {
-            title: format!("{}: tip and piezo displacement", scenario.name),
+            title: format!("{}: tip and piezo displacement", scenario.name()),
             x_label: "time (s)".into(),
             y_label: format!("displacement ({unit})"),
             series,
@@ -154,7 +154,7 @@ fn write_plots(scenario: &Scenario, obs: &Watch, out: &Path) -> Result<()> {
         // motion in both lateral axes: the tip's path in the x-y plane
         plot::write(
             &Plot {
-                title: format!("{}: tip path in the x-y plane", scenario.name),
+                title: format!("{}: tip path in the x-y plane", scenario.name()),
                 x_label: format!("tip x ({unit})"),
                 y_label: format!("tip y ({unit})"),
                 series: vec![Series::line(
@@ -187,7 +187,7 @@ fn write_energy_plots(scenario: &Scenario, s: &[Sample], out: &Path) -> Result<(
     };
     plot::write(
         &Plot {
-            title: format!("{}: energy ledger", scenario.name),
+            title: format!("{}: energy ledger", scenario.name()),
             x_label: "time (s)".into(),
             y_label: format!("energy ({eu})"),
             series: vec![
@@ -210,7 +210,7 @@ fn write_energy_plots(scenario: &Scenario, s: &[Sample], out: &Path) -> Result<(
         &Plot {
             title: format!(
                 "{}: energy balance error (largest {worst:.2e} J, {:.1e} of the largest energy)",
-                scenario.name,
+                scenario.name(),
                 if top > 0.0 { worst / top } else { 0.0 }
             ),
             x_label: "time (s)".into(),
@@ -238,7 +238,7 @@ fn write_shapes_plot(
         .flat_map(|(_, pts)| pts.iter().map(|p| p[0].abs().max(p[1].abs())))
         .fold(0.0, f64::max);
     let (kd, ud) = length_unit(maxd);
-    let (kz, uz) = length_unit(scenario.rod.length);
+    let (kz, uz) = length_unit(scenario.rod().length);
     let series = snapshots
         .iter()
         .map(|(t, pts)| {
@@ -254,7 +254,7 @@ fn write_shapes_plot(
         .collect();
     plot::write(
         &Plot {
-            title: format!("{}: centerline snapshots", scenario.name),
+            title: format!("{}: centerline snapshots", scenario.name()),
             x_label: format!("axial position z ({uz})"),
             y_label: format!("lateral displacement x + y ({ud})"),
             series,
@@ -297,7 +297,7 @@ fn write_control_plots(scenario: &Scenario, s: &[Sample], out: &Path) -> Result<
     }
     plot::write(
         &Plot {
-            title: format!("{}: tip against reference", scenario.name),
+            title: format!("{}: tip against reference", scenario.name()),
             x_label: "time (s)".into(),
             y_label: "tip position (um)".into(),
             series,
@@ -308,7 +308,7 @@ fn write_control_plots(scenario: &Scenario, s: &[Sample], out: &Path) -> Result<
     )?;
     plot::write(
         &Plot {
-            title: format!("{}: tracking error", scenario.name),
+            title: format!("{}: tracking error", scenario.name()),
             x_label: "time (s)".into(),
             y_label: "reference - tip (um)".into(),
             series: errors,
@@ -319,7 +319,7 @@ fn write_control_plots(scenario: &Scenario, s: &[Sample], out: &Path) -> Result<
     )?;
     plot::write(
         &Plot {
-            title: format!("{}: closed-loop energy H_cl (eq. 42)", scenario.name),
+            title: format!("{}: closed-loop energy H_cl (eq. 42)", scenario.name()),
             x_label: "time (s)".into(),
             y_label: format!("H_cl ({hu})"),
             series: vec![Series::line(
@@ -337,7 +337,7 @@ fn write_control_plots(scenario: &Scenario, s: &[Sample], out: &Path) -> Result<
     refs.dedup();
     plot::write(
         &Plot {
-            title: format!("{}: tip path in the x-y plane", scenario.name),
+            title: format!("{}: tip path in the x-y plane", scenario.name()),
             x_label: "x (um)".into(),
             y_label: "y (um)".into(),
             series: vec![

@@ -17,8 +17,8 @@ pub fn run(scenario: &Scenario, json: bool) -> Result<()> {
     } else {
         crate::ui::outln!(
             "{}: static equilibrium, {} cells",
-            scenario.name,
-            scenario.cells
+            scenario.name(),
+            scenario.cells()
         );
         crate::ui::outln!(
             "tip position (m): [{:.9e}, {:.9e}, {:.9e}]",

@@ -8,6 +8,9 @@ pub(crate) mod schema;
 mod section;
 mod text;
 mod validate;
+mod values;
+
+pub(crate) use values::Source;
 
 pub use crate::plant::{Plant, Preload};
 pub use text::{quoted, toml_error, toml_message, TomlError};
@@ -36,6 +39,12 @@ pub enum ScenarioError {
     /// The TOML is malformed, has an unknown key or a value of the wrong type.
     #[error("invalid scenario: {0}")]
     Toml(Box<TomlError>),
+    /// A scenario built in code has no keys to change.
+    #[error("scenario `{name}` was built in code: it has no keys to change (load it from a file or a table)")]
+    BuiltInCode {
+        /// The scenario's name.
+        name: String,
+    },
     /// An override's value is wrong: named by the override, not by a line of the rewritten
     /// text.
     #[error("invalid scenario: {label} {key}: {}", .error.message)]
@@ -149,55 +158,43 @@ impl Drive {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     /// Name of the run.
-    pub name: String,
+    pub(crate) name: String,
     /// Free text.
-    pub description: String,
+    pub(crate) description: String,
     /// The rod.
-    pub rod: Rod,
+    pub(crate) rod: Rod,
     /// Number of cells (elements of the mixed scheme).
-    pub cells: usize,
+    pub(crate) cells: usize,
     /// The discretization in space (`[discretization] order`).
-    pub scheme: crate::rod::Scheme,
+    pub(crate) scheme: crate::rod::Scheme,
     /// Simulated time, s.
-    pub duration: f64,
+    pub(crate) duration: f64,
     /// Time step, s.
-    pub dt: f64,
+    pub(crate) dt: f64,
     /// How `dt` was chosen when `time.dt_s = "auto"`.
-    pub dt_auto: Option<crate::plant::AutoStep>,
+    pub(crate) dt_auto: Option<crate::plant::AutoStep>,
     /// Initial state.
-    pub initial: Preload,
+    pub(crate) initial: Preload,
     /// Loads during the run (global frame, dead loads evaluated at the start of each step).
-    pub loads: StaticLoads,
+    pub(crate) loads: StaticLoads,
     /// Newton settings of the time stepper.
-    pub solver: MidpointSettings,
+    pub(crate) solver: MidpointSettings,
     /// Settings of the static solver.
-    pub statics: StaticSettings,
+    pub(crate) statics: StaticSettings,
     /// Steps between two trajectory samples.
-    pub record_every: usize,
+    pub(crate) record_every: usize,
     /// Number of centerline snapshots over the run.
-    pub shape_snapshots: usize,
+    pub(crate) shape_snapshots: usize,
     /// The piezo drive, if the clamp is driven by the tube.
-    pub drive: Option<Drive>,
+    pub(crate) drive: Option<Drive>,
     /// The tip controller, if the voltages are set by feedback.
-    pub control: Option<crate::control::ClosedLoopSettings>,
+    pub(crate) control: Option<crate::control::ClosedLoopSettings>,
     /// The model of the scanner: full nonlinear, or reduced (`[model]`).
-    pub model: ModelKind,
+    pub(crate) model: ModelKind,
     /// The image the scan makes (`[imaging]`), if asked for.
-    pub imaging: Option<crate::imaging::ImagingSettings>,
+    pub(crate) imaging: Option<crate::imaging::ImagingSettings>,
     /// The text it was validated from, so that [`Scenario::with`] can change its keys.
     pub(crate) source: Source,
-}
-
-/// The text a scenario was validated from, its default name and the folder its files are read
-/// from; empty for a scenario built in code. Two scenarios of equal values are equal whatever
-/// their texts.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct Source(Option<std::sync::Arc<(String, String, std::path::PathBuf)>>);
-
-impl PartialEq for Source {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
 }
 
 /// Which model of the scanner a scenario simulates.
@@ -213,6 +210,14 @@ pub enum ModelKind {
         modes_per_plane: usize,
     },
 }
+
+/// The output regulator's own keys: what a change to a law without an internal model takes
+/// out ([`Scenario::edited`]).
+pub const REGULATOR_KEYS: [&str; 3] = [
+    "control.regulator_stiffness",
+    "control.regulator_frequencies_hz",
+    "control.regulator_phase",
+];
 
 /// Most cells a scenario may have (the per-step cost grows linearly: about 0.4 us per cell).
 pub const MAX_CELLS: usize = 1000;
@@ -372,16 +377,33 @@ impl Scenario {
         changes: &[overrides::Override],
         label: &str,
     ) -> Result<Scenario, ScenarioError> {
+        self.edited(changes, &[], label)
+    }
+
+    /// [`Self::with`], the dotted keys `remove` taken out of the text first (where it has
+    /// them): what a change of law needs, whose old keys the new one refuses.
+    pub fn edited(
+        &self,
+        changes: &[overrides::Override],
+        remove: &[&str],
+        label: &str,
+    ) -> Result<Scenario, ScenarioError> {
         let Some(source) = &self.source.0 else {
-            return Err(ScenarioError::Field {
-                field: label.to_string(),
-                value: quoted(&self.name),
-                reason: "is a scenario built in code, without the text its keys would change"
-                    .into(),
+            return Err(ScenarioError::BuiltInCode {
+                name: self.name.clone(),
             });
         };
         let (text, name, dir) = &**source;
-        Self::from_toml_with(text, changes, label, name, dir)
+        if remove.is_empty() {
+            return Self::from_toml_with(text, changes, label, name, dir);
+        }
+        let mut table: toml::Table = toml::from_str(text)
+            .map_err(|e| ScenarioError::Toml(Box::new(toml_error(text, &e))))?;
+        for key in remove {
+            overrides::remove(&mut table, key);
+        }
+        let text = toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        Self::from_toml_with(&text, changes, label, name, dir)
     }
 
     /// The simulated system: the rod, the rod on the piezo tube, or its reduced model.

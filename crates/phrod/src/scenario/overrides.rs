@@ -14,6 +14,16 @@ pub struct Override {
     pub value: toml::Value,
 }
 
+impl Override {
+    /// The override of the dotted `path` (`control.k_tilde`) by `value`.
+    pub fn new(path: &str, value: impl Into<toml::Value>) -> Self {
+        Override {
+            path: path.split('.').map(str::to_string).collect(),
+            value: value.into(),
+        }
+    }
+}
+
 impl std::str::FromStr for Override {
     type Err = ScenarioError;
 
@@ -100,4 +110,20 @@ pub fn get<'a>(table: &'a toml::Table, path: &[String]) -> Option<&'a toml::Valu
         at = at.get(key)?.as_table()?;
     }
     at.get(last)
+}
+
+/// Take the dotted `key` out of a parsed scenario, if it is there.
+pub fn remove(table: &mut toml::Table, key: &str) {
+    let path: Vec<&str> = key.split('.').collect();
+    let Some((last, parents)) = path.split_last() else {
+        return;
+    };
+    let mut at = table;
+    for k in parents {
+        match at.get_mut(*k) {
+            Some(toml::Value::Table(t)) => at = t,
+            _ => return,
+        }
+    }
+    at.remove(*last);
 }

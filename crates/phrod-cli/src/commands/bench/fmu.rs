@@ -50,7 +50,7 @@ pub fn fmu_bench(steps: usize, runs: usize) -> Result<FmuBench> {
     for (name, text) in template.resources() {
         std::fs::write(dir.join(name), text)?;
     }
-    let dt = template.scenario().dt;
+    let dt = template.scenario().dt();
     let (mut sim_us, mut fmu_us, mut load_ms) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..runs {
         let mut sim = Simulation::new(template.scenario())?;

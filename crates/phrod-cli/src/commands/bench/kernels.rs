@@ -87,7 +87,7 @@ pub(super) fn kernels() -> Result<Vec<Kernel>> {
     // one control sample of each law (the tip reconstruction, common to both, excluded)
     let circle = Scenario::from_toml(CIRCLE, "circle")?;
     let settings = circle
-        .control
+        .control()
         .as_ref()
         .context("the circle is controlled")?;
     let tube = phrod::actuator::PiezoTube::paper();

@@ -4,6 +4,7 @@ use anyhow::Result;
 use phrod::integrate::ImplicitMidpoint;
 use phrod::rod::grid::{X1, X3};
 use phrod::run::{Recorder, RunOptions};
+use phrod::scenario::overrides::Override;
 use phrod::scenario::Scenario;
 use std::time::Instant;
 
@@ -96,6 +97,15 @@ fn repeated(runs: usize, mut run: impl FnMut() -> Result<Case>) -> Result<Case> 
     Ok(fastest)
 }
 
+/// `s` with its keys changed, validated as `--set` would.
+fn with(s: &Scenario, changes: &[(&str, toml::Value)]) -> Result<Scenario> {
+    let changes: Vec<Override> = changes
+        .iter()
+        .map(|(k, v)| Override::new(k, v.clone()))
+        .collect();
+    Ok(s.with(&changes, "bench")?)
+}
+
 fn scenario(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<Scenario> {
     let text = format!(
         "{base}\n[discretization]\ncells = {cells}\n[time]\ndt_s = {dt}\nduration_s = {duration}\n"
@@ -114,6 +124,8 @@ const ENDOSCOPE_FRAME: &str = "endoscope 1/15 s frame + imaging";
 const ENDOSCOPE_GAUSS4_AUTO: &str = "  the same, gauss4 at its auto step";
 /// The Fig. 9 sine at 1 Hz (with the literature-typical hysteresis and creep).
 const FIG09: &str = include_str!("../../../../../examples/paper/fig09_sine_1Hz.toml");
+/// The Fig. 9 sine's simulated time, s.
+const FIG09_SECONDS: f64 = 3.0;
 const SINE_LINEAR: &str = "3 s sine 1 Hz, linear tube";
 const SINE_HYSTERESIS: &str = "  the same, hysteresis and creep";
 const SINE_COMPENSATED: &str = "  the same, compensated";
@@ -132,9 +144,24 @@ fn case(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<
 /// A scenario file's run, shortened to `duration` s (the spiral is held point by point, so a
 /// quick look keeps its cost per step).
 fn file_case(name: &str, text: &str, duration: f64) -> Result<Case> {
-    let mut scenario = Scenario::from_toml(text, name)?;
-    scenario.duration = scenario.duration.min(duration);
-    scenario_case(name, scenario)
+    let scenario = Scenario::from_toml(text, name)?;
+    let d = scenario.duration().min(duration);
+    scenario_case(name, with(&scenario, &[("time.duration_s", d.into())])?)
+}
+
+/// A scenario file's run of `duration` s with the keys `set` changed and `remove` taken out
+/// (validated as `--set` would).
+fn edited_case(
+    name: &str,
+    text: &str,
+    duration: f64,
+    set: &[Override],
+    remove: &[&str],
+) -> Result<Case> {
+    let mut changes = vec![Override::new("time.duration_s", duration)];
+    changes.extend_from_slice(set);
+    let s = Scenario::from_toml(text, name)?.edited(&changes, remove, "bench")?;
+    scenario_case(name, s)
 }
 
 /// One frame of the endoscope scenario with `changes` (as `--set` gives them), imaged against
@@ -145,18 +172,24 @@ fn endoscope_frame(changes: &[&str], name: &str, k: f64) -> Result<Case> {
         .map(|c| c.parse())
         .collect::<Result<Vec<phrod::scenario::overrides::Override>, _>>()?;
     let text = phrod::scenario::overrides::apply(ENDOSCOPE, &changes)?;
-    let mut s = Scenario::from_toml(&text, name)?;
-    if let Some(i) = s.imaging.as_mut() {
-        i.frame_s *= k;
-        s.duration = i.frame_s;
-        i.frame_start_s = Some(0.0);
-        i.calibration_start_s = Some(0.0);
-    }
+    let s = Scenario::from_toml(&text, name)?;
+    let Some(frame) = s.imaging().as_ref().map(|i| i.frame_s * k) else {
+        anyhow::bail!("the endoscope scenario images a frame");
+    };
+    let s = with(
+        &s,
+        &[
+            ("imaging.frame_s", frame.into()),
+            ("time.duration_s", frame.into()),
+            ("imaging.frame_start_s", 0.0.into()),
+            ("imaging.calibration_start_s", 0.0.into()),
+        ],
+    )?;
     scenario_case(name, s)
 }
 
 fn scenario_case(name: &str, scenario: Scenario) -> Result<Case> {
-    let (cells, dt) = (scenario.cells, scenario.dt);
+    let (cells, dt) = (scenario.cells(), scenario.dt());
     let start = std::time::Instant::now();
     let summary = phrod::run::run(&scenario, Recorder::default(), &RunOptions::UNCHECKED)?;
     let wall_seconds = start.elapsed().as_secs_f64();
@@ -186,14 +219,14 @@ fn scaling_case(cells: usize, dt: f64, steps: usize) -> Result<Case> {
     let s = scenario("fiber scaling", FIBER_AT_REST, cells, dt, dt * steps as f64)?;
     let grid = s.grid();
     let (kse, kbt) = grid.cell_stiffness(1);
-    let p = 3.0 * kbt[1] * 10e-6 / s.rod.length.powi(3);
+    let p = 3.0 * kbt[1] * 10e-6 / s.rod().length.powi(3);
     let mut x = grid.rest_state();
     for k in 1..=cells {
         x[grid.index(k, X1)] = p / kse[0];
-        x[grid.index(k, X3) + 1] = p * (s.rod.length - grid.strain_node_s(k)) / kbt[1];
+        x[grid.index(k, X3) + 1] = p * (s.rod().length - grid.strain_node_s(k)) / kbt[1];
     }
     let u = grid.zero_input();
-    let mut solver = ImplicitMidpoint::new(s.solver);
+    let mut solver = ImplicitMidpoint::new(*s.solver());
     let start = Instant::now();
     for i in 0..steps {
         solver.step(&grid, i as f64 * dt, &mut x, &u, dt)?;
@@ -304,45 +337,31 @@ fn scenario_cases(k: f64, runs: usize) -> Result<Vec<Case>> {
             )
         })?,
         repeated(runs, || {
-            let mut s = Scenario::from_toml(FIG09, SINE_LINEAR)?;
-            s.duration *= k;
-            if let Some(d) = s.drive.as_mut() {
-                d.tube.hysteresis = Default::default();
-                d.tube.creep = Default::default();
-            }
-            scenario_case(SINE_LINEAR, s)
+            let creep = ["piezo.hysteresis", "piezo.creep"];
+            edited_case(SINE_LINEAR, FIG09, FIG09_SECONDS * k, &[], &creep)
         })?,
         repeated(runs, || {
-            let mut s = Scenario::from_toml(FIG09, SINE_HYSTERESIS)?;
-            s.duration *= k;
-            scenario_case(SINE_HYSTERESIS, s)
+            edited_case(SINE_HYSTERESIS, FIG09, FIG09_SECONDS * k, &[], &[])
         })?,
         repeated(runs, || {
-            let mut s = Scenario::from_toml(FIG09, SINE_COMPENSATED)?;
-            s.duration *= k;
-            if let Some(d) = s.drive.as_mut() {
-                d.compensation = Some(phrod::actuator::Compensator::new(
-                    &d.tube,
-                    d.tube.hysteresis.clone(),
-                    d.tube.creep.clone(),
-                ));
-            }
-            scenario_case(SINE_COMPENSATED, s)
+            let plant = [
+                Override::new("compensation.hysteresis", "plant"),
+                Override::new("compensation.creep", "plant"),
+            ];
+            edited_case(SINE_COMPENSATED, FIG09, FIG09_SECONDS * k, &plant, &[])
         })?,
         repeated(runs, || file_case(SPIRAL_FULL, FIG13, 45.0 * k))?,
         repeated(runs, || {
-            let mut s = Scenario::from_toml(FIG13, SPIRAL_REDUCED)?;
-            s.duration = s.duration.min(45.0 * k);
-            s.model = phrod::scenario::ModelKind::Reduced { modes_per_plane: 3 };
-            scenario_case(SPIRAL_REDUCED, s)
+            let reduced = [
+                Override::new("model.kind", "reduced"),
+                Override::new("model.modes", 3),
+            ];
+            edited_case(SPIRAL_REDUCED, FIG13, 45.0 * k, &reduced, &[])
         })?,
         repeated(runs, || {
-            let mut s = Scenario::from_toml(CIRCLE, "circle")?;
-            s.duration = 2.0 * k;
-            if let Some(c) = s.control.as_mut() {
-                c.internal_model = None;
-            }
-            scenario_case(CIRCLE_IDAPBC, s)
+            let law = [Override::new("control.law", "idapbc")];
+            let regulator = phrod::scenario::REGULATOR_KEYS;
+            edited_case(CIRCLE_IDAPBC, CIRCLE, 2.0 * k, &law, &regulator)
         })?,
         repeated(runs, || file_case(CIRCLE_REGULATOR, CIRCLE, 2.0 * k))?,
         repeated(runs, || endoscope_frame(&[], ENDOSCOPE_FRAME, k))?,
@@ -667,11 +686,18 @@ fn release_scenario(
         "[rod]\npreset = \"paper_fiber\"\n[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n",
         "[output]\nrecord_every = 1\nshape_snapshots = 0\n"
     );
-    let mut s = scenario("work-precision", base, cells, dt, 0.1)?;
-    s.scheme = scheme;
-    s.solver.method = method;
-    s.check()?;
-    Ok(s)
+    let s = scenario("work-precision", base, cells, dt, 0.1)?;
+    let method = match method {
+        phrod::integrate::Method::Midpoint => "midpoint",
+        phrod::integrate::Method::Gauss4 => "gauss4",
+    };
+    with(
+        &s,
+        &[
+            ("discretization.order", (scheme.order() as i64).into()),
+            ("solver.method", method.into()),
+        ],
+    )
 }
 
 /// The run of [`release_scenario`]: the scenario, the run's summary, the sample times and the
@@ -728,7 +754,7 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
             .flat_map(|m| steps.iter().map(move |dt| (m, dt)))
         {
             let (s, summary, times, y) = release(scheme, n, method, dt)?;
-            let rod = &s.rod;
+            let rod = &s.rod();
             // the Euler-Bernoulli tip force that holds 10 um: P = 3 EI delta / L^3
             let ei = rod.youngs_modulus * rod.second_moments[0].min(rod.second_moments[1]);
             let force = 3.0 * ei * 10e-6 / rod.length.powi(3);
@@ -739,7 +765,7 @@ fn work_precision(quick: bool) -> Result<Vec<WorkPoint>> {
             let warped = phrod::integrate::discrete_hz(method, f1, dt);
             let f1_eb = rod.first_bending_frequency_hz();
             out.push(WorkPoint {
-                scheme: s.scheme.name(),
+                scheme: s.scheme().name(),
                 method: method.name(),
                 cells: n,
                 states: 12 * s.nodes(),

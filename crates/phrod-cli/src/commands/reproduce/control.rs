@@ -5,6 +5,7 @@ use super::{picture, run_named, Claim, Figure, Root};
 use crate::commands::run::RunOutput;
 use crate::plot::{self, Plot, Series};
 use anyhow::{Context, Result};
+use phrod::scenario::overrides::Override;
 
 const FIG12: &str = include_str!("../../../../../examples/paper/fig12_setpoint_2d.toml");
 const FIG13: &str = include_str!("../../../../../examples/paper/fig13_spiral.toml");
@@ -64,7 +65,7 @@ pub(super) fn control_figures(root: &Root) -> Result<Vec<Figure>> {
 /// Fig. 12: IDA-PBC to a 2D set point, settling time.
 fn fig12(root: &Root) -> Result<Figure> {
     let dir = root.join("fig12");
-    let o = run_named(root, FIG12, "fig12_setpoint_2d", &dir, |_| {})?;
+    let o = run_named(root, FIG12, "fig12_setpoint_2d", &dir, |_| vec![])?;
     let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
     Ok(Figure {
         id: "fig12".into(),
@@ -85,29 +86,34 @@ fn fig12(root: &Root) -> Result<Figure> {
 /// Fig. 13: the spiral of eq. 44, and the same with hysteresis and creep in the tube, present and compensated.
 fn fig13(root: &Root) -> Result<Figure> {
     let dir = root.join("fig13");
-    let o = run_named(root, FIG13, "fig13_spiral", &dir, |_| {})?;
+    let o = run_named(root, FIG13, "fig13_spiral", &dir, |_| vec![])?;
     let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
     // the same spiral with the literature-typical hysteresis and creep of the Fig. 9 runs in
     // the tube: present, and compensated by the inverse-model feedforward after the controller
     let nonlinear = root
         .scenario(FIG09_1HZ, "fig09_sine_1Hz")?
-        .drive
-        .map(|d| d.tube)
+        .drive()
+        .as_ref()
+        .map(|d| d.tube.clone())
         .context("the Fig. 9 scenario drives the tube")?;
+    // the Fig. 9 tube's slip and creep elements by their keys, and the feedforward that
+    // inverts the plant's own
     let with_tube = |compensate: bool| {
-        let nonlinear = nonlinear.clone();
-        move |s: &mut phrod::scenario::Scenario| {
-            if let Some(d) = s.drive.as_mut() {
-                d.tube.hysteresis = nonlinear.hysteresis.clone();
-                d.tube.creep = nonlinear.creep.clone();
-                if compensate {
-                    d.compensation = Some(phrod::actuator::Compensator::new(
-                        &d.tube,
-                        nonlinear.hysteresis.clone(),
-                        nonlinear.creep.clone(),
-                    ));
-                }
+        let (h, c) = (nonlinear.hysteresis.clone(), nonlinear.creep.clone());
+        move |_: &phrod::scenario::Scenario| {
+            let list = |v: &[f64]| toml::Value::Array(v.iter().map(|x| (*x).into()).collect());
+            let mut changes = vec![
+                Override::new("piezo.hysteresis.stiffness_n_per_m", list(&h.stiffness)),
+                Override::new("piezo.hysteresis.threshold_n", list(&h.threshold)),
+                Override::new("piezo.hysteresis.slip_time_s", h.slip_time),
+                Override::new("piezo.creep.stiffness_n_per_m", list(&c.stiffness)),
+                Override::new("piezo.creep.time_constant_s", list(&c.time_constant)),
+            ];
+            if compensate {
+                changes.push(Override::new("compensation.hysteresis", "plant"));
+                changes.push(Override::new("compensation.creep", "plant"));
             }
+            changes
         }
     };
     let present = run_named(
@@ -205,7 +211,7 @@ fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
     let mut energy = Vec::new();
     let mut outs = Vec::new();
     for (name, text) in FIG14 {
-        let o = run_named(root, text, name, &dir.join(name), |_| {})?;
+        let o = run_named(root, text, name, &dir.join(name), |_| vec![])?;
         let m = metrics(&o, 0);
         settle.push(m.settling_time_s.unwrap_or(f64::INFINITY));
         over.push(m.overshoot_percent);
@@ -247,13 +253,11 @@ fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
         FIG14[2].1,
         "fig14_ktilde_2000_literal_N_per_m",
         &dir.join("literal_n_per_m"),
-        |s| {
-            if let Some(c) = s.control.as_mut() {
-                if let phrod::control::ControllerKind::IdaPbc { k_tilde, .. } = &mut c.controller {
-                    *k_tilde *= 1e3;
-                }
-            }
-            s.duration = 0.2;
+        |_| {
+            vec![
+                Override::new("control.k_tilde_unit", "N/m"),
+                Override::new("time.duration_s", 0.2),
+            ]
         },
     )?;
     let peak = literal
@@ -304,7 +308,7 @@ fn fig14(root: &Root) -> Result<(Figure, RunOutput)> {
 /// Fig. 15: PD against IDA-PBC (`ida`, the K~ = 2000 run of Fig. 14) with the same gains.
 fn fig15(root: &Root, ida: &RunOutput) -> Result<Figure> {
     let dir = root.join("fig15");
-    let pd = run_named(root, FIG15, "fig15_pd", &dir, |_| {})?;
+    let pd = run_named(root, FIG15, "fig15_pd", &dir, |_| vec![])?;
     let mut s15 = vec![
         tip_series(ida, "IDA-PBC, K~ = 2000 mN/m, b~ = 1 N s/m", 0),
         tip_series(&pd, "PD, K~ = 2000 mN/m, b~ = 1 N s/m", 0),
@@ -361,7 +365,7 @@ fn fig15(root: &Root, ida: &RunOutput) -> Result<Figure> {
 /// Fig. 16: a set point switch and a disturbance on the tube.
 fn fig16(root: &Root) -> Result<Figure> {
     let dir = root.join("fig16");
-    let o = run_named(root, FIG16, "fig16_disturbance", &dir, |_| {})?;
+    let o = run_named(root, FIG16, "fig16_disturbance", &dir, |_| vec![])?;
     let after = |t0: f64, target: f64| -> Option<f64> {
         let tail: Vec<&phrod::simulation::Sample> =
             o.samples.iter().filter(|s| s.time >= t0).collect();
@@ -401,7 +405,7 @@ fn fig16(root: &Root) -> Result<Figure> {
 /// Fig. 17: ramp tracking.
 fn fig17(root: &Root) -> Result<Figure> {
     let dir = root.join("fig17");
-    let o = run_named(root, FIG17, "fig17_ramp", &dir, |_| {})?;
+    let o = run_named(root, FIG17, "fig17_ramp", &dir, |_| vec![])?;
     let ramp_err = o
         .samples
         .iter()

@@ -44,7 +44,7 @@ pub(super) fn imaging(root: &Root) -> Result<Figure> {
     let mut energy = Vec::new();
     for (name, title, text) in EXAMPLES {
         let run_dir = dir.join(name);
-        let out = run_named(root, text, name, &run_dir, |_| {})?;
+        let out = run_named(root, text, name, &run_dir, |_| vec![])?;
         energy.push((name.to_string(), out.summary.energy.balance_max_rel_error));
         let (Some(i), Some(img)) = (out.summary.imaging.as_ref(), out.images.as_ref()) else {
             anyhow::bail!("{name}: the run made no image");

@@ -95,13 +95,14 @@ impl Root {
     }
 }
 
-/// Run an embedded scenario, `edit`ed, into `dir`; an error if it fails or is interrupted.
+/// Run an embedded scenario into `dir`, with the keys `edit` changes in it (validated as
+/// `--set` would); an error if it fails or is interrupted.
 fn run_named(
     root: &Root,
     text: &str,
     name: &str,
     dir: &Path,
-    edit: impl FnOnce(&mut Scenario),
+    edit: impl FnOnce(&Scenario) -> Vec<Override>,
 ) -> Result<RunOutput> {
     let out = run_to_its_end(root, text, name, dir, edit)?;
     if let RunStatus::Failed(e) = &out.summary.status {
@@ -117,10 +118,15 @@ fn run_to_its_end(
     text: &str,
     name: &str,
     dir: &Path,
-    edit: impl FnOnce(&mut Scenario),
+    edit: impl FnOnce(&Scenario) -> Vec<Override>,
 ) -> Result<RunOutput> {
-    let mut scenario = root.scenario(text, name)?;
-    edit(&mut scenario);
+    let base = root.scenario(text, name)?;
+    let changes = edit(&base);
+    let scenario = if changes.is_empty() {
+        base
+    } else {
+        base.with(&changes, name)?
+    };
     std::fs::create_dir_all(dir)?;
     let t = Instant::now();
     // (each run is one line of its own below, not a tenth-by-tenth progress)

@@ -5,6 +5,7 @@ use super::{picture, run_named, Claim, Figure, Root};
 use crate::commands::run::RunOutput;
 use crate::plot::{self, Plot, Series};
 use anyhow::Result;
+use phrod::scenario::overrides::Override;
 
 const EXAMPLES: [(&str, &str, &str); 4] = [
     (
@@ -61,7 +62,7 @@ pub(super) fn regulation(root: &Root) -> Result<Figure> {
     let mut claims = Vec::new();
     let mut energy = Vec::new();
     for (name, title, text) in EXAMPLES {
-        let reg = run_named(root, text, name, &dir.join(name), |_| {})?;
+        let reg = run_named(root, text, name, &dir.join(name), |_| vec![])?;
         let (amplitude, phase) = worst(&reg);
         energy.push((name.to_string(), reg.summary.energy.balance_max_rel_error));
         let robustness = name.ends_with("model_error");
@@ -75,16 +76,17 @@ pub(super) fn regulation(root: &Root) -> Result<Figure> {
         let ida_text = if robustness {
             String::new()
         } else {
+            // the same scenario under plain IDA-PBC: the law changed, the regulator's keys out
+            let mut table: toml::Table = toml::from_str(text)?;
+            for key in phrod::scenario::REGULATOR_KEYS {
+                phrod::scenario::overrides::remove(&mut table, key);
+            }
             let ida = run_named(
                 root,
-                text,
+                &toml::to_string(&table)?,
                 &format!("{name}_idapbc"),
                 &dir.join(format!("{name}_idapbc")),
-                |s| {
-                    if let Some(c) = s.control.as_mut() {
-                        c.internal_model = None;
-                    }
-                },
+                |_| vec![Override::new("control.law", "idapbc")],
             )?;
             let (ia, ip) = worst(&ida);
             energy.push((

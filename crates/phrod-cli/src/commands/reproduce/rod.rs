@@ -5,6 +5,7 @@ use super::{picture, run_named, tip_x, Claim, Figure, Root};
 use crate::plot::{self, Plot, Series};
 use anyhow::Result;
 use phrod::rod::reference::{cantilever_release_tip, fit_percent};
+use phrod::scenario::overrides::Override;
 
 const FIG03: &str = include_str!("../../../../../examples/paper/fig03_steel_release.toml");
 const FIBER: &str = include_str!("../../../../../examples/fiber_release.toml");
@@ -15,7 +16,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
         FIG03,
         "fig03_steel_release",
         &dir.join("ph_model"),
-        |_| {},
+        |_| vec![],
     )?;
     // independent reference 1: the same model converged, a sixteenth of the grid's error (4x
     // the cells at order 2, 2x at order 4) and a quarter of the step
@@ -25,10 +26,12 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
         "fig03_reference_4x_cells",
         &dir.join("reference"),
         |s| {
-            s.cells *= refinement(s);
-            s.dt /= 4.0;
-            s.record_every *= 4;
-            s.shape_snapshots = 0;
+            vec![
+                Override::new("discretization.cells", (refinement(s) * s.cells()) as i64),
+                Override::new("time.dt_s", s.dt() / 4.0),
+                Override::new("output.record_every", 4 * s.record_every() as i64),
+                Override::new("output.shape_snapshots", 0),
+            ]
         },
     )?;
     let ours = tip_x(&main);
@@ -38,7 +41,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
     let refine = refinement(&scenario);
     // independent reference 2: linear Euler-Bernoulli modal superposition (8 modes)
     let eb = cantilever_release_tip(
-        &scenario.rod,
+        scenario.rod(),
         main.summary.preload_tip_force_n[0],
         8,
         &times,
@@ -49,14 +52,18 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
     let fit_eb = fit_percent(&y, &eb);
     let series = vec![
         Series::line(
-            format!("pH model, {} cells, dt = {} s", scenario.cells, scenario.dt),
+            format!(
+                "pH model, {} cells, dt = {} s",
+                scenario.cells(),
+                scenario.dt()
+            ),
             ours.iter().map(|p| (p.0, 1e3 * p.1)).collect(),
         ),
         Series::line(
             format!(
                 "converged: {} cells, dt = {} s",
-                refine * scenario.cells,
-                scenario.dt / 4.0
+                refine * scenario.cells(),
+                scenario.dt() / 4.0
             ),
             conv.iter().map(|p| (p.0, 1e3 * p.1)).collect(),
         ),
@@ -76,8 +83,8 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
         },
         &dir.join("fig03_tip_comparison"),
     )?;
-    write_difference(&dir, &times, [&y, &eb, &yc], scenario.cells)?;
-    let f1 = scenario.rod.first_bending_frequency_hz();
+    write_difference(&dir, &times, [&y, &eb, &yc], scenario.cells())?;
+    let f1 = scenario.rod().first_bending_frequency_hz();
     Ok(Figure {
         id: "fig03".into(),
         title: "Fig. 3: pH Cosserat rod against reference solutions".into(),
@@ -148,7 +155,7 @@ fn write_difference(
 
 /// How many times the cells of the converged run: a sixteenth of the grid's error.
 fn refinement(s: &phrod::scenario::Scenario) -> usize {
-    if s.scheme.order() == 4 {
+    if s.scheme().order() == 4 {
         2
     } else {
         4
@@ -157,7 +164,7 @@ fn refinement(s: &phrod::scenario::Scenario) -> usize {
 
 pub(super) fn fiber(root: &Root) -> Result<Figure> {
     let dir = root.join("fiber_release");
-    let out = run_named(root, FIBER, "fiber_release", &dir, |_| {})?;
+    let out = run_named(root, FIBER, "fiber_release", &dir, |_| vec![])?;
     let s = &out.summary;
     Ok(Figure {
         id: "fiber_release".into(),

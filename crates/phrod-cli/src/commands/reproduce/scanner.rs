@@ -5,6 +5,7 @@ use super::{picture, run_named, Claim, Figure, Root};
 use crate::plot::{self, Plot, Series};
 use anyhow::{Context, Result};
 use phrod::rod::reference::fit_percent;
+use phrod::scenario::overrides::Override;
 use phrod::scenario::Scenario;
 use std::path::Path;
 
@@ -50,7 +51,7 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
     let mut energy = Vec::new();
     let mut zeta = 0.0;
     for (name, text) in FIG05 {
-        let out = run_named(root, text, name, &dir.join(name), |_| {})?;
+        let out = run_named(root, text, name, &dir.join(name), |_| vec![])?;
         // amplitude of the free fiber swing after the piezo transient (t > 50 ms)
         let late: Vec<&phrod::simulation::Sample> =
             out.samples.iter().filter(|s| s.time > 0.05).collect();
@@ -127,10 +128,10 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
 
 pub(super) fn fig08(root: &Root) -> Result<Figure> {
     let dir = root.join("fig08");
-    let out = run_named(root, FIG08, "fig08_piezo_step_200V", &dir, |_| {})?;
+    let out = run_named(root, FIG08, "fig08_piezo_step_200V", &dir, |_| vec![])?;
     let scenario = root.scenario(FIG08, "fig08")?;
     let drive = scenario
-        .drive
+        .drive()
         .as_ref()
         .context("the Fig. 8 scenario has a [piezo] table")?;
     let tube = drive.tube.clone();
@@ -235,7 +236,7 @@ pub(super) fn fig09(root: &Root) -> Result<Figure> {
     let mut percents = Vec::new();
     let mut one_hz = None;
     for (name, text) in FIG09 {
-        let out = run_named(root, text, name, &dir.join(name), |_| {})?;
+        let out = run_named(root, text, name, &dir.join(name), |_| vec![])?;
         let pts = last_period(&out, text, name, |s| 1e6 * s.tip[0])?;
         let label = name.trim_start_matches("fig09_sine_").to_string();
         openings.push((label.clone(), opening_at_zero(&pts)));
@@ -321,14 +322,11 @@ fn fig09_compensation(
     energy: &mut Vec<(String, f64)>,
 ) -> Result<(f64, f64)> {
     let name = "fig09_sine_1Hz_compensated";
-    let compensated = run_named(root, text, name, &dir.join(name), |s| {
-        if let Some(d) = s.drive.as_mut() {
-            d.compensation = Some(phrod::actuator::Compensator::new(
-                &d.tube,
-                d.tube.hysteresis.clone(),
-                d.tube.creep.clone(),
-            ));
-        }
+    let compensated = run_named(root, text, name, &dir.join(name), |_| {
+        vec![
+            Override::new("compensation.hysteresis", "plant"),
+            Override::new("compensation.creep", "plant"),
+        ]
     })?;
     energy.push((
         name.to_string(),
@@ -336,7 +334,10 @@ fn fig09_compensation(
     ));
     // against the commanded (applied) voltage: with the feedforward, the tube sees another
     let scenario = root.scenario(text, "fig09_sine_1Hz")?;
-    let drive = scenario.drive.as_ref().context("Fig. 9 drives the tube")?;
+    let drive = scenario
+        .drive()
+        .as_ref()
+        .context("Fig. 9 drives the tube")?;
     let tube_loop = |o: &crate::commands::run::RunOutput| {
         let t_end = o.samples.last().map_or(0.0, |s| s.time);
         o.samples
@@ -388,12 +389,12 @@ fn last_period(
     value: impl Fn(&phrod::simulation::Sample) -> f64,
 ) -> Result<Vec<(f64, f64)>> {
     let scenario = Scenario::from_toml(text, name)?;
-    let period = match &scenario.drive {
+    let period = match &scenario.drive() {
         Some(d) => match d.voltage[0] {
             phrod::signal::Signal::Sine { frequency_hz, .. } => 1.0 / frequency_hz,
-            _ => scenario.duration,
+            _ => scenario.duration(),
         },
-        None => scenario.duration,
+        None => scenario.duration(),
     };
     let t_end = out.samples.last().map_or(0.0, |s| s.time);
     let first = out
@@ -434,9 +435,12 @@ const FIG10: &str = include_str!("../../../../../examples/paper/fig10_creep_hold
 pub(super) fn fig10(root: &Root) -> Result<Figure> {
     let dir = root.join("fig10");
     let name = "fig10_creep_hold";
-    let out = run_named(root, FIG10, name, &dir, |_| {})?;
+    let out = run_named(root, FIG10, name, &dir, |_| vec![])?;
     let scenario = root.scenario(FIG10, name)?;
-    let d = scenario.drive.as_ref().context("Fig. 10 drives the tube")?;
+    let d = scenario
+        .drive()
+        .as_ref()
+        .context("Fig. 10 drives the tube")?;
     let (at, volts) = match d.voltage[0] {
         phrod::signal::Signal::Step { at_s, after, .. } => (at_s, after),
         _ => anyhow::bail!("Fig. 10 holds a step"),
@@ -445,11 +449,16 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
     // the creep chain alone (the sliders' force after the step's ringing depends on its
     // history): the same protocol without the slip elements against the closed form
     let creep_name = "fig10_creep_only";
-    let creep_only = run_named(root, FIG10, creep_name, &dir.join(creep_name), |s| {
-        if let Some(d) = s.drive.as_mut() {
-            d.tube.hysteresis = Default::default();
-        }
-    })?;
+    let mut table: toml::Table = toml::from_str(FIG10)?;
+    phrod::scenario::overrides::remove(&mut table, "piezo.hysteresis");
+    let creep_text = toml::to_string(&table)?;
+    let creep_only = run_named(
+        root,
+        &creep_text,
+        creep_name,
+        &dir.join(creep_name),
+        |_| vec![],
+    )?;
     let force = tube.axis1.force_factor * volts;
     let k = tube.axis1.stiffness;
     let predicted = |t: f64| force / k + tube.creep.step_creep(force, t - at);
@@ -475,13 +484,13 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
             .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
             .map_or(f64::NAN, position)
     };
-    let (early, late) = (at_time(at + 0.1), at_time(scenario.duration));
+    let (early, late) = (at_time(at + 0.1), at_time(scenario.duration()));
     let creep = 100.0 * (late / early - 1.0);
-    let decades = ((scenario.duration - at) / 0.1).log10();
+    let decades = ((scenario.duration() - at) / 0.1).log10();
     fig10_plots(&dir, volts, at, &held, &after_step(&creep_only), &predicted)?;
     Ok(Figure {
         id: "fig10".into(),
-        title: format!("Fig. 10: creep of a held large deflection ({volts:.0} V step, {:.0} s)", scenario.duration - at),
+        title: format!("Fig. 10: creep of a held large deflection ({volts:.0} V step, {:.0} s)", scenario.duration() - at),
         plots: vec![
             picture("fig10/fig10_creep.png", "The tube's position after the held step (log time): the creep-only model (wide) under its closed form, and the tube with hysteresis and creep; the creep is the few-percent rise over the decades."),
             picture("fig10/fig10_tip.png", "The fiber tip after the same step: it rings at its first mode (85 Hz, decaying in about 0.4 s) around the tube and then follows it."),
@@ -492,7 +501,7 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
                 paper: "creep of the held deflection (measured)".into(),
                 ours: format!(
                     "the tube creeps by {creep:.1} % from 0.1 s to {:.0} s after the step ({:.1} % per decade of time)",
-                    scenario.duration - at,
+                    scenario.duration() - at,
                     creep / decades
                 ),
                 agree: creep > 1.0,
@@ -577,7 +586,7 @@ fn fig10_plots(
 /// Beyond the paper: the resonant Lissajous scan of scanning fiber endoscopes.
 pub(super) fn lissajous(root: &Root) -> Result<Figure> {
     let dir = root.join("lissajous_scan");
-    let o = run_named(root, LISSAJOUS, "lissajous_scan", &dir, |_| {})?;
+    let o = run_named(root, LISSAJOUS, "lissajous_scan", &dir, |_| vec![])?;
     let late: Vec<&phrod::simulation::Sample> = o.samples.iter().filter(|s| s.time > 0.5).collect();
     let ax = late.iter().map(|s| s.tip[0].abs()).fold(0.0, f64::max);
     let ay = late.iter().map(|s| s.tip[1].abs()).fold(0.0, f64::max);
