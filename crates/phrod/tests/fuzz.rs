@@ -273,7 +273,9 @@ fn a_png_bomb_is_refused_from_its_header() {
     bytes[20..24].copy_from_slice(&100_000u32.to_be_bytes());
     let crc = png_crc(&bytes[12..29]);
     bytes[29..33].copy_from_slice(&crc.to_be_bytes());
-    let e = phrod::imaging::Gray::from_png(&bytes).unwrap_err();
+    let e = phrod::imaging::Gray::from_png(&bytes)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("100000 x 100000"), "{e}");
     readable(&e);
 }
@@ -311,7 +313,7 @@ proptest! {
                 assert!(g.width * g.height <= phrod::imaging::MAX_PIXELS);
                 assert!(g.pixels.iter().all(|p| (0.0..=1.0).contains(p)));
             }
-            Err(e) => readable(&e),
+            Err(e) => readable(&e.to_string()),
         }
     }
 
@@ -336,7 +338,7 @@ proptest! {
             readable(&e.to_string());
         }
         if let Err(e) = IdentifyConfig::from_toml_in(&text, Path::new(".")) {
-            readable(&e);
+            readable(&e.to_string());
         }
     }
 
@@ -364,7 +366,7 @@ proptest! {
                 assert!(!c.parameters.is_empty() && !c.experiments.is_empty());
                 c.settings.check().unwrap();
             }
-            Err(e) => readable(&e),
+            Err(e) => readable(&e.to_string()),
         }
     }
 

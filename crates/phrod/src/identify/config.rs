@@ -92,11 +92,18 @@ impl IdentifyConfig {
         };
         let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
         let dir = path.parent().unwrap_or_else(|| Path::new("."));
-        Self::from_toml_in(&text, dir).map_err(err)
+        Self::parse(&text, dir).map_err(err)
     }
 
     /// Parse and validate config text; files are read relative to `dir`.
-    pub fn from_toml_in(text: &str, dir: &Path) -> Result<Self, String> {
+    pub fn from_toml_in(text: &str, dir: &Path) -> Result<Self, ConfigError> {
+        Self::parse(text, dir).map_err(|reason| ConfigError {
+            path: format!("(text, files from {})", dir.display()),
+            reason,
+        })
+    }
+
+    fn parse(text: &str, dir: &Path) -> Result<Self, String> {
         let raw: RawConfig =
             toml::from_str(text).map_err(|e| crate::scenario::toml_message(text, &e))?;
         if raw.experiment.is_empty() {

@@ -63,8 +63,20 @@ pub struct DataError {
     pub reason: String,
 }
 
+/// Named columns that are no measured data: what is wrong, in words.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{reason}")]
+pub struct ColumnError {
+    /// What is wrong.
+    pub reason: String,
+}
+
 /// The quantity and the factor to metres of a data column named `tip_x_um` and the like.
-pub fn column_quantity(name: &str) -> Result<(Quantity, f64), String> {
+pub fn column_quantity(name: &str) -> Result<(Quantity, f64), ColumnError> {
+    quantity_of(name).map_err(|reason| ColumnError { reason })
+}
+
+fn quantity_of(name: &str) -> Result<(Quantity, f64), String> {
     let (base, unit) = name
         .rsplit_once('_')
         .ok_or_else(|| format!("column `{name}` has no unit suffix (_m, _mm, _um)"))?;
@@ -95,7 +107,11 @@ pub fn column_quantity(name: &str) -> Result<(Quantity, f64), String> {
 impl DataSet {
     /// A data set from named columns: `time_s` (strictly increasing) and one or more signals
     /// named as in a data CSV (`tip_x_um`, ...), all finite and of one length.
-    pub fn from_columns(columns: &[(String, Vec<f64>)]) -> Result<DataSet, String> {
+    pub fn from_columns(columns: &[(String, Vec<f64>)]) -> Result<DataSet, ColumnError> {
+        Self::of_columns(columns).map_err(|reason| ColumnError { reason })
+    }
+
+    fn of_columns(columns: &[(String, Vec<f64>)]) -> Result<DataSet, String> {
         let time = columns
             .iter()
             .find(|(n, _)| n == "time_s")
@@ -103,7 +119,7 @@ impl DataSet {
             .ok_or("missing column `time_s`")?;
         let mut signals: Vec<Measured> = Vec::new();
         for (name, values) in columns.iter().filter(|(n, _)| n != "time_s") {
-            let (quantity, scale) = column_quantity(name)?;
+            let (quantity, scale) = quantity_of(name)?;
             if signals.iter().any(|m| m.quantity == quantity) {
                 return Err(format!("two columns measure `{}`", quantity.name()));
             }
@@ -174,7 +190,7 @@ pub fn read_data(text: &str, path: &str) -> Result<DataSet, DataError> {
         if i == ti {
             continue;
         }
-        let (quantity, scale) = column_quantity(h).map_err(|reason| err(header, reason))?;
+        let (quantity, scale) = quantity_of(h).map_err(|reason| err(header, reason))?;
         if columns.iter().any(|(_, q, _)| *q == quantity) {
             return Err(err(
                 header,

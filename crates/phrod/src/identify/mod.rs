@@ -38,7 +38,7 @@ mod parameter;
 mod simulate;
 
 pub use config::{ConfigError, IdentifyConfig};
-pub use data::{read_data, DataError, DataSet, Measured, Quantity};
+pub use data::{read_data, ColumnError, DataError, DataSet, Measured, Quantity};
 pub use experiment::{Experiment, IdentifyError};
 pub use fit::{
     candidate, identify, identify_with_hooks, identify_with_progress, ExperimentFit, FitReport,

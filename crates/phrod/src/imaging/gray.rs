@@ -90,13 +90,20 @@ impl Gray {
             path: name.clone(),
             source,
         })?;
-        Self::from_png(&bytes).map_err(|reason| ImageError::Format { path: name, reason })
+        Self::decode(&bytes).map_err(|reason| ImageError::Format { path: name, reason })
     }
 
     /// A PNG's bytes as an image ([`Gray::read_png`]); the error says what is wrong in words.
-    /// The size is read from the header and bounded before anything is decompressed (a few
-    /// hundred kilobytes of PNG can hold gigabytes of pixels).
-    pub fn from_png(bytes: &[u8]) -> Result<Self, String> {
+    pub fn from_png(bytes: &[u8]) -> Result<Self, ImageError> {
+        Self::decode(bytes).map_err(|reason| ImageError::Format {
+            path: "(bytes)".into(),
+            reason,
+        })
+    }
+
+    /// The decoding of [`Self::from_png`]: the size is read from the header and bounded before
+    /// anything is decompressed (a few hundred kilobytes of PNG can hold gigabytes of pixels).
+    fn decode(bytes: &[u8]) -> Result<Self, String> {
         let mut decoder = png::Decoder::new_with_limits(
             std::io::Cursor::new(bytes),
             png::Limits {

@@ -61,11 +61,24 @@ impl std::str::FromStr for MetricPath {
     }
 }
 
+/// A metric path that leaves the summary: where, in words (a misspelt key, an index past the
+/// end, what is there instead).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{reason}")]
+pub struct MetricError {
+    /// What is wrong.
+    pub reason: String,
+}
+
 impl MetricPath {
     /// The value at this path in `summary`: `Ok(Null)` where the summary holds null on the way
     /// (a settling time that never came, a run without control), an error naming what is there
     /// where the path leaves the summary (a misspelt key, an index past the end).
-    pub fn lookup(&self, summary: &Value) -> Result<Value, String> {
+    pub fn lookup(&self, summary: &Value) -> Result<Value, MetricError> {
+        self.find(summary).map_err(|reason| MetricError { reason })
+    }
+
+    fn find(&self, summary: &Value) -> Result<Value, String> {
         let mut at = summary;
         for (i, step) in self.steps.iter().enumerate() {
             let here = || {
@@ -123,13 +136,19 @@ mod tests {
         assert_eq!(p.lookup(&v).unwrap(), serde_json::json!(2.5));
         let p: MetricPath = "a.n.x".parse().unwrap();
         assert_eq!(p.lookup(&v).unwrap(), Value::Null);
-        let e = "a.z".parse::<MetricPath>().unwrap().lookup(&v).unwrap_err();
+        let e = "a.z"
+            .parse::<MetricPath>()
+            .unwrap()
+            .lookup(&v)
+            .unwrap_err()
+            .reason;
         assert!(e.contains("no key `z`") && e.contains("b, n"), "{e}");
         let e = "a.b[5]"
             .parse::<MetricPath>()
             .unwrap()
             .lookup(&v)
-            .unwrap_err();
+            .unwrap_err()
+            .reason;
         assert!(e.contains("2 entries"), "{e}");
         for bad in ["", "a..b", "a[x]", "a[1", "a]1[", "[0]", "a b"] {
             assert!(bad.parse::<MetricPath>().is_err(), "{bad}");

@@ -576,12 +576,12 @@ impl Sweep {
             for (m, out) in self.spec.metrics.iter().zip(metrics.iter_mut()) {
                 match m.lookup(summary) {
                     Ok(v) => *out = v,
-                    Err(message) if matches!(status, PointStatus::Ok | PointStatus::Warned) => {
+                    Err(e) if matches!(status, PointStatus::Ok | PointStatus::Warned) => {
                         return Err(SweepError::Metric {
                             path: m.text.clone(),
                             task: self.spec.task.name(),
                             index,
-                            message,
+                            message: e.reason,
                         })
                     }
                     Err(_) => {}
