@@ -138,6 +138,25 @@ fn margins_and_linearize_refuse_what_they_cannot_take() {
             vec!["linearize", "reduced/spiral_3_modes.toml", "--preloaded"],
             "no preloaded operating point",
         ),
+        // the loop's analysis at the largest grid took 242 s, at 64 samples of delay 26 s
+        (
+            vec![
+                "margins",
+                "paper/fig14_ktilde_2000.toml",
+                "--set",
+                "discretization.cells=150",
+            ],
+            "discretization.cells = 150: the sampled loop's analysis (margins, the design check) takes at most 48",
+        ),
+        (
+            vec![
+                "margins",
+                "paper/fig14_ktilde_2000.toml",
+                "--set",
+                "control.delay_samples=64",
+            ],
+            "control.delay_samples = 64: the sampled loop's analysis (margins, the design check) takes at most 32",
+        ),
     ] {
         let mut cmd = phrod();
         cmd.arg(args[0]).arg(example(args[1])).args(&args[2..]);

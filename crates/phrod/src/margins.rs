@@ -458,6 +458,14 @@ pub struct LoopReport {
     pub axes: Vec<AxisMargins>,
 }
 
+/// Most nodes of a rod whose sampled loop is analysed: the closed loop's eigenvalues cost
+/// grows as the cube of its states (measured on 2 cores for Fig. 14's loop: 6.4 s at 48
+/// cells, 27 s at 80, 242 s at 150).
+pub const MAX_LOOP_NODES: usize = 48;
+/// Most sampling periods of measurement delay in an analysed loop (four states each, whose
+/// zero eigenvalues the QR iteration resolves slowly: 4.1 s at 32, 26 s at 64).
+pub const MAX_LOOP_DELAY: usize = 32;
+
 /// The plant and controller of a controlled scenario, linearized, ready for any K~.
 pub struct SampledLoop {
     scenario: Scenario,
@@ -472,6 +480,21 @@ impl SampledLoop {
             value: "none".into(),
             reason: "margins need a [control] table",
         })?;
+        let sizes = [
+            ("discretization.cells", scenario.nodes(), MAX_LOOP_NODES, "nodes: an element of order 4 holds two; the loop's eigenvalues cost grows as the cube of its states"),
+            ("control.delay_samples", settings.delay_samples, MAX_LOOP_DELAY, "periods of delay: four states each"),
+        ];
+        for (field, value, max, why) in sizes {
+            if value > max {
+                return Err(AnalysisError::TooLarge {
+                    field,
+                    value,
+                    analysis: "the sampled loop's analysis (margins, the design check)",
+                    max,
+                    why,
+                });
+            }
+        }
         let lin = linearize(scenario, false)?;
         if lin.b.ncols() != 2 || lin.c.nrows() != 4 {
             return Err(AnalysisError::Setting {

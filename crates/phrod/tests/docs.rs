@@ -230,6 +230,14 @@ fn the_limits_table_is_the_code() {
         ),
         ("`control.delay_samples`", s::MAX_DELAY_SAMPLES as f64),
         (
+            "nodes of a loop `phrod margins` analyses",
+            phrod::margins::MAX_LOOP_NODES as f64,
+        ),
+        (
+            "`control.delay_samples` of a loop `phrod margins` analyses",
+            phrod::margins::MAX_LOOP_DELAY as f64,
+        ),
+        (
             "regulator frequencies per axis",
             s::MAX_REGULATOR_FREQUENCIES as f64,
         ),

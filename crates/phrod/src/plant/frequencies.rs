@@ -27,6 +27,20 @@ pub enum AnalysisError {
         /// What is expected.
         reason: &'static str,
     },
+    /// A size beyond what the analysis does in reasonable time.
+    #[error("{field} = {value}: {analysis} takes at most {max} ({why})")]
+    TooLarge {
+        /// The setting.
+        field: &'static str,
+        /// Its value.
+        value: usize,
+        /// The analysis.
+        analysis: &'static str,
+        /// The largest it takes.
+        max: usize,
+        /// What the size costs.
+        why: &'static str,
+    },
     /// The computation failed.
     #[error("{0}")]
     Failed(String),
