@@ -94,6 +94,7 @@ pub(super) fn identification(root: &Root) -> Result<Figure> {
             agree: recovered && min_fit > 90.0,
             // the fit holds; parameters the data do not determine are not identified
             partly: identifiable < report.parameters.len(),
+            synthetic: true,
             note: "SYNTHETIC data made by phrod synthesize (1 % noise) from parameters different from the paper's; lateral tip data determine only the bending damping of the plane of motion".into(),
         });
         if let Some(e) = report.experiments.first().map(|e| e.name.as_str()) {

@@ -73,6 +73,7 @@ pub(super) fn imaging(root: &Root) -> Result<Figure> {
             ),
             agree: i.calibrated.psnr_db > i.ideal.psnr_db && i.calibrated.ssim > i.ideal.ssim,
             partly: false,
+ synthetic: false,
             note: format!(
                 "images left to right: target, rebuilt on the commanded path, rebuilt on the calibrated path, error of the first ({} x {} pixels, shown 2x); 250-turn spiral at the coupled first mode, {:.1} ms frames, three frames simulated (calibrated on the second, imaged on the third) in {:.2} s of wall time",
                 i.pixels,

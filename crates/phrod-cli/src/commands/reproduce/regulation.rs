@@ -120,6 +120,7 @@ pub(super) fn regulation(root: &Root) -> Result<Figure> {
             ours: format!("regulator {amplitude:.3} %, {phase:.3} deg over the last periods{ida_text}"),
             agree: amplitude < limit && phase < limit,
             partly: false,
+ synthetic: false,
             note: "internal model of one oscillator per reference frequency and axis, k = 3 N/m, on IDA-PBC with K~ = 2 N/m, b~ = 1 N s/m, at 10 kHz (docs/model.md, Output regulation)".into(),
         });
     }

@@ -154,6 +154,7 @@ fn study(root: &Root, dir: &Path, law: &str, label: &str) -> Result<Study> {
             (within as f64) < 0.5 * n as f64
         },
         partly: false,
+ synthetic: false,
         note: format!(
             "{n} Latin-hypercube draws of K, k_f, M, b, E and zeta1 within +-5 %, the controller on the nominal tube, {CELLS} cells (examples/sweep/robust_set_point.toml runs 1000 at 20 cells); docs/model.md, Control under model errors"
         ),
@@ -197,6 +198,7 @@ pub(super) fn robustness(root: &Root) -> Result<Figure> {
             ours: format!("{ti:.2} s against {tp:.2} s"),
             agree: ti <= 1.2 * tp,
             partly: false,
+            synthetic: false,
             note: "the default integral time b~ / K~ gives the paper law's time constant".into(),
         });
     }
@@ -208,6 +210,7 @@ pub(super) fn robustness(root: &Root) -> Result<Figure> {
         ours: format!("{agree} of {compared} (both laws; radii from 1 to 1.001 left out)"),
         agree: agree as f64 >= 0.98 * compared as f64,
         partly: false,
+ synthetic: false,
         note: "phrod margins --uncertainty: the sampled loop linearized about rest at each perturbed plant".into(),
     });
     plot::write(

@@ -96,6 +96,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
                 ours: format!("{fit_conv:.1} % fit against the converged run"),
                 agree: fit_conv >= 86.0,
                 partly: false,
+ synthetic: false,
                 note: format!("the paper's reference is another code with its own numerical damping; ours is the same model at {refine}x the cells and dt/4, so the fit measures discretization error only"),
             },
             Claim {
@@ -104,6 +105,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
                 ours: format!("{fit_eb:.1} % fit against Euler-Bernoulli (8 modes, f1 = {f1:.3} Hz)"),
                 agree: fit_eb > 80.0,
                 partly: false,
+ synthetic: false,
                 note: "the 0.5 N preload deflects the tip by 8 % of L, so geometric nonlinearity shifts the phase slowly over the 10 periods".into(),
             },
             Claim {
@@ -112,6 +114,7 @@ pub(super) fn fig03(root: &Root) -> Result<Figure> {
                 ours: format!("max relative energy balance error {:.1e}", main.summary.energy.balance_max_rel_error),
                 agree: main.summary.energy.balance_max_rel_error < 1e-9,
                 partly: false,
+ synthetic: false,
                 note: String::new(),
             },
         ],
@@ -179,6 +182,7 @@ pub(super) fn fiber(root: &Root) -> Result<Figure> {
             ),
             agree: s.energy.balance_max_rel_error < 1e-9,
             partly: false,
+ synthetic: false,
             note: "the paper's eq. 27-28 damping overdamps this fiber (docs/model.md, Continuum rod); the preset sets Kelvin-Voigt damping from zeta1".into(),
         }],
         energy_balance_rel_error: vec![("fiber_release".into(), s.energy.balance_max_rel_error)],

@@ -103,6 +103,7 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
                 ours: "no measured data here: damping is the zeta1 = 0.005 preset, to be identified from data".into(),
                 agree: false,
                 partly: false,
+ synthetic: false,
                 note: "the measurements of the paper are not public; the identification issue fits damping to user data".into(),
             },
             Claim {
@@ -111,6 +112,7 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
                 ours: format!("late swing amplitudes 1 : {:.3} : {:.3}", ratio.0, ratio.1),
                 agree: (ratio.0 - 4.0 / 3.0).abs() < 0.01 && (ratio.1 - 5.0 / 3.0).abs() < 0.01,
                 partly: false,
+ synthetic: false,
                 note: "the model is linear at these micrometre deflections".into(),
             },
             Claim {
@@ -119,6 +121,7 @@ pub(super) fn fig05(root: &Root) -> Result<Figure> {
                 ours: format!("damping ratio from the logarithmic decrement {zeta:.4} (preset 0.005)"),
                 agree: (zeta - 0.005).abs() < 0.001,
                 partly: false,
+ synthetic: false,
                 note: "the first 50 ms also ring at the piezo resonance (836 Hz, zeta = 0.027) excited by the sudden release".into(),
             },
         ],
@@ -213,6 +216,7 @@ pub(super) fn fig08(root: &Root) -> Result<Figure> {
                 ),
                 agree: (last / volts * 1e6 - 0.137).abs() < 0.003,
                 partly: false,
+ synthetic: false,
                 note: "Table III read in g-mm-ms units (docs/model.md, Piezo tube)".into(),
             },
             Claim {
@@ -221,6 +225,7 @@ pub(super) fn fig08(root: &Root) -> Result<Figure> {
                 ours: format!("{fit:.2} % fit of the coupled model to the piezo-alone closed form"),
                 agree: fit > 99.0,
                 partly: false,
+ synthetic: false,
                 note: "the 3 mg fiber barely loads the 1 g tube".into(),
             },
         ],
@@ -296,6 +301,7 @@ pub(super) fn fig09(root: &Root) -> Result<Figure> {
                 ),
                 agree: all_open,
                 partly: false,
+ synthetic: false,
                 note: "with LITERATURE-TYPICAL hysteresis and creep (six Maxwell-slip elements of total stiffness 0.5 K, widths up to 0.45 of the stroke; creep of 2 % per decade), not parameters fitted to the paper's tube, which it models as linear (Table III). The Maxwell-slip set is rate-independent in the slow limit, so the loop hardly changes from 0.5 to 5 Hz; the linear tube alone draws closed lines (0.006 % at 1 Hz)".into(),
             },
             Claim {
@@ -304,6 +310,7 @@ pub(super) fn fig09(root: &Root) -> Result<Figure> {
                 ours: format!("1 Hz: {before:.1} % without, {after:.2} % with the feedforward (stop operators and the creep chain of the exact model)"),
                 agree: after < 2.5,
                 partly: false,
+ synthetic: false,
                 note: "what remains is the slip elements' viscoplastic lag (tau_s times the velocity) and the tube's own dynamics, which the quasi-static inverse leaves alone".into(),
             },
         ],
@@ -506,6 +513,7 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
                 ),
                 agree: creep > 1.0,
                 partly: false,
+ synthetic: false,
                 note: "LITERATURE-TYPICAL creep (2 % per decade from 0.1 to 100 s, four Kelvin-Voigt elements in series with the stiffness), not fitted to the paper's tube, which it models as linear".into(),
             },
             Claim {
@@ -514,6 +522,7 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
                 ours: format!("the same protocol without the slip elements: largest deviation from k_f V (1/K + sum (1 - exp(-t/tau_j))/k_j) from 0.4 s after the step {:.2e} of the step", worst),
                 agree: worst < 1e-4,
                 partly: false,
+ synthetic: false,
                 note: "the fiber's 85 Hz ringing (decay time 0.37 s) loads the tube until about 0.4 s; with the slip elements the force they hold after the step's ringing depends on its history, so the closed form is checked on the chain alone".into(),
             },
         ],
@@ -610,6 +619,7 @@ pub(super) fn lissajous(root: &Root) -> Result<Figure> {
             ),
             agree: ax > 20.0 * gain,
             partly: false,
+            synthetic: false,
             note:
                 "the gain at resonance is about 1 / (2 zeta1) = 100 with the zeta1 = 0.005 preset"
                     .into(),
