@@ -459,11 +459,10 @@ pub struct LoopReport {
 }
 
 /// Most nodes of a rod whose sampled loop is analysed: the closed loop's eigenvalues cost
-/// grows as the cube of its states (measured on 2 cores for Fig. 14's loop: 6.4 s at 48
-/// cells, 27 s at 80, 242 s at 150).
+/// grows as the cube of its states (the measurements are in decision 54 of docs/decisions.md).
 pub const MAX_LOOP_NODES: usize = 48;
 /// Most sampling periods of measurement delay in an analysed loop (four states each, whose
-/// zero eigenvalues the QR iteration resolves slowly: 4.1 s at 32, 26 s at 64).
+/// zero eigenvalues the QR iteration resolves slowly).
 pub const MAX_LOOP_DELAY: usize = 32;
 
 /// The plant and controller of a controlled scenario, linearized, ready for any K~.

@@ -205,6 +205,16 @@ fn the_documented_scores_are_the_examples() {
                 .fold(f64::INFINITY, f64::min);
             let swing = format!("residual swing of {:.1} um", 1e6 * inner);
             assert!(doc.contains(&swing), "docs/imaging.md lacks: {swing}");
+            let outer = rec
+                .samples
+                .iter()
+                .map(|p| p.tip[0].hypot(p.tip[1]))
+                .fold(0.0, f64::max);
+            let excursion = format!("largest tip excursion {:.1} um", 1e6 * outer);
+            assert!(
+                doc.contains(&excursion),
+                "docs/imaging.md lacks: {excursion}"
+            );
         }
         let i = summary.imaging.unwrap();
         let (a, b) = (i.ideal, i.calibrated);

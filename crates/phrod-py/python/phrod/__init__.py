@@ -407,7 +407,10 @@ def _column(values: Sequence[Any]) -> np.ndarray:
     if values and all(isinstance(v, list) and all(number(x) for x in v) for v in values):
         if len({len(v) for v in values}) == 1:
             return np.array([[np.nan if x is None else x for x in v] for v in values], dtype=float)
-    return np.array(list(values) + [None], dtype=object)[:-1]
+    out = np.empty(len(values), dtype=object)  # one entry per point, lists kept whole
+    for i, v in enumerate(values):
+        out[i] = v
+    return out
 
 
 def _from_cell(text: str) -> Any:

@@ -15,6 +15,7 @@ use super::data::Quantity;
 use super::experiment::{Experiment, IdentifyError};
 use super::parameter::{FitParameter, ParameterKind};
 use super::simulate::{fit_percent, simulate_outputs, spread};
+use crate::scenario::overrides::Override;
 use crate::scenario::Scenario;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
@@ -122,19 +123,23 @@ pub fn candidate(
     params: &[FitParameter],
     values: &[f64],
 ) -> Result<Scenario, crate::scenario::ScenarioError> {
+    let mut changes = changes_at(base, params, values);
+    if base.dt_auto.is_some() {
+        changes.push(Override::new("time.dt_s", base.dt));
+    }
+    base.with(&changes, "identify")
+}
+
+/// The keys that carry `params` at `values` in `base`: the values set where the parameters
+/// live, then read back as the keys that write them (what a candidate changes and what the
+/// identified fragment holds).
+fn changes_at(base: &Scenario, params: &[FitParameter], values: &[f64]) -> Vec<Override> {
     let mut fitted = base.clone();
     for (p, v) in params.iter().zip(values) {
         p.kind.apply(&mut fitted, *v);
     }
     let kinds: Vec<ParameterKind> = params.iter().map(|p| p.kind).collect();
-    let mut changes = super::parameter::written(&kinds, &fitted);
-    if base.dt_auto.is_some() {
-        changes.push(crate::scenario::overrides::Override {
-            path: vec!["time".into(), "dt_s".into()],
-            value: base.dt.into(),
-        });
-    }
-    base.with(&changes, "identify")
+    super::parameter::written(&kinds, &fitted)
 }
 
 struct Problem<'a> {
@@ -676,15 +681,11 @@ fn experiment_fits(
 /// The identified values as a TOML fragment to paste into a scenario: the keys a candidate
 /// writes ([`super::parameter::written`]) at the optimum.
 fn toml_fragment(results: &[ParameterResult], params: &[FitParameter], base: &Scenario) -> String {
-    let mut fitted = base.clone();
-    for (r, p) in results.iter().zip(params) {
-        p.kind.apply(&mut fitted, r.value);
-    }
-    let kinds: Vec<ParameterKind> = params.iter().map(|p| p.kind).collect();
+    let values: Vec<f64> = results.iter().map(|r| r.value).collect();
     let mut table = toml::Table::new();
-    let changes = super::parameter::written(&kinds, &fitted);
     // (the paths are plain keys into fresh tables: this cannot fail)
-    let _ = crate::scenario::overrides::apply_to_table(&mut table, &changes);
+    let _ =
+        crate::scenario::overrides::apply_to_table(&mut table, &changes_at(base, params, &values));
     format!(
         "# identified by phrod identify; entries not fitted keep the scenario's values\n{}",
         toml::to_string(&table).unwrap_or_default()

@@ -206,10 +206,7 @@ impl ParameterKind {
 /// arrays get the value on both axes; the hysteresis and creep tables their scaled entries.
 pub fn written(kinds: &[ParameterKind], fitted: &Scenario) -> Vec<Override> {
     use ParameterKind as K;
-    let set = |key: &str, value: toml::Value| Override {
-        path: key.split('.').map(str::to_string).collect(),
-        value,
-    };
+    let set = |key: &str, value: toml::Value| Override::new(key, value);
     let list = |v: &[f64]| toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect());
     let has = |f: fn(&K) -> bool| kinds.iter().any(f);
     let mut out = Vec::new();

@@ -142,14 +142,7 @@ fn case(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<
 }
 
 /// A scenario file's run, shortened to `duration` s (the spiral is held point by point, so a
-/// quick look keeps its cost per step).
-fn file_case(name: &str, text: &str, duration: f64) -> Result<Case> {
-    let scenario = Scenario::from_toml(text, name)?;
-    let d = scenario.duration().min(duration);
-    scenario_case(name, with(&scenario, &[("time.duration_s", d.into())])?)
-}
-
-/// A scenario file's run of `duration` s with the keys `set` changed and `remove` taken out
+/// quick look keeps its cost per step), with the keys `set` changed and `remove` taken out
 /// (validated as `--set` would).
 fn edited_case(
     name: &str,
@@ -158,10 +151,10 @@ fn edited_case(
     set: &[Override],
     remove: &[&str],
 ) -> Result<Case> {
-    let mut changes = vec![Override::new("time.duration_s", duration)];
+    let s = Scenario::from_toml(text, name)?;
+    let mut changes = vec![Override::new("time.duration_s", s.duration().min(duration))];
     changes.extend_from_slice(set);
-    let s = Scenario::from_toml(text, name)?.edited(&changes, remove, "bench")?;
-    scenario_case(name, s)
+    scenario_case(name, s.edited(&changes, remove, "bench")?)
 }
 
 /// One frame of the endoscope scenario with `changes` (as `--set` gives them), imaged against
@@ -350,7 +343,7 @@ fn scenario_cases(k: f64, runs: usize) -> Result<Vec<Case>> {
             ];
             edited_case(SINE_COMPENSATED, FIG09, FIG09_SECONDS * k, &plant, &[])
         })?,
-        repeated(runs, || file_case(SPIRAL_FULL, FIG13, 45.0 * k))?,
+        repeated(runs, || edited_case(SPIRAL_FULL, FIG13, 45.0 * k, &[], &[]))?,
         repeated(runs, || {
             let reduced = [
                 Override::new("model.kind", "reduced"),
@@ -363,7 +356,9 @@ fn scenario_cases(k: f64, runs: usize) -> Result<Vec<Case>> {
             let regulator = phrod::scenario::REGULATOR_KEYS;
             edited_case(CIRCLE_IDAPBC, CIRCLE, 2.0 * k, &law, &regulator)
         })?,
-        repeated(runs, || file_case(CIRCLE_REGULATOR, CIRCLE, 2.0 * k))?,
+        repeated(runs, || {
+            edited_case(CIRCLE_REGULATOR, CIRCLE, 2.0 * k, &[], &[])
+        })?,
         repeated(runs, || endoscope_frame(&[], ENDOSCOPE_FRAME, k))?,
         repeated(runs, || {
             // at the step that holds the lowest modes' bias to 1e-3 (decision 42)

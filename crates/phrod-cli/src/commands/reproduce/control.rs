@@ -4,7 +4,7 @@
 use super::{picture, run_named, Claim, Figure, Root};
 use crate::commands::run::RunOutput;
 use crate::plot::{self, Plot, Series};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use phrod::scenario::overrides::Override;
 
 const FIG12: &str = include_str!("../../../../../examples/paper/fig12_setpoint_2d.toml");
@@ -91,31 +91,19 @@ fn fig13(root: &Root) -> Result<Figure> {
     let (mx, my) = (metrics(&o, 0), metrics(&o, 1));
     // the same spiral with the literature-typical hysteresis and creep of the Fig. 9 runs in
     // the tube: present, and compensated by the inverse-model feedforward after the controller
-    let nonlinear = root
-        .scenario(FIG09_1HZ, "fig09_sine_1Hz")?
-        .drive()
-        .as_ref()
-        .map(|d| d.tube.clone())
-        .context("the Fig. 9 scenario drives the tube")?;
-    // the Fig. 9 tube's slip and creep elements by their keys, and the feedforward that
+    let fig09 = root.scenario(FIG09_1HZ, "fig09_sine_1Hz")?;
+    // its slip and creep elements, by the keys that write them, and the feedforward that
     // inverts the plant's own
+    use phrod::identify::ParameterKind as K;
+    let elements = phrod::identify::written(&[K::HysteresisStiffness, K::CreepTime], &fig09);
+    anyhow::ensure!(!elements.is_empty(), "the Fig. 9 scenario drives the tube");
     let with_tube = |compensate: bool| {
-        let (h, c) = (nonlinear.hysteresis.clone(), nonlinear.creep.clone());
-        move |_: &phrod::scenario::Scenario| {
-            let list = |v: &[f64]| toml::Value::Array(v.iter().map(|x| (*x).into()).collect());
-            let mut changes = vec![
-                Override::new("piezo.hysteresis.stiffness_n_per_m", list(&h.stiffness)),
-                Override::new("piezo.hysteresis.threshold_n", list(&h.threshold)),
-                Override::new("piezo.hysteresis.slip_time_s", h.slip_time),
-                Override::new("piezo.creep.stiffness_n_per_m", list(&c.stiffness)),
-                Override::new("piezo.creep.time_constant_s", list(&c.time_constant)),
-            ];
-            if compensate {
-                changes.push(Override::new("compensation.hysteresis", "plant"));
-                changes.push(Override::new("compensation.creep", "plant"));
-            }
-            changes
+        let mut changes = elements.clone();
+        if compensate {
+            changes.push(Override::new("compensation.hysteresis", "plant"));
+            changes.push(Override::new("compensation.creep", "plant"));
         }
+        move |_: &phrod::scenario::Scenario| changes
     };
     let present = run_named(
         root,

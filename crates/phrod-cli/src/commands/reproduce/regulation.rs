@@ -77,13 +77,9 @@ pub(super) fn regulation(root: &Root) -> Result<Figure> {
             String::new()
         } else {
             // the same scenario under plain IDA-PBC: the law changed, the regulator's keys out
-            let mut table: toml::Table = toml::from_str(text)?;
-            for key in phrod::scenario::REGULATOR_KEYS {
-                phrod::scenario::overrides::remove(&mut table, key);
-            }
             let ida = run_named(
                 root,
-                &toml::to_string(&table)?,
+                &super::without(text, &phrod::scenario::REGULATOR_KEYS)?,
                 &format!("{name}_idapbc"),
                 &dir.join(format!("{name}_idapbc")),
                 |_| vec![Override::new("control.law", "idapbc")],
