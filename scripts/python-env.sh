@@ -10,6 +10,6 @@ if [ ! -x .venv/bin/python ]; then
     "$PYTHON" -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --upgrade pip
-.venv/bin/python -m pip install --quiet "maturin>=1.9,<2" "numpy>=1.21" pytest matplotlib scipy pandas "dask[distributed]" "fmpy>=0.3.20"
+.venv/bin/python -m pip install --quiet --no-compile "maturin>=1.9,<2" "numpy>=1.21" pytest matplotlib scipy pandas "dask[distributed]" "fmpy>=0.3.20"
 (cd crates/phrod-py && VIRTUAL_ENV="$PWD/../../.venv" ../../.venv/bin/maturin develop --release --quiet)
 .venv/bin/python -c "import phrod; print('phrod', phrod.__name__, 'installed in .venv')"

@@ -137,16 +137,6 @@ fn strip_literals(line: &str) -> String {
     out
 }
 
-/// Functions still over the limit, to be split: the two integrators' steps are the hot kernels whose splitting must keep every number bit for bit and
-/// the cost per step (measured with `phrod bench` and `scripts/compare_outputs.py`); the
-/// margins' controller matrix is one builder of interlocking rows. This list may only
-/// shrink: a function that leaves it, or a new one, fails the test.
-const STILL_TOO_LONG: [&str; 3] = [
-    "crates/phrod/src/integrate/midpoint.rs: fn step",
-    "crates/phrod/src/integrate/gauss.rs: fn step_with_stage_inputs",
-    "crates/phrod/src/margins.rs: fn new",
-];
-
 #[test]
 fn no_source_file_or_function_is_too_long() {
     const MAX_FILE_LINES: usize = 800;
@@ -156,7 +146,6 @@ fn no_source_file_or_function_is_too_long() {
         sources(&root().join("crates").join(krate).join("src"), &mut files);
     }
     let mut too_long = Vec::new();
-    let mut seen = Vec::new();
     for path in &files {
         let text = std::fs::read_to_string(path).unwrap();
         let rel = path
@@ -172,19 +161,7 @@ fn no_source_file_or_function_is_too_long() {
             if lines <= MAX_FUNCTION_LINES {
                 continue;
             }
-            let id = format!("{rel}: fn {name}");
-            if STILL_TOO_LONG.contains(&id.as_str()) {
-                seen.push(id);
-            } else {
-                too_long.push(format!("{rel}:{line}: fn {name}, {lines} lines"));
-            }
-        }
-    }
-    for known in STILL_TOO_LONG {
-        if !seen.iter().any(|s| s == known) {
-            too_long.push(format!(
-                "{known}: within {MAX_FUNCTION_LINES} lines now (or gone): take it off STILL_TOO_LONG"
-            ));
+            too_long.push(format!("{rel}:{line}: fn {name}, {lines} lines"));
         }
     }
     assert!(

@@ -130,3 +130,38 @@ fn the_observer_loop_is_predicted_too() {
     println!("observer: predicted limit K~ = {limit} N/m");
     growth_rates_match(&lin, limit, make);
 }
+
+/// An output regulator's gain margin is its loop's, not the pole of its internal model (the
+/// phase crosses -180 degrees through the infinite gain at the reference's 50 Hz, which gave
+/// -255 dB before): the loop gain raised by the margin (through the amplifier, which the
+/// controller does not model) puts the closed loop on the unit circle, stable at 0.99 of that
+/// gain and unstable at 1.01.
+#[test]
+fn a_regulators_gain_margin_raises_its_loop_to_the_stability_limit() {
+    use phrod::scenario::overrides::Override;
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/regulation/circle_50hz_robust.toml"
+    );
+    let base = Scenario::from_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    let lin = SampledLoop::new(&base).unwrap();
+    let report = lin.report(lin.k_tilde()).unwrap();
+    assert!(report.stable, "{report:?}");
+    let m = &report.axes[0];
+    let (gm, at) = (m.gain_margin_db.unwrap(), m.gain_margin_hz.unwrap());
+    // (docs/decisions.md 55: 1.39 dB at 84.7 Hz, the fiber's first mode)
+    assert!((gm - 1.389).abs() < 0.005 && (at - 84.67).abs() < 0.05, "{m:?}");
+    let radius = |factor: f64| {
+        let gain = factor * 10f64.powf(gm / 20.0);
+        let s = base
+            .with(&[Override::new("piezo.amplifier_gain", gain)], "raised")
+            .unwrap();
+        let lin = SampledLoop::new(&s).unwrap();
+        lin.report(lin.k_tilde()).unwrap().spectral_radius
+    };
+    let (below, above) = (radius(0.99), radius(1.01));
+    assert!(
+        below < 1.0 && above > 1.0,
+        "{gm} dB at {at} Hz: {below} {above}"
+    );
+}

@@ -247,17 +247,90 @@ impl GaussLegendre4 {
     ) -> Result<StepReport, StepError> {
         check_step(time, x, &[u, stage_u[0], stage_u[1]], dt)?;
         let n = x.len();
-        let q = &sys.hessian_diagonal()[..n];
         let mut x0 = std::mem::take(&mut self.x0);
         x0.clear();
         x0.extend_from_slice(x);
-        let x0 = x0;
         let norm0_sq = sys.energy_norm_sq(&x0);
-        // predictor: the last step's collocation polynomial continued over this step, less
-        // its error extrapolated from the last steps' (at this dt)
+        let (mut z, continued) = self.predict(n, dt);
+        let mut stage_x = std::mem::take(&mut self.stage_x);
+        stage_x.resize(n, 0.0);
+        let test = StageTest {
+            x0: &x0,
+            q: &sys.hessian_diagonal()[..n],
+            stage_u,
+            dt,
+            norm0_sq,
+            settings: self.settings,
+        };
+        let mut st = std::mem::take(&mut self.scratch);
+        let it = self.iterate(sys, time, u, &mut z, &mut st, &mut stage_x, &test)?;
+        self.stats.steps += 1;
+        // (a step accepted at the round-off floor keeps its state as it is)
+        let accepted = it.accepted.unwrap_or_else(|| {
+            let (_, after, dissipated) = test.balance(&st, &z);
+            Accepted {
+                rescale: 1.0,
+                after,
+                dissipated,
+            }
+        });
+        let mut after = accepted.after;
+        if accepted.rescale != 1.0 {
+            self.stats.energy_corrections += 1;
+            after *= accepted.rescale * accepted.rescale;
+        }
+        for (k, xk) in x.iter_mut().enumerate() {
+            *xk = accepted.rescale * (x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]));
+        }
+        let ranges = self
+            .port_ranges
+            .get_or_insert_with(|| sys.ports().into_iter().map(|p| p.range).collect());
+        let y_mean: Vec<f64> = st.y[0]
+            .iter()
+            .zip(&st.y[1])
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect();
+        let supplied = ranges
+            .iter()
+            .map(|r| {
+                0.5 * dt
+                    * (0..2)
+                        .map(|s| dot(&st.y[s][r.clone()], &stage_u[s][r.clone()]))
+                        .sum::<f64>()
+            })
+            .collect();
+        if !continued.is_empty() {
+            self.predictor_errors
+                .learn(&continued, &z, |i| test.q[i / 2]);
+        }
+        self.continued = continued;
+        if let Some((old, _)) = self.last.replace((z, dt)) {
+            self.spare = old;
+        }
+        self.x0 = x0;
+        self.stage_x = stage_x;
+        self.scratch = st;
+        Ok(StepReport {
+            iterations: it.iterations,
+            refreshed_jacobian: it.refreshed,
+            residual: it.res,
+            energy: StepEnergy {
+                before: 0.5 * norm0_sq,
+                after,
+                dissipated: accepted.dissipated,
+                supplied,
+            },
+            outputs_mid: y_mean,
+        })
+    }
+
+    /// The predictor: the last step's collocation polynomial continued over this step, less
+    /// its error extrapolated from the last steps' (at this dt); with the uncorrected
+    /// continuation (empty at a first step).
+    fn predict(&mut self, n: usize, dt: f64) -> (Vec<f64>, Vec<f64>) {
         let mut continued = std::mem::take(&mut self.continued);
         continued.clear();
-        let mut z = match &self.last {
+        let z = match &self.last {
             Some((z, h)) if z.len() == 2 * n => {
                 let mut next = std::mem::take(&mut self.spare);
                 continued_stages(z, dt / h, &mut next);
@@ -273,58 +346,27 @@ impl GaussLegendre4 {
                 vec![0.0; 2 * n]
             }
         };
-        let mut stage_x = std::mem::take(&mut self.stage_x);
-        stage_x.resize(n, 0.0);
-        let settings = self.settings;
-        let scale0 = norm0_sq.sqrt();
-        // the step's energy-balance error with the current stages, J
-        // (the new state x0 + sqrt 3 (Z_2 - Z_1) is formed entry by entry, not stored)
-        let balance = |st: &Stages, z: &[f64]| -> (f64, f64, f64) {
-            let after = 0.5
-                * lane_sums(n, |k| {
-                    let x1 = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
-                    [q[k] * x1 * x1]
-                })[0];
-            let supplied: f64 = (0..2).map(|i| 0.5 * dt * dot(&st.y[i], stage_u[i])).sum();
-            let dissipated = 0.5 * dt * (st.dissipation[0] + st.dissipation[1]);
-            let error = after - 0.5 * norm0_sq + dissipated - supplied;
-            (error, after, dissipated)
-        };
-        // (residual energy norm, its tolerance, and if the step is accepted: the scaling of the
-        // new state that closes the energy balance, the unscaled H(x+) and the dissipated
-        // energy): the residual within tolerance, and the balance within its tolerance or
-        // closed by x+ <- s x+ with s^2 H(x+) = H(x) + supply - dissipation (the ledger kept
-        // at the stages; H is quadratic), when that moves x+ by no more than the residual's
-        // tolerance
-        let settle = |st: &Stages, z: &[f64], tol: f64| -> Option<(f64, f64, f64)> {
-            let s = scale0.max(st.stage_norm_sq.sqrt());
-            let energy_tol = 0.5 * settings.energy_rtol * s * s + settings.atol * s;
-            let (error, after, dissipated) = balance(st, z);
-            if error.abs() <= energy_tol {
-                return Some((1.0, after, dissipated));
-            }
-            let scale = ((after - error) / after).sqrt();
-            let accepted = scale.is_finite() && (scale - 1.0).abs() * (2.0 * after).sqrt() <= tol;
-            accepted.then_some((scale, after, dissipated))
-        };
-        let check = |st: &Stages, z: &[f64]| -> (f64, f64, Option<(f64, f64, f64)>) {
-            let s = scale0.max(st.stage_norm_sq.sqrt());
-            let res = st.r_norm_sq.sqrt();
-            let tol = settings.rtol * s + settings.atol;
-            if res > tol {
-                return (res, tol, None);
-            }
-            (res, tol, settle(st, z, tol))
-        };
+        (z, continued)
+    }
+
+    /// The simplified Newton iteration on the stage increments `z` from the predictor until
+    /// `test` accepts them (or the residual is at its round-off floor); the matrix refreshed
+    /// when it is stale or slow.
+    #[allow(clippy::too_many_arguments)]
+    fn iterate<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        time: f64,
+        u: &[f64],
+        z: &mut [f64],
+        st: &mut Stages,
+        stage_x: &mut [f64],
+        test: &StageTest,
+    ) -> Result<StageIterate, StepError> {
+        let (n, q, dt, settings) = (test.x0.len(), test.q, test.dt, test.settings);
         self.stats.residual_evaluations += 2;
-        let mut st = std::mem::take(&mut self.scratch);
-        st.evaluate(sys, &x0, &z, stage_u, dt, &mut stage_x);
-        let (mut res, mut tol, mut accepted) = check(&st, &z);
-        let xbar = |z: &[f64]| -> Vec<f64> {
-            (0..n)
-                .map(|k| x0[k] + 0.5 * (z[2 * k] + z[2 * k + 1]))
-                .collect()
-        };
+        st.evaluate(sys, test.x0, z, test.stage_u, dt, stage_x);
+        let (mut res, mut tol, mut accepted) = test.check(st, z);
         if self.lu.as_ref().is_some_and(|lu| lu.dt() != dt) {
             self.contraction = ContractionMemory::default();
         }
@@ -333,7 +375,7 @@ impl GaussLegendre4 {
         if missing || accepted.is_none() {
             // no matrix for this dt, the system's piecewise Jacobian changed its piece, or the
             // kept matrix converges but slowly (then its contraction is measured afresh)
-            let bar = xbar(&z);
+            let bar = test.xbar(z);
             let stale = missing || sys.jacobian_regime(&bar) != self.regime;
             let slow = !stale && self.slow_refresh.due();
             if slow {
@@ -377,8 +419,8 @@ impl GaussLegendre4 {
             self.stats.newton_iterations += 1;
             let previous = res;
             self.stats.residual_evaluations += 2;
-            st.evaluate(sys, &x0, &z, stage_u, dt, &mut stage_x);
-            (res, tol, accepted) = check(&st, &z);
+            st.evaluate(sys, test.x0, z, test.stage_u, dt, stage_x);
+            (res, tol, accepted) = test.check(st, z);
             chord.corrected(correction, res);
             let slow = res.is_nan() || res > settings.stage_refresh_contraction * previous;
             // (a remembered contraction is trusted only while the residual falls as a kept
@@ -392,7 +434,7 @@ impl GaussLegendre4 {
                 && !refreshed_in_loop
                 && chord.estimated_error(&memory).is_some_and(|e| e <= tol)
             {
-                accepted = settle(&st, &z, tol);
+                accepted = test.settle(st, z, tol);
                 if accepted.is_some() {
                     accepted_at = chord.corrections();
                 }
@@ -404,7 +446,7 @@ impl GaussLegendre4 {
                     break;
                 }
                 let pivoted = fresh || self.lu.as_ref().is_some_and(|lu| lu.is_banded());
-                self.refactor(sys, &xbar(&z), u, dt, time, pivoted)?;
+                self.refactor(sys, &test.xbar(z), u, dt, time, pivoted)?;
                 refreshed = true;
                 refreshed_in_loop = true;
                 fresh = true;
@@ -420,58 +462,104 @@ impl GaussLegendre4 {
         if accepted_at > 0 {
             self.stats.estimate_accepts += 1;
         }
-        self.stats.steps += 1;
-        // (a step accepted at the round-off floor keeps its state as it is)
-        let (rescale, mut after, dissipated) = accepted.unwrap_or_else(|| {
-            let (_, after, dissipated) = balance(&st, &z);
-            (1.0, after, dissipated)
-        });
-        if rescale != 1.0 {
-            self.stats.energy_corrections += 1;
-            after *= rescale * rescale;
-        }
-        for (k, xk) in x.iter_mut().enumerate() {
-            *xk = rescale * (x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]));
-        }
-        let ranges = self
-            .port_ranges
-            .get_or_insert_with(|| sys.ports().into_iter().map(|p| p.range).collect());
-        let y_mean: Vec<f64> = st.y[0]
-            .iter()
-            .zip(&st.y[1])
-            .map(|(a, b)| 0.5 * (a + b))
-            .collect();
-        let supplied = ranges
-            .iter()
-            .map(|r| {
-                0.5 * dt
-                    * (0..2)
-                        .map(|s| dot(&st.y[s][r.clone()], &stage_u[s][r.clone()]))
-                        .sum::<f64>()
-            })
-            .collect();
-        if !continued.is_empty() {
-            self.predictor_errors.learn(&continued, &z, |i| q[i / 2]);
-        }
-        self.continued = continued;
-        if let Some((old, _)) = self.last.replace((z, dt)) {
-            self.spare = old;
-        }
-        self.x0 = x0;
-        self.stage_x = stage_x;
-        self.scratch = st;
-        Ok(StepReport {
+        Ok(StageIterate {
+            res,
+            accepted,
             iterations,
-            refreshed_jacobian: refreshed,
-            residual: res,
-            energy: StepEnergy {
-                before: 0.5 * norm0_sq,
+            refreshed,
+        })
+    }
+}
+
+/// A step's acceptance test on its stages: the start `x0`, the energy weights `q`, the stage
+/// inputs, and the settings' tolerances.
+struct StageTest<'a> {
+    x0: &'a [f64],
+    q: &'a [f64],
+    stage_u: [&'a [f64]; 2],
+    dt: f64,
+    /// $\sum_k Q_k x_{0,k}^2$.
+    norm0_sq: f64,
+    settings: MidpointSettings,
+}
+
+/// An accepted step: the scaling of the new state that closes the energy balance, the
+/// unscaled $H(x^+)$ and the dissipated energy.
+#[derive(Debug, Clone, Copy)]
+struct Accepted {
+    rescale: f64,
+    after: f64,
+    dissipated: f64,
+}
+
+/// Where a step's iteration stopped: the residual norm, the acceptance (none at the round-off
+/// floor), the corrections and whether the matrix was refreshed.
+struct StageIterate {
+    res: f64,
+    accepted: Option<Accepted>,
+    iterations: usize,
+    refreshed: bool,
+}
+
+impl StageTest<'_> {
+    /// The step's energy-balance error with the current stages, with $H(x^+)$ and the
+    /// dissipated energy (the new state $x_0 + \sqrt3 (Z_2 - Z_1)$ is formed entry by entry,
+    /// not stored).
+    fn balance(&self, st: &Stages, z: &[f64]) -> (f64, f64, f64) {
+        let (n, x0, q, dt) = (self.x0.len(), self.x0, self.q, self.dt);
+        let after = 0.5
+            * lane_sums(n, |k| {
+                let x1 = x0[k] + SQRT3 * (z[2 * k + 1] - z[2 * k]);
+                [q[k] * x1 * x1]
+            })[0];
+        let supplied: f64 = (0..2)
+            .map(|i| 0.5 * dt * dot(&st.y[i], self.stage_u[i]))
+            .sum();
+        let dissipated = 0.5 * dt * (st.dissipation[0] + st.dissipation[1]);
+        let error = after - 0.5 * self.norm0_sq + dissipated - supplied;
+        (error, after, dissipated)
+    }
+
+    /// The step accepted if the balance is within its tolerance or closed by
+    /// $x^+ \leftarrow s\,x^+$ with $s^2 H(x^+) = H(x) + \text{supply} - \text{dissipation}$
+    /// (the ledger kept at the stages; H is quadratic), when that moves $x^+$ by no more than
+    /// the residual's tolerance `tol`.
+    fn settle(&self, st: &Stages, z: &[f64], tol: f64) -> Option<Accepted> {
+        let s = self.norm0_sq.sqrt().max(st.stage_norm_sq.sqrt());
+        let energy_tol = 0.5 * self.settings.energy_rtol * s * s + self.settings.atol * s;
+        let (error, after, dissipated) = self.balance(st, z);
+        if error.abs() <= energy_tol {
+            return Some(Accepted {
+                rescale: 1.0,
                 after,
                 dissipated,
-                supplied,
-            },
-            outputs_mid: y_mean,
+            });
+        }
+        let scale = ((after - error) / after).sqrt();
+        let accepted = scale.is_finite() && (scale - 1.0).abs() * (2.0 * after).sqrt() <= tol;
+        accepted.then_some(Accepted {
+            rescale: scale,
+            after,
+            dissipated,
         })
+    }
+
+    /// (residual energy norm, its tolerance, the acceptance if the residual is within it)
+    fn check(&self, st: &Stages, z: &[f64]) -> (f64, f64, Option<Accepted>) {
+        let s = self.norm0_sq.sqrt().max(st.stage_norm_sq.sqrt());
+        let res = st.r_norm_sq.sqrt();
+        let tol = self.settings.rtol * s + self.settings.atol;
+        if res > tol {
+            return (res, tol, None);
+        }
+        (res, tol, self.settle(st, z, tol))
+    }
+
+    /// The stages' mean $x_0 + (Z_1 + Z_2)/2$, where the Newton matrix is formed.
+    fn xbar(&self, z: &[f64]) -> Vec<f64> {
+        (0..self.x0.len())
+            .map(|k| self.x0[k] + 0.5 * (z[2 * k] + z[2 * k + 1]))
+            .collect()
     }
 }
 

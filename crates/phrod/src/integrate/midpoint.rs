@@ -149,11 +149,72 @@ impl ImplicitMidpoint {
     ) -> Result<StepReport, StepError> {
         check_step(time, &[], &[u], dt)?;
         let n = x.len();
+        let Some(Prediction {
+            mut xm,
+            norm0_sq,
+            extrapolated,
+        }) = self.predict(sys, x, dt)
+        else {
+            return Err(StepError::NotFinite { time });
+        };
+        let mut r = std::mem::take(&mut self.r);
+        r.resize(n, 0.0);
+        let mut y = vec![0.0; u.len()];
+        if self.lu.as_ref().is_some_and(|lu| lu.dt() != dt) {
+            self.floor_ratio = 0.0;
+            self.contraction = ContractionMemory::default();
+        }
+        let tolerance = Tolerance {
+            scale0: norm0_sq.sqrt(),
+            rtol: self.settings.rtol,
+            atol: self.settings.atol,
+            floor_ratio: self.floor_ratio,
+        };
+        // the Newton error test: corrections' energy norms and the contractions measured
+        let newton_fraction = if extrapolated {
+            self.settings.newton_fraction
+        } else {
+            0.0
+        };
+        let mut buffers = Buffers {
+            xm: &mut xm,
+            r: &mut r,
+            y: &mut y,
+        };
+        let mut it = self.iterate(
+            sys,
+            time,
+            x,
+            u,
+            dt,
+            &mut buffers,
+            tolerance,
+            newton_fraction,
+        )?;
+        let rescale = self.close_balance(
+            sys,
+            x,
+            u,
+            dt,
+            &mut buffers,
+            &mut it,
+            tolerance,
+            norm0_sq,
+            newton_fraction,
+        );
+        let report = self.finish(sys, x, &xm, u, dt, y, &it, rescale, tolerance.scale0);
+        self.xm = xm;
+        self.r = r;
+        Ok(report)
+    }
+
+    /// The predictor $x_m$ (half the last increment, scaled to this dt: first order in dt;
+    /// or, after two steps at this dt, the next increment extrapolated linearly,
+    /// $2 d_1 - d_2$: second order, the predictor error $O(\Delta t^3)$) and the start's
+    /// energy norm, in one pass; `None` if the start is not finite.
+    fn predict<S: PortHamiltonian>(&mut self, sys: &S, x: &[f64], dt: f64) -> Option<Prediction> {
+        let n = x.len();
         let q = &sys.hessian_diagonal()[..n];
-        // the predictor x_m (half the last increment, scaled to this dt: first order in dt;
-        // or, after two steps at this dt, the next increment extrapolated linearly, 2 d1 - d2:
-        // second order, the predictor error O(dt^3)), the start's energy norm and whether the
-        // start is finite, in one pass; `x` is the start state until the final pass writes x+
         let mut xm = std::mem::take(&mut self.xm);
         xm.resize(n, 0.0);
         // whether the predictor extrapolates two steps (its error then is a multiple of the
@@ -188,57 +249,68 @@ impl ImplicitMidpoint {
         // (0 x_i sums to 0 for finite entries, NaN otherwise)
         if finite != 0.0 {
             self.xm = xm;
-            return Err(StepError::NotFinite { time });
+            return None;
         }
-        let mut r = std::mem::take(&mut self.r);
-        r.resize(n, 0.0);
-        let mut y = vec![0.0; u.len()];
-        let scale0 = norm0_sq.sqrt();
+        Some(Prediction {
+            xm,
+            norm0_sq,
+            extrapolated,
+        })
+    }
+
+    /// One residual evaluation at `buffers.xm`, counted.
+    fn residual<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        x: &[f64],
+        u: &[f64],
+        dt: f64,
+        buffers: &mut Buffers,
+    ) -> ResidualSums {
+        self.stats.residual_evaluations += 1;
+        midpoint_residual(sys, x, buffers.xm, u, dt, buffers.r, buffers.y)
+    }
+
+    /// The chord-Newton iteration from the predicted midpoint until the residual test, the
+    /// error estimate or the round-off floor accepts it; the factorization refreshed when it
+    /// is stale or slow.
+    #[allow(clippy::too_many_arguments)]
+    fn iterate<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        time: f64,
+        x: &[f64],
+        u: &[f64],
+        dt: f64,
+        buffers: &mut Buffers,
+        tolerance: Tolerance,
+        newton_fraction: f64,
+    ) -> Result<Iterate, StepError> {
+        let n = x.len();
+        let q = &sys.hessian_diagonal()[..n];
         let settings = self.settings;
-        if self.lu.as_ref().is_some_and(|lu| lu.dt() != dt) {
-            self.floor_ratio = 0.0;
-            self.contraction = ContractionMemory::default();
-        }
-        let floor_ratio = self.floor_ratio;
-        // (residual energy norm, its tolerance, whether it holds)
-        let check = |sums: &ResidualSums| -> (f64, f64, bool) {
-            let s = scale0.max(sums.xm_norm_sq.sqrt());
-            let res = sums.r_norm_sq.sqrt();
-            let tol = settings.rtol.max(floor_ratio) * s + settings.atol;
-            (res, tol, res <= tol)
-        };
-        let mut sums = {
-            self.stats.residual_evaluations += 1;
-            midpoint_residual(sys, x, &xm, u, dt, &mut r, &mut y)
-        };
-        let (mut res, mut tol, mut converged) = check(&sums);
-        let first_residual = res;
+        let mut sums = self.residual(sys, x, u, dt, buffers);
+        let (mut res, mut tol, mut converged) = tolerance.check(&sums);
         // no matrix for this dt, the system's piecewise Jacobian changed its piece, or the kept
         // matrix converges but slowly (then its contraction is measured afresh)
         let stale = self.lu.as_ref().is_none_or(|lu| lu.dt() != dt)
-            || (!converged && sys.jacobian_regime(&xm) != self.regime);
+            || (!converged && sys.jacobian_regime(buffers.xm) != self.regime);
         let slow = !stale && !converged && self.slow_refresh.due();
         if slow {
             self.contraction = ContractionMemory::default();
         }
         let mut refreshed = false;
         if stale || slow {
-            self.refactor(sys, &xm, u, dt, time, false)?;
+            self.refactor(sys, buffers.xm, u, dt, time, false)?;
             refreshed = true;
         }
         let mut fresh_jacobian = refreshed;
-        // the Newton error test: corrections' energy norms and the contractions measured
-        let newton_fraction = if extrapolated {
-            settings.newton_fraction
-        } else {
-            0.0
-        };
         let memory = self.contraction;
-        let mut chord = ChordStep::new(first_residual);
+        let mut chord = ChordStep::new(res);
         let mut refreshed_in_loop = false;
         let mut accepted_at = 0;
         while !converged {
-            if chord.corrections() >= self.settings.max_iterations || !res.is_finite() {
+            if chord.corrections() >= settings.max_iterations || !res.is_finite() {
                 return Err(StepError::NoConvergence {
                     time,
                     iterations: chord.corrections(),
@@ -249,9 +321,9 @@ impl ImplicitMidpoint {
             let lu = self.lu.as_ref().expect("factorization present");
             // the correction -M^-1 r, solved in r's storage (the next residual overwrites it),
             // applied and measured in one pass
-            lu.solve_in_place(&mut r);
+            lu.solve_in_place(buffers.r);
             let correction = {
-                let (xm, r) = (&mut xm[..n], &r[..n]);
+                let (xm, r) = (&mut buffers.xm[..n], &buffers.r[..n]);
                 lane_sums(n, |i| {
                     xm[i] -= r[i];
                     [q[i] * r[i] * r[i]]
@@ -260,11 +332,8 @@ impl ImplicitMidpoint {
             };
             self.stats.newton_iterations += 1;
             let previous = res;
-            sums = {
-                self.stats.residual_evaluations += 1;
-                midpoint_residual(sys, x, &xm, u, dt, &mut r, &mut y)
-            };
-            (res, tol, converged) = check(&sums);
+            sums = self.residual(sys, x, u, dt, buffers);
+            (res, tol, converged) = tolerance.check(&sums);
             chord.corrected(correction, res);
             let slow =
                 res.is_nan() || res > settings.kept_contraction(chord.corrections()) * previous;
@@ -286,14 +355,14 @@ impl ImplicitMidpoint {
                     // systems at large dt/h amplify the rounding of f)
                     self.stats.round_off_accepts += 1;
                     // remember the floor so that later steps stop there without a refresh
-                    let scale = scale0.max(sums.xm_norm_sq.sqrt());
+                    let scale = tolerance.scale0.max(sums.xm_norm_sq.sqrt());
                     self.floor_ratio = self.floor_ratio.max(2.0 * res / scale);
                     break;
                 }
                 // a Jacobian refreshed at every slow iteration is Newton's method proper; if a
                 // fresh block factorization was slow, its accuracy is suspect: pivot
                 let pivoted = fresh_jacobian || self.lu.as_ref().is_some_and(|lu| lu.is_banded());
-                self.refactor(sys, &xm, u, dt, time, pivoted)?;
+                self.refactor(sys, buffers.xm, u, dt, time, pivoted)?;
                 refreshed = true;
                 refreshed_in_loop = true;
                 fresh_jacobian = true;
@@ -304,55 +373,101 @@ impl ImplicitMidpoint {
         // what this step measured of the contraction, and the uses of what it relied on
         self.contraction
             .learn(&chord, refreshed_in_loop, accepted_at);
-        let iterations = chord.corrections();
-        self.slow_refresh
-            .record(iterations, refreshed_in_loop, newton_fraction > 0.0);
+        self.slow_refresh.record(
+            chord.corrections(),
+            refreshed_in_loop,
+            newton_fraction > 0.0,
+        );
         if accepted_at > 0 {
             self.stats.estimate_accepts += 1;
         }
-        // the energy balance: the step's error is exactly E = 2 grad H(x_m) . r
+        Ok(Iterate {
+            sums,
+            res,
+            tol,
+            chord,
+            refreshed,
+        })
+    }
+
+    /// The energy balance: the step's error is exactly $E = 2 \nabla H(x_m)^T r$. The scaling
+    /// of the new state that closes it (1 if it holds), or the midpoint scaled in place.
+    #[allow(clippy::too_many_arguments)]
+    fn close_balance<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        x: &[f64],
+        u: &[f64],
+        dt: f64,
+        buffers: &mut Buffers,
+        it: &mut Iterate,
+        tolerance: Tolerance,
+        norm0_sq: f64,
+        newton_fraction: f64,
+    ) -> f64 {
+        let n = x.len();
+        let q = &sys.hessian_diagonal()[..n];
+        let settings = self.settings;
         let energy_tol = {
-            let s = scale0.max(sums.xm_norm_sq.sqrt());
-            (0.5 * settings.energy_rtol).max(2.0 * floor_ratio) * s * s + settings.atol * s
+            let s = tolerance.scale0.max(it.sums.xm_norm_sq.sqrt());
+            (0.5 * settings.energy_rtol).max(2.0 * tolerance.floor_ratio) * s * s
+                + settings.atol * s
         };
-        let error = 2.0 * sums.xm_dot_r;
+        let error = 2.0 * it.sums.xm_dot_r;
         // first remedy, free: scale the new state, x+ <- s x+ with s^2 H(x+) = H(x) + dt (y . u
         // - D), the ledger kept at x_m (H is quadratic); taken when the shift |s - 1| |x+|,
         // about |E| / |x+|, stays within the tolerance Newton was held to
-        let mut rescale = 1.0;
-        if error.abs() > energy_tol {
-            let after_sq = sums.new_state_norm_sq(norm0_sq).unwrap_or_else(|| {
-                lane_sums(n, |i| {
-                    let v = 2.0 * xm[i] - x[i];
-                    [q[i] * v * v]
-                })[0]
-            });
-            let power = dot(&y, u) - sums.dissipation;
-            let target = 0.5 * norm0_sq + dt * power;
-            let s = (target / (0.5 * after_sq)).sqrt();
-            let limit = tol.max(newton_fraction * chord.first_correction());
-            self.stats.energy_corrections += 1;
-            if s.is_finite() && (s - 1.0).abs() * after_sq.sqrt() <= limit {
-                rescale = s;
-            } else {
-                // second remedy: scale x_m, which moves it by at most |r| (exact for constant
-                // R and G, else to second order: repeated), one evaluation each
-                for _ in 0..ENERGY_CORRECTIONS {
-                    let error = 2.0 * sums.xm_dot_r;
-                    let denominator = 2.0 * sums.xm_norm_sq + dt * sums.dissipation;
-                    if error.abs() <= energy_tol || denominator.is_nan() || denominator <= 0.0 {
-                        break;
-                    }
-                    let t = 1.0 - error / denominator;
-                    xm.iter_mut().for_each(|a| *a *= t);
-                    sums = {
-                        self.stats.residual_evaluations += 1;
-                        midpoint_residual(sys, x, &xm, u, dt, &mut r, &mut y)
-                    };
-                    (res, _, _) = check(&sums);
-                }
-            }
+        if error.abs() <= energy_tol {
+            return 1.0;
         }
+        let after_sq = it.sums.new_state_norm_sq(norm0_sq).unwrap_or_else(|| {
+            let xm = &buffers.xm[..n];
+            lane_sums(n, |i| {
+                let v = 2.0 * xm[i] - x[i];
+                [q[i] * v * v]
+            })[0]
+        });
+        let power = dot(buffers.y, u) - it.sums.dissipation;
+        let target = 0.5 * norm0_sq + dt * power;
+        let s = (target / (0.5 * after_sq)).sqrt();
+        let limit = it.tol.max(newton_fraction * it.chord.first_correction());
+        self.stats.energy_corrections += 1;
+        if s.is_finite() && (s - 1.0).abs() * after_sq.sqrt() <= limit {
+            return s;
+        }
+        // second remedy: scale x_m, which moves it by at most |r| (exact for constant R and G,
+        // else to second order: repeated), one evaluation each
+        for _ in 0..ENERGY_CORRECTIONS {
+            let error = 2.0 * it.sums.xm_dot_r;
+            let denominator = 2.0 * it.sums.xm_norm_sq + dt * it.sums.dissipation;
+            if error.abs() <= energy_tol || denominator.is_nan() || denominator <= 0.0 {
+                break;
+            }
+            let t = 1.0 - error / denominator;
+            buffers.xm.iter_mut().for_each(|a| *a *= t);
+            it.sums = self.residual(sys, x, u, dt, buffers);
+            (it.res, _, _) = tolerance.check(&it.sums);
+        }
+        1.0
+    }
+
+    /// $x^+ = s\,(2 x_m - x)$ into `x`, its increment kept for the predictor, and the step's
+    /// report.
+    #[allow(clippy::too_many_arguments)]
+    fn finish<S: PortHamiltonian>(
+        &mut self,
+        sys: &S,
+        x: &mut [f64],
+        xm: &[f64],
+        u: &[f64],
+        dt: f64,
+        y: Vec<f64>,
+        it: &Iterate,
+        rescale: f64,
+        scale0: f64,
+    ) -> StepReport {
+        let n = x.len();
+        let q = &sys.hessian_diagonal()[..n];
         self.stats.steps += 1;
         let before = 0.5 * scale0 * scale0;
         // the last increment becomes the previous one; the previous one's storage is reused
@@ -380,21 +495,65 @@ impl ImplicitMidpoint {
             .iter()
             .map(|r| dt * dot(&y[r.clone()], &u[r.clone()]))
             .collect();
-        self.xm = xm;
-        self.r = r;
-        Ok(StepReport {
-            iterations,
-            refreshed_jacobian: refreshed,
-            residual: res,
+        StepReport {
+            iterations: it.chord.corrections(),
+            refreshed_jacobian: it.refreshed,
+            residual: it.res,
             energy: StepEnergy {
                 before,
                 after,
-                dissipated: dt * sums.dissipation,
+                dissipated: dt * it.sums.dissipation,
                 supplied,
             },
             outputs_mid: y,
-        })
+        }
     }
+}
+
+/// What the predictor gives a step: the first midpoint, the start's energy norm squared and
+/// whether it extrapolated two steps.
+struct Prediction {
+    xm: Vec<f64>,
+    norm0_sq: f64,
+    extrapolated: bool,
+}
+
+/// The midpoint, the residual and the outputs a step works in.
+struct Buffers<'a> {
+    xm: &'a mut Vec<f64>,
+    r: &'a mut Vec<f64>,
+    y: &'a mut Vec<f64>,
+}
+
+/// A step's residual test: the energy norm of the residual within `rtol` (or the remembered
+/// round-off floor, `floor_ratio`) of the state's, plus `atol`.
+#[derive(Debug, Clone, Copy)]
+struct Tolerance {
+    /// The start's energy norm.
+    scale0: f64,
+    rtol: f64,
+    atol: f64,
+    floor_ratio: f64,
+}
+
+impl Tolerance {
+    /// (residual energy norm, its tolerance, whether it holds)
+    fn check(&self, sums: &ResidualSums) -> (f64, f64, bool) {
+        let s = self.scale0.max(sums.xm_norm_sq.sqrt());
+        let res = sums.r_norm_sq.sqrt();
+        let tol = self.rtol.max(self.floor_ratio) * s + self.atol;
+        (res, tol, res <= tol)
+    }
+}
+
+/// Where a step's Newton iteration stopped: the last residual's sums, its norm and
+/// tolerance, the chord's record, and whether the factorization was refreshed.
+struct Iterate {
+    sums: ResidualSums,
+    res: f64,
+    tol: f64,
+    chord: ChordStep,
+    refreshed: bool,
 }
 
 /// What one residual evaluation returns besides the residual: the dissipated power at $x_m$

@@ -5,6 +5,7 @@
 pub mod banded;
 pub mod block_lu;
 pub mod eigen;
+pub mod hessenberg;
 pub mod lanes;
 pub mod real;
 pub mod vec3;

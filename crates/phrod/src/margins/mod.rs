@@ -14,12 +14,21 @@
 //! when every eigenvalue lies inside the unit circle. Loop gain of axis a, broken at its
 //! voltage with the other axis open: $L_a(z) = -K_{aa}(z) P_{aa}(z)$.
 
+mod controller;
+
 use crate::analysis::AnalysisError;
-use crate::control::{filter_pole, observer_update_matrix, ControllerKind, EstimatorKind, Law};
+use crate::control::ControllerKind;
 use crate::linear::{linearize, Linearization};
 use crate::scenario::Scenario;
+use controller::{ControllerResponse, LinearController};
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat};
+use rayon::prelude::*;
+
+/// A phase crossover within this fraction of the frequency of a pole of the controller on the
+/// unit circle (an internal-model oscillator) is the pole's: the phase crosses -180 degrees
+/// there through an infinite gain, which is not a gain margin.
+const AT_POLE: f64 = 1e-4;
 
 /// Measurements: tube position (x, y), tip position (x, y), their true velocities.
 const MEASUREMENTS: usize = 8;
@@ -38,6 +47,7 @@ struct SampledPlant {
     period: f64,
 }
 
+/// $e^z$.
 fn cexp(z: c64) -> c64 {
     let m = z.re.exp();
     c64::new(m * z.im.cos(), m * z.im.sin())
@@ -138,289 +148,6 @@ impl SampledPlant {
         (0..self.mu.len()).fold(c64::new(0.0, 0.0), |acc, j| {
             acc + self.cv[(o, j)] * self.phi[j] * self.vb[(j, u)] / (z - self.mu[j])
         })
-    }
-}
-
-/// The controller as a discrete linear system (see the module doc).
-struct LinearController {
-    ac: Mat<f64>,
-    bc: Mat<f64>,
-    cc: Mat<f64>,
-    dc: Mat<f64>,
-}
-
-impl LinearController {
-    /// The scenario's law with K~ = `k_tilde` (N/m).
-    fn new(scenario: &Scenario, k_tilde: f64) -> Result<Self, AnalysisError> {
-        let settings = scenario.control.as_ref().ok_or(AnalysisError::Setting {
-            field: "control",
-            value: "none".into(),
-            reason: "margins need a [control] table",
-        })?;
-        let drive = scenario.drive.as_ref().ok_or(AnalysisError::Setting {
-            field: "piezo",
-            value: "none".into(),
-            reason: "margins need a [piezo] table",
-        })?;
-        let model = settings.model.as_ref().unwrap_or(&drive.tube);
-        let period = 1.0 / settings.rate_hz;
-        let d = settings.delay_samples;
-        // the tip's estimator: a filtered difference (also under the observer, at the
-        // observer's bandwidth, as the controller runs it) or the true velocity
-        let tip_filter = match settings.estimator {
-            EstimatorKind::FilteredDifference { cutoff_hz } => Some(filter_pole(cutoff_hz, period)),
-            EstimatorKind::Observer { bandwidth_hz } => Some(filter_pole(bandwidth_hz, period)),
-            EstimatorKind::True => None,
-        };
-        let amplifier = drive.amplifier_gain;
-        // the tube's observer per axis, as the linear map it is
-        let observers = [&model.axis1, &model.axis2].map(|axis| {
-            observer_update_matrix(
-                settings.estimator,
-                period,
-                (model.mass, axis.stiffness, axis.damping, axis.force_factor),
-            )
-        });
-        let observer = observers[0].is_some();
-        // state layout: delay line (d x 4 positions), then per axis: the tube's estimator
-        // (filtered difference: previous position, filtered velocity; observer: p^, v^,
-        // previous position, applied voltage of the last period), the tip's (previous
-        // position, filtered velocity), then the output regulator's oscillators (w, v)
-        let nd = 4 * d;
-        let tube_n = if observer {
-            4
-        } else if tip_filter.is_some() {
-            2
-        } else {
-            0
-        };
-        let tip_n = if tip_filter.is_some() { 2 } else { 0 };
-        let per_axis = tube_n + tip_n;
-        let ne = 2 * per_axis;
-        let im = settings.internal_model.as_ref();
-        let oscillators = im.map_or([0, 0], |m| [0, 1].map(|a| m.frequencies_hz[a].len()));
-        // the integral law's integrals of the error, one per axis, last
-        let integral_base = nd + ne + 2 * (oscillators[0] + oscillators[1]);
-        let integrals = match settings.controller {
-            ControllerKind::Integral { .. } => 2,
-            _ => 0,
-        };
-        let nc = integral_base + integrals;
-        let mut ac = Mat::zeros(nc, nc);
-        let mut bc = Mat::zeros(nc, MEASUREMENTS);
-        let mut cc = Mat::zeros(2, nc);
-        let mut dc = Mat::zeros(2, MEASUREMENTS);
-        // the delayed positions as (row of C_c over c, row of D_c over m): position j of 0..4
-        let delayed = |j: usize| -> (Vec<f64>, Vec<f64>) {
-            let mut c = vec![0.0; nc];
-            let mut m = vec![0.0; MEASUREMENTS];
-            if d == 0 {
-                m[j] = 1.0;
-            } else {
-                c[4 * (d - 1) + j] = 1.0;
-            }
-            (c, m)
-        };
-        for j in 0..4 {
-            if d > 0 {
-                bc[(j, j)] = 1.0;
-                for s in 1..d {
-                    ac[(4 * s + j, 4 * (s - 1) + j)] = 1.0;
-                }
-            }
-        }
-        // a state's next value: the row (c over the states, m over the measurements) added
-        let mut set_next = |row: usize, c: &[f64], m: &[f64]| {
-            for j in 0..nc {
-                ac[(row, j)] += c[j];
-            }
-            for j in 0..MEASUREMENTS {
-                bc[(row, j)] += m[j];
-            }
-        };
-        for a in 0..2 {
-            let axis = if a == 0 { &model.axis1 } else { &model.axis2 };
-            // the plant's B takes the commanded voltage (amplifier gain included)
-            let gain = 1.0 / axis.force_factor;
-            let (pc, pm) = delayed(a);
-            let (zc, zm) = delayed(2 + a);
-            let unit = |k: usize| {
-                let mut c = vec![0.0; nc];
-                c[k] = 1.0;
-                c
-            };
-            // filtered difference of position (xc, xm) with states (previous, filtered) at
-            // `base`: v = f al + (1 - al)/T (p - s); s+ = p; f+ = v
-            let filtered = |xc: &[f64], xm: &[f64], base: usize, al: f64| {
-                let k = (1.0 - al) / period;
-                let mut c: Vec<f64> = xc.iter().map(|x| k * x).collect();
-                let m: Vec<f64> = xm.iter().map(|x| k * x).collect();
-                c[base] -= k;
-                c[base + 1] += al;
-                (c, m)
-            };
-            let truth = |o: usize| {
-                let mut m = vec![0.0; MEASUREMENTS];
-                m[o] = 1.0;
-                (vec![0.0; nc], m)
-            };
-            let tube_base = nd + per_axis * a;
-            let tip_base = tube_base + tube_n;
-            // an observer output, row . (p^, v^, previous, measured, V), over (states, measured)
-            let observed = |row: &[f64; 5]| {
-                let mut c: Vec<f64> = pc.iter().map(|x| row[3] * x).collect();
-                let m: Vec<f64> = pm.iter().map(|x| row[3] * x).collect();
-                for (k, at) in [(0, 0), (1, 1), (2, 2), (4, 3)] {
-                    c[tube_base + at] += row[k];
-                }
-                (c, m)
-            };
-            let (qc, qm) = match (observers[a], tip_filter) {
-                (Some(o), _) => observed(&o[1]),
-                (None, Some(al)) => filtered(&pc, &pm, tube_base, al),
-                (None, None) => truth(4 + a),
-            };
-            let (tc, tm) = match tip_filter {
-                Some(al) => filtered(&zc, &zm, tip_base, al),
-                None => truth(6 + a),
-            };
-            match observers[a] {
-                Some(o) => {
-                    let (c, m) = observed(&o[0]);
-                    set_next(tube_base, &c, &m);
-                    set_next(tube_base + 1, &qc, &qm);
-                    set_next(tube_base + 2, &pc, &pm);
-                    // (the applied voltage's row is the output's, set below)
-                }
-                None if tube_n > 0 => {
-                    set_next(tube_base, &pc, &pm);
-                    set_next(tube_base + 1, &qc, &qm);
-                }
-                None => {}
-            }
-            if tip_n > 0 {
-                set_next(tip_base, &zc, &zm);
-                set_next(tip_base + 1, &tc, &tm);
-            }
-            // F as a combination of the delayed positions and the estimates
-            let mut fc = vec![0.0; nc];
-            let mut fm = [0.0; MEASUREMENTS];
-            let mut add = |w: f64, c: &[f64], m: &[f64]| {
-                for j in 0..nc {
-                    fc[j] += w * c[j];
-                }
-                for j in 0..MEASUREMENTS {
-                    fm[j] += w * m[j];
-                }
-            };
-            // the position the law feeds back (IDA-PBC and integral laws)
-            let fed_back = |law: Law| {
-                if law == Law::Tip {
-                    (&zc, &zm)
-                } else {
-                    (&pc, &pm)
-                }
-            };
-            let regulated = match settings.controller {
-                ControllerKind::IdaPbc { b_tilde, law, .. } => {
-                    let (oc, om) = fed_back(law);
-                    add(-k_tilde, oc, om);
-                    add(axis.stiffness, &pc, &pm);
-                    add(axis.damping - b_tilde, &qc, &qm);
-                    Some((oc, om))
-                }
-                ControllerKind::Integral {
-                    b_tilde,
-                    integral_time_s,
-                    law,
-                    ..
-                } => {
-                    let (oc, om) = fed_back(law);
-                    add(-k_tilde, oc, om);
-                    add(axis.damping - b_tilde, &qc, &qm);
-                    // e = -p: z+ = z + T e, F += K_i z+ with K_i = (K + K~) / tau_i
-                    let z = integral_base + a;
-                    let mut rc: Vec<f64> = oc.iter().map(|x| -period * x).collect();
-                    rc[z] += 1.0;
-                    let rm: Vec<f64> = om.iter().map(|x| -period * x).collect();
-                    set_next(z, &rc, &rm);
-                    add((axis.stiffness + k_tilde) / integral_time_s, &rc, &rm);
-                    Some((oc, om))
-                }
-                ControllerKind::Pd { b_tilde, .. } => {
-                    add(-k_tilde, &zc, &zm);
-                    add(-b_tilde, &tc, &tm);
-                    None
-                }
-                ControllerKind::Feedforward => None,
-            };
-            // internal model on e = -p (see internal_model.rs): u = w + e,
-            // (w, v)+ = (c u + s v - e, -s u + c v), F += k (cos phi u + sin phi v)
-            if let (Some(m), Some((oc, om))) = (im, regulated) {
-                let k = m.stiffness_n_per_m;
-                let first = nd + ne + 2 * if a == 0 { 0 } else { oscillators[0] };
-                for (i, f) in m.frequencies_hz[a].iter().enumerate() {
-                    let angle = 2.0 * std::f64::consts::PI * f * period;
-                    let (c, sn) = (angle.cos(), angle.sin());
-                    let (w, v) = (first + 2 * i, first + 2 * i + 1);
-                    let row = |cw: f64, cv: f64, ce: f64| {
-                        let mut rc: Vec<f64> = oc.iter().map(|x| -ce * x).collect();
-                        let rm: Vec<f64> = om.iter().map(|x| -ce * x).collect();
-                        rc[w] += cw;
-                        rc[v] += cv;
-                        (rc, rm)
-                    };
-                    // e = -p: w+ = c w + s v + (c - 1) e, v+ = -s w + c v - s e
-                    let (wc, wm) = row(c, sn, c - 1.0);
-                    let (vc, vm) = row(-sn, c, -sn);
-                    set_next(w, &wc, &wm);
-                    set_next(v, &vc, &vm);
-                    let phi = m.phases_rad[a].get(i).copied().unwrap_or(0.0);
-                    let (co, so) = (phi.cos(), phi.sin());
-                    add(k * co, &unit(w), &[0.0; MEASUREMENTS]);
-                    add(-k * co, oc, om);
-                    add(k * so, &unit(v), &[0.0; MEASUREMENTS]);
-                }
-            }
-            for j in 0..nc {
-                cc[(a, j)] = gain * fc[j];
-            }
-            for j in 0..MEASUREMENTS {
-                dc[(a, j)] = gain * fm[j];
-            }
-            // the observer's voltage of the last period: the applied (amplified) output
-            if observer {
-                let vc: Vec<f64> = fc.iter().map(|x| amplifier * gain * x).collect();
-                let vm: Vec<f64> = fm.iter().map(|x| amplifier * gain * x).collect();
-                set_next(tube_base + 3, &vc, &vm);
-            }
-        }
-        Ok(LinearController { ac, bc, cc, dc })
-    }
-
-    /// K(z) = C_c (z I - A_c)^-1 B_c + D_c at z = e^{i w T}: input `a` per measurement `o`.
-    fn response(&self, w: f64, period: f64) -> Mat<c64> {
-        let nc = self.ac.nrows();
-        let z = cexp(c64::new(0.0, w * period));
-        let mut k = Mat::from_fn(2, MEASUREMENTS, |i, j| c64::new(self.dc[(i, j)], 0.0));
-        if nc > 0 {
-            let m = Mat::from_fn(nc, nc, |i, j| {
-                let d = if i == j { z } else { c64::new(0.0, 0.0) };
-                d - c64::new(self.ac[(i, j)], 0.0)
-            });
-            let b = Mat::from_fn(nc, MEASUREMENTS, |i, j| c64::new(self.bc[(i, j)], 0.0));
-            let x = m.partial_piv_lu().solve(&b);
-            for i in 0..2 {
-                for j in 0..MEASUREMENTS {
-                    let mut acc = c64::new(0.0, 0.0);
-                    for l in 0..nc {
-                        acc += c64::new(self.cc[(i, l)], 0.0) * x[(l, j)];
-                    }
-                    k[(i, j)] += acc;
-                }
-            }
-        }
-        k
     }
 }
 
@@ -542,9 +269,11 @@ impl SampledLoop {
         Ok(vals)
     }
 
-    /// The loop gain L_a(e^{iwT}) of axis `a`.
-    fn loop_gain(&self, c: &LinearController, w: f64, a: usize) -> c64 {
-        let k = c.response(w, self.plant.period);
+    /// The loop gain L_a(e^{iwT}) of axis `a` from the controller's response `k` there.
+    fn loop_gain_from(&self, k: Option<&Mat<c64>>, w: f64, a: usize) -> c64 {
+        let Some(k) = k else {
+            return c64::new(f64::NAN, f64::NAN);
+        };
         let mut acc = c64::new(0.0, 0.0);
         for o in 0..MEASUREMENTS {
             acc += k[(a, o)] * self.plant.response(w, o, a);
@@ -552,17 +281,41 @@ impl SampledLoop {
         -acc
     }
 
-    /// Margins of axis `a` with K~ = `k_tilde`, from 0.1 Hz to the Nyquist frequency.
-    fn axis_margins(&self, c: &LinearController, a: usize) -> AxisMargins {
+    /// The loop gain L_a(e^{iwT}) of axis `a` (NaN where the frequency is a pole of the
+    /// controller).
+    fn loop_gain(&self, c: &ControllerResponse, w: f64, a: usize) -> c64 {
+        self.loop_gain_from(c.at(w, self.plant.period).as_ref(), w, a)
+    }
+
+    /// The margins of both axes with the controller `c`: its response on the frequency grid
+    /// (from 0.1 Hz to the Nyquist frequency), computed once for both and in parallel.
+    fn margins(&self, c: &ControllerResponse) -> Vec<AxisMargins> {
         let nyquist = 0.5 / self.plant.period;
         let points = 3000;
         let f: Vec<f64> = (0..points)
             .map(|i| 0.1 * (nyquist * 0.999 / 0.1).powf(i as f64 / (points - 1) as f64))
             .collect();
-        let l: Vec<c64> = f
-            .iter()
-            .map(|fk| self.loop_gain(c, 2.0 * std::f64::consts::PI * fk, a))
+        let k: Vec<Option<Mat<c64>>> = f
+            .par_iter()
+            .map(|fk| c.at(2.0 * std::f64::consts::PI * fk, self.plant.period))
             .collect();
+        (0..2)
+            .map(|a| {
+                let l: Vec<c64> = f
+                    .iter()
+                    .zip(&k)
+                    .map(|(fk, k)| {
+                        self.loop_gain_from(k.as_ref(), 2.0 * std::f64::consts::PI * fk, a)
+                    })
+                    .collect();
+                self.axis_margins(c, a, &f, &l)
+            })
+            .collect()
+    }
+
+    /// Margins of axis `a` from its loop gain `l` on the grid `f` (Hz), crossings refined.
+    fn axis_margins(&self, c: &ControllerResponse, a: usize, f: &[f64], l: &[c64]) -> AxisMargins {
+        let points = f.len();
         let g = |fk: f64| self.loop_gain(c, 2.0 * std::f64::consts::PI * fk, a);
         // refine a sign change of `h` between f0 and f1 by bisection in log frequency
         let refine = |f0: f64, f1: f64, h: &dyn Fn(c64) -> f64| -> f64 {
@@ -599,7 +352,8 @@ impl SampledLoop {
             if imag(l[i - 1]).signum() != imag(l[i]).signum() {
                 let fc = refine(f[i - 1], f[i], &imag);
                 let z = g(fc);
-                if z.re < 0.0 {
+                let at_pole = c.poles_hz().iter().any(|p| (fc - p).abs() <= AT_POLE * p);
+                if z.re < 0.0 && !at_pole {
                     let margin = -20.0 * z.norm().log10();
                     if gm.is_none_or(|(m, _)| margin < m) {
                         gm = Some((margin, fc));
@@ -610,7 +364,9 @@ impl SampledLoop {
         // the phase also "crosses" -180 degrees at 0 Hz when L(1) is real and negative (a
         // loop that cancels the tube's spring: L(1) = -(1 - K~/K))
         let dc = g(0.0);
-        if dc.re < 0.0 && dc.im.abs() <= 1e-9 * dc.norm() {
+        // (not with an integrator, whose pole is at 0 Hz)
+        let integrator = c.poles_hz().contains(&0.0);
+        if dc.re < 0.0 && dc.im.abs() <= 1e-9 * dc.norm() && !integrator {
             let margin = -20.0 * dc.norm().log10();
             if gm.is_none_or(|(m, _)| margin < m) {
                 gm = Some((margin, 0.0));
@@ -618,7 +374,7 @@ impl SampledLoop {
         }
         let (ms, ms_f) = l
             .iter()
-            .zip(&f)
+            .zip(f)
             .map(|(z, fk)| ((c64::new(1.0, 0.0) + *z).norm().recip(), *fk))
             .fold((0.0, 0.0), |acc, x| if x.0 > acc.0 { x } else { acc });
         AxisMargins {
@@ -635,21 +391,21 @@ impl SampledLoop {
     pub fn report(&self, k_tilde: f64) -> Result<LoopReport, AnalysisError> {
         let vals = self.eigenvalues(k_tilde)?;
         let radius = vals.first().map_or(0.0, |v| v.norm());
-        let c = LinearController::new(&self.scenario, k_tilde)?;
+        let response = LinearController::new(&self.scenario, k_tilde)?.frequency_form();
         Ok(LoopReport {
             period_s: self.plant.period,
             k_tilde_n_per_m: k_tilde,
             spectral_radius: radius,
             stable: radius < 1.0,
             dominant_eigenvalues: vals.iter().take(24).map(|v| (v.re, v.im)).collect(),
-            axes: (0..2).map(|a| self.axis_margins(&c, a)).collect(),
+            axes: self.margins(&response),
         })
     }
 
     /// The spectral radius against K~ over `k_values` (N/m).
     pub fn locus(&self, k_values: &[f64]) -> Result<Vec<(f64, Vec<c64>)>, AnalysisError> {
         k_values
-            .iter()
+            .par_iter()
             .map(|&k| Ok((k, self.eigenvalues(k)?)))
             .collect()
     }
