@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Every test of the project, as the README gives it: the Rust tests (cargo test), the FMU
+# import check in an importer we did not write (crates/fmu-import-check, its own lock file),
+# then the project's Python environment (.venv, scripts/python-env.sh) and the Python
+# package's tests (pytest). The environment's PyPI packages are installed while the Rust tests
+# compile and run (a download, not a build); the phrod package is built after them, from their
+# artifacts.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+log="$(mktemp -t phrod-python-packages.XXXXXX)"
+scripts/python-env.sh packages >"$log" 2>&1 &
+packages=$!
+trap 'kill "$packages" 2>/dev/null || true; rm -f "$log"' EXIT
+cargo test --release --workspace
+cargo test --release --manifest-path crates/fmu-import-check/Cargo.toml
+if ! wait "$packages"; then
+    cat "$log" >&2
+    echo "test.sh: the Python environment's packages did not install (above)" >&2
+    exit 1
+fi
+scripts/python-env.sh phrod
+.venv/bin/python -m pytest -q crates/phrod-py/tests
