@@ -1,5 +1,6 @@
 //! `phrod animate`: a GIF of a run's snapshots, and a clear error for a run without them.
 
+use crate::fixtures::edit;
 use std::process::Command;
 
 fn phrod() -> Command {
@@ -52,10 +53,7 @@ fn animate_writes_one_gif_frame_per_snapshot() {
     let frames = gif.windows(2).filter(|w| w == &[0x21, 0xF9]).count();
     assert!(frames >= 12, "{frames} frames");
     // a run without snapshots is one clear line
-    run(
-        &SCENARIO.replace("shape_snapshots = 12", "shape_snapshots = 0"),
-        "bare",
-    );
+    run(&edit(SCENARIO, &[("output.shape_snapshots", "0")]), "bare");
     let o = phrod()
         .arg("animate")
         .arg(dir.join("bare"))

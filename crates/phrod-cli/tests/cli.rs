@@ -1,6 +1,7 @@
 //! The command line as a user meets it: outputs of `run`, JSON of `modes` and `statics`, and
 //! one readable error line (non-zero exit, no panic) for every kind of bad input.
 
+use crate::fixtures::{edit, without};
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -179,22 +180,18 @@ fn expect_one_line_error(args: &[&str], scenario_text: Option<&str>, needle: &st
 
 #[test]
 fn bad_input_is_one_readable_line() {
-    // (text of the small scenario, its replacement, what the error must name)
-    for (from, to, needle) in [
-        ("length_m = 0.030", "length_m = -0.03", "length_m"),
-        ("length_m = 0.030", "length_m = 0.0", "length_m"),
-        (
-            "density_kg_m3 = 1930",
-            "density_kg_m3 = nan",
-            "density_kg_m3",
-        ),
-        ("cells = 8", "cells = 0", "cells"),
-        ("dt_s = 1e-4", "dt_s = -1e-4", "time.dt_s"),
-        ("dt_s = 1e-4", "dt_s = 0", "time.dt_s"),
-        ("[time]", "[time]\nstep_s = 1", "step_s"),
+    // (the key of the small scenario, its bad value, what the error must name)
+    for (key, value, needle) in [
+        ("rod.length_m", "-0.03", "length_m"),
+        ("rod.length_m", "0.0", "length_m"),
+        ("rod.density_kg_m3", "nan", "density_kg_m3"),
+        ("discretization.cells", "0", "cells"),
+        ("time.dt_s", "-1e-4", "time.dt_s"),
+        ("time.dt_s", "0", "time.dt_s"),
+        ("time.step_s", "1", "step_s"),
     ] {
-        assert!(SMALL.contains(from), "fixture lost `{from}`");
-        expect_one_line_error(&["run"], Some(&SMALL.replace(from, to)), needle);
+        let text = edit(SMALL, &[(key, value)]);
+        expect_one_line_error(&["run"], Some(&text), needle);
     }
     expect_one_line_error(&["run"], Some("[rod\nlength_m = 1"), "invalid scenario");
     expect_one_line_error(
@@ -209,12 +206,13 @@ fn bad_input_is_one_readable_line() {
 #[test]
 fn unsolvable_step_keeps_earlier_results() {
     let dir = tmp("unsolvable");
-    let text = SMALL
-        .replace(
-            "tip_displacement_m = [10e-6, 0.0, 0.0]",
-            "tip_displacement_m = [5e-3, 0.0, 0.0]",
-        )
-        .replace("[time]", "[solver]\nmax_iterations = 1\n[time]");
+    let text = edit(
+        SMALL,
+        &[
+            ("initial.tip_displacement_m", "[5e-3, 0.0, 0.0]"),
+            ("solver.max_iterations", "1"),
+        ],
+    );
     let p = dir.join("bad.toml");
     std::fs::write(&p, text).unwrap();
     let out = dir.join("out");
@@ -350,14 +348,14 @@ fn bad_drive_input_is_one_readable_line() {
     with_table("time_s,amps\n0,0\n", DRIVEN, "missing column `volts`");
     expect_one_line_error(
         &run,
-        Some(&DRIVEN.replace("preset = \"paper\"", "mass_kg = -1.0")),
+        Some(&edit(DRIVEN, &[("piezo.mass_kg", "-1.0")])),
         "mass_kg",
     );
     let no_piezo = SMALL.to_string() + "\n[voltage]\nx = { kind = \"constant\", value = 1.0 }\n";
     expect_one_line_error(&run, Some(&no_piezo), "[piezo]");
-    let bad_kind = DRIVEN.replace(
-        "kind = \"table\", file = \"volts.csv\", column = \"volts\"",
-        "kind = \"square\"",
+    let bad_kind = edit(
+        &without(DRIVEN, &["voltage.x"]),
+        &[("voltage.x", "{ kind = \"square\" }")],
     );
     expect_one_line_error(&run, Some(&bad_kind), "square");
 }
@@ -476,10 +474,14 @@ fn a_signal_stops_a_run_with_complete_files() {
         // about 20 s of work: far longer than the test waits
         std::fs::write(
             &scenario,
-            SMALL
-                .replace("duration_s = 0.01", "duration_s = 20.0")
-                .replace("cells = 8", "cells = 40")
-                .replace("dt_s = 1e-4", "dt_s = 1e-5"),
+            edit(
+                SMALL,
+                &[
+                    ("time.duration_s", "20.0"),
+                    ("discretization.cells", "40"),
+                    ("time.dt_s", "1e-5"),
+                ],
+            ),
         )
         .unwrap();
         let out = dir.join("out");
@@ -545,9 +547,10 @@ fn a_run_into_an_old_folder_does_not_mix_two_runs() {
     let controlled = dir.join("controlled.toml");
     std::fs::write(
         &controlled,
-        std::fs::read_to_string(example("paper/fig12_setpoint_2d.toml"))
-            .unwrap()
-            .replace("duration_s = 8.0", "duration_s = 0.01"),
+        edit(
+            &std::fs::read_to_string(example("paper/fig12_setpoint_2d.toml")).unwrap(),
+            &[("time.duration_s", "0.01")],
+        ),
     )
     .unwrap();
     run(&controlled);
@@ -783,10 +786,12 @@ fn synthesize_writes_measured_data_in_the_unit_asked_for() {
 #[test]
 fn fmu_writes_both_versions_and_refuses_what_cannot_travel() {
     let dir = tmp("fmu-export");
-    let driven = format!(
-        "name = \"scanner\"\n{SMALL}[piezo]\npreset = \"paper\"\n[voltage]\nx = {{ kind = \"sine\", amplitude = 10.0, frequency_hz = 100.0 }}\n"
-    )
-    .replace("[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n", "");
+    let driven = without(
+        &format!(
+            "name = \"scanner\"\n{SMALL}[piezo]\npreset = \"paper\"\n[voltage]\nx = {{ kind = \"sine\", amplitude = 10.0, frequency_hz = 100.0 }}\n"
+        ),
+        &["initial"],
+    );
     std::fs::write(dir.join("d.toml"), &driven).unwrap();
     let o = phrod()
         .args([
@@ -825,9 +830,9 @@ fn fmu_writes_both_versions_and_refuses_what_cannot_travel() {
         "/nonexistent/libphrod_fmu.so",
     );
     // a drive read from a CSV beside the scenario loads here but not inside the FMU
-    let table = driven.replace(
-        "{ kind = \"sine\", amplitude = 10.0, frequency_hz = 100.0 }",
-        "{ kind = \"table\", file = \"v.csv\" }",
+    let table = edit(
+        &without(&driven, &["voltage.x"]),
+        &[("voltage.x", "{ kind = \"table\", file = \"v.csv\" }")],
     );
     std::fs::write(dir.join("t.toml"), table).unwrap();
     std::fs::write(dir.join("v.csv"), "time_s,voltage_v\n0,0\n1,10\n").unwrap();
@@ -1029,11 +1034,7 @@ fn a_closed_or_full_stderr_is_not_a_panic() {
     use std::process::Stdio;
     let dir = tmp("closed-stderr");
     // a step the check warns of (2 ms at the fiber's 84 Hz): a warning on stderr
-    std::fs::write(
-        dir.join("s.toml"),
-        SMALL.replace("dt_s = 1e-4", "dt_s = 1e-3"),
-    )
-    .unwrap();
+    std::fs::write(dir.join("s.toml"), edit(SMALL, &[("time.dt_s", "1e-3")])).unwrap();
     std::fs::write(
         dir.join("sweep.toml"),
         "[sweep]\nbase = \"s.toml\"\nmetrics = [\"steps\"]\n[[axis]]\nkey = \"rod.length_m\"\nvalues = [0.029, 0.03, 0.031]\n",
@@ -1095,10 +1096,12 @@ fn a_closed_or_full_stderr_is_not_a_panic() {
 fn every_command_survives_closed_and_full_pipes() {
     let dir = tmp("every-command-pipes");
     std::fs::write(dir.join("s.toml"), SMALL).unwrap();
-    let driven = format!(
-        "{SMALL}[piezo]\npreset = \"paper\"\n[voltage]\nx = {{ kind = \"sine\", amplitude = 10.0, frequency_hz = 100.0 }}\n"
-    )
-    .replace("[initial]\ntip_displacement_m = [10e-6, 0.0, 0.0]\n", "");
+    let driven = without(
+        &format!(
+            "{SMALL}[piezo]\npreset = \"paper\"\n[voltage]\nx = {{ kind = \"sine\", amplitude = 10.0, frequency_hz = 100.0 }}\n"
+        ),
+        &["initial"],
+    );
     std::fs::write(dir.join("d.toml"), driven).unwrap();
     std::fs::write(
         dir.join("sweep.toml"),

@@ -179,3 +179,33 @@ fn the_function_finder_counts_braces_outside_literals() {
         vec![("a".to_string(), 1, 5), ("b".to_string(), 6, 3)]
     );
 }
+
+/// The tests change a scenario through its dotted keys (`overrides::edit`, `without`), as
+/// `--set` does, never by matching its text: no `.replace(` in a test file but where text is
+/// the subject (the fuzzer's mutations, the overrides' own test against a text edit, this
+/// check) or a name is made a file name.
+#[test]
+fn tests_edit_scenarios_through_their_keys() {
+    let mut files = Vec::new();
+    for krate in ["phrod", "phrod-cli", "phrod-fmu"] {
+        sources(&root().join("crates").join(krate).join("tests"), &mut files);
+    }
+    let mut found = Vec::new();
+    for path in &files {
+        let name = path.file_name().unwrap().to_string_lossy();
+        if ["fuzz.rs", "overrides.rs", "house.rs"].contains(&&*name) {
+            continue;
+        }
+        let text = std::fs::read_to_string(path).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            if line.contains(".replace(") && !line.contains("needle.replace(") {
+                found.push(format!("{}:{}: {}", path.display(), i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "text edits of scenarios:\n{}",
+        found.join("\n")
+    );
+}

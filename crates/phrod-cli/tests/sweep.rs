@@ -3,6 +3,7 @@
 //! overrides equal the edited file, failed points are recorded while the others complete, and
 //! a bad sweep file is one clear error line.
 
+use crate::fixtures::edit;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -231,11 +232,7 @@ fn a_resumed_sweep_equals_an_uninterrupted_one() {
     ok(&o);
     assert_eq!(results(&dir, "part"), results(&dir, "whole"));
     // a changed sweep file is not mixed into the folder
-    std::fs::write(
-        dir.join("spec.toml"),
-        SPEC.replace("seed = 11", "seed = 12"),
-    )
-    .unwrap();
+    std::fs::write(dir.join("spec.toml"), edit(SPEC, &[("sweep.seed", "12")])).unwrap();
     let o = sweep(&dir, "part", &[]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
@@ -254,7 +251,7 @@ values = [1500.0, 2500.0]
 "#;
     let dir = setup("edited", spec, BASE);
     ok(&sweep(&dir, "s", &[]));
-    let edited = BASE.replace("k_tilde = 2000.0", "k_tilde = 2500.0");
+    let edited = edit(BASE, &[("control.k_tilde", "2500.0")]);
     std::fs::write(dir.join("edited.toml"), edited).unwrap();
     ok(&phrod()
         .arg("run")
@@ -499,7 +496,7 @@ fn the_thread_count_is_bounded() {
 #[test]
 fn a_sweep_killed_at_any_moment_resumes_to_the_same_results() {
     // points of a few tens of milliseconds each, so that the kills fall within the sweep
-    let base = BASE.replace("duration_s = 0.02", "duration_s = 0.2");
+    let base = edit(BASE, &[("time.duration_s", "0.2")]);
     let dir = setup("sigkill", SPEC, &base);
     ok(&sweep(&dir, "whole", &["--threads", "1"]));
     let whole = results(&dir, "whole");
@@ -536,7 +533,7 @@ fn a_sweep_killed_at_any_moment_resumes_to_the_same_results() {
 /// point twice is refused by resume and by merge, naming the point.
 #[test]
 fn a_folder_has_one_writer_and_a_store_only_its_own_points() {
-    let base = BASE.replace("duration_s = 0.02", "duration_s = 0.5");
+    let base = edit(BASE, &[("time.duration_s", "0.5")]);
     let dir = setup("one-writer", SPEC, &base);
     let mut first = phrod()
         .arg("sweep")

@@ -5,6 +5,7 @@ mod animate;
 mod argv;
 mod browser;
 mod cli;
+mod fixtures;
 mod house;
 mod linear;
 mod sweep;

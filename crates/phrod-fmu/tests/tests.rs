@@ -11,6 +11,12 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 /// A 10-cell fiber on the paper's tube with hysteresis, driven by a 200 Hz sine.
+/// [`SINE`] at `cells` cells, changed as `--set` changes it.
+fn with_cells(cells: i64) -> String {
+    let change = phrod::scenario::overrides::Override::new("discretization.cells", cells);
+    phrod::scenario::overrides::apply(SINE, &[change]).unwrap()
+}
+
 const SINE: &str = r#"
 name = "sine"
 [rod]
@@ -359,7 +365,7 @@ fn fmi2_serialized_state_continues_bit_for_bit_in_a_new_instance() {
         3
     );
     assert!(logged("the serialized FMU state cannot be read"));
-    let (other_dir, other) = resources(&SINE.replace("cells = 10", "cells = 8"), true, "serial2b");
+    let (other_dir, other) = resources(&with_cells(8), true, "serial2b");
     let other = Fmu2::new(&other_dir, &other.token()).unwrap();
     assert_eq!(
         unsafe { fmi2::fmi2DeSerializeFMUstate(other.c, bytes.as_ptr(), size, &mut state) },
@@ -445,11 +451,7 @@ fn fmi2_parameters_are_validated_as_set_would() {
 fn edited_or_missing_resources_are_refused() {
     let (dir, unit) = resources(SINE, true, "edited");
     let token = unit.token();
-    std::fs::write(
-        dir.join("scenario.toml"),
-        SINE.replace("cells = 10", "cells = 12"),
-    )
-    .unwrap();
+    std::fs::write(dir.join("scenario.toml"), with_cells(12)).unwrap();
     assert!(Fmu2::new(&dir, &token).is_none());
     assert!(logged("edited after export"));
     std::fs::remove_file(dir.join("scenario.toml")).unwrap();

@@ -215,19 +215,19 @@ threshold_n = [0.01, 0.02]
 slip_time_s = 1e-3
 "#;
     assert!(Scenario::from_toml(base, "t").is_ok());
-    let bad = |from: &str, to: &str| {
-        Scenario::from_toml(&base.replace(from, to), "t")
+    let bad = |key: &str, value: &str| {
+        Scenario::from_toml(&common::edit(base, &[(key, value)]), "t")
             .unwrap_err()
             .to_string()
     };
-    let e = bad("[1000.0, 2000.0]", "[1000.0, -2000.0]");
+    let e = bad("piezo.hysteresis.stiffness_n_per_m", "[1000.0, -2000.0]");
     assert!(
         e.contains("piezo.hysteresis.stiffness_n_per_m[1]") && e.contains("passivity"),
         "{e}"
     );
-    let e = bad("[0.01, 0.02]", "[0.01]");
+    let e = bad("piezo.hysteresis.threshold_n", "[0.01]");
     assert!(e.contains("piezo.hysteresis.threshold_n"), "{e}");
-    let e = bad("slip_time_s = 1e-3", "slip_time_s = 0.0");
+    let e = bad("piezo.hysteresis.slip_time_s", "0.0");
     assert!(e.contains("slip_time_s") && e.contains("passivity"), "{e}");
     let creep = "[piezo.creep]\nstiffness_n_per_m = [1e6]\ntime_constant_s = [-1.0]\n";
     let e = Scenario::from_toml(&format!("{base}{creep}"), "t")
@@ -260,7 +260,14 @@ slip_time_s = 1e-3
     .to_string();
     assert!(e.contains("compensation.hysteresis"), "{e}");
     // the controller's model of the tube is linear
-    let e = bad("[piezo.hysteresis]", "[control.model.hysteresis]");
+    let moved = common::edit(
+        &common::without(base, &["piezo.hysteresis"]),
+        &[(
+            "control.model.hysteresis",
+            "{ stiffness_n_per_m = [1000.0, 2000.0], threshold_n = [0.01, 0.02], slip_time_s = 1e-3 }",
+        )],
+    );
+    let e = Scenario::from_toml(&moved, "t").unwrap_err().to_string();
     assert!(!e.is_empty());
 }
 

@@ -79,12 +79,15 @@ fn crossing_hz(t: &[f64], y: &[f64]) -> f64 {
 /// the modal split within 1 %.
 #[test]
 fn the_elliptical_fiber_splits_its_resonance_by_the_modal_split() {
-    let free = WHIRL.split("[voltage]").next().unwrap().replace(
-        "first_mode_damping_ratio = 0.004",
-        "first_mode_damping_ratio = 0.0",
-    );
-    let text = format!(
-        "{free}\n[initial]\ntip_force_n = [1e-5, 1e-5, 0.0]\n[output]\nrecord_every = 1\nshape_snapshots = 0\n"
+    let free = common::without(WHIRL, &["voltage", "imaging", "output"]);
+    let text = common::edit(
+        &free,
+        &[
+            ("rod.damping.first_mode_damping_ratio", "0.0"),
+            ("initial.tip_force_n", "[1e-5, 1e-5, 0.0]"),
+            ("output.record_every", "1"),
+            ("output.shape_snapshots", "0"),
+        ],
     );
     let s = common::with_overrides(
         &text,

@@ -2,6 +2,7 @@
 //! closed-loop eigenvalues leave the unit circle separates runs that settle from runs that
 //! diverge; the margins of a stable loop are positive and vanish at the limit.
 
+use crate::common;
 use phrod::margins::SampledLoop;
 use phrod::run::{run, Recorder, RunOptions, RunStatus};
 use phrod::scenario::Scenario;
@@ -33,7 +34,7 @@ record_every = 10
 
 fn scenario(k: f64) -> Scenario {
     Scenario::from_toml(
-        &LOOP.replace("k_tilde = 2.0", &format!("k_tilde = {k}")),
+        &common::edit(LOOP, &[("control.k_tilde", &format!("{k:?}"))]),
         "t",
     )
     .unwrap()
@@ -110,14 +111,17 @@ fn growth_rates_match(lin: &SampledLoop, limit: f64, scenario: impl Fn(f64) -> S
 /// rates on both sides of it.
 #[test]
 fn the_observer_loop_is_predicted_too() {
-    let text = LOOP.replace(
-        "velocity_estimator = \"filtered_difference\"\nestimator_cutoff_hz = 500",
-        "velocity_estimator = \"observer\"\nobserver_bandwidth_hz = 500",
+    let text = common::edit(
+        &common::without(LOOP, &["control.estimator_cutoff_hz"]),
+        &[
+            ("control.velocity_estimator", "\"observer\""),
+            ("control.observer_bandwidth_hz", "500"),
+        ],
     );
     assert!(text.contains("observer"));
     let make = |k: f64| {
         Scenario::from_toml(
-            &text.replace("k_tilde = 2.0", &format!("k_tilde = {k}")),
+            &common::edit(&text, &[("control.k_tilde", &format!("{k:?}"))]),
             "t",
         )
         .unwrap()
@@ -150,7 +154,10 @@ fn a_regulators_gain_margin_raises_its_loop_to_the_stability_limit() {
     let m = &report.axes[0];
     let (gm, at) = (m.gain_margin_db.unwrap(), m.gain_margin_hz.unwrap());
     // (docs/decisions.md 55: 1.39 dB at 84.7 Hz, the fiber's first mode)
-    assert!((gm - 1.389).abs() < 0.005 && (at - 84.67).abs() < 0.05, "{m:?}");
+    assert!(
+        (gm - 1.389).abs() < 0.005 && (at - 84.67).abs() < 0.05,
+        "{m:?}"
+    );
     let radius = |factor: f64| {
         let gain = factor * 10f64.powf(gm / 20.0);
         let s = base

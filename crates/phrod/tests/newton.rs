@@ -2,6 +2,7 @@
 //! solution as converging every step to `rtol` (to a small fraction of the method's own
 //! discretization error), and the energy balance to round-off.
 
+use crate::common;
 use phrod::run::{Recorder, RunOptions, RunSummary};
 use phrod::scenario::Scenario;
 
@@ -18,17 +19,11 @@ record_every = 1
 shape_snapshots = 0
 "#;
 
-/// A shipped example (its step 1e-4 s) with `edits` (each must match) at step `dt`.
-fn example_at(text: &str, edits: &[(&str, &str)], dt: f64) -> String {
-    let mut text = text.to_string();
-    for (from, to) in edits
-        .iter()
-        .chain(&[("dt_s = 1e-4", &*format!("dt_s = {dt}"))])
-    {
-        assert!(text.contains(from), "{from}");
-        text = text.replace(from, to);
-    }
-    text
+/// A shipped example with the keys `set` changed (as `--set` changes them), at step `dt`.
+fn example_at(text: &str, set: &[(&str, &str)], dt: f64) -> String {
+    let dt = format!("{dt:?}");
+    let set: Vec<(&str, &str)> = set.iter().copied().chain([("time.dt_s", &*dt)]).collect();
+    common::edit(text, &set)
 }
 
 /// A base scenario without `[time]` and `[solver]`, run at `dt` for `duration`.
@@ -137,10 +132,7 @@ fn gauss4_keeps_the_converged_solution() {
         include_str!("../../../examples/paper/fig09_sine_5Hz.toml"),
         "\n"
     );
-    let edits = [
-        ("duration_s = 2.2", "duration_s = 0.2"),
-        ("record_every = 10", "record_every = 1"),
-    ];
+    let edits = [("time.duration_s", "0.2"), ("output.record_every", "1")];
     let gauss4 = "method = \"gauss4\"";
     keeps_the_converged_solution_with(gauss4, |dt| example_at(sine, &edits, dt), 1e-4, 1.2, 0.0);
     keeps_the_converged_solution_with(gauss4, |dt| timed(FIBER, dt, 0.05), 2e-4, 3.1, 0.1);
@@ -153,9 +145,9 @@ fn gauss4_keeps_the_converged_solution() {
 fn large_deflection_release_takes_at_most_two_and_a_half_solves_per_step() {
     let fig03 = include_str!("../../../examples/paper/fig03_steel_release.toml");
     let edits = [
-        ("duration_s = 1.0", "duration_s = 0.03"),
-        ("record_every = 10", "record_every = 1"),
-        ("shape_snapshots = 11", "shape_snapshots = 0"),
+        ("time.duration_s", "0.03"),
+        ("output.record_every", "1"),
+        ("output.shape_snapshots", "0"),
     ];
     keeps_the_converged_solution(|dt| example_at(fig03, &edits, dt), 1e-4, 2.5);
 }
@@ -165,10 +157,7 @@ fn large_deflection_release_takes_at_most_two_and_a_half_solves_per_step() {
 #[test]
 fn closed_loop_keeps_the_converged_solution() {
     let fig12 = include_str!("../../../examples/paper/fig12_setpoint_2d.toml");
-    let edits = [
-        ("duration_s = 8.0", "duration_s = 0.3"),
-        ("record_every = 20", "record_every = 1"),
-    ];
+    let edits = [("time.duration_s", "0.3"), ("output.record_every", "1")];
     keeps_the_converged_solution(|dt| example_at(fig12, &edits, dt), 1e-4, 1.2);
 }
 
@@ -215,12 +204,13 @@ shape_snapshots = 0
 /// few factorizations, with the balance to round-off.
 #[test]
 fn a_decaying_release_refreshes_its_drifted_jacobian() {
-    let base = FIBER
-        .replace(
-            "preset = \"paper_fiber\"",
-            "preset = \"paper_fiber\"\n[rod.damping]\nfirst_mode_damping_ratio = 0.005",
-        )
-        .replace("record_every = 1", "record_every = 1000");
+    let base = common::edit(
+        FIBER,
+        &[
+            ("rod.damping.first_mode_damping_ratio", "0.005"),
+            ("output.record_every", "1000"),
+        ],
+    );
     let (summary, _) = run(&timed(&base, 1e-4, 5.0), "");
     let solves = summary.newton_iterations as f64 / summary.steps as f64;
     println!(
@@ -243,11 +233,7 @@ fn gauss4_keeps_its_matrix_on_a_large_resonant_motion() {
     let endoscope = include_str!("../../../examples/scanning/endoscope_spiral.toml");
     let text = example_at(
         endoscope,
-        &[
-            ("duration_s = 0.19979763354", "duration_s = 0.05"),
-            ("frame_s = 0.0665992111799", "frame_s = 0.02"),
-            ("dt_s = 4e-6", "dt_s = 1e-4"),
-        ],
+        &[("time.duration_s", "0.05"), ("imaging.frame_s", "0.02")],
         2e-5,
     );
     let (summary, _) = run(&text, "method = \"gauss4\"");

@@ -164,12 +164,10 @@ fn regulator_settings_are_checked() {
     }
     // set points have no frequencies: they must be given
     let e = Scenario::from_toml(
-        &CIRCLE
-            .replace(
-                "[reference]\nx = {",
-                "[reference]\nset_points = [[0.0, 1e-6, 0.0]]\n#x = {",
-            )
-            .replace("\ny = {", "\n#y = {"),
+        &common::edit(
+            &common::without(CIRCLE, &["reference"]),
+            &[("reference.set_points", "[[0.0, 1e-6, 0.0]]")],
+        ),
         "t",
     )
     .expect_err("a regulator without frequencies")
@@ -177,7 +175,7 @@ fn regulator_settings_are_checked() {
     assert!(e.contains("control.regulator_frequencies_hz"), "{e}");
     // the default stiffness is K~
     let s = scenario(CIRCLE, &[]);
-    let text = CIRCLE.replace("regulator_stiffness = 3000.0", "#");
+    let text = common::without(CIRCLE, &["control.regulator_stiffness"]);
     let d = Scenario::from_toml(&text, "t").unwrap();
     let im = d.control().clone().unwrap().internal_model.unwrap();
     assert_eq!(im.stiffness_n_per_m, 2.0);

@@ -238,11 +238,13 @@ fn bad_uncertainty_is_refused_with_the_key() {
         assert!(e.contains(needle), "{line}: {e}");
     }
     // a fiber without damping values has no damping to vary
-    let text = format!(
-        "{}\n[control.uncertainty]\ndamping_ratio = 0.1\n",
-        set_point("integral", 1.0)
-    )
-    .replace("first_mode_damping_ratio = 0.005", "");
+    let text = common::without(
+        &format!(
+            "{}\n[control.uncertainty]\ndamping_ratio = 0.1\n",
+            set_point("integral", 1.0)
+        ),
+        &["rod.damping.first_mode_damping_ratio"],
+    );
     let s = Scenario::from_toml(&text, "bad").unwrap();
     let e = DesignCheck::new(&text, Path::new("."), &s)
         .err()
@@ -251,9 +253,9 @@ fn bad_uncertainty_is_refused_with_the_key() {
     assert!(e.contains("control.uncertainty.damping_ratio"), "{e}");
     // the law's own key
     let e = Scenario::from_toml(
-        &set_point("idapbc", 1.0).replace(
-            "b_tilde_n_s_per_m = 1.0",
-            "b_tilde_n_s_per_m = 1.0\nintegral_time_s = 0.5",
+        &common::edit(
+            &set_point("idapbc", 1.0),
+            &[("control.integral_time_s", "0.5")],
         ),
         "bad",
     )
@@ -310,9 +312,12 @@ fn integral_regulation_tracks_under_model_errors() {
             assert!(f.phase_error_deg.abs() < 1.0);
         }
     }
-    let e = Scenario::from_toml(&text.replace("regulator_stiffness = 50000.0", ""), "bad")
-        .unwrap_err()
-        .to_string();
+    let e = Scenario::from_toml(
+        &common::without(&text, &["control.regulator_stiffness"]),
+        "bad",
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("control.regulator_stiffness"), "{e}");
 }
 

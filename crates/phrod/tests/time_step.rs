@@ -126,7 +126,9 @@ fn the_step_check_asks_each_method_for_the_same_accuracy() {
         "preset = \"paper\"\n[time]\nduration_s = 0.01\ndt_s = 6.25e-5\n"
     );
     let sine = "{ kind = \"sine\", amplitude = 1e-7, frequency_hz = 2000.0 }";
-    let open = format!("{base}[voltage]\nx = {}\n", sine.replace("1e-7", "10.0"));
+    let open = format!(
+        "{base}[voltage]\nx = {{ kind = \"sine\", amplitude = 10.0, frequency_hz = 2000.0 }}\n"
+    );
     let closed = format!(
         "{base}[control]\nlaw = \"idapbc\"\nk_tilde = 2.0\nrate_hz = 16000\n[reference]\nx = {sine}\n"
     );

@@ -76,6 +76,27 @@ pub fn apply(text: &str, overrides: &[Override]) -> Result<String, ScenarioError
     toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))
 }
 
+/// The scenario text with each `(key, value)` set as `--set key=value` sets it (the value
+/// read as TOML, a bare word as a string).
+pub fn edit(text: &str, set: &[(&str, &str)]) -> Result<String, ScenarioError> {
+    let changes = set
+        .iter()
+        .map(|(k, v)| format!("{k}={v}").parse())
+        .collect::<Result<Vec<Override>, _>>()?;
+    apply(text, &changes)
+}
+
+/// The scenario text without the dotted `keys` (values or whole tables; one that is not there
+/// is left alone).
+pub fn without(text: &str, keys: &[&str]) -> Result<String, ScenarioError> {
+    let mut table: toml::Table = toml::from_str(text)
+        .map_err(|e| ScenarioError::Toml(Box::new(super::toml_error(text, &e))))?;
+    for key in keys {
+        remove(&mut table, key);
+    }
+    toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))
+}
+
 /// Apply `overrides` in order to a parsed scenario (tables created as needed).
 pub fn apply_to_table(
     table: &mut toml::Table,

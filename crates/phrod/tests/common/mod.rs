@@ -20,6 +20,18 @@ pub fn damped_fiber(cells: usize) -> RodGrid {
     RodGrid::new(rod, cells).unwrap()
 }
 
+/// Scenario `text` with each `(key, value)` set as `--set key=value` sets it.
+#[allow(dead_code)] // not every test binary uses every fixture
+pub fn edit(text: &str, set: &[(&str, &str)]) -> String {
+    phrod::scenario::overrides::edit(text, set).unwrap()
+}
+
+/// Scenario `text` without the dotted keys `keys` (values or whole tables).
+#[allow(dead_code)] // not every test binary uses every fixture
+pub fn without(text: &str, keys: &[&str]) -> String {
+    phrod::scenario::overrides::without(text, keys).unwrap()
+}
+
 /// Scenario `text` with `--set`-style overrides `(key, value)`; the error as text.
 #[allow(dead_code)] // not every test binary uses every fixture
 pub fn with_overrides(

@@ -98,16 +98,6 @@ impl Root {
     }
 }
 
-/// An embedded scenario's text with the dotted `keys` taken out (a change of law whose old
-/// keys the new one refuses, an effect left out).
-fn without(text: &str, keys: &[&str]) -> Result<String> {
-    let mut table: toml::Table = toml::from_str(text)?;
-    for key in keys {
-        phrod::scenario::overrides::remove(&mut table, key);
-    }
-    Ok(toml::to_string(&table)?)
-}
-
 /// Run an embedded scenario into `dir`, with the keys `edit` changes in it (validated as
 /// `--set` would); an error if it fails or is interrupted.
 fn run_named(

@@ -79,7 +79,7 @@ pub(super) fn regulation(root: &Root) -> Result<Figure> {
             // the same scenario under plain IDA-PBC: the law changed, the regulator's keys out
             let ida = run_named(
                 root,
-                &super::without(text, &phrod::scenario::REGULATOR_KEYS)?,
+                &phrod::scenario::overrides::without(text, &phrod::scenario::REGULATOR_KEYS)?,
                 &format!("{name}_idapbc"),
                 &dir.join(format!("{name}_idapbc")),
                 |_| vec![Override::new("control.law", "idapbc")],

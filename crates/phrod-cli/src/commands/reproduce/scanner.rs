@@ -456,7 +456,7 @@ pub(super) fn fig10(root: &Root) -> Result<Figure> {
     // the creep chain alone (the sliders' force after the step's ringing depends on its
     // history): the same protocol without the slip elements against the closed form
     let creep_name = "fig10_creep_only";
-    let creep_text = super::without(FIG10, &["piezo.hysteresis"])?;
+    let creep_text = phrod::scenario::overrides::without(FIG10, &["piezo.hysteresis"])?;
     let creep_only = run_named(
         root,
         &creep_text,
