@@ -28,7 +28,8 @@
 //!   linearized; [`electrodes`]: virtual electrodes; [`fmu`]: the scenario as an FMI
 //!   co-simulation unit.
 //! - [`identify`], [`sweep`], [`margins`]: identification, parameter studies, the sampled
-//!   loop's margins.
+//!   loop's margins; [`kernels`]: the building blocks of a step timed alone.
+//! - [`robustness`]: the design check of a loop over the model errors of its plant.
 //!
 //! ```
 //! use phrod::prelude::*;
@@ -54,6 +55,7 @@ pub mod fmu;
 pub mod identify;
 pub mod imaging;
 pub mod integrate;
+pub mod kernels;
 pub mod linear;
 pub mod margins;
 pub mod math;

@@ -11,7 +11,8 @@ mod warp;
 
 pub use gauss::GaussLegendre4;
 pub use midpoint::ImplicitMidpoint;
-pub use newton_matrix::{newton_matrix, NewtonMatrix};
+// (the Newton matrix and its factorizations are the integrators' own: `kernels` times them)
+pub(crate) use newton_matrix::{newton_matrix, NewtonMatrix};
 pub use step::{gauss4_omega, Method, MidpointSettings, SolverStats, StepError, StepReport};
 pub use warp::{
     discrete_hz, frequency_bias, midpoint_frequency_bias, midpoint_hz, min_steps_per_period,

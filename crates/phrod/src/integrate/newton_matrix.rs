@@ -94,6 +94,7 @@ impl NewtonMatrix {
     }
 
     /// The block factors, when the block path is in use.
+    #[cfg(test)]
     pub fn block_factors(&self) -> Option<&BlockTridiagonalLu> {
         match &self.factors {
             Factors::Block(lu) => Some(lu),

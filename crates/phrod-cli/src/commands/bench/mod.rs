@@ -9,9 +9,8 @@ use phrod::scenario::Scenario;
 use std::time::Instant;
 
 mod fmu;
-mod kernels;
 
-use kernels::{kernels, Kernel};
+use phrod::kernels::{Kernel, CONTROL_IDAPBC, CONTROL_REGULATOR};
 
 /// The paper's fiber (with the zeta1 = 0.005 damping preset), shared by the fiber cases.
 macro_rules! fiber_rod {
@@ -133,8 +132,6 @@ const SPIRAL_FULL: &str = "45 s spiral, IDA-PBC at 10 kHz (Fig. 13)";
 const SPIRAL_REDUCED: &str = "  the same, reduced model, 3 modes/plane";
 const CIRCLE_IDAPBC: &str = "2 s circle 50 Hz, IDA-PBC";
 const CIRCLE_REGULATOR: &str = "2 s circle 50 Hz, regulator";
-const CONTROL_IDAPBC: &str = "control sample, IDA-PBC";
-const CONTROL_REGULATOR: &str = "control sample, regulator (1 osc./axis)";
 
 /// A full scenario run (preload by statics, then the time loop).
 fn case(name: &str, base: &str, cells: usize, dt: f64, duration: f64) -> Result<Case> {
@@ -263,7 +260,11 @@ pub fn run(json: bool, quick: bool, precision: bool) -> Result<()> {
         let steps = ((4000.0 * k * 20.0 / n as f64) as usize).max((500.0 * k) as usize);
         cases.push(repeated(runs, || scaling_case(n, 1e-4, steps))?);
     }
-    let kernels = kernels()?;
+    // the building blocks of a step, on the scanner at n = 20 and dt = 1e-4 s
+    let kernels = phrod::kernels::kernels(
+        &scenario("kernels", SCANNER, 20, 1e-4, 1e-4)?,
+        &Scenario::from_toml(CIRCLE, "circle")?,
+    )?;
     let sweeps = sweep_scaling(if quick { 50 } else { 200 })?;
     let precision = work_precision(quick)?;
     let fmu = fmu::fmu_bench(if quick { 2000 } else { 10000 }, runs)?;
