@@ -161,6 +161,12 @@ impl PySimulation {
     fn voltage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         array(py, &self.inner.applied_voltage())
     }
+    /// Commanded voltages over the last step (x, y), V: the schedule's, the controller's or
+    /// the program's, before the amplifier's gain and saturation.
+    #[getter]
+    fn commanded_voltage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array(py, &self.inner.commanded_voltage())
+    }
     /// Voltages at the tube over the last step (x, y), V: the applied ones after the
     /// `[compensation]` feedforward (the same without one).
     #[getter]

@@ -350,6 +350,8 @@ def test_compensation_changes_the_voltage_at_the_tube_not_the_command():
     for _ in range(10):
         sim.step(voltage=(100.0, 0.0))
     assert np.allclose(sim.voltage, [100.0, 0.0])
+    # (the paper's amplifier has gain 1: the command is the applied voltage)
+    assert np.allclose(sim.commanded_voltage, [100.0, 0.0])
     kf = 0.7557 / 200.0
     aim = kf * 100.0 / 27571.3
     stops = sum(k * min(aim, f / k) for k, f in [(5000.0, 0.005), (5000.0, 0.01)])
@@ -417,3 +419,19 @@ def test_the_documented_run_statuses_are_the_runs_own():
     block = doc[doc.index(line):].split("shape_times_s")[0]
     quoted = set(re.findall(r'"([a-z]+)"', block))
     assert quoted == set(phrod._phrod.RUN_STATUSES)
+
+
+def test_the_commanded_voltage_is_before_the_amplifier():
+    """`commanded_voltage` is what the program asked for; `voltage` after the amplifier's gain
+    and saturation; `tube_voltage` at the electrodes (the same without [compensation])."""
+    scenario = {
+        "rod": {"preset": "paper_fiber"},
+        "discretization": {"cells": 4},
+        "time": {"dt_s": 1e-4, "duration_s": 0.01},
+        "piezo": {"preset": "paper", "amplifier_gain": 20.0, "saturation_v": 100.0},
+    }
+    sim = phrod.Simulation.from_dict(scenario)
+    sim.step(voltage=(2.0, -7.0))
+    assert sim.commanded_voltage.tolist() == [2.0, -7.0]
+    assert sim.voltage.tolist() == [40.0, -100.0]
+    assert sim.tube_voltage.tolist() == [40.0, -100.0]

@@ -236,3 +236,53 @@ fn set_state_restarts_the_ledger() {
     assert_eq!(other.ledger().balance_error(), 0.0);
     assert_eq!(other.tip_position(), sim.tip_position());
 }
+
+/// A step's voltages from the command to the tube: the schedule's signal at the step's
+/// midpoint, through the amplifier's gain and saturation, to the tube; a program's voltage
+/// replaces the command, and goes through the same amplifier.
+#[test]
+fn a_steps_voltages_are_named_from_the_command_to_the_tube() {
+    let text = r#"
+[rod]
+preset = "paper_fiber"
+[discretization]
+cells = 6
+[piezo]
+preset = "paper"
+amplifier_gain = 20.0
+saturation_v = 100.0
+[time]
+duration_s = 1e-3
+dt_s = 1e-4
+[voltage]
+x = { kind = "sine", amplitude = 8.0, frequency_hz = 300.0 }
+y = { kind = "constant", value = 2.0 }
+"#;
+    let s = Scenario::from_toml(text, "t").unwrap();
+    let mut sim = Simulation::new(&s).unwrap();
+    let dt = 1e-4;
+    let mut clipped = 0;
+    for k in 0..5 {
+        sim.step().unwrap();
+        let mid = (k as f64 + 0.5) * dt;
+        let v = sim.voltages();
+        let command = 8.0 * (2.0 * std::f64::consts::PI * 300.0 * mid).sin();
+        assert!((v.commanded[0] - command).abs() < 1e-12, "{v:?}");
+        assert_eq!(v.commanded[1], 2.0);
+        // gain 20, clipped at 100 V
+        assert_eq!(v.applied[0], (20.0 * v.commanded[0]).clamp(-100.0, 100.0));
+        assert_eq!(v.applied[1], 40.0);
+        assert_eq!(v.at_tube, v.applied);
+        assert_eq!(sim.applied_voltage(), v.applied);
+        assert_eq!(sim.commanded_voltage(), v.commanded);
+        assert_eq!(sim.tube_voltage(), v.at_tube);
+        clipped += usize::from(v.applied[0] == 100.0);
+    }
+    // (the sine's 160 V after the gain reaches the saturation within the five steps)
+    assert!(clipped > 0);
+    sim.set_voltage([1.0, -10.0]).unwrap();
+    sim.step().unwrap();
+    let v = sim.voltages();
+    assert_eq!(v.commanded, [1.0, -10.0]);
+    assert_eq!(v.applied, [20.0, -100.0]);
+}

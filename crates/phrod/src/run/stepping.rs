@@ -137,6 +137,8 @@ impl Records {
     fn acquire(&mut self, scenario: &Scenario, sim: &Simulation) {
         if let Some(acq) = self.acquisition.as_mut().filter(|a| a.wants(sim.time())) {
             let t = sim.time();
+            // (at the sample's own time, as the tip: the step's held voltages are their
+            // midpoint values, half a step away; docs/decisions.md 56)
             let command = match (&scenario.control, &scenario.drive) {
                 (Some(c), _) => c.reference.at(t),
                 (None, Some(d)) => d.applied(t),
@@ -175,6 +177,8 @@ impl Records {
         // (loops are recorded only for open-loop sine drives: no work in other runs)
         if let (Some(d), false) = (&scenario.drive, self.loops.is_empty()) {
             if let Some(p) = sim.piezo() {
+                // (the schedule's applied voltage at the sample's time, paired with the tube's
+                // position at that time; docs/decisions.md 56)
                 let t = sim.time();
                 let volts = d.applied(t);
                 for l in &mut self.loops {

@@ -139,9 +139,14 @@ pub struct Drive {
 }
 
 impl Drive {
-    /// The applied voltages at time t of the scheduled commands.
+    /// The scheduled commands at time t, V (before the amplifier).
+    pub fn commanded(&self, t: f64) -> [f64; 2] {
+        self.voltage.each_ref().map(|s| s.value(t))
+    }
+    /// The applied voltages at time t of the scheduled commands: [`Self::amplify`] of
+    /// [`Self::commanded`].
     pub fn applied(&self, t: f64) -> [f64; 2] {
-        self.amplify(self.voltage.each_ref().map(|s| s.value(t)))
+        self.amplify(self.commanded(t))
     }
     /// The applied voltages for `commanded` ones: gain times command, clipped to the
     /// saturation.

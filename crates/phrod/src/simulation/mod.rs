@@ -138,6 +138,20 @@ pub struct StepStats {
     pub balance_residual_j: f64,
 }
 
+/// The voltages of one step, held over it (their value at its midpoint), V: each stage from
+/// the command to the tube, evaluated once when the step's input is assembled.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepVoltages {
+    /// What was asked for: the schedule's signals, the controller's command or the program's
+    /// `set_voltage`, before the amplifier.
+    pub commanded: [f64; 2],
+    /// After the amplifier's gain and saturation.
+    pub applied: [f64; 2],
+    /// At the tube's electrodes: the applied ones after the `[compensation]` feedforward
+    /// (clipped again), the applied ones without it.
+    pub at_tube: [f64; 2],
+}
+
 /// The complete dynamic state of a [`Simulation`]: restoring it continues the run bit for bit
 /// (state, time, ledger, solver cache, controller, inputs).
 #[derive(Debug, Clone)]
@@ -149,11 +163,10 @@ pub struct Checkpoint {
     solver: Integrator,
     control: Option<ClosedLoop>,
     overrides: InputOverrides,
-    applied: [f64; 2],
+    /// The last step's voltages, from the command to the tube.
+    voltages: StepVoltages,
     /// The hysteresis and creep feedforward's memory, if `[compensation]` is given.
     compensator: Option<crate::actuator::Compensator>,
-    /// The voltages at the tube in the last step (the applied ones after the feedforward), V.
-    tube_voltage: [f64; 2],
     tip_velocity_local: [f64; 2],
     last: StepStats,
 }
@@ -253,9 +266,16 @@ impl Simulation {
                 solver: Integrator::new(scenario.solver),
                 control,
                 overrides: InputOverrides::default(),
-                applied,
+                voltages: StepVoltages {
+                    // (the settle voltages are applied ones: their command through the gain)
+                    commanded: scenario
+                        .drive
+                        .as_ref()
+                        .map_or([0.0; 2], |d| applied.map(|v| v / d.amplifier_gain)),
+                    applied,
+                    at_tube: settle_at_tube.unwrap_or([0.0; 2]),
+                },
                 compensator,
-                tube_voltage: settle_at_tube.unwrap_or([0.0; 2]),
                 tip_velocity_local: [0.0; 2],
                 last: StepStats::default(),
             },
@@ -330,11 +350,19 @@ impl Simulation {
     /// Applied voltages over the last step (after amplifier and saturation; before the
     /// `[compensation]` feedforward, if any), V.
     pub fn applied_voltage(&self) -> [f64; 2] {
-        self.now.applied
+        self.now.voltages.applied
+    }
+    /// Commanded voltages over the last step (before the amplifier), V.
+    pub fn commanded_voltage(&self) -> [f64; 2] {
+        self.now.voltages.commanded
+    }
+    /// The last step's voltages, from the command to the tube.
+    pub fn voltages(&self) -> StepVoltages {
+        self.now.voltages
     }
     /// The voltages at the tube over the last step (after the feedforward, clipped again), V.
     pub fn tube_voltage(&self) -> [f64; 2] {
-        self.now.tube_voltage
+        self.now.voltages.at_tube
     }
     /// The inputs the program has set.
     pub fn overrides(&self) -> InputOverrides {
@@ -512,7 +540,7 @@ impl Simulation {
                     .scenario
                     .drive_within_step()
                     .filter(|_| self.now.overrides.voltage.is_none());
-                let (u, held) = (&self.u, self.now.applied);
+                let (u, held) = (&self.u, self.now.voltages.applied);
                 let stage_u = |c: f64| {
                     let mut v = u.clone();
                     if let Some(drive) = varying {
@@ -622,7 +650,7 @@ impl Simulation {
                     let x = &self.now.x;
                     let plant = &self.plant;
                     let m = plant.piezo_motion(x).unwrap_or([0.0; 4]);
-                    self.now.applied = l.before_step(
+                    self.now.voltages.applied = l.before_step(
                         self.now.steps as usize,
                         t,
                         [m[0], m[1]],
@@ -639,19 +667,25 @@ impl Simulation {
                 loads.tip_force[0] += q[0];
                 loads.tip_force[1] += q[1];
             }
-            match o.voltage {
-                Some(v) => self.now.applied = amplify(v),
-                // inputs held over the step at their midpoint value
-                None if self.now.control.is_none() => {
-                    self.now.applied = drive.applied(t + 0.5 * dt)
+            let v = &mut self.now.voltages;
+            match (o.voltage, self.now.control.as_ref()) {
+                (Some(commanded), _) => {
+                    v.commanded = commanded;
+                    v.applied = amplify(commanded);
                 }
-                None => {}
+                // (the controller set the applied voltages above)
+                (None, Some(l)) => v.commanded = l.record.commanded,
+                // inputs held over the step at their midpoint value
+                (None, None) => {
+                    v.commanded = drive.commanded(t + 0.5 * dt);
+                    v.applied = amplify(v.commanded);
+                }
             }
             let at_tube = match self.now.compensator.as_mut() {
-                Some(c) => drive.clip(c.voltage(self.now.applied, dt)),
-                None => self.now.applied,
+                Some(c) => drive.clip(c.voltage(v.applied, dt)),
+                None => v.applied,
             };
-            self.now.tube_voltage = at_tube;
+            v.at_tube = at_tube;
             let kf = [drive.tube.axis1.force_factor, drive.tube.axis2.force_factor];
             self.u[0] = at_tube[0] + on_piezo[0] / kf[0];
             self.u[1] = at_tube[1] + on_piezo[1] / kf[1];
@@ -688,7 +722,11 @@ impl Simulation {
             balance_error: ledger.balance_error(),
             newton_iterations: self.now.last.iterations,
             piezo: self.piezo(),
-            voltage: self.scenario.drive.as_ref().map(|_| self.now.tube_voltage),
+            voltage: self
+                .scenario
+                .drive
+                .as_ref()
+                .map(|_| self.now.voltages.at_tube),
             reference,
             closed_loop_energy: reference.map(|r| self.closed_loop_energy(r, tip)),
         }
