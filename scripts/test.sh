@@ -12,6 +12,8 @@ scripts/python-env.sh packages >"$log" 2>&1 &
 packages=$!
 trap 'kill "$packages" 2>/dev/null || true; rm -f "$log"' EXIT
 cargo test --release --workspace
+# (the system's zstd where pkg-config finds it: compiling zstd is most of this build)
+if pkg-config --exists libzstd 2>/dev/null; then export ZSTD_SYS_USE_PKG_CONFIG=1; fi
 cargo test --release --manifest-path crates/fmu-import-check/Cargo.toml
 if ! wait "$packages"; then
     cat "$log" >&2
