@@ -37,10 +37,12 @@ use crate::scenario::{Plant, Scenario, ScenarioError};
 
 mod builder;
 mod sample;
+mod voltages;
 
 pub use builder::SimulationBuilder;
 pub use sample::Sample;
 use std::time::Instant;
+pub use voltages::StepVoltages;
 
 /// Why a simulation cannot be built or stepped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -136,20 +138,6 @@ pub struct StepStats {
     pub refreshed_jacobian: bool,
     /// The step's discrete energy-balance residual $H^+ - H + D - S$, J.
     pub balance_residual_j: f64,
-}
-
-/// The voltages of one step, held over it (their value at its midpoint), V: each stage from
-/// the command to the tube, evaluated once when the step's input is assembled.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct StepVoltages {
-    /// What was asked for: the schedule's signals, the controller's command or the program's
-    /// `set_voltage`, before the amplifier.
-    pub commanded: [f64; 2],
-    /// After the amplifier's gain and saturation.
-    pub applied: [f64; 2],
-    /// At the tube's electrodes: the applied ones after the `[compensation]` feedforward
-    /// (clipped again), the applied ones without it.
-    pub at_tube: [f64; 2],
 }
 
 /// The complete dynamic state of a [`Simulation`]: restoring it continues the run bit for bit
