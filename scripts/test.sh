@@ -4,7 +4,7 @@
 # then the project's Python environment (.venv, scripts/python-env.sh) and the Python
 # package's tests (pytest). The environment's PyPI packages are installed while the FMU check
 # builds (a download beside a build of small crates; beside the workspace's build, CI measured
-# that build at 267 and 273 s against 231 s without); the phrod package is built after, from
+# that build at 267 and 273 s against 215 s without); the phrod package is built after, from
 # the Rust tests' artifacts.
 set -euo pipefail
 cd "$(dirname "$0")/.."
