@@ -3,9 +3,7 @@
 use crate::output::write_json;
 use crate::plot::{self, Plot, Series};
 use anyhow::{bail, Context, Result};
-use phrod::identify::{
-    identify_with_hooks, simulate_outputs, FitReport, IdentifyConfig, IdentifyError, Quantity,
-};
+use phrod::identify::{identify_with_hooks, FitReport, IdentifyConfig, IdentifyError, Quantity};
 use phrod::scenario::Scenario;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -78,7 +76,7 @@ pub fn run(config_path: &Path, out: &Path, speak: bool) -> Result<FitReport> {
         &serde_json::json!({ "status": "completed", "report": &report, "wall_seconds": seconds }),
     )?;
     std::fs::write(out.join("identified.toml"), &report.toml_fragment)?;
-    write_fit_plots(&experiments, &params, &report, out)?;
+    write_fit_plots(&experiments, &report, out)?;
     if speak {
         print_report(&report, seconds, out);
     }
@@ -88,15 +86,12 @@ pub fn run(config_path: &Path, out: &Path, speak: bool) -> Result<FitReport> {
 /// Measured against the identified model, for every experiment and signal.
 fn write_fit_plots(
     experiments: &[phrod::identify::Experiment],
-    params: &[phrod::identify::FitParameter],
     report: &FitReport,
     out: &Path,
 ) -> Result<()> {
-    for e in experiments {
-        let values: Vec<f64> = report.parameters.iter().map(|r| r.value).collect();
-        let s = phrod::identify::candidate(&e.scenario, params, &values)?;
-        let model = simulate_outputs(&s, &e.data, &e.name)?;
-        for (sig, m) in e.data.signals.iter().zip(&model) {
+    // (the model's outputs at the optimum, as the report's fits computed them)
+    for (e, fit) in experiments.iter().zip(&report.experiments) {
+        for (sig, m) in e.data.signals.iter().zip(&fit.model) {
             plot::write(
                 &Plot {
                     title: format!(

@@ -89,6 +89,10 @@ pub struct ExperimentFit {
     pub role: String,
     /// Fit percentage per signal, 100 (1 - |y - y_model| / |y - mean(y)|).
     pub fit_percent: Vec<(Quantity, f64)>,
+    /// The identified model's outputs per signal at the data's times (what the fit compares;
+    /// not in the JSON report).
+    #[serde(skip)]
+    pub model: Vec<Vec<f64>>,
 }
 
 /// The result of an identification.
@@ -673,6 +677,7 @@ fn experiment_fits(
                 .zip(&out)
                 .map(|(s, m)| (s.quantity, fit_percent(&s.values, m)))
                 .collect(),
+            model: out,
         });
     }
     Ok(fits)

@@ -212,7 +212,7 @@ pub fn written(kinds: &[ParameterKind], fitted: &Scenario) -> Vec<Override> {
     let mut out = Vec::new();
     if has(|k| matches!(k, K::YoungsModulus)) {
         out.push(set(
-            "rod.youngs_modulus_pa",
+            K::YoungsModulus.key(),
             fitted.rod.youngs_modulus.into(),
         ));
     }
@@ -235,7 +235,7 @@ pub fn written(kinds: &[ParameterKind], fitted: &Scenario) -> Vec<Override> {
     let axes = |f: fn(&crate::actuator::PiezoAxis) -> f64| list(&[f(&tube.axis1), f(&tube.axis2)]);
     for kind in kinds {
         match kind {
-            K::PiezoMass => out.push(set("piezo.mass_kg", tube.mass.into())),
+            K::PiezoMass => out.push(set(kind.key(), tube.mass.into())),
             K::PiezoStiffness => out.push(set(kind.key(), axes(|a| a.stiffness))),
             K::PiezoDamping => out.push(set(kind.key(), axes(|a| a.damping))),
             K::PiezoForceFactor => out.push(set(kind.key(), axes(|a| a.force_factor))),

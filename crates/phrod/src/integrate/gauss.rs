@@ -260,6 +260,7 @@ impl GaussLegendre4 {
             stage_u,
             dt,
             norm0_sq,
+            scale0: norm0_sq.sqrt(),
             settings: self.settings,
         };
         let mut st = std::mem::take(&mut self.scratch);
@@ -478,8 +479,9 @@ struct StageTest<'a> {
     q: &'a [f64],
     stage_u: [&'a [f64]; 2],
     dt: f64,
-    /// $\sum_k Q_k x_{0,k}^2$.
+    /// $\sum_k Q_k x_{0,k}^2$ and its square root, the start's energy norm.
     norm0_sq: f64,
+    scale0: f64,
     settings: MidpointSettings,
 }
 
@@ -525,7 +527,7 @@ impl StageTest<'_> {
     /// (the ledger kept at the stages; H is quadratic), when that moves $x^+$ by no more than
     /// the residual's tolerance `tol`.
     fn settle(&self, st: &Stages, z: &[f64], tol: f64) -> Option<Accepted> {
-        let s = self.norm0_sq.sqrt().max(st.stage_norm_sq.sqrt());
+        let s = self.scale0.max(st.stage_norm_sq.sqrt());
         let energy_tol = 0.5 * self.settings.energy_rtol * s * s + self.settings.atol * s;
         let (error, after, dissipated) = self.balance(st, z);
         if error.abs() <= energy_tol {
@@ -546,7 +548,7 @@ impl StageTest<'_> {
 
     /// (residual energy norm, its tolerance, the acceptance if the residual is within it)
     fn check(&self, st: &Stages, z: &[f64]) -> (f64, f64, Option<Accepted>) {
-        let s = self.norm0_sq.sqrt().max(st.stage_norm_sq.sqrt());
+        let s = self.scale0.max(st.stage_norm_sq.sqrt());
         let res = st.r_norm_sq.sqrt();
         let tol = self.settings.rtol * s + self.settings.atol;
         if res > tol {

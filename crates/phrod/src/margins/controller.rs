@@ -24,9 +24,9 @@ pub(super) struct LinearController {
     pub(super) bc: Mat<f64>,
     pub(super) cc: Mat<f64>,
     pub(super) dc: Mat<f64>,
-    /// The frequencies of its poles on the unit circle, Hz: 0 for an integral law, each
-    /// internal-model oscillator's.
-    poles_hz: Vec<f64>,
+    /// The frequencies of each axis's poles on the unit circle, Hz: 0 for an integral law,
+    /// each of its internal-model oscillators'.
+    poles_hz: [Vec<f64>; 2],
 }
 
 /// A linear combination of the controller's states (`c`) and the measurements (`m`).
@@ -249,10 +249,12 @@ impl LinearController {
         }
         let Assembly { ac, bc, cc, dc } = assembly;
         let integrator = (layout.integrals > 0).then_some(0.0);
-        let oscillators = im
-            .into_iter()
-            .flat_map(|m| m.frequencies_hz.iter().flatten());
-        let poles_hz = integrator.into_iter().chain(oscillators.copied()).collect();
+        let poles_hz = [0, 1].map(|a| {
+            let oscillators = im
+                .into_iter()
+                .flat_map(|m| m.frequencies_hz[a].iter().copied());
+            integrator.into_iter().chain(oscillators).collect()
+        });
         Ok(LinearController {
             ac,
             bc,
@@ -283,13 +285,13 @@ pub(super) struct ControllerResponse {
     qtb: Mat<c64>,
     cq: Mat<f64>,
     dc: Mat<f64>,
-    poles_hz: Vec<f64>,
+    poles_hz: [Vec<f64>; 2],
 }
 
 impl ControllerResponse {
-    /// The frequencies of the controller's poles on the unit circle, Hz.
-    pub(super) fn poles_hz(&self) -> &[f64] {
-        &self.poles_hz
+    /// The frequencies of the controller's poles on the unit circle in axis `a`'s loop, Hz.
+    pub(super) fn poles_hz(&self, a: usize) -> &[f64] {
+        &self.poles_hz[a]
     }
 
     /// $K(z) = C_c Q (zI - H)^{-1} Q^T B_c + D_c$ at $z = e^{i\omega T}$: input `a` per

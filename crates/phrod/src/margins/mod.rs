@@ -248,7 +248,11 @@ impl SampledLoop {
 
     /// The closed-loop eigenvalues with K~ = `k_tilde`, by decreasing modulus.
     pub fn eigenvalues(&self, k_tilde: f64) -> Result<Vec<c64>, AnalysisError> {
-        let c = LinearController::new(&self.scenario, k_tilde)?;
+        self.closed_loop_eigenvalues(&LinearController::new(&self.scenario, k_tilde)?)
+    }
+
+    /// The closed-loop eigenvalues with the controller `c`, by decreasing modulus.
+    fn closed_loop_eigenvalues(&self, c: &LinearController) -> Result<Vec<c64>, AnalysisError> {
         let p = &self.plant;
         let n = p.ad.nrows();
         let nc = c.ac.nrows();
@@ -352,7 +356,7 @@ impl SampledLoop {
             if imag(l[i - 1]).signum() != imag(l[i]).signum() {
                 let fc = refine(f[i - 1], f[i], &imag);
                 let z = g(fc);
-                let at_pole = c.poles_hz().iter().any(|p| (fc - p).abs() <= AT_POLE * p);
+                let at_pole = c.poles_hz(a).iter().any(|p| (fc - p).abs() <= AT_POLE * p);
                 if z.re < 0.0 && !at_pole {
                     let margin = -20.0 * z.norm().log10();
                     if gm.is_none_or(|(m, _)| margin < m) {
@@ -365,7 +369,7 @@ impl SampledLoop {
         // loop that cancels the tube's spring: L(1) = -(1 - K~/K))
         let dc = g(0.0);
         // (not with an integrator, whose pole is at 0 Hz)
-        let integrator = c.poles_hz().contains(&0.0);
+        let integrator = c.poles_hz(a).contains(&0.0);
         if dc.re < 0.0 && dc.im.abs() <= 1e-9 * dc.norm() && !integrator {
             let margin = -20.0 * dc.norm().log10();
             if gm.is_none_or(|(m, _)| margin < m) {
@@ -389,9 +393,10 @@ impl SampledLoop {
 
     /// Eigenvalues and margins with K~ = `k_tilde` (N/m).
     pub fn report(&self, k_tilde: f64) -> Result<LoopReport, AnalysisError> {
-        let vals = self.eigenvalues(k_tilde)?;
+        let controller = LinearController::new(&self.scenario, k_tilde)?;
+        let vals = self.closed_loop_eigenvalues(&controller)?;
         let radius = vals.first().map_or(0.0, |v| v.norm());
-        let response = LinearController::new(&self.scenario, k_tilde)?.frequency_form();
+        let response = controller.frequency_form();
         Ok(LoopReport {
             period_s: self.plant.period,
             k_tilde_n_per_m: k_tilde,

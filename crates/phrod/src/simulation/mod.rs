@@ -255,11 +255,9 @@ impl Simulation {
                 control,
                 overrides: InputOverrides::default(),
                 voltages: StepVoltages {
-                    // (the settle voltages are applied ones: their command through the gain)
-                    commanded: scenario
-                        .drive
-                        .as_ref()
-                        .map_or([0.0; 2], |d| applied.map(|v| v / d.amplifier_gain)),
+                    // (nothing is commanded before the first step; the settle voltages are
+                    // applied ones, and a gain of 0 has no command that gives them)
+                    commanded: [0.0; 2],
                     applied,
                     at_tube: settle_at_tube.unwrap_or([0.0; 2]),
                 },
@@ -340,7 +338,8 @@ impl Simulation {
     pub fn applied_voltage(&self) -> [f64; 2] {
         self.now.voltages.applied
     }
-    /// Commanded voltages over the last step (before the amplifier), V.
+    /// Commanded voltages over the last step (before the amplifier; zero before the first
+    /// step), V.
     pub fn commanded_voltage(&self) -> [f64; 2] {
         self.now.voltages.commanded
     }
